@@ -1,0 +1,76 @@
+"""Fixtures shared by the whole suite.
+
+Test data lives in ``../shared/testdata`` beside the repository. When ``CI`` is set, missing
+data, weights or browser are failures, not skips: a green CI must have run everything.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+IN_CI = bool(os.environ.get("CI"))
+
+
+def missing(reason: str) -> None:
+    """Skip the test locally; fail it in CI, where everything must be present."""
+    if IN_CI:
+        pytest.fail(f"{reason} (CI is set, so this is a failure)", pytrace=False)
+    pytest.skip(reason)
+
+
+@pytest.fixture(scope="session")
+def testdata() -> Path:
+    """The shared test-data folder ``../shared/testdata`` (hands/, calibration/)."""
+    path = (REPO_ROOT / ".." / "shared" / "testdata").resolve()
+    if not (path / "hands").is_dir() or not (path / "calibration").is_dir():
+        missing(f"test data not found at {path}")
+    return path
+
+
+@pytest.fixture(scope="session")
+def model_paths() -> dict[str, Path]:
+    """Paths of the four verified MediaPipe model files (no download in tests)."""
+    from app.errors import ModelError
+    from app.perception.weights import MODEL_FILES, model_path
+
+    try:
+        return {name: model_path(name, download=False) for name in MODEL_FILES}
+    except ModelError as exc:
+        missing(f"model weights unavailable, run 'handsfree models fetch': {exc}")
+        raise
+
+
+@pytest.fixture(scope="session")
+def chromium_path() -> str:
+    """Debian's Chromium, for Playwright's ``executable_path``."""
+    path = os.environ.get("HANDSFREE_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
+    if not Path(path).exists():
+        missing("chromium not installed (apt-get install chromium)")
+    return path
+
+
+CHROMIUM_ARGS = [
+    "--headless=new",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-dev-shm-usage",
+]
+"""Flags for Chromium on this closed network (no background connections)."""
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that is free right now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
