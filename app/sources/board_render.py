@@ -1,0 +1,361 @@
+"""Synthetic camera images of a calibration board at a known pose.
+
+A board texture (a chessboard or a ChArUco board, drawn with OpenCV at a known scale) is
+placed in the camera frame C by ``T_camera_board`` and imaged through a pinhole camera with
+intrinsics ``K`` and OpenCV distortion ``dist``: every output pixel is undistorted to a ray,
+the ray is intersected exactly with the board plane, and the texture is sampled there
+(``cv2.remap``, with supersampling against aliasing). Since the truth (K, dist, pose) is
+known, calibration code can be checked against it.
+
+Board frame: x along the columns, y along the rows, z out of the printed face *into* the
+table (OpenCV's convention: the camera looks at the face along +z of the board).
+Coordinates are those of :class:`app.geometry.Board`'s object points, in [m].
+
+Use::
+
+    from app.sources.board_render import render_board, look_at, BoardScene
+    image = render_board(board, K, dist, (1280, 720), look_at(board, eye_m=(0.1, -0.2, 0.6)))
+    scene = BoardScene(board, K, dist, (1280, 720), poses=calibration_poses(board, K, (1280, 720)))
+    frame = scene()          # the newest BGR image, as a frame callable
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from app.errors import InvalidInputError
+
+__all__ = [
+    "BoardTexture",
+    "BoardScene",
+    "board_texture",
+    "render_board",
+    "look_at",
+    "calibration_poses",
+    "table_pose",
+]
+
+
+@dataclass(frozen=True)
+class BoardTexture:
+    """A printed board as an image with its metric placement.
+
+    image: (Ht, Wt) uint8 grey levels of the printed sheet, white margin included.
+    origin_m: (2,) board coordinates (x, y) in [m] of the texture's top-left pixel corner.
+    px_per_m: texture resolution in [px/m].
+    """
+
+    image: np.ndarray
+    origin_m: np.ndarray
+    px_per_m: float
+
+    @property
+    def extent_m(self) -> tuple[float, float, float, float]:
+        """(x_min, y_min, x_max, y_max) of the sheet in board coordinates, [m]."""
+        h, w = self.image.shape[:2]
+        x0, y0 = (float(v) for v in self.origin_m)
+        return x0, y0, x0 + w / self.px_per_m, y0 + h / self.px_per_m
+
+
+def board_texture(board, px_per_square: int = 48, margin_squares: float = 1.0) -> BoardTexture:
+    """Draw ``board`` (an :class:`app.geometry.Board`) as a printed sheet.
+
+    px_per_square: texture pixels per board square.
+    margin_squares: white margin around the pattern, in squares (a chessboard needs one to
+        be detected).
+    """
+    square_m = float(board.square_m)
+    ppm = px_per_square / square_m
+    margin = int(round(margin_squares * px_per_square))
+    if board.kind == "chessboard":
+        # Inner corners cols × rows: squares (cols + 1) × (rows + 1); the first inner corner
+        # is the board origin, so the pattern starts one square before it.
+        n_x, n_y = int(board.cols) + 1, int(board.rows) + 1
+        yy, xx = np.mgrid[0:n_y * px_per_square, 0:n_x * px_per_square]
+        dark = ((xx // px_per_square + yy // px_per_square) % 2) == 0
+        pattern = np.where(dark, 0, 255).astype(np.uint8)
+        pattern_origin = np.array([-square_m, -square_m])
+    elif board.kind == "charuco":
+        cv_board = board.cv_board()
+        n_x, n_y = (int(v) for v in cv_board.getChessboardSize())
+        pattern = cv_board.generateImage((n_x * px_per_square, n_y * px_per_square),
+                                         marginSize=0, borderBits=1)
+        pattern_origin = np.zeros(2)
+    else:
+        raise InvalidInputError(f"cannot draw a board of kind {board.kind!r}; "
+                                "valid choices: chessboard, charuco")
+    sheet = cv2.copyMakeBorder(pattern, margin, margin, margin, margin,
+                               cv2.BORDER_CONSTANT, value=255)
+    origin = pattern_origin - margin / ppm
+    return BoardTexture(image=sheet, origin_m=origin.astype(float), px_per_m=ppm)
+
+
+def _check_camera(K: np.ndarray, dist: np.ndarray, image_size: Sequence[int]):
+    K = np.asarray(K, dtype=float)
+    dist = np.asarray(dist, dtype=float).reshape(-1)
+    if K.shape != (3, 3) or not np.all(np.isfinite(K)):
+        raise InvalidInputError(f"K must be a finite 3×3 matrix, got shape {K.shape}")
+    if dist.size not in (4, 5, 8, 12, 14):
+        raise InvalidInputError(f"dist must have 4, 5, 8, 12 or 14 coefficients, got {dist.size}")
+    w, h = (int(v) for v in image_size)
+    if w <= 0 or h <= 0:
+        raise InvalidInputError(f"image_size must be (width, height) > 0 in [px], got {image_size}")
+    return K, dist, (w, h)
+
+
+class _RayCache:
+    """Undistorted rays of every (supersampled) pixel of one camera; pose independent."""
+
+    def __init__(self, K: np.ndarray, dist: np.ndarray, image_size: tuple[int, int],
+                 supersample: int):
+        w, h = image_size
+        s = supersample
+        us = (np.arange(w * s, dtype=np.float64) + 0.5) / s - 0.5
+        vs = (np.arange(h * s, dtype=np.float64) + 0.5) / s - 0.5
+        uu, vv = np.meshgrid(us, vs)
+        pts = np.stack([uu.ravel(), vv.ravel()], axis=1).reshape(-1, 1, 2)
+        criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-12)
+        xy = cv2.undistortPoints(pts, K, dist, None, None, None, criteria).reshape(h * s, w * s, 2)
+        self.rays = np.dstack([xy, np.ones((h * s, w * s))])  # (h·s, w·s, 3), z = 1
+
+
+def render_board(board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[int],
+                 T_camera_board: np.ndarray, *, background: np.ndarray | None = None,
+                 texture: BoardTexture | None = None, supersample: int = 2,
+                 noise_std: float = 0.0, seed: int = 0, _rays: _RayCache | None = None
+                 ) -> np.ndarray:
+    """Image of ``board`` at pose ``T_camera_board`` seen by the camera (K, dist).
+
+    K: (3, 3) intrinsics in [px]; dist: OpenCV distortion coefficients (k1 k2 p1 p2 k3…).
+    image_size: (width, height) in [px].
+    T_camera_board: (4, 4) maps board coordinates [m] into the camera frame C [m].
+    background: (height, width, 3) uint8 BGR image behind the board; a grey table if None.
+    noise_std: standard deviation in grey levels of added Gaussian pixel noise.
+    Returns (height, width, 3) uint8 BGR.
+    """
+    K, dist, (w, h) = _check_camera(K, dist, image_size)
+    T = np.asarray(T_camera_board, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise InvalidInputError(f"T_camera_board must be a finite 4×4 matrix, got {T.shape}")
+    tex = texture if texture is not None else board_texture(board)
+    rays = (_rays if _rays is not None else _RayCache(K, dist, (w, h), supersample)).rays
+    R, t = T[:3, :3], T[:3, 3]
+    normal = R[:, 2]
+    denom = rays @ normal
+    with np.errstate(divide="ignore", invalid="ignore"):
+        depth = (normal @ t) / denom  # (h·s, w·s) ray parameter; z-depth since ray z = 1
+    in_front = np.isfinite(depth) & (depth > 0)
+    points_c = rays * np.where(in_front, depth, 0.0)[..., None]
+    board_xy = (points_c - t) @ R  # rows · R = (Rᵀ (p − t))ᵀ, (h·s, w·s, 3)
+    map_x = ((board_xy[..., 0] - tex.origin_m[0]) * tex.px_per_m - 0.5).astype(np.float32)
+    map_y = ((board_xy[..., 1] - tex.origin_m[1]) * tex.px_per_m - 0.5).astype(np.float32)
+    map_x[~in_front] = -1e6
+    sheet = cv2.remap(tex.image, map_x, map_y, cv2.INTER_LINEAR,
+                      borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32)
+    mask = cv2.remap(np.full(tex.image.shape, 255, np.uint8), map_x, map_y, cv2.INTER_LINEAR,
+                     borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32) / 255.0
+    s = rays.shape[1] // w
+    if s > 1:
+        sheet = cv2.resize(sheet, (w, h), interpolation=cv2.INTER_AREA)
+        mask = cv2.resize(mask, (w, h), interpolation=cv2.INTER_AREA)
+    if background is None:
+        bg = np.full((h, w, 3), (96, 110, 120), np.float32)
+    else:
+        bg = np.asarray(background)
+        if bg.shape != (h, w, 3):
+            raise InvalidInputError(f"background must be ({h}, {w}, 3) BGR, got {bg.shape}")
+        bg = bg.astype(np.float32)
+    # Print on paper: black ink ≈ 30, paper ≈ 225 grey levels.
+    printed = (30.0 + sheet * (195.0 / 255.0))[..., None]
+    out = bg * (1.0 - mask[..., None]) + printed * mask[..., None]
+    if noise_std > 0:
+        out += np.random.default_rng(seed).normal(0.0, noise_std, out.shape)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def _board_center(board) -> np.ndarray:
+    pts = np.asarray(board.object_points, dtype=float).reshape(-1, 3)
+    return 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+
+
+def look_at(board, eye_m: Sequence[float], target_m: Sequence[float] | None = None,
+            up: Sequence[float] = (0.0, -1.0, 0.0)) -> np.ndarray:
+    """T_camera_board (4, 4) for a camera at ``eye_m`` looking at ``target_m``.
+
+    eye_m: (3,) camera centre in board coordinates [m] (z < 0 is in front of the face).
+    target_m: (3,) point looked at in board coordinates [m]; the board's centre if None.
+    up: (3,) board direction that appears up in the image.
+    """
+    eye = np.asarray(eye_m, dtype=float)
+    target = _board_center(board) if target_m is None else np.asarray(target_m, dtype=float)
+    z = target - eye
+    z /= np.linalg.norm(z)
+    x = np.cross(z, -np.asarray(up, dtype=float))
+    if np.linalg.norm(x) < 1e-9:
+        raise InvalidInputError("look_at: the viewing direction is parallel to 'up'")
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    R_board_camera = np.stack([x, y, z], axis=1)
+    T = np.eye(4)
+    T[:3, :3] = R_board_camera.T
+    T[:3, 3] = -R_board_camera.T @ eye
+    return T
+
+
+def _fully_visible(board, K, dist, image_size, T, margin_px: float) -> bool:
+    pts = np.asarray(board.object_points, dtype=float).reshape(-1, 3)
+    pc = pts @ T[:3, :3].T + T[:3, 3]
+    if np.any(pc[:, 2] <= 0.05):
+        return False
+    uv, _ = cv2.projectPoints(pts, cv2.Rodrigues(T[:3, :3])[0], T[:3, 3], K, dist)
+    uv = uv.reshape(-1, 2)
+    w, h = image_size
+    return bool(np.all((uv >= margin_px) & (uv <= np.array([w, h]) - margin_px)))
+
+
+def calibration_poses(board, K: np.ndarray, image_size: Sequence[int], n: int = 12, *,
+                      dist: np.ndarray | None = None, seed: int = 0,
+                      max_tilt_rad: float = 0.6) -> list[np.ndarray]:
+    """``n`` varied board poses (T_camera_board, (4, 4)) that cover the image.
+
+    The board is tilted by up to ``max_tilt_rad`` [rad] about random axes and placed so its
+    centre visits a spread of image positions, always fully in view.
+    """
+    K, dist_arr, size = _check_camera(K, np.zeros(5) if dist is None else dist, image_size)
+    rng = np.random.default_rng(seed)
+    w, h = size
+    pts = np.asarray(board.object_points, dtype=float).reshape(-1, 3)
+    span = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    # Distance at which the board spans about half the image width.
+    base_depth = K[0, 0] * span / (0.55 * w)
+    center = _board_center(board)
+    poses: list[np.ndarray] = []
+    attempts = 0
+    while len(poses) < n:
+        attempts += 1
+        if attempts > 200 * n:
+            raise InvalidInputError("calibration_poses: could not place the board in view; "
+                                    "use a smaller board or a wider camera")
+        axis = rng.normal(size=3)
+        axis[2] = 0.0
+        axis /= np.linalg.norm(axis)
+        angle = rng.uniform(0.15, max_tilt_rad)
+        R = cv2.Rodrigues(axis * angle)[0] @ cv2.Rodrigues(np.array([0, 0, rng.uniform(-0.4, 0.4)]))[0]
+        depth = base_depth * rng.uniform(0.8, 1.25)
+        uv = np.array([rng.uniform(0.25, 0.75) * w, rng.uniform(0.25, 0.75) * h])
+        ray = np.linalg.solve(K, np.array([uv[0], uv[1], 1.0]))
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = ray * depth - R @ center
+        if _fully_visible(board, K, dist_arr, size, T, margin_px=0.04 * w):
+            poses.append(T)
+    return poses
+
+
+def table_pose(board, K: np.ndarray, image_size: Sequence[int], *, tilt_rad: float = 0.35,
+               yaw_rad: float = 0.1, fill: float = 0.6) -> np.ndarray:
+    """T_camera_board (4, 4) of a board lying on a table seen obliquely from above.
+
+    tilt_rad: angle in [rad] between the optical axis and the table normal.
+    yaw_rad: rotation in [rad] of the board about the table normal.
+    fill: fraction of the image width the board spans.
+    """
+    K, _, (w, _h) = _check_camera(K, np.zeros(5), image_size)
+    pts = np.asarray(board.object_points, dtype=float).reshape(-1, 3)
+    span = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    depth = K[0, 0] * span / (fill * w)
+    R = cv2.Rodrigues(np.array([tilt_rad, 0.0, 0.0]))[0] @ cv2.Rodrigues(
+        np.array([0.0, 0.0, yaw_rad]))[0]
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = np.array([0.0, 0.0, depth]) - R @ _board_center(board)
+    return T
+
+
+class BoardScene:
+    """A frame callable: the board held at one of ``poses`` in front of a simulated camera.
+
+    The pose shown is ``poses[pose_index]``; set ``pose_index`` (or call :meth:`advance`) to
+    move the board, or give ``hold_s`` to have it move by itself every ``hold_s`` seconds.
+    Images are rendered once per pose and cached. Thread safe.
+
+    board: an :class:`app.geometry.Board`. K: (3, 3) [px]. dist: OpenCV distortion.
+    image_size: (width, height) [px]. poses: list of (4, 4) T_camera_board.
+    """
+
+    def __init__(self, board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[int],
+                 poses: Sequence[np.ndarray], *, hold_s: float | None = None,
+                 noise_std: float = 1.0, background: np.ndarray | None = None):
+        self.K, self.dist, self.image_size = _check_camera(K, dist, image_size)
+        if len(poses) == 0:
+            raise InvalidInputError("BoardScene needs at least one pose")
+        self.board = board
+        self._poses = [np.asarray(T, dtype=float) for T in poses]
+        self._texture = board_texture(board)
+        self._rays = _RayCache(self.K, self.dist, self.image_size, supersample=2)
+        self._cache: dict[int, np.ndarray] = {}
+        self._lock = threading.Lock()
+        self._index = 0
+        self._hold_s = hold_s
+        self._t0 = time.monotonic()
+        self._noise_std = noise_std
+        self._background = background
+        self.visible = True
+
+    @property
+    def poses(self) -> list[np.ndarray]:
+        """The poses T_camera_board, (4, 4) each."""
+        return list(self._poses)
+
+    @property
+    def pose_index(self) -> int:
+        """Index of the pose shown now."""
+        if self._hold_s:
+            return int((time.monotonic() - self._t0) / self._hold_s) % len(self._poses)
+        return self._index
+
+    @pose_index.setter
+    def pose_index(self, index: int) -> None:
+        if not 0 <= index < len(self._poses):
+            raise InvalidInputError(f"pose_index {index} out of range 0..{len(self._poses) - 1}")
+        self._index = int(index)
+
+    def set_poses(self, poses: Sequence[np.ndarray]) -> None:
+        """Replace the poses (and show the first)."""
+        with self._lock:
+            self._poses = [np.asarray(T, dtype=float) for T in poses]
+            self._cache.clear()
+            self._index = 0
+
+    def advance(self) -> int:
+        """Show the next pose; returns its index."""
+        self._index = (self._index + 1) % len(self._poses)
+        return self._index
+
+    @property
+    def T_camera_board(self) -> np.ndarray:
+        """(4, 4) pose of the board shown now."""
+        return self._poses[self.pose_index].copy()
+
+    def __call__(self) -> np.ndarray:
+        """The current image, (height, width, 3) uint8 BGR (a copy)."""
+        with self._lock:
+            i = self.pose_index
+            if not self.visible:
+                w, h = self.image_size
+                key = -1
+                if key not in self._cache:
+                    self._cache[key] = np.full((h, w, 3), (96, 110, 120), np.uint8)
+                return self._cache[key].copy()
+            if i not in self._cache:
+                self._cache[i] = render_board(
+                    self.board, self.K, self.dist, self.image_size, self._poses[i],
+                    texture=self._texture, noise_std=self._noise_std, seed=i,
+                    background=self._background, _rays=self._rays)
+            return self._cache[i].copy()
