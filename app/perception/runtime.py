@@ -7,11 +7,14 @@ TFLite graph's output order, each with the batch as its leading dimension.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from app.errors import ModelError, choices_message
+from app.errors import ConfigError, InvalidInputError, ModelError, choices_message
+
+if TYPE_CHECKING:
+    import torch
 
 
 class ModelRunner(Protocol):
@@ -68,3 +71,91 @@ def check_backend(backend: str) -> str:
     if backend not in BACKENDS:
         raise ModelError(choices_message("backend", backend, BACKENDS))
     return backend
+
+
+DEVICES = ("auto", "cpu", "cuda")
+
+
+def resolve_device(device: str) -> torch.device:
+    """``"auto"`` (CUDA when available, else CPU), ``"cpu"``, ``"cuda"`` or ``"cuda:N"``."""
+    import torch
+
+    if device == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if device == "cpu":
+        return torch.device("cpu")
+    if device == "cuda" or device.startswith("cuda:"):
+        if not torch.cuda.is_available():
+            raise ConfigError(f"device {device!r} requested but torch sees no CUDA GPU; "
+                              f"use device='auto' or 'cpu'")
+        return torch.device(device)
+    raise ConfigError(choices_message("device", device, DEVICES + ("cuda:N",)))
+
+
+class TorchRunner:
+    """The torch port of a ``.tflite`` model (:mod:`app.perception.torch_graph`).
+
+    path: the ``.tflite`` file.
+    device: ``"auto"``, ``"cpu"``, ``"cuda"`` or ``"cuda:N"`` (see :func:`resolve_device`).
+    half: run in float16; default: True on CUDA, False on CPU. Outputs are float32 either way.
+    """
+
+    def __init__(self, path: Path | str, device: str = "auto", half: bool | None = None) -> None:
+        import torch
+
+        from app.perception.torch_graph import load_tflite_module
+
+        self.path = Path(path)
+        self.device = resolve_device(device)
+        self.half = (self.device.type == "cuda") if half is None else bool(half)
+        self._dtype = torch.float16 if self.half else torch.float32
+        module = load_tflite_module(self.path)
+        self.input_hw = module.input_hw
+        self._module = module.to(self.device, self._dtype)
+
+    def __call__(self, batch_nhwc: np.ndarray) -> list[np.ndarray]:
+        import torch
+
+        batch = np.asarray(batch_nhwc)
+        h, w = self.input_hw
+        if batch.ndim != 4 or batch.shape[1:] != (h, w, 3) or batch.shape[0] < 1:
+            raise InvalidInputError(
+                f"{self.path.name} expects a (B, {h}, {w}, 3) batch, got shape {batch.shape}"
+            )
+        x = torch.from_numpy(np.ascontiguousarray(batch, dtype=np.float32))
+        with torch.inference_mode():
+            outputs = self._module(x.to(self.device, self._dtype))
+            return [o.float().cpu().numpy() for o in outputs]
+
+
+def resolve_model(name_or_path: Path | str) -> Path:
+    """A model file: a name of :data:`~app.perception.weights.MODEL_FILES` (with or without
+    ``.tflite``, fetched into the cache when needed) or the path of an existing file."""
+    from app.perception.weights import MODEL_FILES, model_path
+
+    name = str(name_or_path)
+    for candidate in (name, name + ".tflite"):
+        if candidate in MODEL_FILES:
+            return model_path(candidate)
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    raise ModelError(choices_message("model", name, sorted(MODEL_FILES))
+                     + ", or the path of an existing .tflite file")
+
+
+def load_runner(name_or_path: Path | str, backend: str = "torch",
+                device: str = "auto") -> ModelRunner:
+    """A :class:`ModelRunner` for a model.
+
+    name_or_path: e.g. ``"hand_landmark_full"`` or a path to a ``.tflite`` file.
+    backend: ``"torch"`` (the port) or ``"litert"`` (the official interpreter, CPU only).
+    device: for torch, see :func:`resolve_device`; LiteRT accepts only "auto" and "cpu".
+    """
+    check_backend(backend)
+    if backend == "litert":
+        if device not in ("auto", "cpu"):
+            raise ConfigError(f"the litert backend runs on the CPU only; got device {device!r}, "
+                              f"valid choices: auto, cpu")
+        return LiteRTRunner(resolve_model(name_or_path))
+    return TorchRunner(resolve_model(name_or_path), device=device)

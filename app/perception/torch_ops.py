@@ -1,0 +1,431 @@
+"""TFLite operators as torch modules, and the table that builds them from a graph.
+
+Layout rule shared with :mod:`app.perception.torch_graph`: every rank-4 activation is
+held **NCHW** (``(B, C, H, W)``, channels at dim 1) so torch's convolutions run on their
+native layout; every other tensor keeps TFLite's dimension order. Operators whose meaning
+depends on the order (RESHAPE, CONCATENATION, FULLY_CONNECTED, MEAN, PAD) convert axes or
+go through NHWC, so results equal TFLite's for any batch size ``B`` (the graphs are saved
+with batch 1; the leading dimension is always the batch here).
+
+Each builder takes the :class:`BuildContext` and one :class:`~app.perception.tflite_reader.TfliteOp`
+and returns a module whose ``forward`` takes the op's *activation* inputs (constants are
+folded into the module at build time) and returns its single output.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from app.errors import ModelError, UnsupportedOpError
+from app.perception.tflite_reader import TfliteGraph, TfliteOp
+
+NHWC_TO_NCHW = (0, 3, 1, 2)
+NCHW_TO_NHWC = (0, 2, 3, 1)
+NHWC_AXIS_IN_NCHW = (0, 2, 3, 1)
+"""``NHWC_AXIS_IN_NCHW[a]``: where TFLite's axis ``a`` of a rank-4 tensor lives in NCHW."""
+
+_SAME, _VALID = 0, 1  # tflite.Padding
+
+
+@dataclass(frozen=True)
+class BuildContext:
+    """What a builder may ask about the graph.
+
+    graph: the graph being converted.
+    """
+
+    graph: TfliteGraph
+
+    def shape(self, index: int) -> tuple[int, ...]:
+        """Static TFLite shape (NHWC for rank 4) of tensor ``index``."""
+        return self.graph.tensors[index].shape
+
+    def is_constant(self, index: int) -> bool:
+        return index >= 0 and self.graph.tensors[index].is_constant
+
+    def constant(self, index: int) -> np.ndarray:
+        return self.graph.constant(index)
+
+    def is_nchw(self, index: int) -> bool:
+        """Whether tensor ``index`` is held NCHW at run time (rank-4 activations)."""
+        return len(self.shape(index)) == 4 and not self.is_constant(index)
+
+    def unsupported(self, op: TfliteOp, detail: str) -> UnsupportedOpError:
+        """The error for an operator (or an option of one) the converter cannot run."""
+        return UnsupportedOpError(
+            f"{op.name} (operator #{op.index}) in {self.graph.path.name}: {detail}"
+        )
+
+
+def activation_module(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    """The op's fused activation (``fused_activation_function`` option) as a module."""
+    code = op.options.get("fused_activation_function", 0)
+    modules: dict[int, Callable[[], nn.Module]] = {
+        0: nn.Identity,
+        1: nn.ReLU,
+        2: lambda: nn.Hardtanh(-1.0, 1.0),
+        3: nn.ReLU6,
+        4: nn.Tanh,
+    }
+    if code not in modules:
+        names = {5: "SIGN_BIT"}
+        raise ctx.unsupported(
+            op, f"fused activation {names.get(code, code)} is not supported; valid choices: "
+                "NONE, RELU, RELU_N1_TO_1, RELU6, TANH"
+        )
+    return modules[code]()
+
+
+def same_padding(size: int, kernel: int, stride: int, dilation: int) -> tuple[int, int]:
+    """TFLite SAME padding of one spatial dimension: (before, after) in [px].
+
+    The extra pixel of an odd total goes after (bottom/right), as TFLite pads.
+    """
+    out = -(-size // stride)
+    effective = (kernel - 1) * dilation + 1
+    total = max((out - 1) * stride + effective - size, 0)
+    return total // 2, total - total // 2
+
+
+def spatial_padding(ctx: BuildContext, op: TfliteOp, hw: tuple[int, int],
+                    kernel: tuple[int, int], stride: tuple[int, int],
+                    dilation: tuple[int, int] = (1, 1)) -> tuple[int, int, int, int]:
+    """(top, bottom, left, right) padding in [px] for the op's ``padding`` option."""
+    padding = op.options.get("padding", _SAME)
+    if padding == _VALID:
+        return 0, 0, 0, 0
+    if padding != _SAME:
+        raise ctx.unsupported(op, f"padding {padding} is not supported; valid: SAME, VALID")
+    top, bottom = same_padding(hw[0], kernel[0], stride[0], dilation[0])
+    left, right = same_padding(hw[1], kernel[1], stride[1], dilation[1])
+    return top, bottom, left, right
+
+
+def as_layout(array: np.ndarray, nchw: bool) -> torch.Tensor:
+    """A constant operand of an elementwise op, broadcastable in the run-time layout."""
+    array = np.asarray(array, dtype=np.float32)
+    if nchw:
+        array = array.reshape((1,) * (4 - array.ndim) + array.shape).transpose(NHWC_TO_NCHW)
+    return torch.from_numpy(np.ascontiguousarray(array))
+
+
+class Conv2d(nn.Module):
+    """CONV_2D / DEPTHWISE_CONV_2D: optional asymmetric zero pad, convolution, activation.
+
+    x: (B, C_in, H, W) → (B, C_out, H_out, W_out).
+    """
+
+    def __init__(self, conv: nn.Conv2d, pad: tuple[int, int, int, int] | None,
+                 activation: nn.Module) -> None:
+        super().__init__()
+        self.pad = pad
+        self.conv = conv
+        self.activation = activation
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.pad is not None:
+            x = F.pad(x, self.pad)
+        return self.activation(self.conv(x))
+
+
+def _conv(ctx: BuildContext, op: TfliteOp, weight: np.ndarray, groups: int) -> nn.Module:
+    """weight: torch layout (C_out, C_in / groups, kh, kw)."""
+    x_shape = ctx.shape(op.inputs[0])
+    c_out, _, kh, kw = weight.shape
+    stride = (op.options.get("stride_h", 1), op.options.get("stride_w", 1))
+    dilation = (op.options.get("dilation_h_factor", 1), op.options.get("dilation_w_factor", 1))
+    top, bottom, left, right = spatial_padding(ctx, op, x_shape[1:3], (kh, kw), stride, dilation)
+    symmetric = top == bottom and left == right
+    conv = nn.Conv2d(x_shape[3], c_out, (kh, kw), stride=stride, dilation=dilation,
+                     groups=groups, padding=(top, left) if symmetric else 0,
+                     bias=len(op.inputs) > 2 and op.inputs[2] >= 0)
+    with torch.no_grad():
+        conv.weight.copy_(torch.from_numpy(np.ascontiguousarray(weight, dtype=np.float32)))
+        if conv.bias is not None:
+            conv.bias.copy_(torch.from_numpy(ctx.constant(op.inputs[2]).astype(np.float32)))
+    pad = None if symmetric else (left, right, top, bottom)
+    return Conv2d(conv, pad, activation_module(ctx, op))
+
+
+def build_conv_2d(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    """Filter (C_out, kh, kw, C_in) → torch (C_out, C_in, kh, kw)."""
+    weight = ctx.constant(op.inputs[1]).transpose(0, 3, 1, 2)
+    groups = ctx.shape(op.inputs[0])[3] // weight.shape[1]
+    return _conv(ctx, op, weight, groups)
+
+
+def build_depthwise_conv_2d(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    """Filter (1, kh, kw, C_in·m) → torch (C_in·m, 1, kh, kw), one group per input channel."""
+    weight = ctx.constant(op.inputs[1])[0].transpose(2, 0, 1)[:, None]
+    return _conv(ctx, op, weight, ctx.shape(op.inputs[0])[3])
+
+
+class Add(nn.Module):
+    """ADD with NumPy broadcasting; ``constant`` (already in the run-time layout) or two inputs."""
+
+    def __init__(self, constant: torch.Tensor | None, activation: nn.Module) -> None:
+        super().__init__()
+        self.register_buffer("constant", constant)
+        self.activation = activation
+
+    def forward(self, a: torch.Tensor, b: torch.Tensor | None = None) -> torch.Tensor:
+        other = self.constant if b is None else b
+        return self.activation(a + other)
+
+
+def build_add(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    constants = [i for i in op.inputs if ctx.is_constant(i)]
+    if len(constants) > 1:
+        raise ctx.unsupported(op, "both operands are constants")
+    nchw = ctx.is_nchw(op.outputs[0])
+    constant = as_layout(ctx.constant(constants[0]), nchw) if constants else None
+    return Add(constant, activation_module(ctx, op))
+
+
+class PRelu(nn.Module):
+    """PRELU with one slope per channel. x: (B, C, H, W) or (..., C); slope: (C,)."""
+
+    def __init__(self, slope: torch.Tensor, channel_dim: int) -> None:
+        super().__init__()
+        self.slope = nn.Parameter(slope, requires_grad=False)
+        self.channel_dim = channel_dim
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.channel_dim == 1:
+            return F.prelu(x, self.slope)
+        return torch.where(x >= 0, x, x * self.slope)
+
+
+def build_prelu(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    alpha = ctx.constant(op.inputs[1])
+    if alpha.ndim and alpha.size != alpha.shape[-1]:
+        raise ctx.unsupported(op, f"only per-channel slopes are supported, got {alpha.shape}")
+    slope = torch.from_numpy(alpha.reshape(-1).astype(np.float32))
+    return PRelu(slope, 1 if ctx.is_nchw(op.inputs[0]) else -1)
+
+
+class MaxPool2d(nn.Module):
+    """MAX_POOL_2D; SAME padding pads with -inf. x: (B, C, H, W) → (B, C, H_out, W_out)."""
+
+    def __init__(self, kernel: tuple[int, int], stride: tuple[int, int],
+                 pad: tuple[int, int, int, int], activation: nn.Module) -> None:
+        super().__init__()
+        self.kernel = kernel
+        self.stride = stride
+        self.pad = pad if any(pad) else None
+        self.activation = activation
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.pad is not None:
+            x = F.pad(x, self.pad, value=float("-inf"))
+        return self.activation(F.max_pool2d(x, self.kernel, self.stride))
+
+
+def build_max_pool_2d(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    kernel = (op.options["filter_height"], op.options["filter_width"])
+    stride = (op.options["stride_h"], op.options["stride_w"])
+    top, bottom, left, right = spatial_padding(ctx, op, ctx.shape(op.inputs[0])[1:3],
+                                               kernel, stride)
+    return MaxPool2d(kernel, stride, (left, right, top, bottom), activation_module(ctx, op))
+
+
+class Pad(nn.Module):
+    """PAD with zeros; ``pads`` in ``F.pad`` order (last dimension first)."""
+
+    def __init__(self, pads: tuple[int, ...]) -> None:
+        super().__init__()
+        self.pads = pads
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.pad(x, self.pads)
+
+
+def build_pad(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    paddings = ctx.constant(op.inputs[1]).astype(int).reshape(-1, 2)
+    if paddings[0].any():
+        raise ctx.unsupported(op, "padding the batch dimension is not supported")
+    dims = NHWC_TO_NCHW if ctx.is_nchw(op.inputs[0]) else tuple(range(len(paddings)))
+    pads: list[int] = []
+    for dim in reversed(dims):
+        pads += [int(paddings[dim, 0]), int(paddings[dim, 1])]
+    return Pad(tuple(pads))
+
+
+class ResizeBilinear(nn.Module):
+    """RESIZE_BILINEAR to a fixed ``size`` (H, W) in [px]. x: (B, C, H, W)."""
+
+    def __init__(self, size: tuple[int, int], align_corners: bool) -> None:
+        super().__init__()
+        self.size = size
+        self.align_corners = align_corners
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.interpolate(x, size=self.size, mode="bilinear",
+                             align_corners=self.align_corners)
+
+
+def build_resize_bilinear(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    align = bool(op.options.get("align_corners", False))
+    half_pixel = bool(op.options.get("half_pixel_centers", False))
+    if not align and not half_pixel:
+        raise ctx.unsupported(
+            op, "the legacy sampling (align_corners=False, half_pixel_centers=False) is "
+                "not supported; valid: align_corners=True or half_pixel_centers=True"
+        )
+    size = tuple(int(v) for v in ctx.constant(op.inputs[1]))
+    return ResizeBilinear((size[0], size[1]), align)
+
+
+class Reshape(nn.Module):
+    """RESHAPE in TFLite (NHWC) element order, keeping the batch as dim 0.
+
+    shape: the target shape without its batch dimension.
+    """
+
+    def __init__(self, shape: tuple[int, ...], from_nchw: bool, to_nchw: bool) -> None:
+        super().__init__()
+        self.shape = shape
+        self.from_nchw = from_nchw
+        self.to_nchw = to_nchw
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.from_nchw:
+            x = x.permute(NCHW_TO_NHWC)
+        x = x.reshape((-1,) + self.shape)
+        if self.to_nchw:
+            x = x.permute(NHWC_TO_NCHW)
+        return x
+
+
+def build_reshape(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    out_shape = ctx.shape(op.outputs[0])
+    return Reshape(tuple(out_shape[1:]), ctx.is_nchw(op.inputs[0]), ctx.is_nchw(op.outputs[0]))
+
+
+class Concatenation(nn.Module):
+    """CONCATENATION along ``dim`` (already in the run-time layout), then activation."""
+
+    def __init__(self, dim: int, activation: nn.Module) -> None:
+        super().__init__()
+        self.dim = dim
+        self.activation = activation
+
+    def forward(self, *xs: torch.Tensor) -> torch.Tensor:
+        return self.activation(torch.cat(xs, dim=self.dim))
+
+
+def build_concatenation(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    if any(ctx.is_constant(i) for i in op.inputs):
+        raise ctx.unsupported(op, "constant inputs are not supported")
+    rank = len(ctx.shape(op.outputs[0]))
+    axis = op.options.get("axis", 0) % rank
+    if axis == 0:
+        raise ctx.unsupported(op, "concatenating along the batch dimension is not supported")
+    dim = NHWC_AXIS_IN_NCHW[axis] if ctx.is_nchw(op.outputs[0]) else axis
+    return Concatenation(dim, activation_module(ctx, op))
+
+
+class Mean(nn.Module):
+    """MEAN over ``dims``; a rank-4 input that loses dims is reduced in NHWC order."""
+
+    def __init__(self, dims: tuple[int, ...], keep_dims: bool, to_nhwc: bool) -> None:
+        super().__init__()
+        self.dims = dims
+        self.keep_dims = keep_dims
+        self.to_nhwc = to_nhwc
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.to_nhwc:
+            x = x.permute(NCHW_TO_NHWC)
+        return x.mean(dim=self.dims, keepdim=self.keep_dims)
+
+
+def build_mean(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    rank = len(ctx.shape(op.inputs[0]))
+    axes = tuple(sorted({int(a) % rank for a in np.atleast_1d(ctx.constant(op.inputs[1]))}))
+    if 0 in axes:
+        raise ctx.unsupported(op, "reducing over the batch dimension is not supported")
+    keep = bool(op.options.get("keep_dims", False))
+    nchw_in = ctx.is_nchw(op.inputs[0])
+    if nchw_in and keep:
+        return Mean(tuple(NHWC_AXIS_IN_NCHW[a] for a in axes), True, False)
+    return Mean(axes, keep, nchw_in)
+
+
+class FullyConnected(nn.Module):
+    """FULLY_CONNECTED: rows of ``in_features`` (NHWC order) times ``weight`` (out, in)ᵀ.
+
+    out_shape: result shape without the batch dimension.
+    """
+
+    def __init__(self, linear: nn.Linear, out_shape: tuple[int, ...], from_nchw: bool,
+                 activation: nn.Module) -> None:
+        super().__init__()
+        self.linear = linear
+        self.out_shape = out_shape
+        self.from_nchw = from_nchw
+        self.activation = activation
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.from_nchw:
+            x = x.permute(NCHW_TO_NHWC)
+        y = self.linear(x.reshape(-1, self.linear.in_features))
+        return self.activation(y.reshape((-1,) + self.out_shape))
+
+
+def build_fully_connected(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    if op.options.get("weights_format", 0) != 0:
+        raise ctx.unsupported(op, "only the DEFAULT weights format is supported")
+    weight = ctx.constant(op.inputs[1]).astype(np.float32)
+    has_bias = len(op.inputs) > 2 and op.inputs[2] >= 0
+    linear = nn.Linear(weight.shape[1], weight.shape[0], bias=has_bias)
+    with torch.no_grad():
+        linear.weight.copy_(torch.from_numpy(weight))
+        if has_bias:
+            linear.bias.copy_(torch.from_numpy(ctx.constant(op.inputs[2]).astype(np.float32)))
+    out_shape = tuple(ctx.shape(op.outputs[0])[1:])
+    return FullyConnected(linear, out_shape, ctx.is_nchw(op.inputs[0]),
+                          activation_module(ctx, op))
+
+
+def build_logistic(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    return nn.Sigmoid()
+
+
+OP_BUILDERS: dict[str, Callable[[BuildContext, TfliteOp], nn.Module]] = {
+    "ADD": build_add,
+    "CONCATENATION": build_concatenation,
+    "CONV_2D": build_conv_2d,
+    "DEPTHWISE_CONV_2D": build_depthwise_conv_2d,
+    "FULLY_CONNECTED": build_fully_connected,
+    "LOGISTIC": build_logistic,
+    "MAX_POOL_2D": build_max_pool_2d,
+    "MEAN": build_mean,
+    "PAD": build_pad,
+    "PRELU": build_prelu,
+    "RESHAPE": build_reshape,
+    "RESIZE_BILINEAR": build_resize_bilinear,
+}
+"""Operator name → builder. DEQUANTIZE is folded by the reader and never reaches here."""
+
+
+def build_op(ctx: BuildContext, op: TfliteOp) -> nn.Module:
+    """The torch module of ``op``; UnsupportedOpError naming op and model if unknown."""
+    builder = OP_BUILDERS.get(op.name)
+    if builder is None:
+        raise ctx.unsupported(
+            op, "operator not supported by the TFLite→torch converter; supported: "
+                + ", ".join(sorted(OP_BUILDERS) + ["DEQUANTIZE (float16 constants)"])
+        )
+    try:
+        return builder(ctx, op)
+    except (KeyError, IndexError, ValueError) as exc:
+        raise ModelError(
+            f"{op.name} (operator #{op.index}) in {ctx.graph.path.name} is malformed: {exc!r}"
+        ) from exc
