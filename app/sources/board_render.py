@@ -82,11 +82,11 @@ def board_texture(board, px_per_square: int = 48, margin_squares: float = 1.0) -
         pattern = np.where(dark, 0, 255).astype(np.uint8)
         pattern_origin = np.array([-square_m, -square_m])
     elif board.kind == "charuco":
-        cv_board = board.cv_board()
-        n_x, n_y = (int(v) for v in cv_board.getChessboardSize())
-        pattern = cv_board.generateImage((n_x * px_per_square, n_y * px_per_square),
-                                         marginSize=0, borderBits=1)
-        pattern_origin = np.zeros(2)
+        # OpenCV's board has its origin at the sheet's corner; Board's is corner 0.
+        n_x, n_y = int(board.cols), int(board.rows)
+        pattern = board.cv_charuco_board().generateImage(
+            (n_x * px_per_square, n_y * px_per_square), marginSize=0, borderBits=1)
+        pattern_origin = np.array([-square_m, -square_m])
     else:
         raise InvalidInputError(f"cannot draw a board of kind {board.kind!r}; "
                                 "valid choices: chessboard, charuco")
@@ -180,7 +180,7 @@ def render_board(board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[in
 
 
 def _board_center(board) -> np.ndarray:
-    pts = np.asarray(board.object_points, dtype=float).reshape(-1, 3)
+    pts = np.asarray(board.object_points(), dtype=float).reshape(-1, 3)
     return 0.5 * (pts.min(axis=0) + pts.max(axis=0))
 
 
@@ -208,8 +208,22 @@ def look_at(board, eye_m: Sequence[float], target_m: Sequence[float] | None = No
     return T
 
 
+def _pattern_outline(board, samples: int = 9) -> np.ndarray:
+    """(4·samples, 3) points along the printed squares' outline, board frame, [m]."""
+    sq = float(board.square_m)
+    w, h = board.size_m
+    s = np.linspace(0.0, 1.0, samples)
+    x0, y0 = -sq, -sq
+    edges = [np.column_stack([x0 + s * w, np.full_like(s, y0)]),
+             np.column_stack([x0 + s * w, np.full_like(s, y0 + h)]),
+             np.column_stack([np.full_like(s, x0), y0 + s * h]),
+             np.column_stack([np.full_like(s, x0 + w), y0 + s * h])]
+    xy = np.vstack(edges)
+    return np.column_stack([xy, np.zeros(len(xy))])
+
+
 def _fully_visible(board, K, dist, image_size, T, margin_px: float) -> bool:
-    pts = np.asarray(board.object_points, dtype=float).reshape(-1, 3)
+    pts = _pattern_outline(board)
     pc = pts @ T[:3, :3].T + T[:3, 3]
     if np.any(pc[:, 2] <= 0.05):
         return False
@@ -230,7 +244,7 @@ def calibration_poses(board, K: np.ndarray, image_size: Sequence[int], n: int = 
     K, dist_arr, size = _check_camera(K, np.zeros(5) if dist is None else dist, image_size)
     rng = np.random.default_rng(seed)
     w, h = size
-    pts = np.asarray(board.object_points, dtype=float).reshape(-1, 3)
+    pts = np.asarray(board.object_points(), dtype=float).reshape(-1, 3)
     span = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
     # Distance at which the board spans about half the image width.
     base_depth = K[0, 0] * span / (0.55 * w)
@@ -267,7 +281,7 @@ def table_pose(board, K: np.ndarray, image_size: Sequence[int], *, tilt_rad: flo
     fill: fraction of the image width the board spans.
     """
     K, _, (w, _h) = _check_camera(K, np.zeros(5), image_size)
-    pts = np.asarray(board.object_points, dtype=float).reshape(-1, 3)
+    pts = np.asarray(board.object_points(), dtype=float).reshape(-1, 3)
     span = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
     depth = K[0, 0] * span / (fill * w)
     R = cv2.Rodrigues(np.array([tilt_rad, 0.0, 0.0]))[0] @ cv2.Rodrigues(
