@@ -1,0 +1,140 @@
+"""Settings of the app, as frozen dataclasses with units in every field's doc.
+
+:class:`AppConfig` composes the settings of the server, the frame source and the pipeline;
+the robot, gestures and geometry packages keep their own config dataclasses beside their
+code and are composed here by reference (the profile path, the robot name).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from app.errors import ConfigError
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_PROFILE = REPO_ROOT / "calibration" / "default.yaml"
+FRONTEND_DIR = REPO_ROOT / "frontend_assets"
+
+
+@dataclass(frozen=True)
+class ServerConfig:
+    """Where the web app listens.
+
+    host: bind address; 127.0.0.1 unless the user asks for another with ``--host``.
+    port: TCP port of the viser page (the 3-D scene, camera panel and controls).
+    api_port: TCP port of the HTTP API, the browser-capture page and its frame websocket;
+        ``None`` means ``port + 1``; 0 lets the OS choose.
+    ui_rate_hz: most UI refreshes per second in [Hz] (the UI never blocks the pipeline).
+    control_lease_s: an HTTP controller that sends nothing for this long in [s] loses
+        control and the robot holds.
+    """
+
+    host: str = "127.0.0.1"
+    port: int = 8080
+    api_port: int | None = None
+    ui_rate_hz: float = 30.0
+    control_lease_s: float = 5.0
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.port <= 65535:
+            raise ConfigError(f"port must be in 0..65535, got {self.port}")
+        if self.api_port is not None and not 0 <= self.api_port <= 65535:
+            raise ConfigError(f"api_port must be in 0..65535, got {self.api_port}")
+        if not 0.0 < self.ui_rate_hz <= 30.0:
+            raise ConfigError(f"ui_rate_hz must be in (0, 30] Hz, got {self.ui_rate_hz}")
+        if self.control_lease_s <= 0.0:
+            raise ConfigError(f"control_lease_s must be > 0 s, got {self.control_lease_s}")
+
+    @property
+    def resolved_api_port(self) -> int:
+        """The API port: ``api_port`` or ``port + 1`` (0 stays 0: the OS chooses)."""
+        if self.api_port is not None:
+            return self.api_port
+        return 0 if self.port == 0 else self.port + 1
+
+
+@dataclass(frozen=True)
+class SourceConfig:
+    """The frame source.
+
+    spec: ``auto``, ``camera:N``, ``url:URL``, ``file:VIDEO``, ``folder:DIR``, ``browser`` or
+        ``demo`` (see :func:`app.sources.parse_source_spec`).
+    fps: frame rate in [Hz] of sources that set their own pace (file, folder, demo).
+    width, height: image size in [px] requested from cameras and made by the demo.
+    max_width, max_height: frames pushed by clients (browser, ``POST /api/frame``) larger
+        than this in [px], or smaller than 32 px, are dropped and counted.
+    reopen_min_s, reopen_max_s: back-off in [s] between attempts to reopen a camera that
+        disappeared (doubling from min to max).
+    loop: file and folder sources start again at the end.
+    """
+
+    spec: str = "auto"
+    fps: float = 30.0
+    width: int = 640
+    height: int = 480
+    max_width: int = 1920
+    max_height: int = 1080
+    reopen_min_s: float = 0.25
+    reopen_max_s: float = 4.0
+    loop: bool = True
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.fps <= 240.0:
+            raise ConfigError(f"fps must be in (0, 240] Hz, got {self.fps}")
+        if self.width < 32 or self.height < 32:
+            raise ConfigError(f"image size must be at least 32x32 px, got {self.width}x{self.height}")
+        if not 0.0 < self.reopen_min_s <= self.reopen_max_s:
+            raise ConfigError("reopen back-off needs 0 < reopen_min_s <= reopen_max_s, got "
+                              f"{self.reopen_min_s} and {self.reopen_max_s}")
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """The pipeline worker.
+
+    restart_backoff_s: pause in [s] before the worker restarts after a stage failed.
+    frame_wait_s: longest wait in [s] for a new frame before the worker reports the
+        source as stalled (the robot holds meanwhile).
+    stale_frame_s: frames older than this in [s] when the worker takes them are skipped
+        (counted), so a slow stage never works on a backlog.
+    model: the HandTracker model, ``full`` or ``lite``.
+    device: torch device for the HandTracker (``auto``, ``cpu``, ``cuda``).
+    max_hands: most hands tracked at once.
+    """
+
+    restart_backoff_s: float = 0.5
+    frame_wait_s: float = 1.0
+    stale_frame_s: float = 0.5
+    model: str = "full"
+    device: str = "auto"
+    max_hands: int = 1
+
+    def __post_init__(self) -> None:
+        if self.model not in ("full", "lite"):
+            raise ConfigError(f"unknown model {self.model!r}; valid choices: full, lite")
+        if self.restart_backoff_s < 0.0 or self.frame_wait_s <= 0.0 or self.stale_frame_s <= 0.0:
+            raise ConfigError("pipeline times must be positive")
+
+
+@dataclass(frozen=True)
+class AppConfig:
+    """Everything ``handsfree serve`` needs.
+
+    profile: path of the calibration profile (YAML) the mapping starts with.
+    robot: name of a robot description under ``robots/`` (``sawyer``).
+    bridge: ``sim`` (robot state in the app) or ``ros`` (rosbridge; the sim mirrors it).
+    rosbridge_url: websocket URL of rosbridge when ``bridge == "ros"``.
+    """
+
+    server: ServerConfig = field(default_factory=ServerConfig)
+    source: SourceConfig = field(default_factory=SourceConfig)
+    pipeline: PipelineConfig = field(default_factory=PipelineConfig)
+    profile: Path = DEFAULT_PROFILE
+    robot: str = "sawyer"
+    bridge: str = "sim"
+    rosbridge_url: str = "ws://127.0.0.1:9090"
+
+    def __post_init__(self) -> None:
+        if self.bridge not in ("sim", "ros"):
+            raise ConfigError(f"unknown bridge {self.bridge!r}; valid choices: sim, ros")

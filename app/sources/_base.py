@@ -1,0 +1,169 @@
+"""The frame-source contract: a capture thread that keeps only the newest frame.
+
+A source owns one capture thread (or is fed by a server thread). It never queues: a new
+frame replaces the one not yet taken (latest-frame-wins), so a slow pipeline works on the
+freshest image and skips the rest.
+"""
+
+from __future__ import annotations
+
+import abc
+import threading
+import time
+from dataclasses import dataclass, field
+
+from app.types import Frame, Hand
+
+
+@dataclass(frozen=True)
+class ScriptedFrame(Frame):
+    """A frame that carries its own hands, as the demo's simulated operator makes them.
+
+    hands: the scripted hands drawn in ``image_bgr``; the pipeline uses them instead of the
+        HandTracker (a drawn skeleton is not a photo of a hand, so the neural network would
+        not find it). Real sources never produce this type.
+    """
+
+    hands: tuple[Hand, ...] = ()
+
+
+@dataclass(frozen=True)
+class SourceStats:
+    """Counters of a source since it started.
+
+    frames: frames accepted.
+    dropped: frames dropped because they were corrupt, empty or of a wrong size.
+    replaced: accepted frames that were replaced by a newer one before anyone took them.
+    status: ``starting``, ``live``, ``reopening`` (a camera vanished; retrying with
+        back-off), ``waiting`` (a push source with no client yet), ``ended`` or ``stopped``.
+    last_error: the most recent problem, in words ("" when none).
+    reopen_attempts: attempts made to reopen a vanished camera.
+    """
+
+    frames: int = 0
+    dropped: int = 0
+    replaced: int = 0
+    status: str = "starting"
+    last_error: str = ""
+    reopen_attempts: int = 0
+
+
+@dataclass
+class _Counters:
+    frames: int = 0
+    dropped: int = 0
+    replaced: int = 0
+    status: str = "starting"
+    last_error: str = ""
+    reopen_attempts: int = 0
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+
+class LatestFrameSlot:
+    """One slot holding the newest frame; readers wait for a frame newer than theirs."""
+
+    def __init__(self) -> None:
+        self._cond = threading.Condition()
+        self._frame: Frame | None = None
+        self._taken = True
+
+    def put(self, frame: Frame) -> bool:
+        """Store ``frame``; returns True when it replaced a frame nobody had taken."""
+        with self._cond:
+            replaced = not self._taken
+            self._frame = frame
+            self._taken = False
+            self._cond.notify_all()
+            return replaced
+
+    def latest(self) -> Frame | None:
+        """The newest frame, without waiting (None before the first)."""
+        with self._cond:
+            return self._frame
+
+    def wait_newer(self, after_index: int, timeout_s: float) -> Frame | None:
+        """The newest frame with ``index > after_index``, waiting up to ``timeout_s`` [s]."""
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while self._frame is None or self._frame.index <= after_index:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0.0:
+                    return None
+                self._cond.wait(remaining)
+            self._taken = True
+            return self._frame
+
+
+class FrameSource(abc.ABC):
+    """Base of every source: a name, a newest-frame slot, counters, start and stop.
+
+    Subclasses call :meth:`_publish` with each new image and :meth:`_drop` for each bad one.
+    """
+
+    is_demo: bool = False
+    """True for the simulated operator; the UI then says plainly that it is a demo."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self._slot = LatestFrameSlot()
+        self._counters = _Counters()
+        self._next_index = 0
+        self._stop = threading.Event()
+
+    @abc.abstractmethod
+    def start(self) -> None:
+        """Begin delivering frames (returns at once)."""
+
+    def stop(self) -> None:
+        """Stop delivering frames and release the device; idempotent."""
+        self._stop.set()
+        self._set_status("stopped")
+
+    def latest(self) -> Frame | None:
+        """The newest frame, or None before the first."""
+        return self._slot.latest()
+
+    def wait_newer(self, after_index: int, timeout_s: float) -> Frame | None:
+        """The newest frame with ``index > after_index``; None after ``timeout_s`` [s]."""
+        return self._slot.wait_newer(after_index, timeout_s)
+
+    @property
+    def stats(self) -> SourceStats:
+        """A copy of the counters."""
+        c = self._counters
+        with c.lock:
+            return SourceStats(c.frames, c.dropped, c.replaced, c.status, c.last_error,
+                               c.reopen_attempts)
+
+    def _make_frame(self, image_bgr, timestamp_s: float | None = None, **extra) -> Frame:
+        cls = ScriptedFrame if "hands" in extra else Frame
+        ts = time.monotonic() if timestamp_s is None else timestamp_s
+        with self._counters.lock:
+            index = self._next_index
+            self._next_index += 1
+        return cls(image_bgr=image_bgr, timestamp_s=ts, index=index, source=self.name, **extra)
+
+    def _publish(self, frame: Frame) -> None:
+        replaced = self._slot.put(frame)
+        c = self._counters
+        with c.lock:
+            c.frames += 1
+            c.replaced += int(replaced)
+            c.status = "live"
+
+    def _drop(self, reason: str) -> None:
+        c = self._counters
+        with c.lock:
+            c.dropped += 1
+            c.last_error = reason
+
+    def _set_status(self, status: str, error: str | None = None) -> None:
+        c = self._counters
+        with c.lock:
+            c.status = status
+            if error is not None:
+                c.last_error = error
+
+    def _count_reopen(self) -> None:
+        with self._counters.lock:
+            self._counters.reopen_attempts += 1

@@ -1,0 +1,105 @@
+"""Cameras, stream URLs and video files through OpenCV's ``VideoCapture``.
+
+A camera that disappears (read fails) is closed and reopened with exponential back-off;
+meanwhile no frame arrives, so the pipeline reports the source as stalled and the robot
+holds. A video file paces itself at its own frame rate and loops when asked.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import cv2
+
+from app.config import SourceConfig
+from app.errors import SourceError
+from app.sources._base import FrameSource
+
+
+class OpenCVSource(FrameSource):
+    """``camera:N``, ``url:URL`` or ``file:VIDEO``.
+
+    target: camera index (int) or a URL / file path (str).
+    kind: ``camera``, ``url`` or ``file``.
+    config: sizes, pacing and back-off.
+    """
+
+    def __init__(self, target: int | str, kind: str, config: SourceConfig) -> None:
+        super().__init__(f"{kind}:{target}")
+        self._target = target
+        self._kind = kind
+        self._config = config
+        self._cap: cv2.VideoCapture | None = None
+        self._thread: threading.Thread | None = None
+
+    def open_once(self) -> None:
+        """Open the device now; raise :class:`SourceError` when it does not deliver a frame."""
+        cap = self._open()
+        if cap is None:
+            raise SourceError(f"could not open {self.name}")
+        self._cap = cap
+
+    def _open(self) -> cv2.VideoCapture | None:
+        cap = cv2.VideoCapture(self._target)
+        if not cap.isOpened():
+            cap.release()
+            return None
+        if self._kind == "camera":
+            cap.set(cv2.CAP_PROP_FRAME_WIDTH, self._config.width)
+            cap.set(cv2.CAP_PROP_FRAME_HEIGHT, self._config.height)
+            cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)
+        return cap
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name=f"capture[{self.name}]",
+                                        daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        super().stop()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+
+    def _frame_period_s(self, cap: cv2.VideoCapture) -> float:
+        if self._kind != "file":
+            return 0.0
+        fps = cap.get(cv2.CAP_PROP_FPS)
+        return 1.0 / (fps if fps and fps > 0 else self._config.fps)
+
+    def _run(self) -> None:
+        backoff = self._config.reopen_min_s
+        cap = self._cap
+        while not self._stop.is_set():
+            if cap is None:
+                if self._kind != "file":
+                    self._count_reopen()
+                cap = self._open()
+                if cap is None:
+                    self._set_status("reopening", f"{self.name} unavailable; retrying in "
+                                                  f"{backoff:.2f} s")
+                    self._stop.wait(backoff)
+                    backoff = min(2.0 * backoff, self._config.reopen_max_s)
+                    continue
+            period = self._frame_period_s(cap)
+            next_t = time.monotonic()
+            while not self._stop.is_set():
+                ok, image = cap.read()
+                if not ok or image is None:
+                    break
+                self._publish(self._make_frame(image))
+                backoff = self._config.reopen_min_s
+                if period > 0.0:
+                    next_t += period
+                    self._stop.wait(max(0.0, next_t - time.monotonic()))
+            cap.release()
+            cap = None
+            if self._stop.is_set():
+                break
+            if self._kind == "file" and not self._config.loop:
+                self._set_status("ended", f"{self.name} reached its end")
+                return
+            if self._kind != "file":
+                self._set_status("reopening", f"{self.name} stopped delivering frames")
+        if cap is not None:
+            cap.release()
