@@ -1,1 +1,22 @@
-"""app.perception."""
+"""Hand perception: MediaPipe Hands' models in torch, the tracker and its overlay.
+
+>>> tracker = HandTracker(model="full", device="auto", max_hands=2)
+>>> hands = tracker.process(frame_bgr)          # video; tracker.detect(image) for photos
+>>> overlay = draw_hands(frame_bgr, hands)
+"""
+
+from __future__ import annotations
+
+from app.perception.drawing import FINGER_COLORS_BGR, PALM_COLOR_BGR, draw_hands
+from app.perception.tracker import STAGES, HandTracker, TrackerConfig
+from app.perception.validation import check_image
+
+__all__ = [
+    "FINGER_COLORS_BGR",
+    "PALM_COLOR_BGR",
+    "STAGES",
+    "HandTracker",
+    "TrackerConfig",
+    "check_image",
+    "draw_hands",
+]

@@ -1,0 +1,215 @@
+"""The hand tracker: palm detection, landmark stage and tracking between frames.
+
+:meth:`HandTracker.detect` treats its image on its own (MediaPipe's static-image mode): the
+palm detector looks at the whole frame, every palm found (best first, at most
+``max_hands``) becomes a rotated ROI, and the landmark model reads all ROIs in one batch.
+
+:meth:`HandTracker.process` is for video. The ROI of each hand in the next frame comes from
+this frame's landmarks; the palm detector runs only while fewer than ``max_hands`` hands
+are tracked, and a palm whose ROI overlaps a tracked hand's ROI (IoU > ``track_iou``) is
+that hand again, not a new one. A hand whose presence drops to ``min_presence`` or below is
+no longer tracked. A change of frame size starts over.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.errors import ConfigError, choices_message
+from app.perception.anchors import AnchorConfig, ssd_anchors
+from app.perception.crop import crop_for_roi, letterbox_roi, to_model_input, warp
+from app.perception.landmarks import LandmarkOutputs, hand_from_output
+from app.perception.palm import PalmDecodeConfig, PalmDetection, decode_palms
+from app.perception.roi import roi_from_landmarks, roi_from_palm, roi_iou
+from app.perception.runtime import ModelRunner, check_backend, load_runner
+from app.perception.validation import check_image
+from app.perception.weights import model_file_name
+from app.types import Hand, Roi, StageTimes
+
+MODELS = ("full", "lite")
+
+STAGES = ("preprocess", "palm", "landmark", "postprocess")
+"""Keys of :attr:`HandTracker.last_timings` (plus ``"total"``), in [ms]."""
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Thresholds of the tracker (MediaPipe Hands' defaults).
+
+    min_detection_score: palm detections below this probability are ignored.
+    min_presence: hands whose landmark-model presence is at or below this are dropped.
+    nms_iou: palm boxes overlapping a better one by more than this IoU are merged.
+    track_iou: a palm ROI overlapping a tracked hand's ROI by more than this IoU is the
+        same hand (and one of two tracked ROIs that overlap this much is dropped).
+    """
+
+    min_detection_score: float = 0.5
+    min_presence: float = 0.5
+    nms_iou: float = 0.3
+    track_iou: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ("min_detection_score", "min_presence", "nms_iou", "track_iou"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ConfigError(f"{name} must be in [0, 1], got {value}")
+
+
+@dataclass
+class _Track:
+    """A hand followed from frame to frame: the ROI to look in next, and where it began."""
+
+    roi: Roi
+    score: float
+    track_id: int
+
+
+@dataclass
+class _Timer:
+    ms: dict[str, float] = field(default_factory=dict)
+    _t: float = field(default_factory=time.perf_counter)
+
+    def lap(self, stage: str) -> None:
+        now = time.perf_counter()
+        self.ms[stage] = self.ms.get(stage, 0.0) + (now - self._t) * 1e3
+        self._t = now
+
+
+class HandTracker:
+    """Finds up to ``max_hands`` hands and their 21 keypoints in BGR frames.
+
+    model: ``"full"`` or ``"lite"`` (MediaPipe's model complexity 1 or 0).
+    device: torch device, ``"auto"`` (CUDA when present, else CPU), ``"cpu"``, ``"cuda"``.
+    max_hands: most hands reported per frame (≥ 1).
+    backend: ``"torch"`` (the port) or ``"litert"`` (the official interpreter; reference
+        and benchmarks).
+    config: thresholds, see :class:`TrackerConfig`.
+    """
+
+    def __init__(self, model: str = "full", device: str = "auto", max_hands: int = 2,
+                 backend: str = "torch", config: TrackerConfig = TrackerConfig()) -> None:
+        if model not in MODELS:
+            raise ConfigError(choices_message("model", model, MODELS))
+        if isinstance(max_hands, bool) or not isinstance(max_hands, int) or max_hands < 1:
+            raise ConfigError(f"max_hands must be an integer >= 1, got {max_hands!r}")
+        check_backend(backend)
+        self.model = model
+        self.max_hands = max_hands
+        self.backend = backend
+        self.config = config
+        self._palm: ModelRunner = load_runner(model_file_name("palm", model), backend, device)
+        self._landmark: ModelRunner = load_runner(model_file_name("landmark", model),
+                                                  backend, device)
+        self._anchors = ssd_anchors(AnchorConfig(input_size_px=self._palm.input_hw[0]))
+        self._decode = PalmDecodeConfig(input_size_px=float(self._palm.input_hw[0]),
+                                        min_score=config.min_detection_score,
+                                        nms_iou=config.nms_iou)
+        self._tracks: list[_Track] = []
+        self._frame_hw: tuple[int, int] | None = None
+        self._next_id = 0
+        self.last_timings = StageTimes()
+        """Per-stage latency of the last call in [ms]: keys of :data:`STAGES` that ran,
+        and ``"total"``."""
+        self.last_ran_palm = False
+        """Whether the last call ran the palm detector."""
+
+    def detect(self, image_bgr: np.ndarray) -> list[Hand]:
+        """Hands in one image, with palm detection on the whole image.
+
+        image_bgr: (H, W, 3) uint8 BGR (see :mod:`app.perception.validation`).
+        Returns hands best detection score first; ``track_id`` is -1. Tracking state of
+        :meth:`process` is left as it is.
+        """
+        timer = _Timer()
+        image = check_image(image_bgr)
+        palms = self._detect_palms(image, timer)
+        tracks = [_Track(roi_from_palm(p), p.score, -1) for p in palms[: self.max_hands]]
+        hands = self._landmarks(image, tracks, timer)
+        self._finish(timer, ran_palm=True)
+        return hands
+
+    def process(self, frame_bgr: np.ndarray) -> list[Hand]:
+        """Hands in the next frame of a video, tracked from the previous call.
+
+        frame_bgr: (H, W, 3) uint8 BGR.
+        Returns the tracked hands, oldest track first, each with a stable ``track_id``.
+        """
+        timer = _Timer()
+        image = check_image(frame_bgr, "frame")
+        if image.shape[:2] != self._frame_hw:
+            self._tracks = []
+            self._frame_hw = image.shape[:2]
+        tracks = list(self._tracks)
+        ran_palm = len(tracks) < self.max_hands
+        if ran_palm:
+            for palm in self._detect_palms(image, timer):
+                if len(tracks) >= self.max_hands:
+                    break
+                roi = roi_from_palm(palm)
+                if all(roi_iou(roi, t.roi) <= self.config.track_iou for t in tracks):
+                    tracks.append(_Track(roi, palm.score, self._next_id))
+                    self._next_id += 1
+        hands = self._landmarks(image, tracks, timer)
+        self._tracks = self._next_tracks(hands)
+        timer.lap("postprocess")
+        self._finish(timer, ran_palm)
+        return hands
+
+    def reset(self) -> None:
+        """Forget the tracked hands: the next :meth:`process` starts with palm detection."""
+        self._tracks = []
+        self._frame_hw = None
+
+    def _detect_palms(self, image: np.ndarray, timer: _Timer) -> list[PalmDetection]:
+        """Palms in the whole image, best first, boxes and keypoints in [px]."""
+        crop = crop_for_roi(letterbox_roi(image.shape[:2]), self._palm.input_hw[::-1])
+        batch = to_model_input([warp(image, crop, replicate_border=False)])
+        timer.lap("preprocess")
+        raw_boxes, raw_scores = self._palm(batch)[:2]
+        timer.lap("palm")
+        size = float(self._palm.input_hw[0])
+        palms = []
+        for p in decode_palms(raw_boxes[0], raw_scores[0], self._anchors, self._decode):
+            corners = crop.to_image(p.box.reshape(2, 2) * size).reshape(4)
+            keypoints = crop.to_image(p.keypoints * size)
+            palms.append(PalmDetection(corners, keypoints, p.score))
+        timer.lap("postprocess")
+        return palms
+
+    def _landmarks(self, image: np.ndarray, tracks: list[_Track], timer: _Timer) -> list[Hand]:
+        """Run the landmark model on every track's ROI in one batch; keep present hands."""
+        if not tracks:
+            return []
+        size = self._landmark.input_hw[::-1]
+        crops = [crop_for_roi(t.roi, size) for t in tracks]
+        batch = to_model_input([warp(image, c, replicate_border=True) for c in crops])
+        timer.lap("preprocess")
+        outputs = LandmarkOutputs.from_runner(self._landmark(batch))
+        timer.lap("landmark")
+        width = image.shape[1]
+        hands = [
+            hand_from_output(outputs, i, crop, t.roi, width, t.score, t.track_id)
+            for i, (crop, t) in enumerate(zip(crops, tracks))
+            if outputs.presence[i, 0] > self.config.min_presence
+        ]
+        timer.lap("postprocess")
+        return hands
+
+    def _next_tracks(self, hands: list[Hand]) -> list[_Track]:
+        """Next frame's ROIs from this frame's landmarks; of two that overlap, the older
+        track stays."""
+        tracks: list[_Track] = []
+        for hand in hands:
+            roi = roi_from_landmarks(hand.keypoints_px)
+            if all(roi_iou(roi, t.roi) <= self.config.track_iou for t in tracks):
+                tracks.append(_Track(roi, hand.score, hand.track_id))
+        return tracks
+
+    def _finish(self, timer: _Timer, ran_palm: bool) -> None:
+        ms = {k: timer.ms[k] for k in STAGES if k in timer.ms}
+        ms["total"] = sum(ms.values())
+        self.last_timings = StageTimes(ms)
+        self.last_ran_palm = ran_palm
