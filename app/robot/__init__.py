@@ -1,1 +1,24 @@
-"""app.robot."""
+"""app.robot: the robot side of Hands-Free.
+
+URDF model and robot descriptions, PlaCo IK, the motion limiter, the safety stage, the
+fixed-rate control loop and the bridges to a simulated or a real (ROS) robot. Import from
+here; the modules behind are private to the package.
+"""
+
+from __future__ import annotations
+
+from app.robot.config import ROBOTS_DIR, RobotConfig, WorkspaceConfig
+from app.robot.controller import ControllerConfig, Mode, RobotController, RobotState
+from app.robot.ik import IKConfig, IKResult, IKSolver
+from app.robot.model import RobotModel
+from app.robot.motion import MotionLimiter, MotionLimiterConfig
+from app.robot.safety import EStop, SafetyConfig, SafetyStage, SafeTarget, Watchdog
+from app.robot.urdf import filename_handler, find_package, resolve_uri
+from app.robot.workspace import Workspace
+
+__all__ = [
+    "ROBOTS_DIR", "RobotConfig", "WorkspaceConfig", "ControllerConfig", "Mode",
+    "RobotController", "RobotState", "IKConfig", "IKResult", "IKSolver", "RobotModel",
+    "MotionLimiter", "MotionLimiterConfig", "EStop", "SafetyConfig", "SafetyStage",
+    "SafeTarget", "Watchdog", "filename_handler", "find_package", "resolve_uri", "Workspace",
+]

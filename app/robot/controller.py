@@ -1,0 +1,367 @@
+"""The control loop: safety → IK → motion limiter → bridge, at a fixed rate in one thread.
+
+Producers (the pipeline worker, the UI, the HTTP API) call :meth:`RobotController.set_target`
+with a tool position in R whenever they have one; the loop always uses the newest. The loop
+publishes an immutable :class:`RobotState` every tick; readers take
+:attr:`RobotController.state` and never block the loop.
+
+Rules the loop keeps:
+- it follows a Cartesian target only while targets keep arriving (watchdog); once they are
+  older than ``watchdog_timeout_s`` it brakes to rest and the bridge stops publishing;
+- a latched e-stop does the same until :meth:`RobotController.reset`;
+- ``go_home`` is a one-off joint move that runs without a command stream (e-stop and any
+  new target cancel it);
+- any exception in a tick is recorded in the state, and the robot holds.
+"""
+
+from __future__ import annotations
+
+import enum
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.errors import RobotError, SafetyError
+from app.robot.bridges.base import BridgeStatus, RobotBridge
+from app.robot.bridges.sim import SimBridge
+from app.robot.config import RobotConfig
+from app.robot.ik import IKConfig, IKSolver
+from app.robot.model import RobotModel
+from app.robot.motion import MotionLimiter, MotionLimiterConfig
+from app.robot.safety import EStop, SafeTarget, SafetyConfig, SafetyStage, Watchdog
+from app.robot.workspace import Workspace
+
+
+def _frozen(a: np.ndarray | None) -> np.ndarray | None:
+    """A read-only copy, so a snapshot cannot be changed after it is published."""
+    if a is None:
+        return None
+    out = np.array(a, dtype=np.float64)
+    out.flags.writeable = False
+    return out
+
+
+class Mode(enum.Enum):
+    """What the loop is doing."""
+
+    IDLE = "idle"            # no target: at rest
+    FOLLOW = "follow"        # following the newest Cartesian target
+    HOME = "home"            # moving to the home pose
+    HOLD = "hold"            # targets went stale: braking / holding
+    ESTOP = "estop"          # e-stop latched: braking / holding
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Settings of :class:`RobotController`.
+
+    rate_hz: control loop rate in [Hz] (>= 100 for Sawyer's 100 Hz command stream).
+    ik_iterations_per_tick: PlaCo iterations per tick, warm-started from the last tick.
+    """
+
+    rate_hz: float = 100.0
+    ik_iterations_per_tick: int = 20
+    ik: IKConfig = field(default_factory=IKConfig)
+    motion: MotionLimiterConfig = field(default_factory=MotionLimiterConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """One immutable snapshot of the robot, published every tick.
+
+    t_s: time of the tick in [s] (``time.monotonic()``).
+    tick: tick counter since start.
+    mode: what the loop is doing.
+    joint_names: the joints, in the order of the vectors below.
+    q: (n,) commanded joint positions in [rad]; qd: (n,) velocities in [rad/s].
+    measured_q: (n,) the bridge's measured joints in [rad], or None.
+    tool_position: (3,) tool point in R at ``q``, [m].
+    target: (3,) the current target in R after the safety stage, [m], or None.
+    requested_target: (3,) the target as asked for, [m], or None.
+    clipped: whether the safety stage clipped the target into W.
+    ik_q: (n,) the IK solution being tracked, [rad], or None.
+    ik_error_m: the IK solution's distance to the target, [m] (nan without a target).
+    reached: the IK found the target (within its tolerance) and the tool is there
+        within 1 mm.
+    estop: the e-stop is latched; estop_reason: why.
+    watchdog_stale: targets are older than the watchdog timeout.
+    command_age_s: age of the newest target in [s] (inf when none).
+    at_rest: the commanded velocity is zero.
+    bridge: the bridge's condition.
+    error: the last error of the loop or of a refused target, or None.
+    """
+
+    t_s: float
+    tick: int
+    mode: Mode
+    joint_names: tuple[str, ...]
+    q: np.ndarray
+    qd: np.ndarray
+    measured_q: np.ndarray | None
+    tool_position: np.ndarray
+    target: np.ndarray | None
+    requested_target: np.ndarray | None
+    clipped: bool
+    ik_q: np.ndarray | None
+    ik_error_m: float
+    reached: bool
+    estop: bool
+    estop_reason: str | None
+    watchdog_stale: bool
+    command_age_s: float
+    at_rest: bool
+    bridge: BridgeStatus
+    error: str | None
+
+
+class RobotController:
+    """Owns the fixed-rate control loop of one robot.
+
+    model: the robot; ik: its IK; workspace: W (targets are clipped to it; the IK keeps the
+    tool normal to it); bridge: where commands go (a :class:`SimBridge` by default);
+    clock: the monotonic clock in [s] (``time.monotonic``).
+    """
+
+    def __init__(self, model: RobotModel, workspace: Workspace,
+                 bridge: RobotBridge | None = None, config: ControllerConfig | None = None,
+                 ik: IKSolver | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.config = config or ControllerConfig()
+        cfg = self.config
+        if cfg.rate_hz <= 0:
+            raise RobotError(f"rate_hz must be > 0 [Hz], got {cfg.rate_hz}")
+        self.model = model
+        self.workspace = workspace
+        self.bridge: RobotBridge = bridge if bridge is not None else SimBridge()
+        self.ik = ik or IKSolver(model, cfg.ik, tool_axis_target=-workspace.normal_R)
+        self.safety = SafetyStage(workspace)
+        self.watchdog = Watchdog(cfg.safety.watchdog_timeout_s)
+        self.estop_latch = EStop()
+        dt = 1.0 / cfg.rate_hz
+        vmax = np.asarray(model.config.velocity_limits) * cfg.motion.velocity_scale
+        cap = cfg.motion.tool_speed_limit or model.config.tool_speed_limit
+        self.limiter = MotionLimiter(vmax, model.config.acceleration_limits, model.lower,
+                                     model.upper, self.ik.tool_jacobian, cap, dt)
+        self._clock = clock
+        self._lock = threading.Lock()
+        self._pending: tuple[SafeTarget, float] | None = None
+        self._home_requested = False
+        self._mode = Mode.IDLE
+        self._target = None
+        self._requested = None
+        self._clipped = False
+        self._ik_q: np.ndarray | None = None
+        self._ik_error = float("nan")
+        self._ik_reached = False
+        self._error: str | None = None
+        self._tick = 0
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        start = self.bridge.measured_q()
+        self.limiter.reset(model.home_q if start is None else start)
+        self._state = self._snapshot(clock())
+
+    @classmethod
+    def for_robot(cls, robot: RobotConfig, bridge: RobotBridge | None = None,
+                  config: ControllerConfig | None = None) -> RobotController:
+        """A controller for a robot description, with its default workspace W."""
+        return cls(RobotModel(robot), Workspace(robot.workspace), bridge, config)
+
+    # -- commands (any thread) -------------------------------------------------------
+
+    def set_target(self, target_R: object, now_s: float | None = None) -> None:
+        """Ask the tool to go to ``target_R`` (3,) in R, [m]; feeds the watchdog.
+
+        Raises SafetyError (and records it in the state) for a non-finite or malformed
+        target, or while the e-stop is latched; the robot then holds.
+        """
+        now = self._clock() if now_s is None else now_s
+        if self.estop_latch.engaged:
+            raise SafetyError(f"e-stop latched ({self.estop_latch.reason}); reset it first")
+        try:
+            checked = self.safety.check(target_R)
+        except SafetyError as exc:
+            with self._lock:
+                self._error = str(exc)
+                self._pending = None
+            self.watchdog.clear()
+            raise
+        with self._lock:
+            self._pending = (checked, now)
+            self._home_requested = False
+        self.watchdog.feed(now)
+
+    def release(self) -> None:
+        """Stop following targets: the robot brakes to rest and holds."""
+        with self._lock:
+            self._pending = None
+        self.watchdog.clear()
+
+    def go_home(self) -> None:
+        """Move to the home pose (no command stream needed; e-stop or a target cancels)."""
+        if self.estop_latch.engaged:
+            raise SafetyError(f"e-stop latched ({self.estop_latch.reason}); reset it first")
+        with self._lock:
+            self._pending = None
+            self._home_requested = True
+        self.watchdog.clear()
+
+    def estop(self, reason: str = "operator e-stop") -> None:
+        """Latch the e-stop: the robot brakes to rest and nothing moves until reset."""
+        self.estop_latch.trip(reason)
+        self.watchdog.clear()
+        with self._lock:
+            self._pending = None
+            self._home_requested = False
+
+    def reset(self) -> None:
+        """Release the e-stop and clear the last error; the robot stays at rest."""
+        self.estop_latch.reset()
+        with self._lock:
+            self._error = None
+
+    def set_workspace(self, workspace: Workspace) -> None:
+        """Use another W (e.g. a fresh calibration); the robot holds until a new target."""
+        with self._lock:
+            self._pending = None
+            self.workspace = workspace
+            self.safety = SafetyStage(workspace)
+        self.watchdog.clear()
+        self.ik.set_tool_axis_target(-workspace.normal_R)
+
+    # -- the loop --------------------------------------------------------------------
+
+    @property
+    def state(self) -> RobotState:
+        """The latest snapshot (immutable; cheap to read from any thread)."""
+        return self._state
+
+    @property
+    def running(self) -> bool:
+        """Whether the loop thread runs."""
+        return self._thread is not None and self._thread.is_alive()
+
+    def start(self) -> None:
+        """Open the bridge and start the loop thread."""
+        if self.running:
+            return
+        self.bridge.open()
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._run, name="robot-control", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop the loop thread and close the bridge (the robot holds)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+        self.bridge.hold()
+        self.bridge.close()
+
+    def __enter__(self) -> RobotController:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def _run(self) -> None:
+        period = 1.0 / self.config.rate_hz
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            self.tick()
+            next_t += period
+            delay = next_t - time.monotonic()
+            if delay > 0:
+                self._stop.wait(delay)
+            elif delay < -period:
+                next_t = time.monotonic()  # fell behind by more than a tick: resync
+
+    def _resync(self) -> None:
+        """Before moving again after a hold, start from where the robot really is."""
+        measured = self.bridge.measured_q()
+        if measured is not None and self.limiter.at_rest:
+            self.limiter.reset(measured)
+        self._ik_q = None
+
+    def tick(self, now_s: float | None = None) -> RobotState:
+        """Run one control cycle at time ``now_s`` [s] and publish its snapshot."""
+        now = self._clock() if now_s is None else now_s
+        try:
+            self._cycle(now)
+        except Exception as exc:  # a failing tick must never leave the robot moving
+            with self._lock:
+                self._error = f"{type(exc).__name__}: {exc}"
+                self._pending = None
+            self.watchdog.clear()
+            self.limiter.step(None)
+            self.bridge.hold()
+        self._tick += 1
+        self._state = self._snapshot(now)
+        return self._state
+
+    def _cycle(self, now: float) -> None:
+        with self._lock:
+            pending = self._pending
+            home = self._home_requested
+        previous = self._mode
+        if self.estop_latch.engaged:
+            self._mode = Mode.ESTOP
+        elif home:
+            self._mode = Mode.HOME
+        elif pending is not None and not self.watchdog.stale(now):
+            self._mode = Mode.FOLLOW
+        elif pending is not None or previous in (Mode.FOLLOW, Mode.HOLD):
+            self._mode = Mode.HOLD
+        else:
+            self._mode = Mode.IDLE
+        moving = self._mode in (Mode.FOLLOW, Mode.HOME)
+        if moving and previous not in (Mode.FOLLOW, Mode.HOME):
+            self._resync()
+        if self._mode is Mode.FOLLOW:
+            checked = pending[0]
+            self._target, self._requested, self._clipped = (
+                checked.position, checked.requested, checked.clipped)
+            seed = self.limiter.q if self._ik_q is None else self._ik_q
+            result = self.ik.solve(checked.position, seed,
+                                   max_iterations=self.config.ik_iterations_per_tick)
+            self._ik_q, self._ik_error, self._ik_reached = result.q, result.error_m, result.reached
+            q = self.limiter.step(result.q)
+            self.bridge.send(q, self.limiter.qd)
+        elif self._mode is Mode.HOME:
+            self._target = self._requested = None
+            self._ik_q, self._ik_error, self._ik_reached = self.model.home_q, float("nan"), False
+            q = self.limiter.step(self.model.home_q)
+            self.bridge.send(q, self.limiter.qd)
+            if self.limiter.at_rest and np.allclose(q, self.model.home_q, atol=1e-6):
+                with self._lock:
+                    self._home_requested = False
+        else:
+            self.limiter.step(None)
+            self.bridge.hold()
+
+    def _snapshot(self, now: float) -> RobotState:
+        q = self.limiter.q
+        tool = self.ik.fk(q)
+        target = self._target if self._mode in (Mode.FOLLOW, Mode.HOLD) else None
+        reached = bool(target is not None and self._ik_reached
+                       and np.linalg.norm(tool - target) <= self.ik.config.reached_tolerance_m)
+        measured = self.bridge.measured_q()
+        return RobotState(
+            t_s=now, tick=self._tick, mode=self._mode, joint_names=self.model.joint_names,
+            q=_frozen(q), qd=_frozen(self.limiter.qd), measured_q=_frozen(measured),
+            tool_position=_frozen(tool), target=_frozen(target),
+            requested_target=None if target is None else _frozen(self._requested),
+            clipped=self._clipped and target is not None,
+            ik_q=_frozen(self._ik_q),
+            ik_error_m=self._ik_error if target is not None else float("nan"),
+            reached=reached, estop=self.estop_latch.engaged,
+            estop_reason=self.estop_latch.reason, watchdog_stale=self.watchdog.stale(now),
+            command_age_s=self.watchdog.age(now), at_rest=self.limiter.at_rest,
+            bridge=self.bridge.status(), error=self._error,
+        )

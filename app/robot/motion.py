@@ -1,0 +1,129 @@
+"""The motion limiter: joint commands at a fixed rate within speed and acceleration limits.
+
+Each tick moves every joint toward its goal at the largest speed from which it can still
+stop at the goal with its acceleration limit, never faster than its velocity limit, and
+changes each joint's speed by at most ``acceleration_limit * dt`` per tick. The joint
+velocities are then scaled together so the tool point's Cartesian speed stays under the
+cap. With no goal it brakes every joint at its acceleration limit to rest (smooth stop).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.errors import InvalidInputError
+
+
+@dataclass(frozen=True)
+class MotionLimiterConfig:
+    """Settings of :class:`MotionLimiter`.
+
+    dt_s: control period in [s] (0.01 for 100 Hz).
+    velocity_scale: fraction in (0, 1] of the robot's joint velocity limits to use.
+    tool_speed_limit: Cartesian speed cap of the tool point in [m/s]; None uses the
+        robot.yaml value (250 mm/s for Sawyer).
+    """
+
+    dt_s: float = 0.01
+    velocity_scale: float = 1.0
+    tool_speed_limit: float | None = None
+
+
+class MotionLimiter:
+    """Joint position commands that respect velocity, acceleration and tool-speed limits.
+
+    velocity_limits: (n,) in [rad/s].
+    acceleration_limits: (n,) in [rad/s^2].
+    lower, upper: (n,) joint position limits in [rad]; goals are clipped into them.
+    tool_jacobian: q (n,) -> (3, n) tool-point Jacobian in [m/rad] in R, for the cap.
+    tool_speed_limit: cap in [m/s] of |J(q) qd|.
+    dt_s: control period in [s].
+    """
+
+    def __init__(self, velocity_limits: np.ndarray, acceleration_limits: np.ndarray,
+                 lower: np.ndarray, upper: np.ndarray,
+                 tool_jacobian: Callable[[np.ndarray], np.ndarray] | None = None,
+                 tool_speed_limit: float | None = None, dt_s: float = 0.01) -> None:
+        self.velocity_limits = np.asarray(velocity_limits, dtype=np.float64)
+        self.acceleration_limits = np.asarray(acceleration_limits, dtype=np.float64)
+        n = self.velocity_limits.shape[0]
+        for name, arr in (("acceleration_limits", self.acceleration_limits),
+                          ("lower", lower), ("upper", upper)):
+            if np.shape(arr) != (n,):
+                raise InvalidInputError(f"{name} must have shape ({n},), got {np.shape(arr)}")
+        if np.any(self.velocity_limits <= 0) or np.any(self.acceleration_limits <= 0):
+            raise InvalidInputError("velocity and acceleration limits must be positive")
+        if dt_s <= 0:
+            raise InvalidInputError(f"dt_s must be > 0 [s], got {dt_s}")
+        if tool_speed_limit is not None and tool_speed_limit <= 0:
+            raise InvalidInputError(f"tool_speed_limit must be > 0 [m/s], got {tool_speed_limit}")
+        self.lower = np.asarray(lower, dtype=np.float64)
+        self.upper = np.asarray(upper, dtype=np.float64)
+        self.tool_jacobian = tool_jacobian
+        self.tool_speed_limit = tool_speed_limit
+        self.dt_s = float(dt_s)
+        self._q = np.clip(np.zeros(n), self.lower, self.upper)
+        self._qd = np.zeros(n)
+
+    @property
+    def q(self) -> np.ndarray:
+        """(n,): the current commanded joint positions in [rad]."""
+        return self._q.copy()
+
+    @property
+    def qd(self) -> np.ndarray:
+        """(n,): the current commanded joint velocities in [rad/s]."""
+        return self._qd.copy()
+
+    @property
+    def at_rest(self) -> bool:
+        """Whether every joint's commanded velocity is below 1e-9 [rad/s]."""
+        return bool(np.max(np.abs(self._qd)) < 1e-9)
+
+    def reset(self, q: np.ndarray) -> None:
+        """Start from joint positions q (n,) in [rad], at rest."""
+        q = np.asarray(q, dtype=np.float64)
+        if q.shape != self._q.shape or not np.all(np.isfinite(q)):
+            raise InvalidInputError(f"q must be finite with shape {self._q.shape}, got {q}")
+        self._q = np.clip(q, self.lower, self.upper)
+        self._qd = np.zeros_like(self._q)
+
+    def _desired_velocity(self, goal: np.ndarray) -> np.ndarray:
+        e = goal - self._q
+        dist = np.abs(e)
+        a, dt = self.acceleration_limits, self.dt_s
+        # Fastest speed from which braking at `a` in steps of dt stops within `dist`.
+        v_brake = a * dt * (np.sqrt(0.25 + 2.0 * dist / (a * dt * dt)) - 0.5)
+        speed = np.minimum.reduce([self.velocity_limits, v_brake, dist / dt])
+        return np.sign(e) * speed
+
+    def step(self, goal: np.ndarray | None) -> np.ndarray:
+        """Advance one period toward ``goal`` (n,) [rad], or brake to rest when None.
+
+        Returns the new commanded joint positions (n,) in [rad].
+        """
+        dt = self.dt_s
+        if goal is None:
+            v = np.zeros_like(self._qd)
+        else:
+            goal = np.asarray(goal, dtype=np.float64)
+            if goal.shape != self._q.shape or not np.all(np.isfinite(goal)):
+                raise InvalidInputError(f"goal must be finite with shape {self._q.shape}")
+            v = self._desired_velocity(np.clip(goal, self.lower, self.upper))
+            if self.tool_jacobian is not None and self.tool_speed_limit is not None:
+                speed = float(np.linalg.norm(self.tool_jacobian(self._q) @ v))
+                if speed > self.tool_speed_limit:
+                    v = v * (self.tool_speed_limit / speed)
+        dv = self.acceleration_limits * dt
+        v = np.clip(v, self._qd - dv, self._qd + dv)
+        v = np.clip(v, -self.velocity_limits, self.velocity_limits)
+        q_new = self._q + v * dt
+        hit = (q_new < self.lower) | (q_new > self.upper)
+        if np.any(hit):
+            q_new = np.clip(q_new, self.lower, self.upper)
+            v = (q_new - self._q) / dt
+        self._q, self._qd = q_new, v
+        return self._q.copy()
