@@ -1,0 +1,194 @@
+"""The calibration wizard: four steps in the app's page, one at a time, each redoable.
+
+1 Camera (intrinsics from captured board views), 2 Plane H (the board on the table),
+3 Robot W → R (the tool brought to each marker of W), 4 Save (tune H → W, name, write,
+switch). The wizard is a self-contained component: the app passes in how to get the newest
+frame, the robot's tool, the active profile and what to do on save, and mounts it in its
+GUI; tests do the same with their own frame callable.
+
+Use::
+
+    wizard = CalibrationWizard(server, get_frame=source_latest, tool=SimTool(model, ik),
+                               get_profile=lambda: mapper.profile,
+                               on_save=lambda p: setattr(mapper, "profile", p),
+                               profile_dir=Path("calibration"),
+                               markers_w=default_markers_w(workspace.size_m))
+    ...
+    wizard.close()
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import viser
+
+from app.geometry.board import Board
+from app.geometry.camera import CameraCalibrationConfig
+from app.geometry.profile import CalibrationProfile
+from app.ui.wizard_camera import CameraStep
+from app.ui.wizard_plane import PlaneStep
+from app.ui.wizard_robot import RobotStep, ToolLink
+from app.ui.wizard_save import SaveStep
+from app.ui.wizard_state import FrameGetter, WizardDraft, frame_image
+
+STEP_TITLES = (CameraStep.title, PlaneStep.title, RobotStep.title, SaveStep.title)
+
+
+@dataclass(frozen=True)
+class WizardConfig:
+    """Settings of the wizard.
+
+    rate_hz: live-view refreshes per second in [Hz] (each one may run a board detection).
+    max_view_width_px: the live image is downscaled to this width in [px] for the page.
+    folder_label: label of the wizard's GUI folder.
+    profile_name: default name of the profile to save.
+    camera: thresholds of the camera calibration (``min_views`` …).
+    """
+
+    rate_hz: float = 4.0
+    max_view_width_px: int = 640
+    folder_label: str = "Calibration wizard"
+    profile_name: str = "my_setup"
+    camera: CameraCalibrationConfig = CameraCalibrationConfig()
+
+
+@dataclass
+class WizardGui:
+    """GUI handles of the wizard frame around the steps."""
+
+    folder: viser.GuiFolderHandle
+    steps: viser.GuiButtonGroupHandle
+    live: viser.GuiImageHandle
+
+
+def _hand_from_frame(item) -> np.ndarray | None:
+    """Keypoints (21, 2) [px] of the first hand a frame carries (the demo's), else None."""
+    hands = getattr(item, "hands", None)
+    if hands:
+        return np.asarray(hands[0].keypoints_px, dtype=np.float64)
+    return None
+
+
+class CalibrationWizard:
+    """The wizard, mounted in ``server``'s GUI (inside the caller's current GUI container).
+
+    get_frame: returns the newest camera image (BGR array or :class:`app.types.Frame`).
+    tool: the robot's tool (:class:`~app.ui.wizard_robot.SimTool`,
+        :class:`~app.ui.wizard_robot.JointStateTool`), or None when no robot is connected.
+    get_profile: returns the profile the pipeline uses now (None when it has none).
+    on_save: called with the saved profile; must switch the running pipeline to it.
+    profile_dir: folder profiles are saved to (``<name>.yaml``).
+    markers_w: (M, 2) markers of the robot workspace W in [m].
+    T_robot_workspace_shown: (4, 4) where W's markers are drawn in the scene (see
+        :class:`~app.ui.wizard_robot.RobotStep`).
+    get_hand_px: returns the operator's hand keypoints (21, 2) [px] for the live H → W
+        preview; by default taken from frames that carry hands (the demo's).
+    on_preview: called with the draft profile whenever K_s / rotation / offset change.
+    board: the board selected at start.
+    scene_root: scene node whose frame is the robot frame R.
+    """
+
+    def __init__(self, server: viser.ViserServer, get_frame: FrameGetter, *,
+                 tool: ToolLink | None, get_profile: Callable[[], CalibrationProfile | None],
+                 on_save: Callable[[CalibrationProfile], None] | None, profile_dir: Path,
+                 markers_w: np.ndarray,
+                 T_robot_workspace_shown: np.ndarray | None = None,
+                 get_hand_px: Callable[[], np.ndarray | None] | None = None,
+                 on_preview: Callable[[CalibrationProfile], None] | None = None,
+                 board: Board | None = None, scene_root: str = "/calibration",
+                 config: WizardConfig | None = None) -> None:
+        self.config = config or WizardConfig()
+        self._server = server
+        self._get_frame = get_frame
+        self._get_profile = get_profile
+        self._get_hand_px = get_hand_px
+        self.draft = WizardDraft()
+        gui = server.gui
+        folder = gui.add_folder(self.config.folder_label)
+        with folder:
+            steps = gui.add_button_group("Step", STEP_TITLES)
+            live = gui.add_image(np.zeros((48, 64, 3), np.uint8), label="Live view",
+                                 format="jpeg", jpeg_quality=80)
+            self.camera = CameraStep(server, self.draft, get_frame, config=self.config.camera,
+                                     board=board)
+            self.plane = PlaneStep(server, self.draft, get_frame, self._camera_for_plane)
+            self.robot = RobotStep(server, self.draft, tool, markers_w,
+                                   T_robot_workspace_shown=T_robot_workspace_shown,
+                                   scene_root=scene_root)
+            self.save = SaveStep(server, self.draft, profile_dir, get_profile, on_save,
+                                 on_preview, scene_root=scene_root,
+                                 default_name=self.config.profile_name)
+        self.gui = WizardGui(folder, steps, live)
+        self._steps = (self.camera, self.plane, self.robot, self.save)
+        self.step = 0
+        self._lock = threading.Lock()
+        steps.on_click(lambda event: self.show_step(STEP_TITLES.index(event.target.value)))
+        self.show_step(0)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="calibration-wizard",
+                                        daemon=True)
+        self._thread.start()
+
+    def _camera_for_plane(self):
+        if self.draft.camera is not None:
+            return self.draft.camera, "step 1"
+        active = self._get_profile()
+        if active is not None:
+            return active.camera, "the active profile"
+        return None, ""
+
+    def show_step(self, index: int) -> None:
+        """Open step ``index`` (0 Camera … 3 Save); the others fold away."""
+        self.step = int(index)
+        for i, step in enumerate(self._steps):
+            step.gui.folder.visible = i == self.step
+        self.robot.set_visible(self.step == 2)
+        self.gui.live.visible = self.step in (0, 1, 3)
+        current = self._steps[self.step]
+        if hasattr(current, "on_enter"):
+            current.on_enter()
+        self.refresh()
+
+    def refresh(self) -> None:
+        """One live-view update: the newest frame with the open step's drawing."""
+        with self._lock:
+            item = self._get_frame()
+            image = frame_image(item)
+            if image is None:
+                return
+            image = image.copy()
+            if self.step == 0:
+                image = self.camera.live_view(image)
+            elif self.step == 1:
+                image = self.plane.live_view(image)
+            elif self.step == 3:
+                hand = self._get_hand_px() if self._get_hand_px else _hand_from_frame(item)
+                self.save.draw_hand(hand)
+            else:
+                return
+            width = self.config.max_view_width_px
+            if image.shape[1] > width:
+                scale = width / image.shape[1]
+                image = cv2.resize(image, (width, int(round(image.shape[0] * scale))),
+                                   interpolation=cv2.INTER_AREA)
+            self.gui.live.image = image[:, :, ::-1]
+
+    def _run(self) -> None:
+        period = 1.0 / self.config.rate_hz
+        while not self._stop.wait(period):
+            try:
+                self.refresh()
+            except Exception as exc:  # noqa: BLE001 - a live-view glitch must not kill the loop
+                self._steps[self.step].message.error(f"live view failed: {exc}")
+
+    def close(self) -> None:
+        """Stop the live view and remove the wizard's GUI."""
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.gui.folder.remove()

@@ -1,0 +1,139 @@
+"""Wizard step 2, User workspace H: the board lying on the table defines H.
+
+Detect finds the board in the newest frame and fits the plane pose
+(:meth:`app.geometry.WorkspacePlane.from_board`) with the step-1 camera (or the active
+profile's). From then on the live image shows H's origin, axes and a metric grid projected
+back through the fit, so the user sees whether it sits on the table, and the step reports
+the error the fit predicts for a point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import viser
+
+from app.errors import CalibrationError, HandsFreeError
+from app.geometry.plane import WorkspacePlane
+from app.ui.wizard_draw import banner, draw_plane_grid, OK_BGR
+from app.ui.wizard_state import FrameGetter, StepMessage, WizardDraft, frame_image, mm
+
+GRID_STEP_M = 0.05
+"""Spacing of the metric grid drawn on the table, [m]."""
+
+
+@dataclass
+class PlaneStepGui:
+    """GUI handles of the plane step."""
+
+    folder: viser.GuiFolderHandle
+    camera_note: viser.GuiMarkdownHandle
+    detect: viser.GuiButtonHandle
+    pixel_noise: viser.GuiNumberHandle
+    result: viser.GuiMarkdownHandle
+
+
+class PlaneStep:
+    """Step 2. ``draft.plane`` is its output.
+
+    camera_source: returns the camera to use and where it comes from ("step 1" or
+        "active profile"), or (None, "") when there is none yet.
+    """
+
+    title = "2 Plane H"
+
+    def __init__(self, server: viser.ViserServer, draft: WizardDraft, get_frame: FrameGetter,
+                 camera_source) -> None:
+        self._draft = draft
+        self._get_frame = get_frame
+        self._camera_source = camera_source
+        gui = server.gui
+        folder = gui.add_folder("Step 2: user workspace H (the table)", visible=False)
+        with folder:
+            gui.add_markdown("Lay the board flat on the table where H's origin should be "
+                             "(its first corner is the origin, x along its columns), fully "
+                             "in view; then press **Detect board on table**.")
+            camera_note = gui.add_markdown(" ")
+            detect = gui.add_button("Detect board on table")
+            pixel_noise = gui.add_number("Pixel noise [px]", 0.5, min=0.0, max=10.0, step=0.1)
+            self.message = StepMessage(server)
+            result = gui.add_markdown(" ")
+        self.gui = PlaneStepGui(folder, camera_note, detect, pixel_noise, result)
+        detect.on_click(lambda _e: self.detect())
+        pixel_noise.on_update(lambda _e: self._show_result())
+
+    def on_enter(self) -> None:
+        """Say which camera the plane will be fitted with."""
+        camera, origin = self._camera_source()
+        if camera is None:
+            self.gui.camera_note.content = "No camera calibration yet: do step 1 first."
+        else:
+            self.gui.camera_note.content = (f"Camera from {origin}: fx {camera.fx:.1f} px, "
+                                            f"{camera.image_size[0]}×{camera.image_size[1]} px.")
+
+    def detect(self) -> WorkspacePlane | None:
+        """Fit H to the board in the newest frame; the result goes to ``draft.plane``."""
+        camera, _ = self._camera_source()
+        if camera is None:
+            self.message.error("there is no camera calibration. Do step 1 (Camera) first.")
+            return None
+        image = frame_image(self._get_frame())
+        if image is None:
+            self.message.error("no camera frame yet. Check that the source is running.")
+            return None
+        board = self._draft.board
+        try:
+            plane = WorkspacePlane.from_board(camera, image, board)
+        except CalibrationError as exc:
+            self.message.error(f"{exc}. Lay the board ({board.spec}) flat on the table, "
+                               "entirely inside the image and not covered by a hand, then "
+                               "press Detect again.")
+            return None
+        except HandsFreeError as exc:
+            self.message.error(f"{exc}. Redo step 1 with this camera at this resolution.")
+            return None
+        self._draft.plane = plane
+        self._show_result()
+        height = abs(plane.camera_center_h[2])
+        self.message.ok(f"plane fitted to {plane.num_points} corners, RMS "
+                        f"{plane.rms_px:.2f} px; the camera is {height:.3f} m from the table. "
+                        "Check that the grid lies on the table, then go on to step 3.")
+        return plane
+
+    def predicted_error_m(self, uv_px: np.ndarray) -> np.ndarray:
+        """(N,) predicted RMS error in [m] of the table point seen at pixels (N, 2) [px]."""
+        plane = self._draft.plane
+        cov = plane.point_covariance(uv_px, float(self.gui.pixel_noise.value))
+        return np.sqrt(np.trace(cov, axis1=1, axis2=2))
+
+    def _show_result(self) -> None:
+        plane = self._draft.plane
+        if plane is None:
+            return
+        w, h = plane.camera.image_size
+        probes = np.array([[w / 2, h / 2], [0.1 * w, 0.1 * h], [0.9 * w, 0.1 * h],
+                           [0.9 * w, 0.9 * h], [0.1 * w, 0.9 * h]])
+        err = self.predicted_error_m(probes)
+        on_table = np.isfinite(err)
+        worst = float(np.nanmax(err)) if on_table.any() else float("nan")
+        sigma = float(self.gui.pixel_noise.value)
+        self.gui.result.content = (
+            f"**Predicted error of a point** (pose uncertainty plus {sigma:.1f} px noise on "
+            f"the point): {mm(err[0], 2)} mm at the image centre, up to {mm(worst, 2)} mm "
+            "near the image corners.")
+
+    def live_view(self, image: np.ndarray) -> np.ndarray:
+        """The live image with H's origin, axes and metric grid drawn through the fit."""
+        plane = self._draft.plane
+        size = (image.shape[1], image.shape[0])
+        if plane is None or plane.camera.image_size != size:
+            banner(image, "press Detect board on table", OK_BGR)
+            return image
+        board = self._draft.board
+        bw, bh = board.size_m
+        sq = board.square_m
+        extent = (-sq - GRID_STEP_M, -sq - GRID_STEP_M, bw + GRID_STEP_M, bh + GRID_STEP_M)
+        draw_plane_grid(image, plane.plane_to_pixel, extent, GRID_STEP_M, axis_m=2 * sq)
+        banner(image, f"H grid {GRID_STEP_M * 100:.0f} cm", OK_BGR)
+        return image

@@ -1,0 +1,356 @@
+"""Wizard step 3, Robot workspace W → R: bring the tool to each marker of W and record.
+
+With the simulated robot the user drags a transform control in the scene (or types a tool
+target); the IK moves the arm there. With a real robot the user jogs it (hand guiding or
+the pendant) and the step reads the joint state and computes the tool position by forward
+kinematics. Fit runs :func:`app.geometry.fit_robot_workspace` and shows every marker's
+residual, its leave-one-out error and any outlier, in a table and in the 3-D scene.
+
+Scene nodes live under ``<scene_root>/robot_fit``; the scene root is the robot frame R.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import viser
+
+from app.errors import CalibrationError, HandsFreeError
+from app.geometry.robot_fit import FIT_METHODS, RobotFit, fit_robot_workspace
+from app.ui.wizard_state import StepMessage, WizardDraft, mm
+
+MARKER_RGB = (250, 200, 40)
+RECORDED_RGB = (60, 140, 250)
+FITTED_RGB = (60, 200, 60)
+OUTLIER_RGB = (230, 40, 40)
+
+
+class ToolLink(Protocol):
+    """What the step needs of a robot: where its tool is, and (sim only) moving it."""
+
+    can_move: bool
+    """True when :meth:`move_tool_to` works (the simulated robot)."""
+
+    def tool_position_R(self) -> np.ndarray:
+        """(3,) tool point in R, [m], from the current joint state."""
+        ...
+
+    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
+        """Drive the tool toward ``p_R`` (3,) [m]; returns where it got, (3,) [m]."""
+        ...
+
+
+class SimTool:
+    """:class:`ToolLink` of the simulated robot: PlaCo IK moves the tool, FK reads it.
+
+    model: an :class:`app.robot.model.RobotModel`. ik: an :class:`app.robot.ik.IKSolver`
+    for it. q0: (n,) start joints in [rad] (home by default). on_move: called with the new
+    joints (n,) [rad] after every move, so the app can show the arm there.
+    max_calls: IK calls per move at most (each call's motion is bounded).
+    """
+
+    can_move = True
+
+    def __init__(self, model, ik, q0: np.ndarray | None = None,
+                 on_move: Callable[[np.ndarray], None] | None = None, max_calls: int = 30):
+        self._model = model
+        self._ik = ik
+        self.q = np.array(model.home_q if q0 is None else q0, dtype=np.float64)
+        self._on_move = on_move
+        self._max_calls = max_calls
+
+    def tool_position_R(self) -> np.ndarray:
+        return np.asarray(self._model.tool_position(self.q), dtype=np.float64)
+
+    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
+        target = np.asarray(p_R, dtype=np.float64).reshape(3)
+        for _ in range(self._max_calls):
+            result = self._ik.solve(target, self.q)
+            self.q = result.q
+            if result.reached:
+                break
+        if self._on_move is not None:
+            self._on_move(self.q.copy())
+        return self.tool_position_R()
+
+
+class JointStateTool:
+    """:class:`ToolLink` of a real robot: joint state (from its bridge) + forward kinematics.
+
+    model: an :class:`app.robot.model.RobotModel`. get_q: returns the latest measured
+    joints (n,) in [rad], or None when no joint state has arrived.
+    """
+
+    can_move = False
+
+    def __init__(self, model, get_q: Callable[[], np.ndarray | None]):
+        self._model = model
+        self._get_q = get_q
+
+    def tool_position_R(self) -> np.ndarray:
+        q = self._get_q()
+        if q is None:
+            raise CalibrationError("no joint state from the robot yet; check the connection")
+        return np.asarray(self._model.tool_position(np.asarray(q, dtype=np.float64)))
+
+    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
+        raise CalibrationError("a real robot is moved by jogging it, not from here")
+
+
+def default_markers_w(size_m: tuple[float, float], inset_m: float = 0.05) -> np.ndarray:
+    """(5, 2) markers on a W pane of ``size_m`` (width, height) [m]: the four corners moved
+    ``inset_m`` [m] inward, then the centre."""
+    w, h = size_m
+    a = inset_m
+    return np.array([[a, a], [w - a, a], [w - a, h - a], [a, h - a], [w / 2, h / 2]])
+
+
+@dataclass
+class RobotStepGui:
+    """GUI handles of the robot step."""
+
+    folder: viser.GuiFolderHandle
+    marker: viser.GuiDropdownHandle
+    target_mm: viser.GuiVector3Handle
+    move: viser.GuiButtonHandle
+    tool: viser.GuiMarkdownHandle
+    record: viser.GuiButtonHandle
+    clear: viser.GuiButtonHandle
+    method: viser.GuiDropdownHandle
+    fit: viser.GuiButtonHandle
+    table: viser.GuiMarkdownHandle
+
+
+class RobotStep:
+    """Step 3. ``draft.robot_fit`` is its output.
+
+    markers_w: (M, 2) positions of W's markers in [m] (the printed master).
+    T_robot_workspace_shown: (4, 4) where the markers are drawn in the scene: the simulated
+        master's true place in sim, or a previous estimate as a guide with a real robot;
+        None draws no markers.
+    """
+
+    title = "3 Robot W→R"
+
+    def __init__(self, server: viser.ViserServer, draft: WizardDraft, tool: ToolLink | None,
+                 markers_w: np.ndarray, *, T_robot_workspace_shown: np.ndarray | None = None,
+                 scene_root: str = "/calibration") -> None:
+        self._server = server
+        self._draft = draft
+        self._tool = tool
+        self.markers_w = np.asarray(markers_w, dtype=np.float64).reshape(-1, 2)
+        self.recorded: dict[int, np.ndarray] = {}
+        self._fit_order: list[int] = []
+        self._root = f"{scene_root}/robot_fit"
+        self._T_shown = T_robot_workspace_shown
+        gui = server.gui
+        labels = tuple(self._label(i) for i in range(len(self.markers_w)))
+        folder = gui.add_folder("Step 3: robot workspace W → R", visible=False)
+        with folder:
+            how = ("drag the gizmo at the tool in the 3-D view (or type a target and press "
+                   "**Move tool**)" if tool is not None and tool.can_move else
+                   "jog the robot (hand guiding or the pendant)")
+            gui.add_markdown(f"For each marker of W: {how} until the tool sits in the "
+                             "marker, then press **Record tool at marker**. Record at least "
+                             "3 markers that are not on one line, then **Fit W → R**.")
+            marker = gui.add_dropdown("Marker", labels or ("none",))
+            start = self._tool_position_or_none()
+            target = gui.add_vector3("Tool target [mm]",
+                                     tuple(np.round((start if start is not None
+                                                     else np.zeros(3)) * 1e3, 1)),
+                                     step=0.1, visible=tool is not None and tool.can_move)
+            move = gui.add_button("Move tool", visible=tool is not None and tool.can_move)
+            tool_md = gui.add_markdown(" ")
+            record = gui.add_button("Record tool at marker")
+            clear = gui.add_button("Clear recordings")
+            method = gui.add_dropdown("Fit method", FIT_METHODS, initial_value="rigid")
+            fit = gui.add_button("Fit W → R")
+            self.message = StepMessage(server)
+            table = gui.add_markdown(" ")
+        self.gui = RobotStepGui(folder, marker, target, move, tool_md, record, clear, method,
+                                fit, table)
+        move.on_click(lambda _e: self.move_tool(np.asarray(self.gui.target_mm.value) / 1e3))
+        record.on_click(lambda _e: self.record(self._marker_index()))
+        clear.on_click(lambda _e: self.clear())
+        fit.on_click(lambda _e: self.fit())
+        self._gizmo = None
+        if tool is not None and tool.can_move and start is not None:
+            self._gizmo = server.scene.add_transform_controls(
+                f"{self._root}/tool_target", scale=0.15, disable_rotations=True,
+                position=tuple(start), visible=False)
+            self._gizmo.on_update(lambda _e: self.move_tool(np.asarray(self._gizmo.position)))
+        self._tool_node = server.scene.add_icosphere(
+            f"{self._root}/tool", radius=0.012, color=RECORDED_RGB, visible=False,
+            position=tuple(start) if start is not None else (0.0, 0.0, 0.0))
+        self._draw_markers()
+        self._show_tool(start)
+        self._update_table()
+
+    # --- helpers -----------------------------------------------------------------------
+
+    def _label(self, i: int) -> str:
+        x, y = self.markers_w[i] * 1e3
+        return f"M{i + 1} ({x:.0f}, {y:.0f}) mm"
+
+    def _marker_index(self) -> int:
+        labels = [self._label(i) for i in range(len(self.markers_w))]
+        return labels.index(self.gui.marker.value) if self.gui.marker.value in labels else 0
+
+    def _tool_position_or_none(self) -> np.ndarray | None:
+        if self._tool is None:
+            return None
+        try:
+            return self._tool.tool_position_R()
+        except HandsFreeError:
+            return None
+
+    def _show_tool(self, p_R: np.ndarray | None) -> None:
+        if p_R is None:
+            self.gui.tool.content = ("No robot connected: connect the robot to record."
+                                     if self._tool is None else "Waiting for the joint state.")
+            return
+        self.gui.tool.content = f"Tool at {mm(p_R)} mm in R."
+        self._tool_node.position = tuple(float(v) for v in p_R)
+
+    def set_visible(self, visible: bool) -> None:
+        """Show or hide this step's scene nodes (the gizmo only while the step is open)."""
+        if self._gizmo is not None:
+            self._gizmo.visible = visible
+        self._tool_node.visible = visible
+
+    # --- actions -----------------------------------------------------------------------
+
+    def move_tool(self, p_R: np.ndarray) -> np.ndarray | None:
+        """Sim: drive the tool to ``p_R`` (3,) [m] by IK; returns where it got."""
+        if self._tool is None or not self._tool.can_move:
+            self.message.error("this robot is moved by jogging it; use its hand-guiding "
+                               "mode or pendant.")
+            return None
+        try:
+            reached = self._tool.move_tool_to(np.asarray(p_R, dtype=np.float64))
+        except HandsFreeError as exc:
+            self.message.error(f"{exc}. Choose a target the arm can reach.")
+            return None
+        self._show_tool(reached)
+        if self._gizmo is not None:
+            self._gizmo.position = tuple(float(v) for v in reached)
+        gap = float(np.linalg.norm(reached - p_R))
+        if gap > 1e-3:
+            self.message.error(f"the tool stopped {gap * 1e3:.1f} mm from the target (out of "
+                               "reach or at a joint limit). Pick a target closer to the robot.")
+        return reached
+
+    def record(self, index: int) -> np.ndarray | None:
+        """Record the tool's position now as marker ``index`` (0-based)."""
+        if self._tool is None:
+            self.message.error("no robot is connected. Connect the robot (sim or real) and "
+                               "try again.")
+            return None
+        if not 0 <= index < len(self.markers_w):
+            self.message.error(f"there is no marker {index + 1}; markers are 1 to "
+                               f"{len(self.markers_w)}.")
+            return None
+        try:
+            p_R = self._tool.tool_position_R()
+        except HandsFreeError as exc:
+            self.message.error(f"{exc}.")
+            return None
+        self.recorded[index] = np.asarray(p_R, dtype=np.float64).copy()
+        self._show_tool(p_R)
+        self.message.info(f"Recorded {self._label(index)} at {mm(p_R)} mm "
+                          f"({len(self.recorded)} of {len(self.markers_w)} markers).")
+        nxt = next((i for i in range(len(self.markers_w)) if i not in self.recorded), None)
+        if nxt is not None:
+            self.gui.marker.value = self._label(nxt)
+        self._draw_recorded()
+        self._update_table()
+        return p_R
+
+    def clear(self) -> None:
+        """Forget the recorded positions."""
+        self.recorded.clear()
+        self._draw_recorded()
+        self._update_table()
+        self.message.info("Recordings cleared.")
+
+    def fit(self) -> RobotFit | None:
+        """Fit W → R to the recorded markers; the result goes to ``draft.robot_fit``."""
+        order = sorted(self.recorded)
+        points_w = self.markers_w[order] if order else np.zeros((0, 2))
+        points_r = np.array([self.recorded[i] for i in order]).reshape(-1, 3)
+        try:
+            fit = fit_robot_workspace(points_w, points_r, method=self.gui.method.value)
+        except CalibrationError as exc:
+            if len(order) >= 3:
+                what = ("record a marker off that line (a corner not on the same edge, or "
+                        "the centre), then press Fit again")
+            else:
+                what = (f"record at least {3 - len(order)} more marker(s), not all on one "
+                        "line, then press Fit again")
+            self.message.error(f"{exc}; {what}.")
+            return None
+        self._draft.robot_fit = fit
+        self._fit_order = order
+        self._update_table()
+        self._draw_fit(fit)
+        outliers = [self._label(order[i]) for i in fit.outliers]
+        note = (f" Outlier: {', '.join(outliers)}; record it again." if outliers else "")
+        self.message.ok(f"{fit.method} fit, RMS {fit.rms_m * 1e3:.2f} mm over {len(order)} "
+                        f"markers, leave-one-out RMS "
+                        f"{np.sqrt(np.nanmean(fit.loo_errors_m ** 2)) * 1e3:.2f} mm.{note}")
+        return fit
+
+    # --- display -----------------------------------------------------------------------
+
+    def _update_table(self) -> None:
+        fit = self._draft.robot_fit
+        order = self._fit_order
+        per = {}
+        if fit is not None and len(fit.residuals_m) == len(order):
+            flagged = set(int(i) for i in fit.outliers)
+            for k, i in enumerate(order):
+                per[i] = (fit.residuals_m[k], fit.loo_errors_m[k], k in flagged)
+        lines = ["| marker | W [mm] | tool in R [mm] | residual [mm] | leave-one-out [mm] |",
+                 "|---|---|---|---|---|"]
+        for i in range(len(self.markers_w)):
+            rec = mm(self.recorded[i]) if i in self.recorded else "not recorded"
+            res, loo, bad = per.get(i, (np.nan, np.nan, False))
+            res_s = "" if np.isnan(res) else f"{res * 1e3:.2f}" + (" **outlier**" if bad else "")
+            loo_s = "" if np.isnan(loo) else f"{loo * 1e3:.2f}"
+            lines.append(f"| M{i + 1} | {mm(self.markers_w[i], 0)} | {rec} | {res_s} | {loo_s} |")
+        self.gui.table.content = "\n".join(lines)
+
+    def _draw_markers(self) -> None:
+        if self._T_shown is None or len(self.markers_w) == 0:
+            return
+        T = np.asarray(self._T_shown, dtype=np.float64)
+        pts = np.column_stack([self.markers_w, np.zeros(len(self.markers_w))])
+        pts_R = pts @ T[:3, :3].T + T[:3, 3]
+        for i, p in enumerate(pts_R):
+            self._server.scene.add_icosphere(f"{self._root}/markers/m{i + 1}", radius=0.01,
+                                             color=MARKER_RGB, position=tuple(p))
+            self._server.scene.add_label(f"{self._root}/markers/m{i + 1}/label", f"M{i + 1}",
+                                         position=(0.0, 0.0, 0.03))
+
+    def _draw_recorded(self) -> None:
+        pts = np.array([self.recorded[i] for i in sorted(self.recorded)]).reshape(-1, 3)
+        if len(pts) == 0:
+            pts = np.zeros((0, 3))
+        self._server.scene.add_point_cloud(f"{self._root}/recorded", pts.astype(np.float32),
+                                           colors=RECORDED_RGB, point_size=0.02,
+                                           point_shape="circle")
+
+    def _draw_fit(self, fit: RobotFit) -> None:
+        fitted = fit.workspace_to_robot(fit.points_w)
+        flagged = set(int(i) for i in fit.outliers)
+        colours = np.array([OUTLIER_RGB if k in flagged else FITTED_RGB
+                            for k in range(len(fitted))], dtype=np.uint8)
+        self._server.scene.add_point_cloud(f"{self._root}/fitted", fitted.astype(np.float32),
+                                           colors=colours, point_size=0.02, point_shape="diamond")
+        segments = np.stack([fitted, fit.points_r], axis=1).astype(np.float32)
+        self._server.scene.add_line_segments(
+            f"{self._root}/residuals", segments,
+            colors=np.repeat(colours[:, None, :], 2, axis=1), thickness=0.004)

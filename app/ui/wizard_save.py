@@ -1,0 +1,202 @@
+"""Wizard step 4, Save: tune H → W live, name the profile, write it, switch to it.
+
+The H → W map (the paper's scale K_s, a rotation and an offset) is edited here; every
+change redraws the operator's hand mapped through the draft chain into the scene, so the
+user sees where the hand would drive the robot before committing. Save assembles the
+profile from this session's steps (falling back to the active profile for a step not
+redone), writes it atomically with a ``.bak`` of the previous file
+(:meth:`CalibrationProfile.save`) and hands it to ``on_save`` so the running pipeline
+switches to it. Nothing is written before Save.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from app.errors import CalibrationError, HandsFreeError
+from app.geometry.profile import CalibrationProfile
+from app.geometry.workspace_map import WorkspaceMap
+from app.types import HAND_CONNECTIONS
+from app.ui.wizard_state import StepMessage, WizardDraft
+
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+HAND_RGB = (250, 140, 60)
+
+
+def assemble_profile(draft: WizardDraft, active: CalibrationProfile | None,
+                     name: str) -> CalibrationProfile:
+    """The profile this session would save: the draft's parts, else the active profile's.
+
+    Raises :class:`CalibrationError` saying which step to do when a part is missing or when the
+    table plane belongs to other intrinsics than the camera.
+    """
+    camera = draft.camera or (active.camera if active is not None else None)
+    if camera is None:
+        raise CalibrationError("there is no camera calibration; do step 1 (Camera)")
+    plane = draft.plane or (active.plane if active is not None else None)
+    if plane is None:
+        raise CalibrationError("there is no table plane; do step 2 (Plane H)")
+    same = (np.allclose(plane.camera.K, camera.K) and np.allclose(plane.camera.dist, camera.dist)
+            and plane.camera.image_size == camera.image_size)
+    if not same:
+        raise CalibrationError("the camera was recalibrated after the table plane was found; do "
+                         "step 2 (Plane H) again with the new camera")
+    robot = draft.robot_fit or (active.robot if active is not None else None)
+    if robot is None:
+        raise CalibrationError("there is no W → R fit; do step 3 (Robot)")
+    workspace = draft.mapping or (active.workspace if active is not None else WorkspaceMap())
+    return CalibrationProfile(camera=camera, plane=plane, workspace=workspace, robot=robot,
+                              name=name)
+
+
+@dataclass
+class SaveStepGui:
+    """GUI handles of the Save step."""
+
+    folder: viser.GuiFolderHandle
+    scale: viser.GuiNumberHandle
+    rotation_deg: viser.GuiNumberHandle
+    offset_mm: viser.GuiVector2Handle
+    summary: viser.GuiMarkdownHandle
+    name: viser.GuiTextHandle
+    save: viser.GuiButtonHandle
+
+
+class SaveStep:
+    """Step 4.
+
+    profile_dir: folder the profile is written to, as ``<name>.yaml``.
+    get_active: returns the profile the pipeline uses now (or None).
+    on_save: called with the saved profile; switches the running pipeline to it.
+    on_preview: optional, called with the draft profile after each H → W edit.
+    scene_root: scene node of the robot frame R, where the mapped hand is drawn.
+    """
+
+    title = "4 Save"
+
+    def __init__(self, server: viser.ViserServer, draft: WizardDraft, profile_dir: Path,
+                 get_active: Callable[[], CalibrationProfile | None],
+                 on_save: Callable[[CalibrationProfile], None] | None,
+                 on_preview: Callable[[CalibrationProfile], None] | None = None,
+                 scene_root: str = "/calibration", default_name: str = "my_setup") -> None:
+        self._server = server
+        self._draft = draft
+        self.profile_dir = Path(profile_dir)
+        self._get_active = get_active
+        self._on_save = on_save
+        self._on_preview = on_preview
+        self._hand_node = f"{scene_root}/mapped_hand"
+        self.saved_path: Path | None = None
+        self._hand_px: np.ndarray | None = None
+        base = self._base_map()
+        gui = server.gui
+        folder = gui.add_folder("Step 4: save the profile", visible=False)
+        with folder:
+            gui.add_markdown("Adjust how the table maps onto the robot's workspace (the hand "
+                             "in the 3-D view follows), name the profile and press **Save "
+                             "profile**. The app switches to it at once.")
+            scale = gui.add_number("K_s (W per H)", round(base.scale, 6), min=0.01, max=100.0,
+                                   step=0.01)
+            rotation = gui.add_number("H→W rotation [deg]", round(np.degrees(base.rotation_rad), 4),
+                                      min=-180.0, max=180.0, step=0.5)
+            offset = gui.add_vector2("H→W offset [mm]",
+                                     tuple(round(v * 1e3, 3) for v in base.offset_m), step=1.0)
+            summary = gui.add_markdown(" ")
+            name = gui.add_text("Profile name", default_name)
+            save = gui.add_button("Save profile")
+            self.message = StepMessage(server)
+        self.gui = SaveStepGui(folder, scale, rotation, offset, summary, name, save)
+        for handle in (scale, rotation, offset):
+            handle.on_update(lambda _e: self._map_changed())
+        save.on_click(lambda _e: self.save())
+
+    def _base_map(self) -> WorkspaceMap:
+        if self._draft.mapping is not None:
+            return self._draft.mapping
+        active = self._get_active()
+        return active.workspace if active is not None else WorkspaceMap()
+
+    def _map_changed(self) -> None:
+        try:
+            self._draft.mapping = self._base_map().replace(
+                scale=float(self.gui.scale.value),
+                rotation_rad=float(np.radians(self.gui.rotation_deg.value)),
+                offset_m=tuple(float(v) / 1e3 for v in self.gui.offset_mm.value),
+                affine=None)
+        except HandsFreeError as exc:
+            self.message.error(f"{exc}. K_s must be a positive number.")
+            return
+        self.draw_hand(self._hand_px)
+        if self._on_preview is not None:
+            try:
+                self._on_preview(assemble_profile(self._draft, self._get_active(), "preview"))
+            except HandsFreeError:
+                pass
+
+    def on_enter(self) -> None:
+        """Say which parts are new and which come from the active profile."""
+        d = self._draft
+        active = self._get_active()
+        parts = [("camera", d.camera, "step 1"), ("table plane", d.plane, "step 2"),
+                 ("W → R", d.robot_fit, "step 3")]
+        lines = []
+        for what, new, step in parts:
+            if new is not None:
+                lines.append(f"- {what}: new, from {step}")
+            elif active is not None:
+                lines.append(f"- {what}: kept from the active profile")
+            else:
+                lines.append(f"- {what}: **missing**, do {step}")
+        self.gui.summary.content = "\n".join(lines)
+
+    def save(self) -> Path | None:
+        """Write the profile and switch the pipeline to it; returns the path written."""
+        name = str(self.gui.name.value).strip()
+        if not NAME_PATTERN.fullmatch(name):
+            self.message.error(f"the name {name!r} cannot be used; use 1–64 letters, digits, "
+                               "'_', '-' or '.', starting with a letter or digit.")
+            return None
+        try:
+            profile = assemble_profile(self._draft, self._get_active(), name)
+        except HandsFreeError as exc:
+            self.message.error(f"{exc}, then save again. Nothing was written.")
+            return None
+        path = self.profile_dir / f"{name}.yaml"
+        try:
+            profile.save(path)
+        except (HandsFreeError, OSError) as exc:
+            self.message.error(f"could not write {path}: {exc}. The active profile is "
+                               "unchanged.")
+            return None
+        self.saved_path = path
+        if self._on_save is not None:
+            try:
+                self._on_save(profile)
+            except HandsFreeError as exc:
+                self.message.error(f"saved to {path}, but the app could not switch to it: "
+                                   f"{exc}. It still uses the previous profile.")
+                return path
+        self.message.ok(f"saved to {path}; the app now uses profile {name!r}.")
+        return path
+
+    def draw_hand(self, hand_px: np.ndarray | None) -> None:
+        """Draw the hand keypoints (21, 2) [px] mapped through the draft chain into R."""
+        if hand_px is None:
+            return
+        self._hand_px = np.asarray(hand_px, dtype=np.float64).reshape(-1, 2)
+        try:
+            mapper = assemble_profile(self._draft, self._get_active(), "preview").mapper()
+        except HandsFreeError:
+            return
+        pts = mapper.pixel_to_robot(self._hand_px)
+        if not np.all(np.isfinite(pts)):
+            return
+        segments = np.array([[pts[a], pts[b]] for a, b in HAND_CONNECTIONS], dtype=np.float32)
+        self._server.scene.add_line_segments(self._hand_node, segments, colors=HAND_RGB,
+                                             thickness=0.006)

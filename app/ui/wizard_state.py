@@ -1,0 +1,83 @@
+"""What the calibration wizard has found so far, and how a step talks to the user.
+
+The draft holds the results of the steps done in this session; nothing in it is written to
+disk or used by the pipeline until the Save step. A step not redone falls back to the
+active profile's part, so one step can be redone on its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from app.types import Frame
+
+FrameGetter = Callable[[], "np.ndarray | Frame | None"]
+"""Returns the newest camera image: (H, W, 3) uint8 BGR, a :class:`Frame`, or None."""
+
+
+def frame_image(item: np.ndarray | Frame | None) -> np.ndarray | None:
+    """The BGR image of what a :data:`FrameGetter` returned (None when there is none)."""
+    if item is None:
+        return None
+    image = item.image_bgr if isinstance(item, Frame) else item
+    image = np.asarray(image)
+    if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
+        return None
+    return image
+
+
+@dataclass
+class WizardDraft:
+    """Results of this wizard session (in memory only).
+
+    board: the board chosen in the Camera step (also used on the table in step 2).
+    camera: intrinsics computed in step 1, or None.
+    plane: the table plane H fitted in step 2, or None.
+    robot_fit: the W → R fit of step 3, or None.
+    mapping: the H → W mapping edited in step 4, or None.
+    """
+
+    board: Any = None
+    camera: Any = None
+    plane: Any = None
+    robot_fit: Any = None
+    mapping: Any = None
+
+
+class StepMessage:
+    """A markdown line under a step that says what happened and what to do next.
+
+    ``error`` texts start with "Problem:" so a user (and a test) can tell them apart.
+    """
+
+    def __init__(self, server, initial: str = "") -> None:
+        self._handle = server.gui.add_markdown(initial or " ")
+        self.text = initial
+        self.level = "info"
+
+    def _set(self, level: str, text: str) -> None:
+        self.level, self.text = level, text
+        self._handle.content = text
+
+    def info(self, text: str) -> None:
+        """A neutral instruction."""
+        self._set("info", text)
+
+    def ok(self, text: str) -> None:
+        """A success, with the figures that show how good it is."""
+        self._set("ok", f"Done: {text}")
+
+    def error(self, text: str) -> None:
+        """A failure: what went wrong and what to do about it."""
+        self._set("error", f"Problem: {text}")
+
+
+def mm(values: np.ndarray | float, digits: int = 1) -> str:
+    """Metres → a millimetre string: 0.0123 → "12.3", (2,) → "(12.3, 4.5)"."""
+    arr = np.atleast_1d(np.asarray(values, dtype=float)) * 1e3
+    parts = [f"{v:.{digits}f}" for v in arr]
+    return parts[0] if np.ndim(values) == 0 else "(" + ", ".join(parts) + ")"
