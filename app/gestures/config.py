@@ -87,12 +87,14 @@ class OneEuroConfig:
 
     min_cutoff_hz: cutoff frequency in [Hz] when the fingertip is still (less = smoother).
     beta: cutoff increase per unit of speed, in [Hz per px/s] (more = less lag when moving).
+        The defaults are tuned for a fingertip in [px] of a 640 x 480 image with about 2 px
+        of tracker jitter.
     d_cutoff_hz: cutoff frequency in [Hz] of the speed estimate.
     """
 
-    min_cutoff_hz: float = 0.3
-    beta: float = 0.02
-    d_cutoff_hz: float = 2.0
+    min_cutoff_hz: float = 0.1
+    beta: float = 0.006
+    d_cutoff_hz: float = 1.0
 
     def __post_init__(self) -> None:
         if self.min_cutoff_hz <= 0 or self.d_cutoff_hz <= 0 or self.beta < 0:
