@@ -1,0 +1,71 @@
+"""Camera calibration on the original rig's photos, and its rejections."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from app.errors import CalibrationError, InvalidInputError
+from app.geometry import Board, CameraCalibration, CameraCalibrationConfig, calibrate_camera
+
+BOARD = Board.chessboard(9, 6, 0.025)
+
+
+def test_rig_photos_give_the_original_intrinsics(rig_calibration):
+    cam = rig_calibration
+    assert cam.image_size == (1920, 1080)
+    assert cam.rms <= 0.2
+    assert cam.fx == pytest.approx(1063.14, rel=0.01)
+    assert cam.fy == pytest.approx(1064.50, rel=0.01)
+    # the original flipped its images vertically; unflipped cy ≈ 538.5, cx ≈ 962.2
+    assert cam.cx == pytest.approx(962.2, abs=10)
+    assert cam.cy == pytest.approx(538.5, abs=10)
+    assert cam.dist.shape == (5,) and cam.K.shape == (3, 3)
+    assert len(cam.per_view) == 10 and np.all(cam.per_view < 0.2)
+    assert cam.rejected == ()
+    assert 0.3 < cam.coverage.fraction <= 1.0
+    assert "fx, fy" in cam.summary() and "Image6.png" in cam.summary()
+
+
+def test_blurred_and_empty_views_are_rejected_with_reasons(rig_images, rig_calibration):
+    name, image = rig_images[0]
+    extra = [("blurred.png", cv2.GaussianBlur(image, (0, 0), 3.0)),
+             ("empty.png", np.full_like(image, 90)),
+             ("small.png", cv2.resize(image, (960, 540)))]
+    cam = calibrate_camera(list(rig_images[:4]) + extra, BOARD)
+    reasons = {r.name: r.reason for r in cam.rejected}
+    assert "blurry" in reasons["blurred.png"]
+    assert "no chessboard" in reasons["empty.png"]
+    assert "960×540" in reasons["small.png"]
+    assert cam.view_names == tuple(n for n, _ in rig_images[:4])
+
+
+def test_views_above_the_error_threshold_are_dropped_and_the_fit_redone(rig_images):
+    cam = calibrate_camera(rig_images, BOARD, config=CameraCalibrationConfig(max_view_rms_px=0.12))
+    dropped = [r for r in cam.rejected if "reprojection" in r.reason]
+    assert dropped, "a tight threshold must drop the worst views"
+    assert len(cam.view_names) + len(dropped) == 10
+    assert np.all(cam.per_view <= 0.12)
+
+
+def test_too_few_views_is_a_clear_error(rig_images):
+    with pytest.raises(CalibrationError, match="usable views"):
+        calibrate_camera(rig_images[:2], BOARD)
+    with pytest.raises(CalibrationError, match="no images"):
+        calibrate_camera([], BOARD)
+
+
+def test_progress_is_reported_per_view(rig_images):
+    seen = []
+    calibrate_camera(rig_images[:3], BOARD, progress=lambda i, n, what: seen.append((i, n)))
+    assert seen == [(1, 3), (2, 3), (3, 3)]
+
+
+def test_intrinsics_are_validated():
+    with pytest.raises(InvalidInputError, match="K"):
+        CameraCalibration(K=np.eye(2), dist=np.zeros(5), image_size=(640, 480))
+    with pytest.raises(InvalidInputError, match="dist"):
+        CameraCalibration(K=np.eye(3), dist=np.zeros(3), image_size=(640, 480))
+    with pytest.raises(InvalidInputError, match="image_size"):
+        CameraCalibration(K=np.eye(3), dist=np.zeros(5), image_size=(0, 480))
