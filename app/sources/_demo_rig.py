@@ -33,7 +33,7 @@ class DemoRig:
     image_size: tuple[int, int] = (640, 480)
     K: np.ndarray = field(default_factory=_default_K)
     camera_height_m: float = 0.70
-    workspace_m: tuple[float, float] = (0.35, 0.225)
+    workspace_m: tuple[float, float] = (0.225, 0.35)
 
     @property
     def T_camera_table(self) -> np.ndarray:

@@ -1,0 +1,264 @@
+"""The HTTP API and the browser-capture endpoint, on a second port beside viser.
+
+viser serves its page and websocket from one ``websockets`` server whose HTTP side answers
+GET requests for its own files only, with no hook for routes of ours and no POST at all.
+So this small tornado server runs on ``api_port`` (default: the viser port + 1) in its own
+thread and event loop:
+
+- ``GET /api/health``, ``GET /api/state`` (the newest snapshot as JSON);
+- ``POST /api/control`` takes control (a token), ``DELETE /api/control`` gives it back;
+- ``POST /api/command`` with ``Authorization: Bearer TOKEN``: mode, N, K_s, enable,
+  estop, reset, home; without the controller's token → 403, except a bare
+  ``{"estop": true}``, which anyone may send (stopping is never refused);
+- ``POST /api/frame`` (a JPEG body) and the websocket ``/ws/frames`` (binary JPEG messages,
+  one JSON acknowledgement per frame) feed the ``browser`` source;
+- ``/`` and ``/assets/*``: the capture page from ``frontend_assets/``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import tornado.httpserver
+import tornado.netutil
+import tornado.web
+import tornado.websocket
+
+from app.errors import InvalidInputError
+from app.pipeline import Pipeline
+from app.sources import PushSource
+from app.ui._commands import TeleopControls, apply_command
+from app.ui._control import ControlArbiter
+
+MAX_FRAME_BYTES = 8 * 1024 * 1024
+"""Largest accepted frame upload in [bytes]."""
+
+
+class _Base(tornado.web.RequestHandler):
+    def initialize(self, api: ApiServer) -> None:
+        self.api = api
+
+    def reply(self, status: int, body: dict[str, Any]) -> None:
+        self.set_status(status)
+        self.set_header("Content-Type", "application/json")
+        self.set_header("Cache-Control", "no-store")
+        self.finish(json.dumps(body))
+
+    def token(self) -> str | None:
+        auth = self.request.headers.get("Authorization", "")
+        if auth.startswith("Bearer "):
+            return auth[len("Bearer "):].strip()
+        return self.request.headers.get("X-Control-Token")
+
+    def json_body(self) -> Any:
+        try:
+            return json.loads(self.request.body or b"null")
+        except json.JSONDecodeError as exc:
+            raise InvalidInputError(f"request body is not JSON: {exc}") from None
+
+
+class _Health(_Base):
+    def get(self) -> None:
+        snap = self.api.pipeline.snapshot()
+        self.reply(200, {"ok": self.api.pipeline.running and not snap.errors,
+                         "worker_running": self.api.pipeline.running,
+                         "source": snap.source, "source_status": snap.source_stats.status,
+                         "demo": snap.is_demo, "errors": list(snap.errors),
+                         "viewer_url": self.api.viewer_url})
+
+
+class _State(_Base):
+    def get(self) -> None:
+        body = self.api.pipeline.snapshot().to_json()
+        holder = self.api.arbiter.holder
+        body["control"] = {"held": holder is not None,
+                           "by": None if holder is None else holder.label}
+        body["settings"] = self.api.controls.settings()
+        self.reply(200, body)
+
+
+class _Control(_Base):
+    def post(self) -> None:
+        token = self.api.arbiter.take_http()
+        if token is None:
+            holder = self.api.arbiter.holder
+            self.reply(409, {"error": f"control is held by {holder.label if holder else '?'}; "
+                                      "you can view only"})
+            return
+        self.reply(200, {"token": token, "lease_s": self.api.lease_s})
+
+    def delete(self) -> None:
+        if self.api.arbiter.release_token(self.token()):
+            self.reply(200, {"released": True})
+        else:
+            self.reply(403, {"error": "this token does not hold control"})
+
+
+class _Command(_Base):
+    def post(self) -> None:
+        try:
+            body = self.json_body()
+        except InvalidInputError as exc:
+            self.reply(400, {"error": str(exc)})
+            return
+        stop_only = isinstance(body, dict) and body == {"estop": True}
+        if not stop_only and not self.api.arbiter.check_token(self.token()):
+            self.reply(403, {"error": "commands need the controller's token (POST /api/control "
+                                      "to take control; send it as 'Authorization: Bearer "
+                                      "TOKEN'); only a bare estop is accepted from anyone"})
+            return
+        try:
+            settings = apply_command(self.api.controls, body)
+        except InvalidInputError as exc:
+            self.reply(400, {"error": str(exc)})
+            return
+        self.reply(200, {"ok": True, "settings": settings})
+
+
+class _Frame(_Base):
+    def post(self) -> None:
+        source = self.api.push_source()
+        if source is None:
+            self.reply(409, {"error": "the app is not reading pushed frames; start it with "
+                                      "--source browser or choose 'browser' as the source"})
+            return
+        if len(self.request.body) > MAX_FRAME_BYTES:
+            self.reply(413, {"error": f"frame larger than {MAX_FRAME_BYTES} bytes"})
+            return
+        accepted = source.push_jpeg(self.request.body, time.monotonic())
+        stats = source.stats
+        if accepted:
+            self.reply(200, {"accepted": True, "frames": stats.frames, "dropped": stats.dropped})
+        else:
+            self.reply(422, {"accepted": False, "error": stats.last_error,
+                             "dropped": stats.dropped})
+
+
+class _FrameSocket(tornado.websocket.WebSocketHandler):
+    """Binary messages are frames; each gets ``{"accepted", "dropped", "error"}`` back, and a
+    well-behaved client sends its next frame only then (no queue builds up)."""
+
+    def initialize(self, api: ApiServer) -> None:
+        self.api = api
+
+    def check_origin(self, origin: str) -> bool:
+        return True
+
+    def on_message(self, message: str | bytes) -> None:
+        arrival = time.monotonic()
+        source = self.api.push_source()
+        if source is None:
+            self.write_message(json.dumps({"accepted": False, "error": "the app is not reading "
+                                           "browser frames (choose the 'browser' source)"}))
+            return
+        if isinstance(message, str):
+            self.write_message(json.dumps({"accepted": False, "error": "send JPEG frames as "
+                                           "binary messages"}))
+            return
+        accepted = source.push_jpeg(message, arrival)
+        stats = source.stats
+        self.write_message(json.dumps({"accepted": accepted, "dropped": stats.dropped,
+                                       "error": "" if accepted else stats.last_error}))
+
+
+class _Index(tornado.web.RequestHandler):
+    def initialize(self, api: ApiServer) -> None:
+        self.api = api
+
+    def get(self) -> None:
+        self.redirect("/assets/capture.html")
+
+
+class ApiServer:
+    """The tornado server in its own thread.
+
+    pipeline: read for state and health.
+    controls: what commands act on.
+    arbiter: who may command.
+    assets_dir: the ``frontend_assets`` folder.
+    host, port: bind address and port (0: the OS chooses; see :attr:`port` after start).
+    viewer_url: the viser page's URL, shown by the capture page.
+    """
+
+    def __init__(self, pipeline: Pipeline, controls: TeleopControls, arbiter: ControlArbiter,
+                 assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float,
+                 push_source: Callable[[], PushSource | None] | None = None) -> None:
+        self.pipeline = pipeline
+        self.controls = controls
+        self.arbiter = arbiter
+        self.viewer_url = viewer_url
+        self.lease_s = lease_s
+        self._assets = assets_dir
+        self._host = host
+        self._port = port
+        self._push_source = push_source
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._thread: threading.Thread | None = None
+        self._server: tornado.httpserver.HTTPServer | None = None
+
+    def push_source(self) -> PushSource | None:
+        """The running source when it takes pushed frames, else None."""
+        source = self.pipeline.source
+        return source if isinstance(source, PushSource) else None
+
+    @property
+    def port(self) -> int:
+        """The bound port (valid after :meth:`start`)."""
+        return self._port
+
+    def start(self) -> None:
+        """Bind and serve in a background thread; returns once listening."""
+        sockets = tornado.netutil.bind_sockets(self._port, address=self._host)
+        self._port = sockets[0].getsockname()[1]
+        ready = threading.Event()
+        self._thread = threading.Thread(target=self._serve, args=(sockets, ready),
+                                        name="api-server", daemon=True)
+        self._thread.start()
+        ready.wait(5.0)
+
+    def _serve(self, sockets, ready: threading.Event) -> None:
+        loop = asyncio.new_event_loop()
+        asyncio.set_event_loop(loop)
+        self._loop = loop
+        args = {"api": self}
+        app = tornado.web.Application([
+            (r"/", _Index, args),
+            (r"/api/health", _Health, args),
+            (r"/api/state", _State, args),
+            (r"/api/control", _Control, args),
+            (r"/api/command", _Command, args),
+            (r"/api/frame", _Frame, args),
+            (r"/ws/frames", _FrameSocket, args),
+            (r"/assets/(.*)", tornado.web.StaticFileHandler, {"path": str(self._assets)}),
+        ], websocket_max_message_size=MAX_FRAME_BYTES)
+
+        async def begin() -> None:
+            self._server = tornado.httpserver.HTTPServer(app, max_body_size=MAX_FRAME_BYTES)
+            self._server.add_sockets(sockets)
+            ready.set()
+
+        loop.run_until_complete(begin())
+        loop.run_forever()
+        loop.run_until_complete(loop.shutdown_asyncgens())
+        loop.close()
+
+    def stop(self) -> None:
+        """Stop serving and join the thread."""
+        loop = self._loop
+        if loop is None:
+            return
+
+        def _halt() -> None:
+            if self._server is not None:
+                self._server.stop()
+            loop.stop()
+
+        loop.call_soon_threadsafe(_halt)
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)

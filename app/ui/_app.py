@@ -1,0 +1,245 @@
+"""The teleoperation app: viser page, HTTP API, pipeline and robot, started and stopped
+together.
+
+Page layout (viser GUI): a tab group with **Teleop** (camera panel, HUD, controls) and
+**Calibration** (the wizard of ``app.ui.wizard``, mounted in that tab). The scene holds the
+robot, W, the target, the reached point, the mapped hand and the camera.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from app.config import FRONTEND_DIR, AppConfig
+from app.errors import HandsFreeError
+from app.geometry.profile import CalibrationProfile
+from app.pipeline import Pipeline
+from app.robot import RobotController, RobotModel
+from app.robot.bridges.sim import SimBridge
+from app.sources import FrameSource, PushSource, open_source
+from app.ui._api import ApiServer
+from app.ui._control import ControlArbiter
+from app.ui._controls import ControlsPanel
+from app.ui._panels import CameraPanel
+from app.ui._scene import SceneGeometry, SceneView
+from app.ui._wiring import (LazyTracker, RobotAdapter, Teleop, TimedBridge, make_commander,
+                            robot_config_for)
+
+
+@dataclass
+class AppTabs:
+    """The page's tabs; the calibration wizard mounts itself in ``calibration``."""
+
+    teleop: viser.GuiTabHandle
+    calibration: viser.GuiTabHandle
+
+
+def scene_geometry(profile: CalibrationProfile, size_m: tuple[float, float]) -> SceneGeometry:
+    """W's corners and the camera, mapped into R through ``profile``."""
+    mapper = profile.mapper()
+    w, h = size_m
+    corners = mapper.workspace_to_robot(np.array([[0, 0], [w, 0], [w, h], [0, h]], float))
+    # The camera's centre and optical axis, lifted from H into W (scaled by K_s) and then R.
+    T_plane_camera = np.linalg.inv(profile.plane.T_camera_plane)
+    centre_h = T_plane_camera[:3, 3]
+    k = profile.workspace.scale
+    xy_w = profile.workspace.plane_to_workspace(centre_h[:2].reshape(1, 2))[0]
+    position = mapper.workspace_to_robot(np.array([[xy_w[0], xy_w[1], centre_h[2] * k]]))[0]
+    T_rw = np.asarray(profile.robot.T_robot_workspace, float)
+    R_wh = np.eye(3)
+    R_wh[:2, :2] = profile.workspace.matrix[:2, :2] / k
+    R_rc = T_rw[:3, :3] @ R_wh @ T_plane_camera[:3, :3]
+    u, _, vt = np.linalg.svd(R_rc)
+    R_rc = u @ vt
+    wxyz = viser.transforms.SO3.from_matrix(R_rc).wxyz
+    K = profile.camera.K
+    width, height = profile.camera.image_size
+    fov = 2.0 * np.arctan(height / (2.0 * K[1, 1]))
+    return SceneGeometry(corners, position, np.asarray(wxyz), float(fov), width / height)
+
+
+class TeleopApp:
+    """Everything ``handsfree serve`` runs.
+
+    config: the app's settings.
+    source: a frame source to use instead of ``config.source.spec`` (tests, benchmarks).
+    tracker: a hand tracker to use instead of the lazily built HandTracker.
+    """
+
+    def __init__(self, config: AppConfig, source: FrameSource | None = None,
+                 tracker=None) -> None:
+        self.config = config
+        profile = CalibrationProfile.load(config.profile)
+        robot_cfg = robot_config_for(config, profile)
+        self.robot_model = RobotModel(robot_cfg)
+        bridge = SimBridge()
+        if config.bridge == "ros":
+            from app.robot.bridges.ros import RosBridge, RosBridgeConfig
+
+            bridge = RosBridge(robot_cfg.joint_names, RosBridgeConfig(url=config.rosbridge_url))
+        self.bridge = TimedBridge(bridge)
+        self.controller = RobotController.for_robot(robot_cfg, self.bridge)
+        self.mapper = profile.mapper()
+        self.gestures = make_commander(profile)
+        self.robot = RobotAdapter(self.controller, enabled=config.bridge == "sim",
+                                  bridge=self.bridge)
+        self.teleop = Teleop(self.mapper, self.gestures, self.robot)
+        self.arbiter = ControlArbiter(config.server.control_lease_s, self.robot.hold)
+        src = source if source is not None else open_source(config.source.spec, config.source)
+        self.pipeline = Pipeline(src, tracker if tracker is not None else
+                                 LazyTracker(config.pipeline), self.gestures, self.mapper,
+                                 self.robot, config.pipeline)
+        self.server: viser.ViserServer | None = None
+        self.api: ApiServer | None = None
+        self.tabs: AppTabs | None = None
+        self.wizard = None
+        self._ui_thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._ui_updates = 0
+        self._geometry_dirty = threading.Event()
+        self.mapper.on_update(lambda _m: self._geometry_dirty.set())
+
+    # -- lifecycle -----------------------------------------------------------------------
+    @property
+    def url(self) -> str:
+        """The viser page's URL."""
+        assert self.server is not None
+        return f"http://{_display_host(self.config.server.host)}:{self.server.get_port()}"
+
+    @property
+    def api_url(self) -> str:
+        """The HTTP API's base URL (also serves the capture page at ``/``)."""
+        assert self.api is not None
+        return f"http://{_display_host(self.config.server.host)}:{self.api.port}"
+
+    @property
+    def ui_updates(self) -> int:
+        """UI refreshes pushed since start (for the benchmark)."""
+        return self._ui_updates
+
+    def start(self) -> None:
+        """Start robot loop, pipeline, viser page, API and the UI thread."""
+        cfg = self.config.server
+        self.controller.start()
+        self.pipeline.start()
+        self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="Hands-Free",
+                                        verbose=False)
+        self.server.on_client_disconnect(
+            lambda client: self.arbiter.release_viewer(
+                client.client_id, f"viewer #{client.client_id} disconnected"))
+        self._build_page()
+        self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
+                             cfg.resolved_api_port, self.url, cfg.control_lease_s)
+        self.api.start()
+        self._ui_thread = threading.Thread(target=self._ui_loop, name="ui", daemon=True)
+        self._ui_thread.start()
+
+    def stop(self) -> None:
+        """Stop everything; the robot holds."""
+        self._stop.set()
+        if self._ui_thread is not None:
+            self._ui_thread.join(timeout=3.0)
+        if self.wizard is not None and hasattr(self.wizard, "close"):
+            self.wizard.close()
+        self.pipeline.stop()
+        self.controller.stop()
+        if self.api is not None:
+            self.api.stop()
+        if self.server is not None:
+            self.server.stop()
+
+    def switch_source(self, spec: str) -> None:
+        """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
+        source = open_source(spec, self.config.source)
+        self.pipeline.switch_source(source)
+
+    def switch_profile(self, profile: CalibrationProfile) -> None:
+        """The hook the calibration wizard calls after saving: new mapping from the next
+        frame on, W redrawn, the robot holds; nothing restarts."""
+        self.teleop.switch_profile(profile)
+
+    # -- page ----------------------------------------------------------------------------
+    def _build_page(self) -> None:
+        server = self.server
+        assert server is not None
+        urdf = self.robot_model.load_display_urdf()
+        self.scene = SceneView(server, urdf, scene_geometry(self.mapper.profile,
+                                                            self.robot_model.config.workspace.size_m))
+        group = server.gui.add_tab_group()
+        teleop = group.add_tab("Teleop", viser.Icon.HAND_FINGER)
+        calibration = group.add_tab("Calibration", viser.Icon.RULER_MEASURE)
+        self.tabs = AppTabs(teleop, calibration)
+        sources = tuple(dict.fromkeys((self._source_spec(), "demo", "browser", "camera:0")))
+        with teleop:
+            self.camera_panel = CameraPanel(server)
+            with server.gui.add_folder("Controls"):
+                self.controls = ControlsPanel(server, self.teleop, self.arbiter, sources,
+                                              self.switch_source)
+            server.gui.add_markdown(f"Browser camera page and HTTP API: port "
+                                    f"{self.config.server.resolved_api_port or 'auto'}")
+        with calibration:
+            self.wizard = self._mount_wizard(server)
+
+    def _source_spec(self) -> str:
+        source = self.pipeline.source
+        return "demo" if source.is_demo else "browser" if isinstance(source, PushSource) \
+            else source.name
+
+    def _mount_wizard(self, server: viser.ViserServer):
+        try:
+            from app.ui.wizard import CalibrationWizard
+            from app.ui.wizard_robot import SimTool, default_markers_w
+        except ImportError as exc:
+            server.gui.add_markdown(f"The calibration wizard is not available: {exc}")
+            return None
+
+        def latest_frame():
+            return self.pipeline.source.latest()
+
+        tool = SimTool(self.robot_model, self.controller.ik)
+        ws = self.robot_model.config.workspace
+        return CalibrationWizard(server, latest_frame, tool=tool,
+                                 get_profile=lambda: self.mapper.profile,
+                                 on_save=self.switch_profile,
+                                 profile_dir=Path(self.config.profile).parent,
+                                 markers_w=default_markers_w(ws.size_m),
+                                 T_robot_workspace_shown=np.asarray(
+                                     self.mapper.profile.robot.T_robot_workspace, float))
+
+    def _ui_loop(self) -> None:
+        period = 1.0 / self.config.server.ui_rate_hz
+        last_seq = -1
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            try:
+                snap = self.pipeline.snapshot()
+                if self._geometry_dirty.is_set():
+                    self._geometry_dirty.clear()
+                    self.scene.set_geometry(scene_geometry(
+                        self.mapper.profile, self.robot_model.config.workspace.size_m))
+                    self.controls.sync()
+                assert self.server is not None
+                with self.server.atomic():
+                    self.scene.update(snap)
+                    if snap.seq != last_seq:
+                        self.camera_panel.update(snap)
+                    self.controls.refresh_controller()
+                last_seq = snap.seq
+                self._ui_updates += 1
+            except HandsFreeError as exc:
+                self.pipeline_error = str(exc)
+            next_t += period
+            delay = next_t - time.monotonic()
+            if delay < -period:
+                next_t = time.monotonic()
+            self._stop.wait(max(0.0, delay))
+
+
+def _display_host(host: str) -> str:
+    return "127.0.0.1" if host in ("0.0.0.0", "") else host

@@ -1,0 +1,119 @@
+"""One controller at a time: a token for HTTP clients, a seat for viser viewers.
+
+A client takes control and holds it until it lets go or goes away: a viser viewer when its
+websocket closes, an HTTP client when it sends nothing for ``lease_s``. Whoever else is
+connected views only. Losing the controller makes the robot hold (the ``on_release``
+callback).
+"""
+
+from __future__ import annotations
+
+import secrets
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Who holds control: ``kind`` ``viser`` (a viewer, ``ident`` its client id) or
+    ``http`` (``ident`` the token)."""
+
+    kind: str
+    ident: str
+    since_s: float
+
+    @property
+    def label(self) -> str:
+        """How the UI names the controller."""
+        return f"viewer #{self.ident}" if self.kind == "viser" else "an HTTP client"
+
+
+class ControlArbiter:
+    """Grants and checks control.
+
+    lease_s: an HTTP controller silent for this long in [s] loses control.
+    on_release: called with a reason whenever control is released or lost.
+    """
+
+    def __init__(self, lease_s: float, on_release: Callable[[str], None] | None = None) -> None:
+        self._lease_s = lease_s
+        self._on_release = on_release
+        self._lock = threading.Lock()
+        self._holder: Controller | None = None
+        self._last_seen = 0.0
+
+    @property
+    def holder(self) -> Controller | None:
+        """The current controller (expired HTTP leases are released first)."""
+        self._expire()
+        with self._lock:
+            return self._holder
+
+    def take_http(self) -> str | None:
+        """A new token when control is free, else None."""
+        self._expire()
+        with self._lock:
+            if self._holder is not None:
+                return None
+            token = secrets.token_urlsafe(24)
+            self._holder = Controller("http", token, time.monotonic())
+            self._last_seen = time.monotonic()
+            return token
+
+    def take_viewer(self, client_id: int) -> bool:
+        """Give control to viser viewer ``client_id`` when free (or already theirs)."""
+        self._expire()
+        with self._lock:
+            if self._holder is not None and not self._is(self._holder, "viser", str(client_id)):
+                return False
+            self._holder = Controller("viser", str(client_id), time.monotonic())
+            return True
+
+    def check_token(self, token: str | None) -> bool:
+        """True when ``token`` is the live HTTP controller's; refreshes its lease."""
+        self._expire()
+        with self._lock:
+            if token is None or self._holder is None or self._holder.kind != "http":
+                return False
+            if not secrets.compare_digest(self._holder.ident, token):
+                return False
+            self._last_seen = time.monotonic()
+            return True
+
+    def is_viewer_controller(self, client_id: int | None) -> bool:
+        """True when viser viewer ``client_id`` holds control."""
+        with self._lock:
+            return client_id is not None and self._holder is not None and self._is(
+                self._holder, "viser", str(client_id))
+
+    def release_token(self, token: str | None) -> bool:
+        """Release control held by ``token``; False when it did not hold it."""
+        if not self.check_token(token):
+            return False
+        self._release("the HTTP controller released control")
+        return True
+
+    def release_viewer(self, client_id: int, reason: str) -> None:
+        """Release control when viewer ``client_id`` holds it (e.g. it disconnected)."""
+        if self.is_viewer_controller(client_id):
+            self._release(reason)
+
+    def _expire(self) -> None:
+        with self._lock:
+            h = self._holder
+            expired = (h is not None and h.kind == "http"
+                       and time.monotonic() - self._last_seen > self._lease_s)
+        if expired:
+            self._release(f"the HTTP controller sent nothing for {self._lease_s:.1f} s")
+
+    def _release(self, reason: str) -> None:
+        with self._lock:
+            self._holder = None
+        if self._on_release is not None:
+            self._on_release(f"control released: {reason}")
+
+    @staticmethod
+    def _is(holder: Controller, kind: str, ident: str) -> bool:
+        return holder.kind == kind and holder.ident == ident

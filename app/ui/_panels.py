@@ -1,0 +1,92 @@
+"""The camera panel (live image with the skeleton drawn on it) and the HUD."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import viser
+
+from app.perception import draw_hands
+from app.pipeline import STAGES, StateSnapshot
+
+_STAGE_LABELS = {"capture": "capture", "perception": "perception", "gestures": "gestures",
+                 "mapping": "mapping", "ik": "IK", "send": "send"}
+
+
+@dataclass
+class CameraPanelHandles:
+    """GUI handles of the camera panel."""
+
+    banner: viser.GuiMarkdownHandle
+    image: viser.GuiImageHandle
+    hud: viser.GuiMarkdownHandle
+    errors: viser.GuiMarkdownHandle
+
+
+def hud_markdown(snap: StateSnapshot) -> str:
+    """The HUD as Markdown: gesture, mode, progress k/N, fps, per-stage latency [ms]."""
+    g = snap.gesture
+    k, n = g.progress
+    robot = snap.robot
+    state = ("E-STOP latched" if robot.estop else
+             "disabled (deadman off)" if not robot.enabled else
+             f"holding: {robot.reason}" if robot.holding else "moving")
+    lat = " · ".join(f"{_STAGE_LABELS[s]} {snap.latencies_ms[s]:.1f}"
+                     for s in STAGES if s in snap.latencies_ms)
+    stats = snap.source_stats
+    return "\n".join([
+        f"**Gesture** {g.gesture.value.upper()} · **mode** {g.mode} · **pick** {k}/{n}",
+        f"**State** {g.status} · **robot** {state}",
+        f"**FPS** {snap.fps:.1f} · **source** {snap.source} ({stats.status}, "
+        f"{stats.dropped} dropped)",
+        f"**Latency [ms]** {lat or '—'}",
+    ])
+
+
+def camera_image(snap: StateSnapshot, width: int) -> np.ndarray | None:
+    """The frame with the skeleton and the fingertip target drawn, RGB, ``width`` [px] wide."""
+    if snap.frame is None:
+        return None
+    image = draw_hands(snap.frame.image_bgr, list(snap.hands)) if snap.hands else \
+        snap.frame.image_bgr.copy()
+    if snap.fingertip_px is not None and np.all(np.isfinite(snap.fingertip_px)):
+        u, v = (int(round(c)) for c in snap.fingertip_px)
+        cv2.circle(image, (u, v), 9, (0, 0, 255), 2, cv2.LINE_AA)
+    h, w = image.shape[:2]
+    if w != width:
+        image = cv2.resize(image, (width, int(round(h * width / w))), interpolation=cv2.INTER_AREA)
+    return image[:, :, ::-1]
+
+
+class CameraPanel:
+    """Builds the panel in the current GUI container and refreshes it."""
+
+    def __init__(self, server: viser.ViserServer, width_px: int = 480) -> None:
+        self._width = width_px
+        blank = np.zeros((int(width_px * 0.75), width_px, 3), np.uint8)
+        gui = server.gui
+        self.handles = CameraPanelHandles(
+            banner=gui.add_markdown(""),
+            image=gui.add_image(blank, label="camera", format="jpeg", jpeg_quality=75),
+            hud=gui.add_markdown("waiting for the first frame…"),
+            errors=gui.add_markdown(""),
+        )
+
+    def update(self, snap: StateSnapshot) -> None:
+        """Show ``snap``: image, HUD, demo banner, errors."""
+        h = self.handles
+        banner = ("**DEMO**: a simulated operator drives the robot; choose a camera or the "
+                  "browser as the source to use your own hand." if snap.is_demo else "")
+        if h.banner.content != banner:
+            h.banner.content = banner
+        image = camera_image(snap, self._width)
+        if image is not None:
+            h.image.image = image
+        h.hud.content = hud_markdown(snap)
+        errors = "\n".join(f"⚠ **{e}**" for e in snap.errors)
+        if snap.worker_restarts:
+            errors += f"\n\nworker restarts: {snap.worker_restarts}"
+        if h.errors.content != errors:
+            h.errors.content = errors

@@ -1,0 +1,116 @@
+"""The 3-D scene: the robot with live joints, the workspace W, target, reached point, the
+operator's hand mapped into W (the paper's AR) and the camera frustum. Scene frame = R."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import viser
+from viser.extras import ViserUrdf
+
+from app.pipeline import StateSnapshot
+from app.types import HAND_CONNECTIONS
+
+_EDGES = np.array(HAND_CONNECTIONS)
+
+
+@dataclass(frozen=True)
+class SceneGeometry:
+    """Where things are in the robot frame R.
+
+    workspace_corners_R: (4, 3) corners of W in [m], in order around the rectangle.
+    camera_position_R: (3,) the camera's centre mapped into R [m], or None.
+    camera_wxyz_R: (4,) its orientation (w, x, y, z) in R, or None.
+    camera_fov_rad: vertical field of view in [rad]; camera_aspect: width / height.
+    """
+
+    workspace_corners_R: np.ndarray
+    camera_position_R: np.ndarray | None = None
+    camera_wxyz_R: np.ndarray | None = None
+    camera_fov_rad: float = 0.8
+    camera_aspect: float = 4.0 / 3.0
+
+
+@dataclass
+class SceneHandles:
+    """Scene nodes updated live."""
+
+    urdf: ViserUrdf
+    target: viser.IcosphereHandle
+    reached: viser.IcosphereHandle
+    hand: viser.LineSegmentsHandle
+    hand_tips: viser.PointCloudHandle
+    workspace: viser.LineSegmentsHandle
+    markers: list[viser.IcosphereHandle]
+    frustum: viser.CameraFrustumHandle | None
+
+
+class SceneView:
+    """Builds the scene once and updates it from snapshots.
+
+    server: the viser server.
+    urdf: the robot's display URDF (``yourdfpy.URDF``).
+    geometry: W and the camera in R.
+    """
+
+    def __init__(self, server: viser.ViserServer, urdf, geometry: SceneGeometry) -> None:
+        self._server = server
+        scene = server.scene
+        scene.set_up_direction("+z")
+        scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.25, position=(0.0, 0.0, -0.9))
+        robot = ViserUrdf(server, urdf, root_node_name="/robot")
+        dummy = np.zeros((1, 2, 3))
+        self.handles = SceneHandles(
+            urdf=robot,
+            target=scene.add_icosphere("/target", radius=0.018, color=(230, 40, 40),
+                                       visible=False),
+            reached=scene.add_icosphere("/reached", radius=0.012, color=(40, 200, 60)),
+            hand=scene.add_line_segments("/hand/bones", dummy, (240, 170, 60), thickness=0.006,
+                                         visible=False),
+            hand_tips=scene.add_point_cloud("/hand/joints", np.zeros((1, 3)),
+                                            colors=(250, 120, 30), point_size=0.012,
+                                            visible=False),
+            workspace=scene.add_line_segments("/workspace/outline", dummy, (30, 90, 220),
+                                              thickness=0.004),
+            markers=[scene.add_icosphere(f"/workspace/marker_{i}", radius=0.01,
+                                         color=(30, 90, 220)) for i in range(4)],
+            frustum=None,
+        )
+        self._joint_count = len(robot.get_actuated_joint_names())
+        self.set_geometry(geometry)
+
+    def set_geometry(self, geometry: SceneGeometry) -> None:
+        """Redraw W and the camera (after a profile switch or a K_s change)."""
+        h = self.handles
+        c = np.asarray(geometry.workspace_corners_R, dtype=float).reshape(4, 3)
+        h.workspace.points = np.stack([c, np.roll(c, -1, axis=0)], axis=1)
+        for marker, corner in zip(h.markers, c):
+            marker.position = corner
+        mesh_faces = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
+        self._server.scene.add_mesh_simple("/workspace/pane", c.astype(np.float32), mesh_faces,
+                                           color=(120, 160, 240), opacity=0.25, side="double")
+        if geometry.camera_position_R is not None and geometry.camera_wxyz_R is not None:
+            h.frustum = self._server.scene.add_camera_frustum(
+                "/camera", fov=geometry.camera_fov_rad, aspect=geometry.camera_aspect,
+                scale=0.12, color=(60, 60, 60), position=geometry.camera_position_R,
+                wxyz=geometry.camera_wxyz_R)
+
+    def update(self, snap: StateSnapshot) -> None:
+        """Move joints, target, reached point and the hand to ``snap``."""
+        h = self.handles
+        q = snap.robot.q
+        if q.size == self._joint_count:
+            h.urdf.update_cfg(q)
+        h.reached.position = snap.robot.tool_R
+        target = snap.robot.target_R if snap.robot.target_R is not None else snap.target_R
+        if target is not None:
+            h.target.position = target
+            h.target.visible = True
+        if snap.hand_R is not None and np.all(np.isfinite(snap.hand_R)):
+            pts = np.asarray(snap.hand_R, dtype=np.float32)
+            h.hand.points = pts[_EDGES]
+            h.hand_tips.points = pts
+            h.hand.visible = h.hand_tips.visible = True
+        else:
+            h.hand.visible = h.hand_tips.visible = False

@@ -1,0 +1,70 @@
+"""``handsfree serve`` (and plain ``handsfree``): the web app and the teleoperation loop."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import threading
+from pathlib import Path
+
+from app.config import DEFAULT_PROFILE, AppConfig, PipelineConfig, ServerConfig, SourceConfig
+from app.sources import VALID_FORMS, parse_source_spec
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line options of ``handsfree serve``."""
+    p = argparse.ArgumentParser(prog="handsfree serve",
+                                description="Serve the Hands-Free web app and run the loop.")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="bind address (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=8080, help="port of the viser page (8080)")
+    p.add_argument("--api-port", type=int, default=None,
+                   help="port of the HTTP API and browser-camera page (default: port + 1)")
+    p.add_argument("--source", default="auto", help="frame source: " + ", ".join(VALID_FORMS))
+    p.add_argument("--profile", type=Path, default=DEFAULT_PROFILE,
+                   help="calibration profile (default calibration/default.yaml, the demo rig)")
+    p.add_argument("--robot", default="sawyer", help="robot description under robots/")
+    p.add_argument("--bridge", default="sim", choices=("sim", "ros"),
+                   help="sim (default) or ros (rosbridge websocket)")
+    p.add_argument("--rosbridge-url", default="ws://127.0.0.1:9090")
+    p.add_argument("--model", default="full", choices=("full", "lite"),
+                   help="hand landmark model")
+    p.add_argument("--fps", type=float, default=30.0, help="rate of file/folder/demo sources")
+    return p
+
+
+def config_from_args(args: argparse.Namespace) -> AppConfig:
+    """The :class:`AppConfig` of parsed options (raises ConfigError for bad values)."""
+    parse_source_spec(args.source)
+    return AppConfig(
+        server=ServerConfig(host=args.host, port=args.port, api_port=args.api_port),
+        source=SourceConfig(spec=args.source, fps=args.fps),
+        pipeline=PipelineConfig(model=args.model),
+        profile=args.profile, robot=args.robot, bridge=args.bridge,
+        rosbridge_url=args.rosbridge_url)
+
+
+def cli(argv: list[str]) -> int:
+    """Run until Ctrl-C (or SIGTERM); returns 0 after a clean stop."""
+    args = build_parser().parse_args(argv)
+    config = config_from_args(args)
+    from app.ui._app import TeleopApp
+
+    app = TeleopApp(config)
+    app.start()
+    demo = " (demo source: a simulated operator)" if app.pipeline.source.is_demo else ""
+    print(f"Hands-Free is running{demo}:\n  page        {app.url}\n"
+          f"  camera/API  {app.api_url}   (browser camera page at {app.api_url}/)\n"
+          "Press Ctrl-C to stop.", flush=True)
+    done = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda *_: done.set())
+    try:
+        while not done.wait(0.5):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        print("stopping…", flush=True)
+        app.stop()
+    return 0
