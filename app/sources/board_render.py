@@ -11,6 +11,9 @@ Board frame: x along the columns, y along the rows, z out of the printed face *i
 table (OpenCV's convention: the camera looks at the face along +z of the board).
 Coordinates are those of :class:`app.geometry.Board`'s object points, in [m].
 
+The demo source (:class:`app.sources.DemoSource`) draws it into its table image with
+``source.add_overlay(board_overlay(board, T_camera_board))``.
+
 Use::
 
     from app.sources.board_render import render_board, look_at, BoardScene
@@ -39,6 +42,7 @@ __all__ = [
     "look_at",
     "calibration_poses",
     "table_pose",
+    "board_overlay",
 ]
 
 
@@ -373,3 +377,31 @@ class BoardScene:
                     texture=self._texture, noise_std=self._noise_std, seed=i,
                     background=self._background, _rays=self._rays)
             return self._cache[i].copy()
+
+
+def board_overlay(board, T_camera_board: np.ndarray, *, dist: np.ndarray | None = None,
+                  noise_std: float = 0.0):
+    """An overlay for the demo source: draws ``board`` at ``T_camera_board`` (4, 4) [m].
+
+    Returns ``overlay(image, rig)``, which renders the board in place into the (H, W, 3)
+    uint8 BGR ``image`` through the rig's camera (``rig.K``, ``rig.image_size``; ``dist``
+    zeros unless given), over what the image already shows. Add it with
+    ``DemoSource.add_overlay`` and remove it with ``DemoSource.remove_overlay``.
+    """
+    T = np.asarray(T_camera_board, dtype=float).copy()
+    texture = board_texture(board)
+
+    rays: dict[bytes, _RayCache] = {}
+
+    def overlay(image: np.ndarray, rig) -> None:
+        d = np.zeros(5) if dist is None else np.asarray(dist, dtype=float)
+        K = np.asarray(rig.K, dtype=float)
+        key = K.tobytes() + d.tobytes() + np.asarray(rig.image_size).tobytes()
+        if key not in rays:
+            rays.clear()
+            rays[key] = _RayCache(K, d, tuple(rig.image_size), supersample=2)
+        image[:] = render_board(board, K, d, rig.image_size, T, background=image,
+                                texture=texture, noise_std=noise_std, _rays=rays[key])
+
+    overlay.T_camera_board = T
+    return overlay

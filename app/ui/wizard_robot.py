@@ -313,7 +313,7 @@ class RobotStep:
             flagged = set(int(i) for i in fit.outliers)
             for k, i in enumerate(order):
                 per[i] = (fit.residuals_m[k], fit.loo_errors_m[k], k in flagged)
-        lines = ["| marker | W [mm] | tool in R [mm] | residual [mm] | leave-one-out [mm] |",
+        lines = ["| marker | W [mm] | tool in R [mm] | residual [mm] | LOO [mm] |",
                  "|---|---|---|---|---|"]
         for i in range(len(self.markers_w)):
             rec = mm(self.recorded[i]) if i in self.recorded else "not recorded"
@@ -321,6 +321,8 @@ class RobotStep:
             res_s = "" if np.isnan(res) else f"{res * 1e3:.2f}" + (" **outlier**" if bad else "")
             loo_s = "" if np.isnan(loo) else f"{loo * 1e3:.2f}"
             lines.append(f"| M{i + 1} | {mm(self.markers_w[i], 0)} | {rec} | {res_s} | {loo_s} |")
+        lines.append("")
+        lines.append("LOO (leave-one-out): the error at that marker of a fit made without it.")
         self.gui.table.content = "\n".join(lines)
 
     def _draw_markers(self) -> None:

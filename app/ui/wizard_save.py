@@ -94,6 +94,8 @@ class SaveStep:
         self._hand_node = f"{scene_root}/mapped_hand"
         self.saved_path: Path | None = None
         self._hand_px: np.ndarray | None = None
+        self.mapped_hand_R: np.ndarray | None = None
+        """(21, 3) the last hand drawn, mapped into R [m] through the draft chain."""
         base = self._base_map()
         gui = server.gui
         folder = gui.add_folder("Step 4: save the profile", visible=False)
@@ -197,6 +199,7 @@ class SaveStep:
         pts = mapper.pixel_to_robot(self._hand_px)
         if not np.all(np.isfinite(pts)):
             return
+        self.mapped_hand_R = pts
         segments = np.array([[pts[a], pts[b]] for a, b in HAND_CONNECTIONS], dtype=np.float32)
         self._server.scene.add_line_segments(self._hand_node, segments, colors=HAND_RGB,
                                              thickness=0.006)
