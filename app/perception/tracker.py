@@ -103,6 +103,8 @@ class HandTracker:
         self._palm: ModelRunner = load_runner(model_file_name("palm", model), backend, device)
         self._landmark: ModelRunner = load_runner(model_file_name("landmark", model),
                                                   backend, device)
+        self.device = str(getattr(self._landmark, "device", "cpu"))
+        """Where the models run ("cpu", "cuda:0"…; LiteRT always on the CPU)."""
         self._anchors = ssd_anchors(AnchorConfig(input_size_px=self._palm.input_hw[0]))
         self._decode = PalmDecodeConfig(input_size_px=float(self._palm.input_hw[0]),
                                         min_score=config.min_detection_score,
