@@ -92,8 +92,8 @@ class OneEuroConfig:
     d_cutoff_hz: cutoff frequency in [Hz] of the speed estimate.
     """
 
-    min_cutoff_hz: float = 0.1
-    beta: float = 0.006
+    min_cutoff_hz: float = 0.05
+    beta: float = 0.004
     d_cutoff_hz: float = 1.0
 
     def __post_init__(self) -> None:
