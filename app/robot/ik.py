@@ -36,17 +36,24 @@ class IKConfig:
     posture_weight: weight of the task pulling the joints toward home (redundancy only,
         so tiny: it costs about ``posture_weight`` metres of position error).
     tool_axis: (3,) axis of the tool frame that the axis task aligns, unit-less.
+    max_task_error_m: each iteration aims at most this far from the current tool point
+        toward the target, [m] (a clamped task error: uniform steps, no overshoot).
+    damping: weight of the joint-step regularisation (damped least squares); it keeps
+        steps bounded near singular poses, e.g. the fully stretched arm reaching for an
+        unreachable target, where undamped steps flip back and forth.
     """
 
     dt_s: float = 0.02
     max_iterations: int = 100
     tolerance_m: float = 1e-4
     reached_tolerance_m: float = 1e-3
-    stall_rad: float = 1e-7
+    stall_rad: float = 1e-6
     position_weight: float = 1.0
     axis_weight: float = 0.1
     posture_weight: float = 1e-6
     tool_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    max_task_error_m: float = 0.05
+    damping: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -115,6 +122,8 @@ class IKSolver:
                 model.config.tool_frame, np.asarray(cfg.tool_axis, float), np.array([1.0, 0, 0]))
             self._axis.configure("tool_axis", "soft", cfg.axis_weight)
             self.set_tool_axis_target(tool_axis_target)
+        if cfg.damping > 0:
+            solver.add_regularization_task(cfg.damping)
         self._posture = solver.add_joints_task()
         self._posture.configure("posture", "soft", cfg.posture_weight)
         self.set_posture(model.home_q)
@@ -168,10 +177,28 @@ class IKSolver:
         J = self._robot.frame_jacobian(self._tool_frame, "local_world_aligned")
         return np.array(J[:3, self._v_index])
 
-    def step(self) -> None:
-        """One QP iteration from the current internal state (for benchmarks)."""
-        self._solver.solve(True)
+    def _aim(self, target: np.ndarray) -> float:
+        """Point the position task at the target, clamped; returns the true error [m]."""
+        tool = self._tool()
+        e = target - tool
+        dist = float(np.linalg.norm(e))
+        limit = self.config.max_task_error_m
+        self._position.target_world = target if dist <= limit else tool + e * (limit / dist)
+        return dist
+
+    def step(self, target_R: np.ndarray) -> float:
+        """One QP iteration toward ``target_R`` (3,) [m] from the current internal state.
+
+        Returns the distance to the target after the step, [m]. (Used by the benchmark,
+        which times exactly this.)
+        """
+        self._aim(target_R)
+        try:
+            self._solver.solve(True)
+        except RuntimeError as exc:
+            raise RobotError(f"PlaCo IK failed: {exc}") from None
         self._robot.update_kinematics()
+        return float(np.linalg.norm(self._tool() - target_R))
 
     def solve(self, target_R: np.ndarray, q_seed: np.ndarray,
               max_iterations: int | None = None) -> IKResult:
@@ -189,19 +216,13 @@ class IKSolver:
         q0 = np.clip(self.model.check_q(q_seed, "q_seed"), self.model.lower, self.model.upper)
         cfg = self.config
         n_iter = cfg.max_iterations if max_iterations is None else int(max_iterations)
-        self._position.target_world = target
         self._set_q(q0)
         error = float(np.linalg.norm(self._tool() - target))
         iterations = 0
         q_prev = q0
         while iterations < n_iter and error > cfg.tolerance_m:
-            try:
-                self._solver.solve(True)
-            except RuntimeError as exc:
-                raise RobotError(f"PlaCo IK failed: {exc}") from None
-            self._robot.update_kinematics()
+            error = self.step(target)
             iterations += 1
-            error = float(np.linalg.norm(self._tool() - target))
             q_now = self._get_q()
             if float(np.max(np.abs(q_now - q_prev))) < cfg.stall_rad:
                 break

@@ -1,0 +1,164 @@
+"""The control loop: following targets, watchdog hold, latched e-stop, errors, the thread."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from app.errors import SafetyError
+from app.robot import RobotController
+from app.robot.bridges import SimBridge
+from app.robot.controller import Mode
+
+DT = 0.01
+
+
+@pytest.fixture()
+def controller(model, workspace):
+    return RobotController(model, workspace)
+
+
+def _follow(controller, target, t0, seconds):
+    t = t0
+    for _ in range(int(round(seconds / DT))):
+        controller.set_target(target, t)
+        controller.tick(t)
+        t += DT
+    return t
+
+
+def test_follows_a_target_in_w_and_reports_reached(controller, workspace):
+    target = workspace.to_robot([0.35, 0.6, 0.0])
+    _follow(controller, target, 0.0, 3.0)
+    s = controller.state
+    assert s.mode is Mode.FOLLOW and s.reached and not s.clipped
+    assert np.linalg.norm(s.tool_position - target) < 1e-3
+    assert s.bridge.publishing and s.bridge.commands_sent == 300
+    with pytest.raises(ValueError):
+        s.q[0] = 1.0                                 # snapshots are read-only
+
+
+def test_target_outside_w_is_clipped_and_reached(controller, workspace):
+    asked = workspace.to_robot([0.6, 0.9, -0.05])   # off the pane and behind the glass
+    _follow(controller, asked, 0.0, 3.0)
+    s = controller.state
+    assert s.clipped and np.allclose(s.requested_target, asked)
+    p_W = workspace.to_workspace(s.tool_position)
+    m = workspace.config.margin_m
+    assert np.allclose(p_W, [0.45 + m, 0.70 + m, 0.0], atol=1e-3)
+
+
+def test_stale_command_stream_holds_the_robot_within_200_ms(controller, workspace, model):
+    far = workspace.to_robot([0.05, 0.65, 0.0])
+    t_last = _follow(controller, far, 0.0, 0.6) - DT   # mid-move: the arm is at speed
+    assert np.abs(controller.state.qd).max() > 0.05
+    t = t_last + DT
+    modes, qs = [], []
+    while t < t_last + 1.0:
+        s = controller.tick(t)
+        modes.append((t - t_last, s.mode, s.bridge.publishing))
+        qs.append(s.q)
+        t += DT
+    first_hold = next(dt for dt, mode, _ in modes if mode is Mode.HOLD)
+    assert first_hold <= 0.2 + DT + 1e-9
+    assert all(not pub for dt, _, pub in modes if dt > 0.2 + DT)   # nothing sent when stale
+    # Braking starts at the trip and the arm is at rest well inside 200 ms of it.
+    qs = np.array(qs)
+    speeds = np.abs(np.diff(qs, axis=0)).max(axis=1) / DT
+    rest_at = [dt for (dt, _, _), v in zip(modes[1:], speeds) if v < 1e-9][0]
+    assert rest_at <= first_hold + 0.2
+    assert np.allclose(qs[-1], qs[-20])              # and it holds there
+    assert controller.state.watchdog_stale
+
+
+def test_estop_stays_latched_until_reset(controller, workspace):
+    target = workspace.to_robot([0.1, 0.1, 0.0])
+    t = _follow(controller, target, 0.0, 0.3)
+    controller.estop("test")
+    for _ in range(100):
+        s = controller.tick(t)
+        t += DT
+        with pytest.raises(SafetyError, match="e-stop"):
+            controller.set_target(target, t)
+    assert s.mode is Mode.ESTOP and s.estop and s.estop_reason == "test" and s.at_rest
+    assert not s.bridge.publishing
+    with pytest.raises(SafetyError):
+        controller.go_home()
+    controller.reset()
+    q_rest = controller.state.q
+    for _ in range(50):                              # reset alone moves nothing
+        s = controller.tick(t)
+        t += DT
+    assert not s.estop and s.mode is Mode.IDLE and np.allclose(s.q, q_rest)
+    _follow(controller, target, t, 0.2)              # a fresh target does
+    assert controller.state.mode is Mode.FOLLOW
+    assert not np.allclose(controller.state.q, q_rest)
+
+
+def test_nan_target_is_refused_and_the_robot_holds(controller, workspace):
+    t = _follow(controller, workspace.to_robot([0.2, 0.2, 0.0]), 0.0, 0.3)
+    with pytest.raises(SafetyError, match="NaN"):
+        controller.set_target([np.nan, 0.0, 0.5], t)
+    for _ in range(60):
+        s = controller.tick(t)
+        t += DT
+    assert s.mode is Mode.HOLD and s.at_rest and "NaN" in s.error
+
+
+class FlakyBridge(SimBridge):
+    """A sim arm whose link fails once."""
+
+    def __init__(self):
+        super().__init__()
+        self.fail_next = False
+
+    def send(self, q, qd):
+        if self.fail_next:
+            self.fail_next = False
+            raise ConnectionError("link dropped")
+        super().send(q, qd)
+
+
+def test_an_exception_in_a_tick_is_reported_and_the_robot_holds(model, workspace):
+    bridge = FlakyBridge()
+    controller = RobotController(model, workspace, bridge)
+    target = workspace.to_robot([0.3, 0.3, 0.0])
+    t = _follow(controller, target, 0.0, 0.3)
+    bridge.fail_next = True
+    s = controller.tick(t)
+    assert "link dropped" in s.error and not s.bridge.publishing
+    for _ in range(60):                              # no command until a new target
+        s = controller.tick(t)
+        t += DT
+    assert s.mode is Mode.HOLD and s.at_rest
+    _follow(controller, target, t, 0.2)
+    assert controller.state.mode is Mode.FOLLOW
+
+
+def test_go_home_runs_without_a_command_stream(controller, model, workspace):
+    t = _follow(controller, workspace.to_robot([0.4, 0.65, 0.0]), 0.0, 2.0)
+    controller.release()
+    controller.go_home()
+    for _ in range(400):
+        s = controller.tick(t)
+        t += DT
+    assert np.allclose(s.q, model.home_q, atol=1e-6) and s.at_rest and s.mode is Mode.IDLE
+
+
+def test_loop_thread_runs_at_100_hz_and_follows(model, workspace):
+    controller = RobotController(model, workspace)
+    target = workspace.to_robot([0.3, 0.5, 0.05])
+    with controller:
+        start = controller.state.tick
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 1.5:           # a producer at the camera's 30 Hz
+            controller.set_target(target)
+            time.sleep(1 / 30)
+        elapsed = time.monotonic() - t0
+        s = controller.state
+    assert (s.tick - start) / elapsed >= 90
+    assert s.mode is Mode.FOLLOW and s.error is None
+    assert np.linalg.norm(s.tool_position - target) < 0.05
+    assert not controller.running
