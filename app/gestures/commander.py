@@ -106,6 +106,8 @@ class Commander:
         self._target_dz = 0.0
         self._clutch = False
         self._anchor: np.ndarray | None = None
+        self._clutch_dz = 0.0
+        self._last_t: float | None = None
         self._hand_key: tuple[str, int] | None = None
         self._filter.reset()
         self._depth_filter.reset()
@@ -122,22 +124,24 @@ class Commander:
         hands: the tracker's hands in this frame (possibly none).
         timestamp_s: the frame's time in [s], increasing.
         """
+        self._check_time(timestamp_s)
         hand = select_hand(hands, self.config.hand)
         if hand is None:
-            return self.step(Gesture.NONE, None, timestamp_s)
+            return self._step(Gesture.NONE, None, timestamp_s, None, None)
         key = hand_key(hand)
         if self._hand_key is not None and key != self._hand_key:
             # Another hand took over: never carry a pick or a clutch across hands.
             self._clutch = False
             self._clear_pick()
+            self._depth_filter.reset()
         self._hand_key = key
         depth = None
         if self.config.depth.enabled and self.K is not None:
             position = hand_position(hand, self.K)
             if position is not None:
                 depth = float(self._depth_filter(np.array([position.depth_m]), timestamp_s)[0])
-        return self.step(self._classifier.classify(hand), hand.keypoints_px[INDEX_TIP],
-                         timestamp_s, depth_m=depth, handedness=hand.handedness)
+        return self._step(self._classifier.classify(hand), hand.keypoints_px[INDEX_TIP],
+                          timestamp_s, depth_m=depth, handedness=hand.handedness)
 
     def step(self, raw: Gesture, fingertip_px: np.ndarray | None, timestamp_s: float,
              depth_m: float | None = None, handedness: str | None = None) -> Command:
@@ -145,8 +149,20 @@ class Commander:
 
         raw: this frame's gesture (before debouncing).
         fingertip_px: (2,) index fingertip in [px], None when no hand is seen.
-        timestamp_s: time in [s]. depth_m: hand depth in [m] for the Z axis, or None.
+        timestamp_s: time in [s], increasing. depth_m: hand depth in [m] for the Z axis, or None.
         """
+        self._check_time(timestamp_s)
+        return self._step(raw, fingertip_px, timestamp_s, depth_m, handedness)
+
+    def _check_time(self, timestamp_s: float) -> None:
+        if not np.isfinite(timestamp_s) or (self._last_t is not None and
+                                            timestamp_s <= self._last_t):
+            raise InvalidInputError(f"frame timestamps must increase; got {timestamp_s} s "
+                                    f"after {self._last_t} s")
+        self._last_t = float(timestamp_s)
+
+    def _step(self, raw: Gesture, fingertip_px: np.ndarray | None, timestamp_s: float,
+              depth_m: float | None, handedness: str | None) -> Command:
         if fingertip_px is not None:
             fingertip_px = np.asarray(fingertip_px, dtype=np.float64).reshape(-1)
             if fingertip_px.shape != (2,) or not np.all(np.isfinite(fingertip_px)):
@@ -186,7 +202,11 @@ class Commander:
         target = self._target if not continuous else (self._filter.value if self._clutch else None)
         anchor = self._anchor if continuous and self._clutch else None
         if continuous:
-            dz = self._depth_axis.offset_m(depth_m) if self._clutch else 0.0
+            if not self._clutch:
+                self._clutch_dz = 0.0
+            elif depth_m is not None:
+                self._clutch_dz = self._depth_axis.offset_m(depth_m)
+            dz = self._clutch_dz  # a frame without depth keeps the last offset
         else:
             dz = self._target_dz if target is not None else 0.0
         command = Command(

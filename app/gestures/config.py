@@ -132,6 +132,7 @@ class CommanderConfig:
     frames_to_pick: N, consecutive INDEX frames averaged into one discrete target (paper: 7).
     hand: which hand drives: "Right", "Left" (MediaPipe's labels) or "any" (highest presence).
     classifier: "robust" (:class:`GestureClassifier`) or "paper" (:class:`PaperRules`).
+    classifier_config: thresholds of the robust classifier.
     debounce: debouncing of the gestures; ``DebounceConfig(1, 1)`` passes them through.
     one_euro: fingertip filter of the continuous mode.
     depth: the optional Z axis.

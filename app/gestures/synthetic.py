@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from app.errors import InvalidInputError
+from app.errors import InvalidInputError, choices_message
 from app.types import NUM_KEYPOINTS, Gesture, Hand, Roi
 
 _KNUCKLES_M = {
@@ -198,8 +198,6 @@ def random_pose(gesture: Gesture | str, rng: np.random.Generator) -> HandPose:
     """
     if isinstance(gesture, str):
         if gesture not in NEGATIVE_SHAPES:
-            from app.errors import choices_message
-
             raise InvalidInputError(choices_message("hand shape", gesture, NEGATIVE_SHAPES))
         thumb_open, fingers = NEGATIVE_SHAPES[gesture]
         return HandPose(open_thumb(rng) if thumb_open else folded_thumb(rng),

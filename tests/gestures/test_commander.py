@@ -234,6 +234,17 @@ def test_commands_are_immutable_and_reported_to_callbacks(hand_of):
         c.target_px[0] = 0.0
 
 
+def test_time_going_backwards_or_a_bad_fingertip_is_a_clear_error():
+    from app.errors import InvalidInputError
+
+    commander = Commander()
+    commander.step(Gesture.OPEN, np.array([10.0, 20.0]), 1.0)
+    with pytest.raises(InvalidInputError, match="timestamps must increase"):
+        commander.step(Gesture.OPEN, np.array([10.0, 20.0]), 1.0)
+    with pytest.raises(InvalidInputError, match="fingertip_px"):
+        commander.step(Gesture.OPEN, np.array([np.nan, 20.0]), 2.0)
+
+
 def test_paper_classifier_and_exact_debounce_reproduce_the_paper(hand_of):
     config = CommanderConfig(classifier="paper", debounce=EXACT)
     d = Driver(Commander(config), hand_of)
