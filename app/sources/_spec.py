@@ -43,7 +43,8 @@ def parse_source_spec(spec: str) -> SourceSpec:
     if kind == "url":
         if "://" not in rest:
             raise ConfigError(f"invalid source {spec!r}: url: needs a full URL such as "
-                              "rtsp://host/stream or http://host/video.mjpg")
+                              "rtsp://host/stream or http://host/video.mjpg; valid forms: "
+                              + ", ".join(VALID_FORMS))
         return SourceSpec("url", rest)
     if kind in ("file", "folder"):
         if not rest:

@@ -1,0 +1,93 @@
+// Browser camera → the app: getUserMedia frames drawn to a canvas, sent as JPEG over a
+// websocket to /ws/frames. One frame in flight at a time: the next is sent only after the
+// app acknowledged the previous one (latest-frame-wins, never a queue).
+"use strict";
+
+(function () {
+  const video = document.getElementById("video");
+  const statusLine = document.getElementById("status");
+  const startButton = document.getElementById("start");
+  const stopButton = document.getElementById("stop");
+  const fpsInput = document.getElementById("fps");
+  const canvas = document.createElement("canvas");
+  const context = canvas.getContext("2d");
+  const params = new URLSearchParams(location.search);
+  const viewerUrl = params.get("viewer") || `${location.protocol}//${location.hostname}:${Number(location.port) - 1}/`;
+  document.getElementById("viewer-link").href = viewerUrl;
+  document.getElementById("viewer").src = viewerUrl;
+
+  const stats = { sent: 0, accepted: 0, dropped: 0, error: "" };
+  window.handsfreeCapture = stats;  // read by the browser tests
+  let socket = null;
+  let stream = null;
+  let inFlight = false;
+  let lastSent = 0;
+  let timer = null;
+
+  function show(text) { statusLine.textContent = text; }
+
+  function connect() {
+    const scheme = location.protocol === "https:" ? "wss" : "ws";
+    socket = new WebSocket(`${scheme}://${location.host}/ws/frames`);
+    socket.binaryType = "arraybuffer";
+    socket.onopen = () => { inFlight = false; };
+    socket.onmessage = (event) => {
+      inFlight = false;
+      const reply = JSON.parse(event.data);
+      if (reply.accepted) { stats.accepted += 1; } else { stats.error = reply.error || ""; }
+      stats.dropped = reply.dropped || 0;
+      show(reply.accepted
+        ? `streaming: ${stats.accepted} frames accepted, ${stats.dropped} dropped`
+        : `the app refused a frame: ${reply.error}`);
+    };
+    socket.onclose = () => {
+      inFlight = false;
+      if (stream) { show("connection to the app lost; retrying…"); setTimeout(connect, 1000); }
+    };
+  }
+
+  function pump() {
+    const minGap = 1000 / Math.max(1, Number(fpsInput.value) || 30);
+    const now = performance.now();
+    if (!stream || inFlight || !socket || socket.readyState !== WebSocket.OPEN) return;
+    if (now - lastSent < minGap || video.videoWidth === 0) return;
+    canvas.width = video.videoWidth;
+    canvas.height = video.videoHeight;
+    context.drawImage(video, 0, 0);
+    inFlight = true;
+    lastSent = now;
+    canvas.toBlob((blob) => {
+      if (!blob || socket.readyState !== WebSocket.OPEN) { inFlight = false; return; }
+      blob.arrayBuffer().then((buffer) => { socket.send(buffer); stats.sent += 1; });
+    }, "image/jpeg", 0.85);
+  }
+
+  async function start() {
+    try {
+      stream = await navigator.mediaDevices.getUserMedia({ video: { width: 640, height: 480 } });
+    } catch (err) {
+      show(`no camera: ${err.message}`);
+      return;
+    }
+    video.srcObject = stream;
+    startButton.disabled = true;
+    stopButton.disabled = false;
+    connect();
+    timer = setInterval(pump, 5);
+    show("camera on; connecting to the app…");
+  }
+
+  function stop() {
+    if (timer) clearInterval(timer);
+    if (stream) stream.getTracks().forEach((t) => t.stop());
+    stream = null;
+    if (socket) socket.close();
+    startButton.disabled = false;
+    stopButton.disabled = true;
+    show("Camera off.");
+  }
+
+  startButton.addEventListener("click", start);
+  stopButton.addEventListener("click", stop);
+  if (params.get("autostart") === "1") start();
+})();

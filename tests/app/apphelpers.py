@@ -1,0 +1,60 @@
+"""Helpers of the app tests: a running app on free ports, HTTP requests, hand-photo frames.
+
+(A plain module, not a conftest: this folder is no package, so a conftest here would
+shadow the suite-wide ``conftest`` module.)
+"""
+
+from __future__ import annotations
+
+import json
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import cv2
+import numpy as np
+from conftest import free_port  # the suite-wide tests/conftest.py
+
+
+def http(method: str, url: str, body: object = None, token: str | None = None,
+         raw: bytes | None = None, timeout: float = 10.0) -> tuple[int, dict]:
+    """One HTTP request; returns (status, JSON body)."""
+    data = raw if raw is not None else (None if body is None else json.dumps(body).encode())
+    req = urllib.request.Request(url, data=data, method=method)
+    if token is not None:
+        req.add_header("Authorization", f"Bearer {token}")
+    try:
+        with urllib.request.urlopen(req, timeout=timeout) as resp:
+            return resp.status, json.loads(resp.read() or b"{}")
+    except urllib.error.HTTPError as exc:
+        return exc.code, json.loads(exc.read() or b"{}")
+
+
+def letterbox(image: np.ndarray, width: int = 640, height: int = 480) -> np.ndarray:
+    """``image`` scaled into a black ``width`` x ``height`` [px] canvas, aspect kept."""
+    h, w = image.shape[:2]
+    s = min(width / w, height / h)
+    small = cv2.resize(image, (int(w * s), int(h * s)), interpolation=cv2.INTER_AREA)
+    out = np.zeros((height, width, 3), np.uint8)
+    y, x = (height - small.shape[0]) // 2, (width - small.shape[1]) // 2
+    out[y:y + small.shape[0], x:x + small.shape[1]] = small
+    return out
+
+
+def hand_frames(testdata: Path) -> list[np.ndarray]:
+    """640x480 frames of the shared "four" photos (an open hand in each)."""
+    paths = sorted((testdata / "hands").glob("four_*.jpg"))
+    return [letterbox(cv2.imread(str(p))) for p in paths]
+
+
+def make_app(source=None, tracker=None, **server):
+    """A started TeleopApp on free ports (demo source unless given)."""
+    from app.config import AppConfig, ServerConfig, SourceConfig
+    from app.ui import TeleopApp
+
+    port = free_port()
+    cfg = AppConfig(server=ServerConfig(port=port, api_port=free_port(), **server),
+                    source=SourceConfig(spec="demo"))
+    app = TeleopApp(cfg, source=source, tracker=tracker)
+    app.start()
+    return app

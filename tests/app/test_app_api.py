@@ -1,0 +1,130 @@
+"""The HTTP API, the single-controller token and the worker's failure handling, on one
+running app (real viser, tornado, Commander, HandMapper, PlaCo controller; demo source)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from apphelpers import http, make_app
+from app.ui.serve import build_parser, config_from_args
+
+
+class FailOnce:
+    """The real gesture stage, made to raise once on its ``fail_at``-th frame."""
+
+    def __init__(self, inner, fail_at: int) -> None:
+        self.inner, self.calls, self.fail_at = inner, 0, fail_at
+
+    def update(self, hands, timestamp_s):
+        self.calls += 1
+        if self.calls == self.fail_at:
+            raise RuntimeError("injected gesture failure")
+        return self.inner.update(hands, timestamp_s)
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+
+@pytest.fixture(scope="module")
+def app():
+    app = make_app(control_lease_s=1.0)
+    yield app
+    app.stop()
+
+
+def _wait(predicate, timeout_s: float = 10.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError("condition not met in time")
+
+
+def test_binds_to_localhost_unless_asked() -> None:
+    args = build_parser().parse_args([])
+    assert config_from_args(args).server.host == "127.0.0.1"
+    assert config_from_args(build_parser().parse_args(["--host", "0.0.0.0"])).server.host == \
+        "0.0.0.0"
+
+
+def test_server_sockets_are_on_loopback(app) -> None:
+    assert app.server.get_host() == "127.0.0.1"
+    assert app.url.startswith("http://127.0.0.1:") and app.api_url.startswith("http://127.0.0.1:")
+
+
+def test_health_and_state_show_the_demo_loop_moving_the_robot(app) -> None:
+    status, health = http("GET", app.api_url + "/api/health")
+    assert status == 200 and health["worker_running"] and health["demo"]
+    first = http("GET", app.api_url + "/api/state")[1]
+    state = _wait(lambda: (s := http("GET", app.api_url + "/api/state")[1])["target_R"] and s)
+    assert state["hands"] and len(state["hands"][0]["keypoints_px"]) == 21
+    assert state["gesture"] in ("open", "index")
+    assert set(state["latencies_ms"]) >= {"capture", "perception", "gestures", "mapping", "ik"}
+    assert len(state["robot"]["q"]) == 7 and state["hand_R"] is not None
+    # the arm follows the demo's targets: joints change
+    later = _wait(lambda: (s := http("GET", app.api_url + "/api/state")[1])["seq"] >
+                  first["seq"] + 30 and s)
+    assert not np.allclose(first["robot"]["q"], later["robot"]["q"])
+
+
+def test_second_client_cannot_command_without_the_token(app) -> None:
+    api = app.api_url
+    status, body = http("POST", api + "/api/control")
+    assert status == 200
+    token = body["token"]
+    try:
+        assert http("POST", api + "/api/control")[0] == 409  # someone else: view only
+        assert http("POST", api + "/api/command", {"mode": "continuous"})[0] == 403
+        assert http("POST", api + "/api/command", {"mode": "continuous"}, token="forged")[0] == 403
+        assert http("GET", api + "/api/state")[1]["mode"] == "discrete"
+        status, body = http("POST", api + "/api/command", {"mode": "continuous"}, token=token)
+        assert status == 200 and body["settings"]["mode"] == "continuous"
+        assert http("POST", api + "/api/command", {"mode": "teleport"}, token=token)[0] == 400
+        assert http("POST", api + "/api/command", {"fly": True}, token=token)[0] == 400
+        http("POST", api + "/api/command", {"mode": "discrete"}, token=token)
+        # anyone may stop the robot; only the controller may reset
+        assert http("POST", api + "/api/command", {"estop": True})[0] == 200
+        assert _wait(lambda: http("GET", api + "/api/state")[1]["robot"]["estop"])
+        assert http("POST", api + "/api/command", {"reset": True})[0] == 403
+        assert http("POST", api + "/api/command", {"reset": True}, token=token)[0] == 200
+        assert _wait(lambda: not http("GET", api + "/api/state")[1]["robot"]["estop"])
+    finally:
+        http("DELETE", api + "/api/control", token=token)
+
+
+def test_control_lapses_when_its_client_goes_away(app) -> None:
+    api = app.api_url
+    token = http("POST", api + "/api/control")[1]["token"]
+    assert http("GET", api + "/api/state")[1]["control"]["held"]
+    time.sleep(1.3)  # lease is 1.0 s: the client vanished
+    assert http("POST", api + "/api/command", {"home": True}, token=token)[0] == 403
+    state = http("GET", api + "/api/state")[1]
+    assert not state["control"]["held"]
+    assert http("POST", api + "/api/control")[0] == 200  # free again
+    http("DELETE", api + "/api/control")
+
+
+def test_frames_are_refused_when_the_source_is_not_the_browser(app) -> None:
+    status, body = http("POST", app.api_url + "/api/frame", raw=b"\xff\xd8\xff")
+    assert status == 409 and "--source browser" in body["error"]
+
+
+def test_worker_exception_is_shown_robot_holds_and_worker_restarts(app) -> None:
+    pipeline = app.pipeline
+    pipeline._gestures = FailOnce(pipeline._gestures, fail_at=5)
+    snap = _wait(lambda: (s := pipeline.snapshot()).errors and s)
+    assert "injected gesture failure" in snap.errors[0] and "restarting" in snap.errors[0]
+    assert snap.robot.holding
+    assert "injected gesture failure" in app.camera_panel.handles.errors.content or _wait(
+        lambda: "injected" in app.camera_panel.handles.errors.content)
+    after = _wait(lambda: (s := pipeline.snapshot()).worker_restarts == 1 and not s.errors
+                  and s.seq > snap.seq + 5 and s)
+    assert after.frame is not None and pipeline.running

@@ -1,0 +1,132 @@
+"""Frame sources with real OpenCV: specs, latest-frame-wins, drops, reopen, the demo."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from app.config import DEFAULT_PROFILE, SourceConfig
+from app.errors import ConfigError, SourceError
+from app.geometry.profile import CalibrationProfile
+from app.gestures.classifier import GestureClassifier
+from app.sources import (LatestFrameSlot, OpenCVSource, PushSource, ScriptedFrame, DemoSource,
+                         VALID_FORMS, open_source, parse_source_spec)
+from app.sources._demo_profile import demo_profile
+from app.types import Frame, Gesture
+
+
+def _jpeg(image: np.ndarray) -> bytes:
+    ok, buf = cv2.imencode(".jpg", image)
+    assert ok
+    return buf.tobytes()
+
+
+def test_source_specs_parse_and_bad_ones_list_the_valid_forms() -> None:
+    assert parse_source_spec("camera:2").target == 2
+    assert parse_source_spec("url:rtsp://cam/stream").target == "rtsp://cam/stream"
+    assert parse_source_spec("folder:/tmp/x").kind == "folder"
+    assert parse_source_spec("demo").kind == "demo"
+    for bad in ("webcam", "camera:x", "url:cam", "file:", "screen:1"):
+        with pytest.raises(ConfigError) as err:
+            parse_source_spec(bad)
+        for form in VALID_FORMS:
+            assert form in str(err.value)
+    with pytest.raises(SourceError, match="does not exist"):
+        open_source("file:/nonexistent/video.avi", SourceConfig())
+
+
+def test_slot_hands_out_only_the_newest_frame() -> None:
+    slot = LatestFrameSlot()
+    image = np.zeros((4, 4, 3), np.uint8)
+    for i in range(3):
+        slot.put(Frame(image, time.monotonic(), i))
+    assert slot.wait_newer(-1, 0.1).index == 2
+    assert slot.wait_newer(2, 0.05) is None
+
+
+def test_corrupt_and_wrong_size_frames_are_dropped_and_counted() -> None:
+    source = PushSource(SourceConfig(max_width=800, max_height=600))
+    source.start()
+    good = np.full((480, 640, 3), 90, np.uint8)
+    assert source.push_jpeg(_jpeg(good))
+    assert not source.push_jpeg(b"\xff\xd8 this is not a jpeg")
+    assert not source.push_jpeg(b"")
+    assert not source.push_jpeg(_jpeg(np.zeros((16, 16, 3), np.uint8)))
+    assert not source.push_jpeg(_jpeg(np.zeros((700, 1000, 3), np.uint8)))
+    stats = source.stats
+    assert (stats.frames, stats.dropped) == (1, 4)
+    assert "larger than 800x600" in stats.last_error
+    frame = source.wait_newer(-1, 0.1)
+    assert frame.image_bgr.shape == (480, 640, 3)
+
+
+def _write_video(path: Path, n: int) -> None:
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (160, 120))
+    for i in range(n):
+        writer.write(np.full((120, 160, 3), 10 * i % 255, np.uint8))
+    writer.release()
+
+
+def test_a_camera_that_disappears_is_reopened_with_backoff(tmp_path: Path) -> None:
+    # A video file opened as a "camera": when it stops delivering, the source reopens it;
+    # once the device is gone for good, it keeps retrying (status "reopening") with back-off.
+    video = tmp_path / "cam.avi"
+    _write_video(video, 5)
+    source = OpenCVSource(str(video), "camera", SourceConfig(reopen_min_s=0.05,
+                                                             reopen_max_s=0.2))
+    source.open_once()
+    source.start()
+    try:
+        deadline = time.monotonic() + 5.0
+        while source.stats.reopen_attempts < 2 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert source.stats.frames >= 10  # frames came again after a reopen
+        video.unlink()
+        time.sleep(0.8)
+        stats = source.stats
+        assert stats.status == "reopening" and "unavailable" in stats.last_error
+        attempts = stats.reopen_attempts
+        time.sleep(0.5)
+        # capped back-off: a few more tries in 0.5 s, not hundreds
+        assert 1 <= source.stats.reopen_attempts - attempts <= 6
+    finally:
+        source.stop()
+
+
+def test_demo_operator_plays_open_index_move_and_matches_the_default_profile() -> None:
+    source = DemoSource(SourceConfig())
+    classifier = GestureClassifier()
+    seen = []
+    for t in np.arange(0.0, 7.0, 0.1):
+        pose, anchor = source.phase_at(t)
+        image, hand = source.render(t)
+        assert image.shape == (480, 640, 3)
+        seen.append(classifier.classify(hand))
+        if pose == "index":
+            # the fingertip pixel maps back onto the scripted table point (3 cm hand height
+            # gives a few mm of parallax)
+            profile = CalibrationProfile.load(DEFAULT_PROFILE)
+            xy = profile.plane.pixel_to_plane(hand.keypoints_px[8].reshape(1, 2))[0]
+            assert np.linalg.norm(xy - anchor) < 0.01
+    assert Gesture.OPEN in seen and Gesture.INDEX in seen
+    # open → index → … in that order, repeatedly
+    changes = [g for i, g in enumerate(seen) if i == 0 or g != seen[i - 1]]
+    assert changes[:4] == [Gesture.OPEN, Gesture.INDEX, Gesture.OPEN, Gesture.INDEX]
+    source.start()
+    try:
+        frame = source.wait_newer(-1, 2.0)
+        assert isinstance(frame, ScriptedFrame) and len(frame.hands) == 1
+    finally:
+        source.stop()
+
+
+def test_default_profile_is_the_demo_rig() -> None:
+    saved = CalibrationProfile.load(DEFAULT_PROFILE)
+    built = demo_profile()
+    uv = np.array([[320.0, 240.0], [100.0, 400.0]])
+    np.testing.assert_allclose(saved.mapper().pixel_to_robot(uv),
+                               built.mapper().pixel_to_robot(uv), atol=1e-9)
