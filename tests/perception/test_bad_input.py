@@ -46,7 +46,8 @@ def test_bad_images_are_refused_with_a_message_that_says_why(tracker, case, call
         assert word in str(info.value)
 
 
-def test_a_refused_frame_keeps_the_track(tracker, testdata):
+def test_a_refused_frame_keeps_the_track(hand_tracker, testdata):
+    tracker = hand_tracker(max_hands=1)
     image = cv2.imread(str(testdata / "hands" / ONE_HAND))
     tracker.process(image)
     tracker.process(image)
