@@ -166,7 +166,8 @@ class Commander:
         if fingertip_px is not None:
             fingertip_px = np.asarray(fingertip_px, dtype=np.float64).reshape(-1)
             if fingertip_px.shape != (2,) or not np.all(np.isfinite(fingertip_px)):
-                raise InvalidInputError(f"fingertip_px must be 2 finite numbers, got {fingertip_px}")
+                raise InvalidInputError(
+                    f"fingertip_px must be 2 finite numbers, got {fingertip_px}")
         previous = self._debouncer.stable
         gesture = self._debouncer.update(raw)
         entered = gesture is not previous
