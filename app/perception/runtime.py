@@ -98,13 +98,22 @@ class TorchRunner:
     path: the ``.tflite`` file.
     device: ``"auto"``, ``"cpu"``, ``"cuda"`` or ``"cuda:N"`` (see :func:`resolve_device`).
     half: run in float16; default: True on CUDA, False on CPU. Outputs are float32 either way.
+    fused: on the CPU in float32, run the oneDNN plan of :mod:`app.perception.torch_fused`
+        (same results, faster); False runs the module's plain ``forward``.
+    num_threads: if given, sets torch's intra-op thread count (process-wide).
     """
 
-    def __init__(self, path: Path | str, device: str = "auto", half: bool | None = None) -> None:
+    def __init__(self, path: Path | str, device: str = "auto", half: bool | None = None,
+                 fused: bool = True, num_threads: int | None = None) -> None:
         import torch
 
+        from app.perception.torch_fused import FusedCpuProgram, fused_cpu_available
         from app.perception.torch_graph import load_tflite_module
 
+        if num_threads is not None:
+            if num_threads < 1:
+                raise ConfigError(f"num_threads must be >= 1, got {num_threads}")
+            torch.set_num_threads(num_threads)
         self.path = Path(path)
         self.device = resolve_device(device)
         self.half = (self.device.type == "cuda") if half is None else bool(half)
@@ -112,6 +121,9 @@ class TorchRunner:
         module = load_tflite_module(self.path)
         self.input_hw = module.input_hw
         self._module = module.to(self.device, self._dtype)
+        self.fused = (fused and self.device.type == "cpu" and not self.half
+                      and fused_cpu_available())
+        self._forward = FusedCpuProgram(self._module) if self.fused else self._module
 
     def __call__(self, batch_nhwc: np.ndarray) -> list[np.ndarray]:
         import torch
@@ -124,7 +136,7 @@ class TorchRunner:
             )
         x = torch.from_numpy(np.ascontiguousarray(batch, dtype=np.float32))
         with torch.inference_mode():
-            outputs = self._module(x.to(self.device, self._dtype))
+            outputs = self._forward(x.to(self.device, self._dtype))
             return [o.float().cpu().numpy() for o in outputs]
 
 

@@ -27,8 +27,11 @@ RELATIVE_TOLERANCE = 1e-3
 
 @pytest.fixture(scope="module", params=MODELS)
 def runners(request, model_paths) -> tuple[str, TorchRunner, LiteRTRunner]:
+    """The default CPU runner (oneDNN fused plan) and LiteRT, for one model."""
     path = model_paths[request.param]
-    return request.param, TorchRunner(path, device="cpu"), LiteRTRunner(path)
+    runner = TorchRunner(path, device="cpu")
+    assert runner.fused, "this torch build should have oneDNN; the fast path is untested"
+    return request.param, runner, LiteRTRunner(path)
 
 
 def _hand_images(testdata: Path) -> list[tuple[np.ndarray, list[np.ndarray]]]:
@@ -82,6 +85,15 @@ def test_random_inputs_match_litert(runners) -> None:
     h, w = torch_runner.input_hw
     batch = np.random.default_rng(2).random((3, h, w, 3), dtype=np.float32)
     _assert_outputs_agree(name, torch_runner(batch), litert_runner(batch))
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_plain_module_matches_litert(name, model_paths) -> None:
+    """The unfused module (the path used on CUDA and as the reference) agrees too."""
+    runner = TorchRunner(model_paths[name], device="cpu", fused=False)
+    assert not runner.fused
+    batch = np.random.default_rng(4).random((2, *runner.input_hw, 3), dtype=np.float32)
+    _assert_outputs_agree(name, runner(batch), LiteRTRunner(model_paths[name])(batch))
 
 
 def test_real_hand_images_match_litert(runners, testdata) -> None:
