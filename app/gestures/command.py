@@ -19,13 +19,14 @@ class Command:
       stays set (latched) until an OPEN hand re-arms; ``target_px`` is None meanwhile.
     - ``target_px`` None (``hold``): no live target; stay at the current commanded pose.
     - discrete mode: ``target_px`` is the goal, the mean fingertip (paper eq. 11) of the
-      last N INDEX frames; ``new_target`` is True on the one frame it was completed. Go
-      there, and move the workspace normal by ``dz_m``.
+      last N INDEX frames; ``new_target`` is True on the one frame it was completed. Go to
+      W = (map(target_px), dz_m): on the plane, raised along its normal by ``dz_m`` (the
+      hand's approach towards the camera between arming and picking; 0 with Z off).
     - continuous mode: while ``clutch`` is engaged, go to
-      ``p0_W + map(target_px) − map(anchor_px)`` along the plane and ``dz_m`` along the
-      normal, where ``p0_W`` is the robot's commanded position recorded on the frame with
-      ``clutch_started`` (so the robot continues from where it was, whatever the hand's
-      position when the clutch engaged). ``delta_px`` is ``target_px − anchor_px``.
+      W = p0_W + (map(target_px) − map(anchor_px), dz_m), where ``p0_W`` is the robot's
+      commanded position in W recorded on the frame with ``clutch_started``: the robot
+      continues from where it was, whatever the hand's position when the clutch engaged,
+      and ``dz_m`` is relative to p0's height too. ``delta_px`` is ``target_px − anchor_px``.
 
     Fields:
     timestamp_s: time of the frame in [s].
