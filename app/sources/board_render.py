@@ -43,6 +43,8 @@ __all__ = [
     "calibration_poses",
     "table_pose",
     "board_overlay",
+    "board_layer",
+    "BoardLayer",
 ]
 
 
@@ -129,19 +131,40 @@ class _RayCache:
         self.rays = np.dstack([xy, np.ones((h * s, w * s))])  # (h·s, w·s, 3), z = 1
 
 
-def render_board(board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[int],
-                 T_camera_board: np.ndarray, *, background: np.ndarray | None = None,
-                 texture: BoardTexture | None = None, supersample: int = 2,
-                 noise_std: float = 0.0, seed: int = 0, _rays: _RayCache | None = None
-                 ) -> np.ndarray:
-    """Image of ``board`` at pose ``T_camera_board`` seen by the camera (K, dist).
+@dataclass(frozen=True)
+class BoardLayer:
+    """The board as it appears in one camera image, ready to composite over any background.
+
+    printed: (H, W) float32 grey level of the sheet in [0, 255] where it covers the pixel.
+    coverage: (H, W) float32 in [0, 1], how much of each pixel the sheet covers.
+    """
+
+    printed: np.ndarray
+    coverage: np.ndarray
+
+    def composite(self, background: np.ndarray, *, noise_std: float = 0.0,
+                  seed: int = 0) -> np.ndarray:
+        """The layer over ``background`` (H, W, 3) uint8 BGR; returns a new uint8 image."""
+        h, w = self.coverage.shape
+        bg = np.asarray(background)
+        if bg.shape != (h, w, 3):
+            raise InvalidInputError(f"background must be ({h}, {w}, 3) BGR, got {bg.shape}")
+        a = self.coverage[..., None]
+        out = bg.astype(np.float32) * (1.0 - a) + self.printed[..., None] * a
+        if noise_std > 0:
+            out += np.random.default_rng(seed).normal(0.0, noise_std, out.shape)
+        return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def board_layer(board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[int],
+                T_camera_board: np.ndarray, *, texture: BoardTexture | None = None,
+                supersample: int = 2, _rays: _RayCache | None = None) -> BoardLayer:
+    """Where and how ``board`` at ``T_camera_board`` shows in the camera (K, dist).
 
     K: (3, 3) intrinsics in [px]; dist: OpenCV distortion coefficients (k1 k2 p1 p2 k3…).
     image_size: (width, height) in [px].
     T_camera_board: (4, 4) maps board coordinates [m] into the camera frame C [m].
-    background: (height, width, 3) uint8 BGR image behind the board; a grey table if None.
-    noise_std: standard deviation in grey levels of added Gaussian pixel noise.
-    Returns (height, width, 3) uint8 BGR.
+    supersample: rays per pixel along each axis (anti-aliasing).
     """
     K, dist, (w, h) = _check_camera(K, dist, image_size)
     T = np.asarray(T_camera_board, dtype=float)
@@ -164,23 +187,33 @@ def render_board(board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[in
                       borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32)
     mask = cv2.remap(np.full(tex.image.shape, 255, np.uint8), map_x, map_y, cv2.INTER_LINEAR,
                      borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32) / 255.0
-    s = rays.shape[1] // w
-    if s > 1:
+    if rays.shape[1] != w:
         sheet = cv2.resize(sheet, (w, h), interpolation=cv2.INTER_AREA)
         mask = cv2.resize(mask, (w, h), interpolation=cv2.INTER_AREA)
-    if background is None:
-        bg = np.full((h, w, 3), (96, 110, 120), np.float32)
-    else:
-        bg = np.asarray(background)
-        if bg.shape != (h, w, 3):
-            raise InvalidInputError(f"background must be ({h}, {w}, 3) BGR, got {bg.shape}")
-        bg = bg.astype(np.float32)
-    # Print on paper: black ink ≈ 30, paper ≈ 225 grey levels.
-    printed = (30.0 + sheet * (195.0 / 255.0))[..., None]
-    out = bg * (1.0 - mask[..., None]) + printed * mask[..., None]
-    if noise_std > 0:
-        out += np.random.default_rng(seed).normal(0.0, noise_std, out.shape)
-    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+    # Print on paper: black ink ≈ 30, paper ≈ 225 grey levels. ``sheet`` is already
+    # weighted by coverage (black outside), so divide it out where the sheet is partial.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ink = np.where(mask > 1e-6, sheet / np.maximum(mask, 1e-6), 0.0)
+    printed = (30.0 + ink * (195.0 / 255.0)).astype(np.float32)
+    return BoardLayer(printed=printed, coverage=mask.astype(np.float32))
+
+
+def render_board(board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[int],
+                 T_camera_board: np.ndarray, *, background: np.ndarray | None = None,
+                 texture: BoardTexture | None = None, supersample: int = 2,
+                 noise_std: float = 0.0, seed: int = 0, _rays: _RayCache | None = None
+                 ) -> np.ndarray:
+    """Image of ``board`` at pose ``T_camera_board`` seen by the camera (K, dist).
+
+    Arguments as :func:`board_layer`; background: (height, width, 3) uint8 BGR image behind
+    the board, a grey table if None; noise_std: standard deviation in grey levels of added
+    Gaussian pixel noise. Returns (height, width, 3) uint8 BGR.
+    """
+    layer = board_layer(board, K, dist, image_size, T_camera_board, texture=texture,
+                        supersample=supersample, _rays=_rays)
+    h, w = layer.coverage.shape
+    bg = np.full((h, w, 3), (96, 110, 120), np.uint8) if background is None else background
+    return layer.composite(bg, noise_std=noise_std, seed=seed)
 
 
 def _board_center(board) -> np.ndarray:
@@ -383,25 +416,26 @@ def board_overlay(board, T_camera_board: np.ndarray, *, dist: np.ndarray | None 
                   noise_std: float = 0.0):
     """An overlay for the demo source: draws ``board`` at ``T_camera_board`` (4, 4) [m].
 
-    Returns ``overlay(image, rig)``, which renders the board in place into the (H, W, 3)
+    Returns ``overlay(image, rig)``, which draws the board in place into the (H, W, 3)
     uint8 BGR ``image`` through the rig's camera (``rig.K``, ``rig.image_size``; ``dist``
-    zeros unless given), over what the image already shows. Add it with
+    zeros unless given), over what the image already shows. The board's layer is rendered
+    once and then only composited (a few ms per frame). Add it with
     ``DemoSource.add_overlay`` and remove it with ``DemoSource.remove_overlay``.
     """
     T = np.asarray(T_camera_board, dtype=float).copy()
-    texture = board_texture(board)
-
-    rays: dict[bytes, _RayCache] = {}
+    d = np.zeros(5) if dist is None else np.asarray(dist, dtype=float)
+    cache: dict[bytes, BoardLayer] = {}
+    lock = threading.Lock()
 
     def overlay(image: np.ndarray, rig) -> None:
-        d = np.zeros(5) if dist is None else np.asarray(dist, dtype=float)
         K = np.asarray(rig.K, dtype=float)
-        key = K.tobytes() + d.tobytes() + np.asarray(rig.image_size).tobytes()
-        if key not in rays:
-            rays.clear()
-            rays[key] = _RayCache(K, d, tuple(rig.image_size), supersample=2)
-        image[:] = render_board(board, K, d, rig.image_size, T, background=image,
-                                texture=texture, noise_std=noise_std, _rays=rays[key])
+        key = K.tobytes() + np.asarray(rig.image_size).tobytes()
+        with lock:
+            if key not in cache:
+                cache.clear()
+                cache[key] = board_layer(board, K, d, rig.image_size, T)
+            layer = cache[key]
+        image[:] = layer.composite(image, noise_std=noise_std)
 
     overlay.T_camera_board = T
     return overlay

@@ -1,10 +1,17 @@
 """Wizard step 2, User workspace H: the board lying on the table defines H.
 
 Detect finds the board in the newest frame and fits the plane pose
-(:meth:`app.geometry.WorkspacePlane.from_board`) with the step-1 camera (or the active
-profile's). From then on the live image shows H's origin, axes and a metric grid projected
-back through the fit, so the user sees whether it sits on the table, and the step reports
-the error the fit predicts for a point.
+(:meth:`app.geometry.WorkspacePlane.from_points` on the board's corners) with the step-1
+camera (or the active profile's). From then on the live image shows H's origin, axes and a
+metric grid projected back through the fit, so the user sees whether it sits on the table,
+and the step reports the error the fit predicts for a point.
+
+H's axes: origin at the board's first inner corner, x along its columns. The board frame
+itself has z *into* the table, so seen from above its y runs the other way round than in a
+z-up table frame (the demo rig's, ``calibration/default.yaml``'s); an H → W similarity
+cannot undo that mirror. By default ("H z up") y is therefore taken against the board's
+rows, which makes H right-handed with z up out of the table; unticked, H is the board
+frame as :meth:`WorkspacePlane.from_board` defines it.
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ class PlaneStepGui:
 
     folder: viser.GuiFolderHandle
     camera_note: viser.GuiMarkdownHandle
+    z_up: viser.GuiCheckboxHandle
     detect: viser.GuiButtonHandle
     pixel_noise: viser.GuiNumberHandle
     result: viser.GuiMarkdownHandle
@@ -55,11 +63,12 @@ class PlaneStep:
                              "(its first corner is the origin, x along its columns), fully "
                              "in view; then press **Detect board on table**.")
             camera_note = gui.add_markdown(" ")
+            z_up = gui.add_checkbox("H z up (y against the rows)", True)
             detect = gui.add_button("Detect board on table")
             pixel_noise = gui.add_number("Pixel noise [px]", 0.5, min=0.0, max=10.0, step=0.1)
             self.message = StepMessage(server)
             result = gui.add_markdown(" ")
-        self.gui = PlaneStepGui(folder, camera_note, detect, pixel_noise, result)
+        self.gui = PlaneStepGui(folder, camera_note, z_up, detect, pixel_noise, result)
         detect.on_click(lambda _e: self.detect())
         pixel_noise.on_update(lambda _e: self._show_result())
 
@@ -82,16 +91,28 @@ class PlaneStep:
         if image is None:
             self.message.error("no camera frame yet. Check that the source is running.")
             return None
+        size = (image.shape[1], image.shape[0])
+        if size != camera.image_size:
+            self.message.error(f"the frame is {size[0]}×{size[1]} px but the camera was "
+                               f"calibrated at {camera.image_size[0]}×{camera.image_size[1]} "
+                               "px. Redo step 1 at this resolution.")
+            return None
         board = self._draft.board
+        detection = board.detect(image)
+        if detection is None:
+            self.message.error(f"no {board.spec} board found on the table. Lay the board "
+                               "flat on the table, entirely inside the image and not covered "
+                               "by a hand, then press Detect again.")
+            return None
         try:
-            plane = WorkspacePlane.from_board(camera, image, board)
+            plane = WorkspacePlane.from_points(camera, detection.image_px,
+                                               detection.object_m[:, :2] * self._axes())
         except CalibrationError as exc:
-            self.message.error(f"{exc}. Lay the board ({board.spec}) flat on the table, "
-                               "entirely inside the image and not covered by a hand, then "
-                               "press Detect again.")
+            self.message.error(f"{exc}. Lay the whole board flat on the table, then press "
+                               "Detect again.")
             return None
         except HandsFreeError as exc:
-            self.message.error(f"{exc}. Redo step 1 with this camera at this resolution.")
+            self.message.error(f"{exc}.")
             return None
         self._draft.plane = plane
         self._show_result()
@@ -100,6 +121,10 @@ class PlaneStep:
                         f"{plane.rms_px:.2f} px; the camera is {height:.3f} m from the table. "
                         "Check that the grid lies on the table, then go on to step 3.")
         return plane
+
+    def _axes(self) -> np.ndarray:
+        """(2,) signs that turn board (x, y) into H (x, y)."""
+        return np.array([1.0, -1.0 if self.gui.z_up.value else 1.0])
 
     def predicted_error_m(self, uv_px: np.ndarray) -> np.ndarray:
         """(N,) predicted RMS error in [m] of the table point seen at pixels (N, 2) [px]."""
@@ -133,7 +158,9 @@ class PlaneStep:
         board = self._draft.board
         bw, bh = board.size_m
         sq = board.square_m
-        extent = (-sq - GRID_STEP_M, -sq - GRID_STEP_M, bw + GRID_STEP_M, bh + GRID_STEP_M)
+        corners = np.array([[-sq, -sq], [bw - sq, bh - sq]]) * self._axes()
+        lo, hi = corners.min(axis=0) - GRID_STEP_M, corners.max(axis=0) + GRID_STEP_M
+        extent = (lo[0], lo[1], hi[0], hi[1])
         draw_plane_grid(image, plane.plane_to_pixel, extent, GRID_STEP_M, axis_m=2 * sq)
         banner(image, f"H grid {GRID_STEP_M * 100:.0f} cm", OK_BGR)
         return image

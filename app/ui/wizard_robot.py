@@ -11,6 +11,7 @@ Scene nodes live under ``<scene_root>/robot_fit``; the scene root is the robot f
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
@@ -144,6 +145,7 @@ class RobotStep:
         self.markers_w = np.asarray(markers_w, dtype=np.float64).reshape(-1, 2)
         self.recorded: dict[int, np.ndarray] = {}
         self._fit_order: list[int] = []
+        self._busy = threading.Lock()  # GUI callbacks run concurrently; one move at a time
         self._root = f"{scene_root}/robot_fit"
         self._T_shown = T_robot_workspace_shown
         gui = server.gui
@@ -230,7 +232,8 @@ class RobotStep:
                                "mode or pendant.")
             return None
         try:
-            reached = self._tool.move_tool_to(np.asarray(p_R, dtype=np.float64))
+            with self._busy:
+                reached = self._tool.move_tool_to(np.asarray(p_R, dtype=np.float64))
         except HandsFreeError as exc:
             self.message.error(f"{exc}. Choose a target the arm can reach.")
             return None
@@ -254,7 +257,8 @@ class RobotStep:
                                f"{len(self.markers_w)}.")
             return None
         try:
-            p_R = self._tool.tool_position_R()
+            with self._busy:
+                p_R = self._tool.tool_position_R()
         except HandsFreeError as exc:
             self.message.error(f"{exc}.")
             return None

@@ -110,10 +110,16 @@ def test_plane_step_needs_the_board_and_reproduces_its_pose(rig, scene_poses):
     scene.pose_index = N_VIEWS  # the board lies on the table
     plane = wizard.plane.detect()
     assert plane is not None, wizard.plane.message.text
-    T_true = scene_poses[1]
+    T_true = scene_poses[1] @ np.diag([1.0, -1.0, -1.0, 1.0])  # H z up: y against the rows
     assert rotation_angle_deg(plane.T_camera_plane[:3, :3], T_true[:3, :3]) < 0.3
     assert np.linalg.norm(plane.T_camera_plane[:3, 3] - T_true[:3, 3]) < 0.003
     assert "Predicted error of a point" in wizard.plane.gui.result.content
+    found = BOARD.detect(scene())
+    np.testing.assert_allclose(plane.plane_to_pixel(found.object_m[:, :2] * [1.0, -1.0]),
+                               found.image_px, atol=0.3)
+    wizard.plane.gui.z_up.value = False
+    board_frame = wizard.plane.detect()
+    assert rotation_angle_deg(board_frame.T_camera_plane[:3, :3], scene_poses[1][:3, :3]) < 0.3
 
     # The live view draws H's origin where the true pose projects it.
     image = wizard.plane.live_view(scene())
