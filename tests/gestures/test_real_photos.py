@@ -13,7 +13,7 @@ import json
 import numpy as np
 import pytest
 
-from app.gestures import GestureClassifier, PaperRules
+from app.gestures import Commander, CommanderConfig, GestureClassifier, PaperRules
 from app.types import Gesture
 
 MOVING = (Gesture.INDEX, Gesture.OPEN)
@@ -60,7 +60,14 @@ def test_tracker_and_classifier_label_no_call_or_four_as_index_or_open(testdata,
     classifier, paper = GestureClassifier(), PaperRules()
     confusion, conf_paper, sources = (collections.Counter() for _ in range(3))
     for path in sorted((testdata / "hands").glob("*.jpg")):
-        for hand in tracker.detect(cv2.imread(str(path))):
+        hands = tracker.detect(cv2.imread(str(path)))
+        for mode in ("discrete", "continuous"):
+            # The photo held in front of the camera for a second never arms nor moves.
+            commander = Commander(CommanderConfig(mode=mode))
+            for i in range(30):
+                c = commander.update(hands, i / 30.0)
+                assert not (c.armed or c.clutch or c.new_target or c.target_px is not None)
+        for hand in hands:
             confusion[(photo_class(path.name), classifier.classify(hand).name)] += 1
             conf_paper[(photo_class(path.name), paper.classify(hand).name)] += 1
             sources[bool(np.all(np.isfinite(hand.world_m)))] += 1
