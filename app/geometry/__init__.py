@@ -24,8 +24,9 @@ from app.geometry.camera import (
     load_images,
 )
 from app.geometry.mapper import HandMapper
+from app.geometry.master import PAPER_POINTS_M, WorkspaceMaster
 from app.geometry.plane import WorkspacePlane, invert_rigid, look_at
-from app.geometry.profile import SCHEMA_VERSION, CalibrationProfile
+from app.geometry.profile import SCHEMA_VERSION, CalibrationProfile, load_camera, save_camera
 from app.geometry.robot_fit import FIT_METHODS, RobotFit, fit_robot_workspace
 from app.geometry.workspace_map import WorkspaceMap
 
@@ -43,11 +44,15 @@ __all__ = [
     "RobotFit",
     "SCHEMA_VERSION",
     "WorkspaceMap",
+    "WorkspaceMaster",
+    "PAPER_POINTS_M",
     "WorkspacePlane",
     "calibrate_camera",
     "fit_robot_workspace",
     "invert_rigid",
+    "load_camera",
     "load_images",
     "look_at",
     "parse_length_m",
+    "save_camera",
 ]

@@ -15,6 +15,7 @@ import numpy as np
 from app.errors import CalibrationError, InvalidInputError
 from app.geometry.board import Board
 from app.geometry.camera import CameraCalibration
+from app.geometry.master import WorkspaceMaster
 
 _MIN_POINTS = 4
 
@@ -97,6 +98,20 @@ class WorkspacePlane:
         if det is None:
             raise CalibrationError(f"no {board.kind} {board.spec} found in the image")
         return cls._fit(camera, det.object_m, det.image_px, pixel_sigma_px)
+
+    @classmethod
+    def from_master(cls, camera: CameraCalibration, image_bgr: np.ndarray,
+                    master: WorkspaceMaster, *, min_markers: int = 2) -> WorkspacePlane:
+        """The plane from one image of the printed workspace master (its marker corners).
+
+        H is the master's frame (origin at marker 0's centre). Raises
+        :class:`CalibrationError` when fewer than ``min_markers`` markers are found.
+        """
+        uv, xy, ids = master.correspondences(image_bgr)
+        if len(ids) < min_markers:
+            raise CalibrationError(f"found {len(ids)} of the master's {len(master.ids)} markers, "
+                                   f"need {min_markers}; is the whole sheet in view and lit?")
+        return cls.from_points(camera, uv, xy)
 
     @classmethod
     def _fit(cls, camera: CameraCalibration, obj: np.ndarray, uv: np.ndarray,

@@ -115,14 +115,7 @@ class CalibrationProfile:
             "version": SCHEMA_VERSION,
             "name": self.name,
             "units": dict(UNITS),
-            "camera": {
-                "image_size_px": list(cam.image_size),
-                "K_px": _list(cam.K),
-                "dist": _list(cam.dist),
-                "rms_px": _num(cam.rms),
-                "views": [{"name": n, "rms_px": float(e)}
-                          for n, e in zip(cam.view_names, cam.per_view)],
-            },
+            "camera": _camera_dict(cam),
             "plane": {
                 "T_camera_plane": _list(plane.T_camera_plane),
                 "rms_px": _num(plane.rms_px),
@@ -150,32 +143,11 @@ class CalibrationProfile:
         Raises :class:`ProfileError` (and writes nothing) when a file already at ``path``
         does not load: it may be someone's only calibration, so it is left for the user.
         """
-        path = Path(path)
         text = yaml.safe_dump(self.to_dict(), sort_keys=False, default_flow_style=None,
                               width=100)
         CalibrationProfile.from_dict(yaml.safe_load(text), source="the profile being saved")
-        if path.exists():
-            try:
-                CalibrationProfile.load(path)
-            except ProfileError as exc:
-                raise ProfileError(f"refusing to overwrite {path}: the file there does not "
-                                   f"load ({exc}); move it away first") from exc
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(f"# Hands-Free calibration profile ({SCHEMA} v{SCHEMA_VERSION}); "
-                        "lengths in m, angles in rad, image in px\n")
-                f.write(text)
-                f.flush()
-                os.fsync(f.fileno())
-            if path.exists():
-                shutil.copy2(path, path.with_name(path.name + ".bak"))
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        return _atomic_write(Path(path), text, CalibrationProfile.load,
+                             f"Hands-Free calibration profile ({SCHEMA} v{SCHEMA_VERSION})")
 
     @classmethod
     def load(cls, path: str | Path) -> CalibrationProfile:
@@ -211,18 +183,7 @@ class CalibrationProfile:
             if units.get(key) != unit:
                 raise ProfileError(f"{source}: field 'units.{key}' must be {unit!r}, got "
                                    f"{units.get(key)!r}")
-        cam_d = v.section(data, "camera")
-        size = v.array(cam_d, "camera.image_size_px", (2,))
-        views = cam_d.get("views") or []
-        if not isinstance(views, list):
-            raise ProfileError(f"{source}: field 'camera.views' must be a list")
-        camera = v.build("camera", lambda: CameraCalibration(
-            K=v.array(cam_d, "camera.K_px", (3, 3)),
-            dist=v.array(cam_d, "camera.dist", (5,)),
-            image_size=(int(size[0]), int(size[1])),
-            rms=v.optional_number(cam_d, "camera.rms_px"),
-            per_view=np.array([float(x.get("rms_px", np.nan)) for x in views]),
-            view_names=tuple(str(x.get("name", "")) for x in views)))
+        camera = _camera_from(v, data)
         plane_d = v.section(data, "plane")
         T_cp = v.array(plane_d, "plane.T_camera_plane", (4, 4))
         v.rotation(T_cp[:3, :3], "plane.T_camera_plane")
@@ -261,6 +222,88 @@ class CalibrationProfile:
                                                       points_w=pw, points_r=pr))
         return v.build("profile", lambda: cls(camera=camera, plane=plane, workspace=workspace,
                                               robot=robot, name=str(data.get("name") or "")))
+
+
+CAMERA_SCHEMA = "handsfree-camera"
+
+
+def save_camera(camera: CameraCalibration, path: str | Path) -> Path:
+    """Write intrinsics alone (``handsfree calibrate camera --out``), atomically, with a
+    ``.bak`` of the previous file; same ``camera`` section as a profile."""
+    data = {"schema": CAMERA_SCHEMA, "version": SCHEMA_VERSION, "units": dict(UNITS),
+            "camera": _camera_dict(camera)}
+    text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
+    return _atomic_write(Path(path), text, load_camera,
+                         f"Hands-Free camera intrinsics ({CAMERA_SCHEMA} v{SCHEMA_VERSION})")
+
+
+def load_camera(path: str | Path) -> CameraCalibration:
+    """Intrinsics from a camera file or from the ``camera`` section of a profile."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ProfileError(f"camera file {path} does not exist") from None
+    except (OSError, yaml.YAMLError) as exc:
+        raise ProfileError(f"cannot read camera file {path}: {exc}") from exc
+    if isinstance(data, dict) and data.get("schema") == SCHEMA:
+        return CalibrationProfile.from_dict(data, source=str(path)).camera
+    if not isinstance(data, dict) or data.get("schema") != CAMERA_SCHEMA:
+        raise ProfileError(f"{path}: field 'schema' must be {CAMERA_SCHEMA!r} or {SCHEMA!r}")
+    if data.get("version") != SCHEMA_VERSION:
+        raise ProfileError(f"{path}: field 'version' is {data.get('version')!r}; this "
+                           f"version of Hands-Free reads version {SCHEMA_VERSION}")
+    return _camera_from(_Validator(str(path)), data)
+
+
+def _camera_dict(cam: CameraCalibration) -> dict[str, Any]:
+    return {
+        "image_size_px": list(cam.image_size),
+        "K_px": _list(cam.K),
+        "dist": _list(cam.dist),
+        "rms_px": _num(cam.rms),
+        "views": [{"name": n, "rms_px": float(e)} for n, e in zip(cam.view_names, cam.per_view)],
+    }
+
+
+def _camera_from(v: _Validator, data: dict) -> CameraCalibration:
+    cam_d = v.section(data, "camera")
+    size = v.array(cam_d, "camera.image_size_px", (2,))
+    views = cam_d.get("views") or []
+    if not isinstance(views, list) or not all(isinstance(x, dict) for x in views):
+        raise v.fail("camera.views", "must be a list of {name, rms_px}")
+    return v.build("camera", lambda: CameraCalibration(
+        K=v.array(cam_d, "camera.K_px", (3, 3)),
+        dist=v.array(cam_d, "camera.dist", (5,)),
+        image_size=(int(size[0]), int(size[1])),
+        rms=v.optional_number(cam_d, "camera.rms_px"),
+        per_view=np.array([float(x.get("rms_px", np.nan)) for x in views]),
+        view_names=tuple(str(x.get("name", "")) for x in views)))
+
+
+def _atomic_write(path: Path, text: str, loader, title: str) -> Path:
+    """Temp file + fsync + rename; keeps ``.bak``; never replaces a file ``loader`` rejects."""
+    if path.exists():
+        try:
+            loader(path)
+        except ProfileError as exc:
+            raise ProfileError(f"refusing to overwrite {path}: the file there does not "
+                               f"load ({exc}); move it away first") from exc
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(f"# {title}; lengths in m, angles in rad, image in px\n")
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        if path.exists():
+            shutil.copy2(path, path.with_name(path.name + ".bak"))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
 
 
 def _refit_keep(pw: np.ndarray, pr: np.ndarray, method: str, T: np.ndarray) -> RobotFit:
