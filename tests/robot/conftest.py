@@ -70,8 +70,7 @@ class FakeRosbridge:
         def run() -> None:
             self._loop = asyncio.new_event_loop()
             asyncio.set_event_loop(self._loop)
-            self._server = self._loop.run_until_complete(
-                serve(self._handle, "127.0.0.1", self.port).__aenter__())
+            self._server = self._loop.run_until_complete(self._open())
             ready.set()
             self._loop.run_forever()
             self._loop.run_until_complete(self._loop.shutdown_asyncgens())
@@ -80,6 +79,9 @@ class FakeRosbridge:
         self._thread = threading.Thread(target=run, daemon=True)
         self._thread.start()
         assert ready.wait(5), "fake rosbridge did not start"
+
+    async def _open(self):
+        return await serve(self._handle, "127.0.0.1", self.port)
 
     def stop(self) -> None:
         if self._loop is None:

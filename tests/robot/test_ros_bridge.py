@@ -1,0 +1,135 @@
+"""The rosbridge link against a local rosbridge v2 server (tests/robot/conftest.py)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from app.errors import ConfigError
+from app.robot import RobotController
+from app.robot.bridges import RosBridge, RosBridgeConfig
+
+COMMAND_TOPIC = "/robot/limb/right/joint_command"
+
+
+def _wait(predicate, timeout_s=5.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+def _stream(controller, target, seconds):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        controller.set_target(target)
+        time.sleep(1 / 30)
+    return time.monotonic()
+
+
+@pytest.fixture()
+def sawyer_link(rosbridge, model, workspace, sawyer):
+    bridge = RosBridge(sawyer.joint_names, RosBridgeConfig(port=rosbridge.port))
+    controller = RobotController(model, workspace, bridge)
+    controller.start()
+    assert bridge.wait_connected(5.0), "bridge never connected to the fake rosbridge"
+    yield rosbridge, bridge, controller
+    controller.stop()
+
+
+def test_sawyer_joint_commands_content_and_rate(sawyer_link, sawyer, workspace):
+    server, bridge, controller = sawyer_link
+    adverts = server.ops("advertise", COMMAND_TOPIC)
+    assert adverts and adverts[0].message["type"] == "intera_core_msgs/JointCommand"
+    assert server.ops("subscribe", "/robot/joint_states")
+    assert _wait(lambda: bridge.measured_q() is not None)
+    measured = bridge.measured_q()
+    assert np.allclose(measured, server.joint_positions)          # read by joint name
+    assert not server.ops("publish", COMMAND_TOPIC)                # nothing before a target
+    _stream(controller, workspace.center_R, 1.2)
+    sent = server.ops("publish", COMMAND_TOPIC)
+    first = sent[0].message["msg"]
+    assert first["mode"] == 1 and first["names"] == list(sawyer.joint_names)
+    assert len(first["position"]) == 7 and all(np.isfinite(first["position"]))
+    # Commands start where the real arm is (its joint_states), not at some other pose.
+    assert np.abs(np.array(first["position"]) - measured).max() < 0.05
+    times = np.array([r.t_s for r in sent])
+    window = times[(times > times[0] + 0.2) & (times < times[-1] - 0.1)]
+    rate = (len(window) - 1) / (window[-1] - window[0])
+    assert 85 <= rate <= 115, f"{rate:.1f} Hz"
+    seqs = [r.message["msg"]["header"]["seq"] for r in sent]
+    assert seqs == sorted(seqs)
+
+
+def test_watchdog_silences_the_link_within_300_ms(sawyer_link, workspace):
+    server, bridge, controller = sawyer_link
+    t_last = _stream(controller, workspace.center_R, 0.5)
+    time.sleep(0.6)
+    sent = server.ops("publish", COMMAND_TOPIC)
+    assert sent and sent[-1].t_s - t_last <= 0.3
+    assert controller.state.watchdog_stale and not controller.state.bridge.publishing
+
+
+def test_reconnects_after_the_server_restarts(sawyer_link, workspace):
+    server, bridge, controller = sawyer_link
+    _stream(controller, workspace.center_R, 0.3)
+    server.stop()
+    assert _wait(lambda: not bridge.status().connected, 3.0)
+    assert _wait(lambda: not controller.state.bridge.connected, 0.1)   # the UI sees it
+    _stream(controller, workspace.center_R, 0.3)                  # commands while down: dropped
+    server.clear()
+    server.start()
+    assert _wait(lambda: bridge.connections == 2, 10.0), "no reconnection"
+    assert _wait(lambda: server.ops("advertise", COMMAND_TOPIC), 2.0)   # re-advertised
+    time.sleep(0.3)
+    assert not server.ops("publish", COMMAND_TOPIC)               # no replay of old commands
+    _stream(controller, workspace.center_R, 0.5)
+    assert len(server.ops("publish", COMMAND_TOPIC)) > 30
+    assert server.ops("subscribe", "/robot/joint_states")
+
+
+def test_generic_mode_publishes_joint_trajectories(rosbridge, sawyer):
+    config = RosBridgeConfig(port=rosbridge.port, mode="trajectory",
+                             command_topic="/arm/command")
+    bridge = RosBridge(sawyer.joint_names, config)
+    bridge.open()
+    try:
+        assert bridge.wait_connected(5.0)
+        q = np.linspace(-0.3, 0.3, 7)
+        bridge.send(q, np.full(7, 0.1))
+        assert _wait(lambda: rosbridge.ops("publish", "/arm/command"), 2.0)
+        advert = rosbridge.ops("advertise", "/arm/command")[0].message
+        assert advert["type"] == "trajectory_msgs/JointTrajectory"
+        msg = rosbridge.ops("publish", "/arm/command")[0].message["msg"]
+        assert msg["joint_names"] == list(sawyer.joint_names)
+        point = msg["points"][0]
+        assert np.allclose(point["positions"], q) and np.allclose(point["velocities"], 0.1)
+        assert point["time_from_start"] == {"secs": 0, "nsecs": 50_000_000}
+    finally:
+        bridge.close()
+    assert not bridge.status().connected
+
+
+def test_no_server_means_not_connected_and_nothing_sent(sawyer):
+    from conftest import free_port
+
+    bridge = RosBridge(sawyer.joint_names, RosBridgeConfig(port=free_port(),
+                                                           connect_timeout_s=0.3))
+    bridge.open()
+    try:
+        time.sleep(0.5)
+        bridge.send(np.zeros(7), np.zeros(7))
+        status = bridge.status()
+        assert not status.connected and status.commands_sent == 0
+        assert "no rosbridge" in status.error
+    finally:
+        bridge.close()
+
+
+def test_bad_mode_lists_the_choices():
+    with pytest.raises(ConfigError, match="sawyer, trajectory"):
+        RosBridgeConfig(mode="velocity")
