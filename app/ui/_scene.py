@@ -58,6 +58,8 @@ class SceneView:
         self._server = server
         scene = server.scene
         scene.set_up_direction("+z")
+        server.initial_camera.position = (2.2, -1.6, 1.2)
+        server.initial_camera.look_at = (0.5, 0.0, 0.15)
         scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.25, position=(0.0, 0.0, -0.9))
         robot = ViserUrdf(server, urdf, root_node_name="/robot")
         dummy = np.zeros((1, 2, 3))

@@ -90,9 +90,17 @@ class TimedBridge:
     """Wraps a robot bridge and remembers when the last commands were sent
     (``time.monotonic()`` [s]), so the app can report target → command latency."""
 
-    def __init__(self, bridge) -> None:
+    def __init__(self, bridge, history: int = 16) -> None:
         self._bridge = bridge
-        self._sends: deque[float] = deque(maxlen=16)
+        self._sends: deque[float] = deque(maxlen=history)
+
+    def keep_history(self, n: int) -> None:
+        """Remember the last ``n`` send times (the benchmark keeps them all)."""
+        self._sends = deque(self._sends, maxlen=n)
+
+    def send_times(self) -> list[float]:
+        """The remembered send times [s], oldest first."""
+        return list(self._sends)
 
     def first_send_after(self, t_s: float) -> float | None:
         """Time [s] of the first command sent at or after ``t_s``, or None (not yet)."""

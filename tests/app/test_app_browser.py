@@ -1,0 +1,126 @@
+"""The page in real headless Chromium (Playwright, Debian's /usr/bin/chromium)."""
+
+from __future__ import annotations
+
+import io
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from apphelpers import hand_frames, http, make_app
+from conftest import CHROMIUM_ARGS
+
+pytestmark = pytest.mark.browser
+
+
+def _png(data: bytes) -> np.ndarray:
+    return cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+
+
+def _wait(predicate, timeout_s: float = 20.0, what: str = "condition"):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"{what} not met within {timeout_s} s")
+
+
+@pytest.fixture(scope="module")
+def demo_app():
+    app = make_app()
+    yield app
+    app.stop()
+
+
+@pytest.fixture(scope="module")
+def browser(chromium_path):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser) -> None:
+    page = browser.new_page(viewport={"width": 1200, "height": 800})
+    try:
+        page.goto(demo_app.url)
+        page.get_by_text("DEMO", exact=False).first.wait_for(timeout=30000)
+        page.get_by_text("Gesture", exact=False).first.wait_for(timeout=30000)
+        canvas = page.locator("canvas").first
+        canvas.wait_for(timeout=30000)
+        time.sleep(2.0)
+        first = _png(canvas.screenshot())
+        assert first.std() > 10.0, "the 3-D view is blank"
+        q0 = np.array(demo_app.pipeline.snapshot().robot.q)
+        _wait(lambda: np.abs(np.array(demo_app.pipeline.snapshot().robot.q) - q0).max() > 0.05,
+              what="robot moved")
+        time.sleep(0.5)
+        second = _png(canvas.screenshot())
+        changed = np.abs(first.astype(int) - second.astype(int)).max(axis=2) > 30
+        assert changed.mean() > 0.002, "the rendered robot did not move"
+        Path("/tmp/handsfree_demo_page.png").write_bytes(page.screenshot())
+
+        # a viewer without control cannot switch the mode …
+        page.get_by_role("button", name="Take control").click()
+        _wait(lambda: demo_app.arbiter.holder is not None, what="control taken")
+        # … the controller can: e-stop from the page latches the robot's e-stop
+        page.get_by_role("button", name="E-STOP", exact=True).click()
+        _wait(lambda: demo_app.controller.state.estop, what="e-stop latched")
+        page.get_by_text("E-STOP latched", exact=False).first.wait_for(timeout=10000)
+        page.get_by_role("button", name="Reset e-stop").click()
+        _wait(lambda: not demo_app.controller.state.estop, what="e-stop reset")
+    finally:
+        page.close()
+    # the controller went away: control released
+    _wait(lambda: demo_app.arbiter.holder is None, what="control released on disconnect")
+
+
+def _write_y4m(path: Path, frames: list[np.ndarray], repeats: int) -> None:
+    """A Y4M (4:2:0) video of ``frames``, each shown ``repeats`` times, for Chromium's fake
+    camera."""
+    h, w = frames[0].shape[:2]
+    with path.open("wb") as f:
+        f.write(f"YUV4MPEG2 W{w} H{h} F30:1 Ip A1:1 C420jpeg\n".encode())
+        for image in frames:
+            yuv = cv2.cvtColor(image, cv2.COLOR_BGR2YUV_I420).tobytes()
+            for _ in range(repeats):
+                f.write(b"FRAME\n" + yuv)
+
+
+def test_browser_camera_page_feeds_the_tracker(chromium_path, testdata, model_paths,
+                                               tmp_path) -> None:
+    from playwright.sync_api import sync_playwright
+
+    from app.sources import PushSource
+    from app.config import SourceConfig
+
+    video = tmp_path / "hands.y4m"
+    _write_y4m(video, hand_frames(testdata)[:4], repeats=15)
+    app = make_app(source=PushSource(SourceConfig()))
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS + [
+                "--use-fake-device-for-media-stream", "--use-fake-ui-for-media-stream",
+                f"--use-file-for-fake-video-capture={video}"])
+            try:
+                page = browser.new_page()
+                page.goto(app.api_url + "/assets/capture.html?autostart=1&viewer=about:blank")
+                _wait(lambda: page.evaluate("window.handsfreeCapture.accepted") >= 3,
+                      timeout_s=60, what="frames accepted by the app")
+                state = _wait(lambda: (s := http("GET", app.api_url + "/api/state")[1])["hands"]
+                              and s, timeout_s=90, what="a hand detected")
+            finally:
+                browser.close()
+        hand = state["hands"][0]
+        assert len(hand["keypoints_px"]) == 21 and hand["presence"] > 0.5
+        assert state["source"]["name"] == "browser" and not state["source"]["demo"]
+        assert state["source"]["frames"] >= 3 and state["errors"] == []
+    finally:
+        app.stop()
