@@ -127,8 +127,9 @@ def master_sheet(master: WorkspaceMaster, margin_mm: float = 60.0) -> Sheet:
         cx, cy = ox + point[0], oy + point[1]
         sheet.shapes += _marker(dictionary, int(mid), cx - m / 2, cy - m / 2, m)
         arm = m / 2 + 4
-        sheet.shapes += [Line(cx - arm, cy, cx - m / 2 - 1, cy), Line(cx + m / 2 + 1, cy, cx + arm, cy),
-                         Line(cx, cy - arm, cx, cy - m / 2 - 1), Line(cx, cy + m / 2 + 1, cx, cy + arm),
+        inner = m / 2 + 1
+        sheet.shapes += [Line(cx - arm, cy, cx - inner, cy), Line(cx + inner, cy, cx + arm, cy),
+                         Line(cx, cy - arm, cx, cy - inner), Line(cx, cy + inner, cx, cy + arm),
                          Text(cx - m / 2, cy + m / 2 + 8, f"P{k} (id {mid})", 3.0),
                          Text(cx - m / 2, cy + m / 2 + 12, f"x {point[0]:.1f}, y {point[1]:.1f} mm",
                               2.5)]

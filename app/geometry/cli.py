@@ -65,7 +65,8 @@ def _parser() -> argparse.ArgumentParser:
 
     imp = sub.add_parser("import-hands-free", help="profile from the original system's files")
     imp.add_argument("folder", type=Path,
-                     help="folder with camera_calibration.yaml and robot_workspace_calibration.yaml")
+                     help="folder with camera_calibration.yaml and "
+                          "robot_workspace_calibration.yaml")
     imp.add_argument("--out", type=Path, help="write the new profile here")
     imp.add_argument("--square", default="25mm", help="chessboard square (t is in squares)")
     imp.add_argument("--image-size", default="1920x1080", help="camera image WIDTHxHEIGHT [px]")

@@ -290,8 +290,10 @@ def _atomic_write(path: Path, text: str, loader, title: str) -> Path:
             raise ProfileError(f"refusing to overwrite {path}: the file there does not "
                                f"load ({exc}); move it away first") from exc
     path.parent.mkdir(parents=True, exist_ok=True)
+    mode = path.stat().st_mode & 0o777 if path.exists() else 0o644
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.chmod(tmp, mode)  # mkstemp makes 0600; keep the old file's mode or a normal one
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(f"# {title}; lengths in m, angles in rad, image in px\n")
             f.write(text)

@@ -32,7 +32,8 @@ class Records:
                 self.columns = [c.strip() for c in (reader.fieldnames or [])]
         except FileNotFoundError:
             raise InvalidInputError(f"{self.path} does not exist") from None
-        self.rows = [{k.strip(): (v or "").strip() for k, v in row.items() if k} for row in self.rows]
+        self.rows = [{k.strip(): (v or "").strip() for k, v in row.items() if k}
+                     for row in self.rows]
         if not self.rows:
             raise InvalidInputError(f"{self.path} has no data rows")
 
@@ -78,7 +79,8 @@ class Records:
             return None
         raise InvalidInputError(
             f"{self.path}: column {name!r} is missing (expected "
-            + " or ".join(f"{name}_{u}" for u in units) + "); columns are " + ", ".join(self.columns))
+            + " or ".join(f"{name}_{u}" for u in units) + "); columns are "
+            + ", ".join(self.columns))
 
     def _number(self, row: dict[str, str], column: str) -> float:
         text = row.get(column, "")

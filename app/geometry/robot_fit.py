@@ -107,7 +107,8 @@ class RobotFit:
 
     def residual_table(self) -> str:
         """Per-pair W point, robot point, residual and leave-one-out error, in [mm]."""
-        lines = [f"W → R fit ({self.method}, scale {self.scale:.5f}), {len(self.residuals_m)} pairs",
+        lines = [f"W → R fit ({self.method}, scale {self.scale:.5f}), "
+                 f"{len(self.residuals_m)} pairs",
                  "  #      W x      W y     R x     R y     R z   resid    LOO  [mm]"]
         flagged = set(self.outliers.tolist())
         for i, (w, r, e, l) in enumerate(zip(self.points_w, self.points_r, self.residuals_m,

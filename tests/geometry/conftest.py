@@ -39,9 +39,9 @@ def render_board(board: Board, T_camera_plane: np.ndarray, K: np.ndarray = SIM_K
         for j in range(board.rows + 1):
             for i in range(board.cols + 1):
                 if (i + j) % 2 == 0:
-                    cv2.rectangle(sheet, (int(round(m + i * s)), int(round(m + j * s))),
-                                  (int(round(m + (i + 1) * s)) - 1, int(round(m + (j + 1) * s)) - 1),
-                                  0, -1)
+                    x0, y0 = int(round(m + i * s)), int(round(m + j * s))
+                    x1, y1 = int(round(m + (i + 1) * s)) - 1, int(round(m + (j + 1) * s)) - 1
+                    cv2.rectangle(sheet, (x0, y0), (x1, y1), 0, -1)
         origin_m = margin + board.square_m      # first inner corner from the sheet's edge
     else:
         mpx = int(round(margin * px_per_m))

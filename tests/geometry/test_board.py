@@ -55,7 +55,8 @@ def test_charuco_geometry_matches_opencv_board():
     markers = board.marker_object_points()
     assert markers.shape == (17, 4, 3)
     # every marker is a 30 mm square
-    np.testing.assert_allclose(np.linalg.norm(markers[:, 1] - markers[:, 0], axis=1), 0.03, atol=1e-6)
+    sides = np.linalg.norm(markers[:, 1] - markers[:, 0], axis=1)
+    np.testing.assert_allclose(sides, 0.03, atol=1e-6)
 
 
 @pytest.mark.parametrize("board", [Board.chessboard(9, 6, 0.025), Board.charuco(7, 5, 0.04, 0.03)],

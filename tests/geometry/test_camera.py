@@ -69,3 +69,22 @@ def test_intrinsics_are_validated():
         CameraCalibration(K=np.eye(3), dist=np.zeros(3), image_size=(640, 480))
     with pytest.raises(InvalidInputError, match="image_size"):
         CameraCalibration(K=np.eye(3), dist=np.zeros(5), image_size=(0, 480))
+
+
+def test_charuco_views_from_captured_frames_calibrate_to_the_true_camera():
+    from app.geometry import look_at
+
+    from .conftest import SIM_K, render_board
+
+    board = Board.charuco(7, 5, 0.04, 0.03)
+    frames = []
+    for k, (dx, dy, tilt) in enumerate([(-0.25, -0.1, 0.35), (0.25, -0.1, -0.35), (0.0, 0.2, 0.3),
+                                        (-0.2, 0.2, -0.3), (0.2, 0.15, 0.4), (0.0, -0.2, -0.4)]):
+        eye = [0.14 + dx, 0.1 + dy, -0.75]
+        target = [0.14 + tilt * 0.3, 0.1 - tilt * 0.2, 0.0]
+        frames.append(render_board(board, look_at(eye, target, up=(0.1 * k, -1.0, 0.0))))
+    cam = calibrate_camera(frames, board)
+    assert cam.view_names[0] == "frame 0" and len(cam.view_names) == 6
+    assert cam.rms < 0.1
+    np.testing.assert_allclose([cam.fx, cam.fy], [SIM_K[0, 0], SIM_K[1, 1]], rtol=5e-3)
+    np.testing.assert_allclose([cam.cx, cam.cy], [SIM_K[0, 2], SIM_K[1, 2]], atol=5.0)

@@ -57,6 +57,7 @@ def test_second_save_keeps_the_previous_file_as_bak(tmp_path):
     assert CalibrationProfile.load(path).workspace.scale == 2.0
     assert CalibrationProfile.load(tmp_path / "p.yaml.bak").workspace.scale == 0.8
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.yaml", "p.yaml.bak"]
+    assert path.stat().st_mode & 0o777 == 0o644  # readable like any file, not mkstemp's 0600
 
 
 def test_a_corrupt_file_is_never_overwritten(tmp_path):
