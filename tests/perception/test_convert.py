@@ -123,3 +123,15 @@ def test_batch_rows_are_independent(model_paths) -> None:
         alone = runner(batch[i:i + 1])
         for a, b in zip(alone, together):
             np.testing.assert_allclose(a[0], b[i], rtol=1e-4, atol=1e-4)
+
+
+def test_half_precision_module_agrees_within_float16_accuracy(model_paths) -> None:
+    """The float16 path (what CUDA runs by default) converts every constant and buffer."""
+    path = model_paths["hand_landmark_lite.tflite"]
+    runner = TorchRunner(path, device="cpu", half=True)
+    assert runner.half and not runner.fused
+    batch = np.random.default_rng(5).random((1, 224, 224, 3), dtype=np.float32)
+    ours, theirs = runner(batch), LiteRTRunner(path)(batch)
+    for a, b in zip(ours, theirs):
+        assert a.dtype == np.float32
+        assert float(np.abs(a - b).max()) <= 2e-2 * float(np.abs(b).max())
