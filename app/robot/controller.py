@@ -285,7 +285,11 @@ class RobotController:
     def _resync(self) -> None:
         """Before moving again after a hold, start from where the robot really is."""
         measured = self.bridge.measured_q()
-        if measured is not None and self.limiter.at_rest:
+        if measured is None and self.bridge.needs_measured_start:
+            raise RobotError(f"no joint states from the robot ({self.bridge.name} bridge); "
+                             "holding until it reports where it is")
+        if measured is not None and (self.bridge.needs_measured_start or self.limiter.at_rest):
+            # A real robot stopped when the commands stopped: its joints are the truth.
             self.limiter.reset(measured)
         self._ik_q = None
 
@@ -298,6 +302,8 @@ class RobotController:
             with self._lock:
                 self._error = f"{type(exc).__name__}: {exc}"
                 self._pending = None
+                self._home_requested = False
+            self._mode = Mode.HOLD
             self.watchdog.clear()
             self.limiter.step(None)
             self.bridge.hold()
@@ -321,6 +327,8 @@ class RobotController:
         else:
             self._mode = Mode.IDLE
         moving = self._mode in (Mode.FOLLOW, Mode.HOME)
+        if moving and not self.bridge.status().connected:
+            raise RobotError(f"robot link down ({self.bridge.name} bridge); holding")
         if moving and previous not in (Mode.FOLLOW, Mode.HOME):
             self._resync()
         if self._mode is Mode.FOLLOW:

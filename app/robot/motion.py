@@ -21,13 +21,11 @@ from app.errors import InvalidInputError
 class MotionLimiterConfig:
     """Settings of :class:`MotionLimiter`.
 
-    dt_s: control period in [s] (0.01 for 100 Hz).
     velocity_scale: fraction in (0, 1] of the robot's joint velocity limits to use.
     tool_speed_limit: Cartesian speed cap of the tool point in [m/s]; None uses the
         robot.yaml value (250 mm/s for Sawyer).
     """
 
-    dt_s: float = 0.01
     velocity_scale: float = 1.0
     tool_speed_limit: float | None = None
 

@@ -59,6 +59,7 @@ class FakeRosbridge:
     joint_positions: list[float]
     received: list[Received] = field(default_factory=list)
     connections: int = 0
+    stream_joint_states: bool = True
     _loop: asyncio.AbstractEventLoop | None = None
     _server: object | None = None
     _thread: threading.Thread | None = None
@@ -124,7 +125,8 @@ class FakeRosbridge:
                     await websocket.send(json.dumps({
                         "op": "status", "level": "error", "id": msg.get("id", ""),
                         "msg": f"publish to {msg['topic']} without advertise"}))
-                elif op == "subscribe" and msg["topic"] == "/robot/joint_states":
+                elif (op == "subscribe" and msg["topic"] == "/robot/joint_states"
+                      and self.stream_joint_states):
                     streams.append(asyncio.create_task(self._stream_joint_states(websocket)))
         except Exception:  # a client that vanishes mid-message is normal here
             pass

@@ -24,11 +24,19 @@ def _wait(predicate, timeout_s=5.0):
 
 
 def _stream(controller, target, seconds):
+    """Send ``target`` at 30 Hz for ``seconds``; returns the wall time of the last one."""
     t0 = time.monotonic()
+    last_wall = time.time()
     while time.monotonic() - t0 < seconds:
         controller.set_target(target)
+        last_wall = time.time()
         time.sleep(1 / 30)
-    return time.monotonic()
+    return last_wall
+
+
+def _stamp(received):
+    stamp = received.message["msg"]["header"]["stamp"]
+    return stamp["secs"] + stamp["nsecs"] * 1e-9
 
 
 @pytest.fixture()
@@ -43,9 +51,10 @@ def sawyer_link(rosbridge, model, workspace, sawyer):
 
 def test_sawyer_joint_commands_content_and_rate(sawyer_link, sawyer, workspace):
     server, bridge, controller = sawyer_link
-    adverts = server.ops("advertise", COMMAND_TOPIC)
-    assert adverts and adverts[0].message["type"] == "intera_core_msgs/JointCommand"
-    assert server.ops("subscribe", "/robot/joint_states")
+    assert _wait(lambda: server.ops("advertise", COMMAND_TOPIC), 2.0)
+    assert server.ops("advertise", COMMAND_TOPIC)[0].message["type"] \
+        == "intera_core_msgs/JointCommand"
+    assert _wait(lambda: server.ops("subscribe", "/robot/joint_states"), 2.0)
     assert _wait(lambda: bridge.measured_q() is not None)
     measured = bridge.measured_q()
     assert np.allclose(measured, server.joint_positions)          # read by joint name
@@ -70,8 +79,12 @@ def test_watchdog_silences_the_link_within_300_ms(sawyer_link, workspace):
     t_last = _stream(controller, workspace.center_R, 0.5)
     time.sleep(0.6)
     sent = server.ops("publish", COMMAND_TOPIC)
-    assert sent and sent[-1].t_s - t_last <= 0.3
+    # The last command left the bridge (its header stamp) within 0.3 s of the last target…
+    assert sent and 0.1 < _stamp(sent[-1]) - t_last <= 0.3
     assert controller.state.watchdog_stale and not controller.state.bridge.publishing
+    # …and the link stays silent.
+    time.sleep(0.3)
+    assert len(server.ops("publish", COMMAND_TOPIC)) == len(sent)
 
 
 def test_reconnects_after_the_server_restarts(sawyer_link, workspace):
@@ -87,9 +100,26 @@ def test_reconnects_after_the_server_restarts(sawyer_link, workspace):
     assert _wait(lambda: server.ops("advertise", COMMAND_TOPIC), 2.0)   # re-advertised
     time.sleep(0.3)
     assert not server.ops("publish", COMMAND_TOPIC)               # no replay of old commands
+    assert _wait(lambda: server.ops("subscribe", "/robot/joint_states"), 2.0)
+    assert _wait(lambda: bridge.measured_q() is not None, 2.0)
     _stream(controller, workspace.center_R, 0.5)
-    assert len(server.ops("publish", COMMAND_TOPIC)) > 30
-    assert server.ops("subscribe", "/robot/joint_states")
+    sent = server.ops("publish", COMMAND_TOPIC)
+    assert len(sent) > 30
+    # Motion restarts from the arm's reported joints, not from where the app left off.
+    assert np.abs(np.array(sent[0].message["msg"]["position"])
+                  - server.joint_positions).max() < 0.05
+    assert controller.state.error is not None and "link down" in controller.state.error
+
+
+def test_no_joint_states_means_no_commands(rosbridge, model, workspace, sawyer):
+    rosbridge.stream_joint_states = False
+    bridge = RosBridge(sawyer.joint_names, RosBridgeConfig(port=rosbridge.port))
+    with RobotController(model, workspace, bridge) as controller:
+        assert bridge.wait_connected(5.0)
+        _stream(controller, workspace.center_R, 0.5)
+        state = controller.state
+    assert not rosbridge.ops("publish", COMMAND_TOPIC)
+    assert "no joint states" in state.error and state.at_rest
 
 
 def test_generic_mode_publishes_joint_trajectories(rosbridge, sawyer):

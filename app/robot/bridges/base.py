@@ -33,6 +33,9 @@ class RobotBridge(Protocol):
     """
 
     name: str
+    needs_measured_start: bool
+    """True for a real robot: motion starts only from its measured joints (never from a
+    guess), so the first command cannot jump."""
 
     def open(self) -> None:
         """Connect (may return before the link is up; see ``status().connected``)."""

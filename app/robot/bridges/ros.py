@@ -37,6 +37,7 @@ class RosBridgeConfig:
     command_topic: topic for the commands; None picks the mode's default.
     state_topic: ``sensor_msgs/JointState`` topic to read the measured joints from.
     trajectory_time_s: ``time_from_start`` of the single trajectory point, [s].
+    state_timeout_s: joint states older than this, in [s], count as unknown.
     connect_timeout_s: how long one connection attempt may take, [s].
     reconnect_initial_s, reconnect_max_s: backoff between attempts, doubling from the
         first to the second, [s].
@@ -48,6 +49,7 @@ class RosBridgeConfig:
     command_topic: str | None = None
     state_topic: str = "/robot/joint_states"
     trajectory_time_s: float = 0.05
+    state_timeout_s: float = 0.5
     connect_timeout_s: float = 2.0
     reconnect_initial_s: float = 0.2
     reconnect_max_s: float = 5.0
@@ -86,6 +88,7 @@ class RosBridge:
     """
 
     name = "ros"
+    needs_measured_start = True
 
     def __init__(self, joint_names: tuple[str, ...] | list[str],
                  config: RosBridgeConfig | None = None) -> None:
@@ -250,9 +253,14 @@ class RosBridge:
                 self._measured, self._measured_at = q, time.monotonic()
 
     def measured_q(self) -> np.ndarray | None:
-        """(n,) the latest ``/robot/joint_states`` positions in [rad], or None."""
+        """(n,) the latest ``/robot/joint_states`` positions in [rad]; None when there is
+        none younger than ``state_timeout_s``."""
         with self._lock:
-            return None if self._measured is None else self._measured.copy()
+            if self._measured is None or self._measured_at is None:
+                return None
+            if time.monotonic() - self._measured_at > self.config.state_timeout_s:
+                return None
+            return self._measured.copy()
 
     def status(self) -> BridgeStatus:
         """Connected, publishing, commands sent, last link error."""

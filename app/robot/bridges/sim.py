@@ -25,6 +25,7 @@ class SimBridge:
     """A perfect simulated arm: the measured state is the last command."""
 
     name = "sim"
+    needs_measured_start = False
 
     def __init__(self, config: SimBridgeConfig | None = None) -> None:
         self.config = config or SimBridgeConfig()
