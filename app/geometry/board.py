@@ -220,17 +220,7 @@ class Board:
             if not ok:
                 return None
         corners = corners.reshape(-1, 2).astype(np.float64) / scale
-        # Sub-pixel refinement at full resolution, window smaller than half a square.
-        nx = self.corner_grid[0]
-        grid = corners.reshape(-1, nx, 2)
-        spacing = min(np.linalg.norm(np.diff(grid, axis=1), axis=2).min(),
-                      np.linalg.norm(np.diff(grid, axis=0), axis=2).min()) if len(grid) > 1 \
-            else np.linalg.norm(np.diff(grid, axis=1), axis=2).min()
-        half = int(np.clip(spacing / 4.0, 2, 11))
-        criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 60, 1e-4)
-        refined = cv2.cornerSubPix(gray, corners.astype(np.float32).reshape(-1, 1, 2),
-                                   (half, half), (-1, -1), criteria)
-        return refined.reshape(-1, 2).astype(np.float64), np.arange(len(corners))
+        return _refine(gray, corners, 0.45), np.arange(len(corners))
 
     def _detect_charuco(self, gray: np.ndarray):
         detector = cv2.aruco.CharucoDetector(self.cv_charuco_board())
@@ -241,11 +231,25 @@ class Board:
         corners = np.asarray(corners, dtype=np.float64).reshape(-1, 2)
         if self.cv_charuco_board().checkCharucoCornersCollinear(ids.reshape(-1, 1)):
             return None
-        criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 60, 1e-4)
-        half = 5
-        refined = cv2.cornerSubPix(gray, corners.astype(np.float32).reshape(-1, 1, 2),
-                                   (half, half), (-1, -1), criteria)
-        return refined.reshape(-1, 2).astype(np.float64), ids
+        # the window must stay off the markers, inset (square − marker) / 2 in each square
+        return _refine(gray, corners, 0.9 * (1 - self.marker_m / self.square_m) / 2), ids
+
+
+def _refine(gray: np.ndarray, corners: np.ndarray, fraction: float) -> np.ndarray:
+    """Sub-pixel corners (N, 2) [px] at full resolution.
+
+    The search window's half-size is ``fraction`` × the smallest corner spacing, 2…15 px:
+    as large as the pattern allows without another edge inside it (chessboard: 0.45, no
+    neighbouring corner). On the original rig's photos a larger window gave a lower RMS than
+    a fixed small one (0.112 px at half-size 11 against 0.124 px at 4).
+    """
+    d = np.linalg.norm(corners[:, None, :] - corners[None, :, :], axis=2)
+    np.fill_diagonal(d, np.inf)
+    half = int(np.clip(fraction * d.min(), 2, 15))
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 60, 1e-4)
+    refined = cv2.cornerSubPix(gray, corners.astype(np.float32).reshape(-1, 1, 2),
+                               (half, half), (-1, -1), criteria)
+    return refined.reshape(-1, 2).astype(np.float64)
 
 
 def parse_length_m(text: str) -> float:

@@ -13,9 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from app.errors import ConfigError
+from app.geometry.board import parse_length_m
 from app.geometry.boards import board_argument
 from app.geometry.camera import CameraCalibrationConfig, calibrate_camera, load_images
 from app.geometry.hands_free_import import import_hands_free
+from app.geometry.master import WorkspaceMaster
 from app.geometry.plane import WorkspacePlane
 from app.geometry.profile import CalibrationProfile, load_camera, save_camera
 from app.geometry.records import Records
@@ -47,9 +49,13 @@ def _parser() -> argparse.ArgumentParser:
                        help="intrinsics file (from 'calibrate camera') or a profile")
     src = plane.add_mutually_exclusive_group(required=True)
     src.add_argument("--image", type=Path, help="image of a board lying at H's origin")
+    src.add_argument("--master-image", type=Path,
+                     help="image of the printed workspace master (handsfree board) at H")
     src.add_argument("--points", type=Path,
                      help="CSV with columns u_px, v_px, x_m|x_mm, y_m|y_mm (≥ 4 markers)")
     plane.add_argument("--board", type=board_argument, help="board in --image (as for camera)")
+    plane.add_argument("--master-marker", default="40mm",
+                       help="marker side of the master in --master-image (default 40mm)")
     plane.add_argument("--profile", type=Path, required=True,
                        help="profile to write; created from --base when it does not exist")
     plane.add_argument("--base", type=Path, default=DEFAULT_BASE,
@@ -110,13 +116,18 @@ def _plane(args) -> int:
     if args.image is not None:
         if args.board is None:
             raise ConfigError("--image needs --board (e.g. --board charuco:7x5:40mm:30mm)")
-        import cv2
-
-        image = cv2.imread(str(args.image), cv2.IMREAD_COLOR)
-        if image is None:
-            raise ConfigError(f"{args.image} is not a readable image")
+        image = _read_image(args.image)
         plane = WorkspacePlane.from_board(camera, image, args.board)
         residual_lines: list[str] = []
+    elif args.master_image is not None:
+        master = WorkspaceMaster.paper(parse_length_m(args.master_marker))
+        image = _read_image(args.master_image)
+        plane = WorkspacePlane.from_master(camera, image, master)
+        ids, centres = master.centres_px(image)
+        err = np.linalg.norm(plane.pixel_to_plane(centres) - master.points_for(ids), axis=1)
+        residual_lines = [f"{len(ids)} of {len(master.ids)} master markers found; marker "
+                          f"centre error on H: mean {err.mean()*1e3:.2f} mm, "
+                          f"max {err.max()*1e3:.2f} mm"]
     else:
         rec = Records(args.points)
         uv, xy = rec.pixels("u", "v"), rec.lengths("x", "y")
@@ -147,6 +158,15 @@ def _plane(args) -> int:
     return 0
 
 
+def _read_image(path: Path) -> np.ndarray:
+    import cv2
+
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None:
+        raise ConfigError(f"{path} is not a readable image")
+    return image
+
+
 def _robot(args) -> int:
     rec = Records(args.pairs)
     w = rec.lengths("w_x", "w_y")
@@ -161,8 +181,6 @@ def _robot(args) -> int:
 
 
 def _import(args) -> int:
-    from app.geometry.board import parse_length_m
-
     try:
         width, height = (int(x) for x in args.image_size.lower().split("x"))
     except ValueError:

@@ -2,9 +2,11 @@
 
 Inputs are CSV files (see :mod:`app.geometry.records` for the header convention):
 
-- Table I, E_H (pixel → table): ``--plane-points``, one row per marker:
-  ``point, x_mm, y_mm`` (true position T on H) and either ``u_px, v_px`` (its image
-  position, mapped with ``--profile``) or ``a_x_mm, a_y_mm`` (an already mapped A).
+- Table I, E_H (pixel → table): ``--master-image``, a photo of the printed workspace master
+  (``handsfree board``) lying at H: its marker centres are found and mapped with
+  ``--profile``; or ``--plane-points``, one row per marker: ``point, x_mm, y_mm`` (true
+  position T on H) and either ``u_px, v_px`` (its image position, mapped with
+  ``--profile``) or ``a_x_mm, a_y_mm`` (an already mapped A).
 - Table II, E_sk (fingertip detection): ``--skeleton``, one row per frame:
   ``point, t_u_px, t_v_px`` (annotated fingertip T) and ``a_u_px, a_v_px`` (detected A).
 - Table III, E_W (robot workspace): E_W^a from W → R pairs, ``--robot-pairs`` (columns as
@@ -24,7 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from app.errors import ConfigError
+from app.errors import CalibrationError, ConfigError
+from app.geometry.board import parse_length_m
+from app.geometry.master import WorkspaceMaster
 from app.geometry.profile import CalibrationProfile
 from app.geometry.records import Records
 
@@ -74,6 +78,28 @@ def table_plane(true_xy_m: np.ndarray, actual_xy_m: np.ndarray, names: list[str]
     return ErrorTable("Table I — E_H: true T, mapped A and error T − A on the table", "mm",
                       ("T x", "T y", "A x", "A y", "E_H x", "E_H y"), tuple(names), values,
                       _mean_std_rows(values, [4, 5]))
+
+
+def table_master_image(profile: CalibrationProfile, master: WorkspaceMaster,
+                       image_bgr: np.ndarray) -> ErrorTable:
+    """Table I from one image of the workspace master: T its printed marker centres, A the
+    centres found in the image mapped through the profile's plane."""
+    ids, centres = master.centres_px(image_bgr)
+    if len(ids) == 0:
+        raise CalibrationError("no workspace-master marker found in the image")
+    order = np.argsort(ids)
+    ids, centres = ids[order], centres[order]
+    names = [f"P{int(np.flatnonzero(master.ids == i)[0])}" for i in ids]
+    return table_plane(master.points_for(ids), profile.plane.pixel_to_plane(centres), names)
+
+
+def _read_image(path: Path) -> np.ndarray:
+    import cv2
+
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None:
+        raise ConfigError(f"{path} is not a readable image")
+    return image
 
 
 def table_skeleton(names: list[str], true_px: np.ndarray, detected_px: np.ndarray) -> ErrorTable:
@@ -143,6 +169,10 @@ def cli(argv: list[str]) -> int:
                                 epilog="File formats: see app/geometry/evaluate.py.")
     p.add_argument("--profile", type=Path, help="calibration profile (needed for pixels and "
                                                 "for Table III)")
+    p.add_argument("--master-image", type=Path,
+                   help="Table I from a photo of the printed workspace master (needs --profile)")
+    p.add_argument("--master-marker", default="40mm",
+                   help="marker side of that master (default 40mm, as handsfree board prints)")
     p.add_argument("--plane-points", type=Path, help="Table I input CSV")
     p.add_argument("--skeleton", type=Path, help="Table II input CSV")
     p.add_argument("--robot-pairs", type=Path, help="Table III (E_W^a) pairs CSV")
@@ -153,6 +183,11 @@ def cli(argv: list[str]) -> int:
                 "--robot-positions")
     profile = CalibrationProfile.load(args.profile) if args.profile else None
     tables = []
+    if args.master_image:
+        if profile is None:
+            raise ConfigError("--master-image needs --profile to map the marker pixels")
+        master = WorkspaceMaster.paper(parse_length_m(args.master_marker))
+        tables.append(table_master_image(profile, master, _read_image(args.master_image)))
     if args.plane_points:
         rec = Records(args.plane_points)
         true = rec.lengths("x", "y")

@@ -96,7 +96,29 @@ class WorkspaceMaster:
             return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, dtype=int)
         return np.concatenate(uv), np.concatenate(xy), np.array(found)
 
+    def centres_px(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Find the markers; return (found ids (K,), centre pixels (K, 2) [px]).
+
+        A centre is where the marker's diagonals cross, which perspective preserves (the
+        mean of the corners does not).
+        """
+        uv, _, ids = self.correspondences(image)
+        centres = [_diagonal_crossing(q) for q in uv.reshape(-1, 4, 2)]
+        return ids, np.array(centres).reshape(-1, 2)
+
+    def points_for(self, ids: np.ndarray) -> np.ndarray:
+        """(K, 2) table positions in [m] of the markers with these ids."""
+        index = {int(i): k for k, i in enumerate(self.ids)}
+        return self.points_m[[index[int(i)] for i in np.asarray(ids).ravel()]]
+
     def extent_m(self) -> tuple[float, float, float, float]:
         """(x_min, y_min, x_max, y_max) of the marker centres in [m]."""
         lo, hi = self.points_m.min(axis=0), self.points_m.max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+
+def _diagonal_crossing(quad: np.ndarray) -> np.ndarray:
+    """(4, 2) corners in order → (2,) intersection of the diagonals 0–2 and 1–3."""
+    h = [np.cross(np.append(quad[a], 1.0), np.append(quad[b], 1.0)) for a, b in ((0, 2), (1, 3))]
+    x = np.cross(h[0], h[1])
+    return x[:2] / x[2]

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from app.geometry import (Board, CalibrationProfile, WorkspaceMaster, WorkspacePlane, load_camera,
-                          look_at)
+from app.geometry import (Board, CalibrationProfile, CameraCalibration, WorkspaceMaster,
+                          WorkspacePlane, load_camera, look_at, save_camera)
 from app.geometry.boards import DEFAULT_BOARD, charuco_sheet, master_sheet, rasterize
 
-from .conftest import sim_camera, sim_pose
+from .conftest import SIM_K, SIM_SIZE, sim_camera, sim_pose
 
 
 def test_calibrate_camera_prints_figures_and_writes_intrinsics(testdata, tmp_path, capsys):
@@ -33,11 +33,12 @@ def test_bad_board_spec_is_reported_by_argparse(capsys):
     assert "valid choices: chessboard, charuco" in capsys.readouterr().err
 
 
-def _sim_profile(tmp_path):
+def _sim_profile(tmp_path, dist=None):
     path = tmp_path / "base.yaml"
     T_rw = np.eye(4)
     T_rw[:3, 3] = [0.5, 0.0, 0.1]
-    CalibrationProfile.synthetic(K=sim_camera().K, dist=sim_camera().dist,
+    CalibrationProfile.synthetic(K=sim_camera().K,
+                                 dist=sim_camera().dist if dist is None else dist,
                                  image_size=sim_camera().image_size, T_camera_plane=sim_pose(),
                                  T_robot_workspace=T_rw).save(path)
     return path
@@ -46,7 +47,6 @@ def _sim_profile(tmp_path):
 def test_calibrate_plane_from_points_and_robot_from_pairs(tmp_path, capsys):
     base = _sim_profile(tmp_path)
     cam_file = tmp_path / "camera.yaml"
-    from app.geometry import save_camera
     save_camera(sim_camera(), cam_file)
     truth = WorkspacePlane.from_pose(sim_camera(), sim_pose())
     xy = np.array([[0, 0], [0.45, 0], [0.45, 0.7], [0, 0.7], [0.2, 0.35]])
@@ -113,24 +113,49 @@ def test_printed_master_gives_the_plane():
     np.testing.assert_allclose(uv, (xy * 1e3 + 60.0) * 2.0 - 0.5, atol=0.35)
 
 
-def test_paper_master_seen_by_the_camera_gives_the_plane():
-    from .conftest import SIM_K, SIM_SIZE
+def _master_view():
+    """The paper master lying at H seen by the simulated camera (pinhole): image, pose."""
     import cv2
-    from app.geometry import CameraCalibration
 
     master = WorkspaceMaster.paper()
     sheet_px = rasterize(master_sheet(master), 2.0)
-    cam = CameraCalibration(K=SIM_K, dist=np.zeros(5), image_size=SIM_SIZE)
     T = look_at([0.22, 0.36, -1.0], [0.22, 0.33, 0.0], up=(0.0, -1.0, 0.0))
-    # sheet pixel → master metres → camera pixel
+    # sheet pixel → master metres (P0 at 60 mm from the sheet's corner) → camera pixel
     A = np.array([[0.5e-3, 0, 0.25e-3 - 0.06], [0, 0.5e-3, 0.25e-3 - 0.06], [0, 0, 1]])
     H = SIM_K @ np.column_stack([T[:3, 0], T[:3, 1], T[:3, 3]]) @ A
     view = cv2.warpPerspective(sheet_px, H, SIM_SIZE, flags=cv2.INTER_LINEAR, borderValue=255)
-    plane = WorkspacePlane.from_master(cam, view, master)
+    return cv2.cvtColor(view, cv2.COLOR_GRAY2BGR), T
+
+
+def test_paper_master_seen_by_the_camera_gives_the_plane():
+    view, T = _master_view()
+    cam = CameraCalibration(K=SIM_K, dist=np.zeros(5), image_size=SIM_SIZE)
+    plane = WorkspacePlane.from_master(cam, view, WorkspaceMaster.paper())
     truth = WorkspacePlane.from_pose(cam, T)
     probe = np.array([[0.0, 0.0], [0.45, 0.7], [0.2, 0.4]])
     err = np.linalg.norm(plane.pixel_to_plane(truth.plane_to_pixel(probe)) - probe, axis=1)
     assert err.max() < 1e-3
+
+
+def test_plane_and_table_one_from_a_photo_of_the_master(tmp_path, capsys):
+    import cv2
+
+    view, T = _master_view()
+    photo = tmp_path / "master.png"
+    cv2.imwrite(str(photo), view)
+    cam_file = tmp_path / "camera.yaml"
+    save_camera(CameraCalibration(K=SIM_K, dist=np.zeros(5), image_size=SIM_SIZE), cam_file)
+    base = _sim_profile(tmp_path, dist=np.zeros(5))
+    profile = tmp_path / "mine.yaml"
+    assert main(["calibrate", "plane", "--camera", str(cam_file), "--master-image", str(photo),
+                 "--profile", str(profile), "--base", str(base)]) == 0
+    assert "13 of 13 master markers found" in capsys.readouterr().out
+    assert main(["evaluate", "--profile", str(profile), "--master-image", str(photo)]) == 0
+    out = capsys.readouterr().out
+    assert "Table I" in out and "| P12 | 450.00 | 700.00 |" in out
+    mean = next(line for line in out.splitlines() if line.startswith("| *mean*"))
+    ex, ey = (float(v) for v in mean.strip("| ").split("|")[-2:])
+    assert abs(ex) < 0.5 and abs(ey) < 0.5  # mm: a synthetic view, so E_H is small
 
 
 def test_evaluate_reproduces_the_papers_table_one_summary(tmp_path, capsys):
