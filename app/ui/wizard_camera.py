@@ -78,7 +78,7 @@ class CameraStep:
         self.views: list[CapturedView] = []
         self._next_view = 1
         self._image_size: tuple[int, int] | None = None
-        board = board or Board.charuco(7, 5, 0.04, 0.03, "DICT_5X5_100")
+        board = board or Board.chessboard(9, 6, 0.025)
         draft.board = board
         gui = server.gui
         folder = gui.add_folder("Step 1: camera intrinsics", visible=False)

@@ -149,7 +149,7 @@ class RobotStep:
         self._root = f"{scene_root}/robot_fit"
         self._T_shown = T_robot_workspace_shown
         gui = server.gui
-        labels = tuple(self._label(i) for i in range(len(self.markers_w)))
+        labels = tuple(self.label(i) for i in range(len(self.markers_w)))
         folder = gui.add_folder("Step 3: robot workspace W → R", visible=False)
         with folder:
             how = ("drag the gizmo at the tool in the 3-D view (or type a target and press "
@@ -193,12 +193,13 @@ class RobotStep:
 
     # --- helpers -----------------------------------------------------------------------
 
-    def _label(self, i: int) -> str:
+    def label(self, i: int) -> str:
+        """The marker's name in the GUI: "M1 (50, 50) mm" (0-based ``i``)."""
         x, y = self.markers_w[i] * 1e3
         return f"M{i + 1} ({x:.0f}, {y:.0f}) mm"
 
     def _marker_index(self) -> int:
-        labels = [self._label(i) for i in range(len(self.markers_w))]
+        labels = [self.label(i) for i in range(len(self.markers_w))]
         return labels.index(self.gui.marker.value) if self.gui.marker.value in labels else 0
 
     def _tool_position_or_none(self) -> np.ndarray | None:
@@ -264,11 +265,11 @@ class RobotStep:
             return None
         self.recorded[index] = np.asarray(p_R, dtype=np.float64).copy()
         self._show_tool(p_R)
-        self.message.info(f"Recorded {self._label(index)} at {mm(p_R)} mm "
+        self.message.info(f"Recorded {self.label(index)} at {mm(p_R)} mm "
                           f"({len(self.recorded)} of {len(self.markers_w)} markers).")
         nxt = next((i for i in range(len(self.markers_w)) if i not in self.recorded), None)
         if nxt is not None:
-            self.gui.marker.value = self._label(nxt)
+            self.gui.marker.value = self.label(nxt)
         self._draw_recorded()
         self._update_table()
         return p_R
@@ -300,7 +301,7 @@ class RobotStep:
         self._fit_order = order
         self._update_table()
         self._draw_fit(fit)
-        outliers = [self._label(order[i]) for i in fit.outliers]
+        outliers = [self.label(order[i]) for i in fit.outliers]
         note = (f" Outlier: {', '.join(outliers)}; record it again." if outliers else "")
         self.message.ok(f"{fit.method} fit, RMS {fit.rms_m * 1e3:.2f} mm over {len(order)} "
                         f"markers, leave-one-out RMS "
