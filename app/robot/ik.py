@@ -3,8 +3,9 @@
 Inside: a PlaCo ``KinematicsSolver`` on the URDF (floating base masked), with a position
 task on the tool frame, an optional axis task keeping the tool's axis along a direction
 (normal to W, into the pane), a posture task toward the home pose, joint limits and joint
-velocity limits. Each iteration is one QP step of ``dt_s`` seconds of joint motion at most
-``velocity_limits``. At its edges the class speaks numpy arrays in the robot's joint order
+velocity limits, and a small damping of the joint step. Each iteration is one QP step of
+``dt_s`` seconds of joint motion at most ``velocity_limits``, aimed at most
+``max_task_error_m`` toward the target (clamped error). At its edges the class speaks numpy arrays in the robot's joint order
 ([rad]) and tool positions in R ([m]); PlaCo's state vector and named joints stay inside.
 """
 
@@ -33,8 +34,9 @@ class IKConfig:
         (the solver has settled: the target is out of reach or blocked by a limit).
     position_weight: weight of the tool position task (the main task).
     axis_weight: weight of the tool-axis task; 0 disables it.
-    posture_weight: weight of the task pulling the joints toward home (redundancy only,
-        so tiny: it costs about ``posture_weight`` metres of position error).
+    posture_weight: weight of the task pulling the joints toward home; it only picks among
+        the redundant solutions, so it is tiny (1e-6 costs micrometres of position error;
+        1e-4 would already cost about 0.5 mm).
     tool_axis: (3,) axis of the tool frame that the axis task aligns, unit-less.
     max_task_error_m: each iteration aims at most this far from the current tool point
         toward the target, [m] (a clamped task error: uniform steps, no overshoot).
@@ -103,12 +105,11 @@ class IKSolver:
         self.velocity_limits = vmax
         for name, v in zip(model.joint_names, vmax):
             self._robot.set_velocity_limit(name, float(v))
-        for name in names:
-            if name not in model.joint_names:
-                # Joints the robot.yaml does not control stay at 0 and never move.
-                self._robot.set_joint_limits(name, 0.0, 0.0)
         solver = placo.KinematicsSolver(self._robot)
         solver.mask_fbase(True)
+        for name in names:
+            if name not in model.joint_names:
+                solver.mask_dof(name)  # joints the robot.yaml does not control stay at 0
         solver.enable_joint_limits(True)
         solver.enable_velocity_limits(True)
         solver.dt = cfg.dt_s
