@@ -128,3 +128,25 @@ def test_worker_exception_is_shown_robot_holds_and_worker_restarts(app) -> None:
     after = _wait(lambda: (s := pipeline.snapshot()).worker_restarts == 1 and not s.errors
                   and s.seq > snap.seq + 5 and s)
     assert after.frame is not None and pipeline.running
+
+
+def test_stalled_source_holds_the_robot_and_bad_uploads_are_counted() -> None:
+    import cv2
+
+    from app.config import SourceConfig
+    from app.sources import PushSource
+
+    app = make_app(source=PushSource(SourceConfig(max_width=800, max_height=600)))
+    try:
+        api = app.api_url
+        state = _wait(lambda: (s := http("GET", api + "/api/state")[1])["errors"] and s)
+        assert "no frames from browser" in state["errors"][0]
+        assert state["robot"]["holding"] and state["source"]["status"] == "waiting"
+        status, body = http("POST", api + "/api/frame", raw=b"\xff\xd8garbage")
+        assert status == 422 and "not a decodable" in body["error"]
+        huge = cv2.imencode(".jpg", np.zeros((700, 1000, 3), np.uint8))[1].tobytes()
+        status, body = http("POST", api + "/api/frame", raw=huge)
+        assert status == 422 and "larger than 800x600" in body["error"]
+        assert http("GET", api + "/api/state")[1]["source"]["dropped"] == 2
+    finally:
+        app.stop()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import time
 from pathlib import Path
 
@@ -38,13 +37,18 @@ def demo_app():
 
 
 @pytest.fixture(scope="module")
-def browser(chromium_path):
+def playwright():
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
+        yield p
+
+
+@pytest.fixture(scope="module")
+def browser(playwright, chromium_path):
+    b = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
+    yield b
+    b.close()
 
 
 def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser) -> None:
@@ -94,10 +98,8 @@ def _write_y4m(path: Path, frames: list[np.ndarray], repeats: int) -> None:
                 f.write(b"FRAME\n" + yuv)
 
 
-def test_browser_camera_page_feeds_the_tracker(chromium_path, testdata, model_paths,
-                                               tmp_path) -> None:
-    from playwright.sync_api import sync_playwright
-
+def test_browser_camera_page_feeds_the_tracker(playwright, chromium_path, testdata,
+                                               model_paths, tmp_path) -> None:
     from app.sources import PushSource
     from app.config import SourceConfig
 
@@ -105,19 +107,18 @@ def test_browser_camera_page_feeds_the_tracker(chromium_path, testdata, model_pa
     _write_y4m(video, hand_frames(testdata)[:4], repeats=15)
     app = make_app(source=PushSource(SourceConfig()))
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS + [
-                "--use-fake-device-for-media-stream", "--use-fake-ui-for-media-stream",
-                f"--use-file-for-fake-video-capture={video}"])
-            try:
-                page = browser.new_page()
-                page.goto(app.api_url + "/assets/capture.html?autostart=1&viewer=about:blank")
-                _wait(lambda: page.evaluate("window.handsfreeCapture.accepted") >= 3,
-                      timeout_s=60, what="frames accepted by the app")
-                state = _wait(lambda: (s := http("GET", app.api_url + "/api/state")[1])["hands"]
-                              and s, timeout_s=90, what="a hand detected")
-            finally:
-                browser.close()
+        browser = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS + [
+            "--use-fake-device-for-media-stream", "--use-fake-ui-for-media-stream",
+            f"--use-file-for-fake-video-capture={video}"])
+        try:
+            page = browser.new_page()
+            page.goto(app.api_url + "/assets/capture.html?autostart=1&viewer=about:blank")
+            _wait(lambda: page.evaluate("window.handsfreeCapture.accepted") >= 3,
+                  timeout_s=60, what="frames accepted by the app")
+            state = _wait(lambda: (s := http("GET", app.api_url + "/api/state")[1])["hands"]
+                          and s, timeout_s=90, what="a hand detected")
+        finally:
+            browser.close()
         hand = state["hands"][0]
         assert len(hand["keypoints_px"]) == 21 and hand["presence"] > 0.5
         assert state["source"]["name"] == "browser" and not state["source"]["demo"]

@@ -1,0 +1,44 @@
+"""``handsfree serve`` as a user starts it: prints the URLs, stops cleanly on Ctrl-C."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from apphelpers import http
+from conftest import REPO_ROOT, free_port
+
+
+def test_serve_prints_the_url_serves_and_stops_on_ctrl_c() -> None:
+    port, api_port = free_port(), free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "--port", str(port), "--api-port", str(api_port),
+         "--source", "demo"], cwd=REPO_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        lines = []
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            lines.append(line)
+            if "Press Ctrl-C" in line:
+                break
+        out = "".join(lines)
+        assert f"http://127.0.0.1:{port}" in out and "demo source" in out
+        status, health = http("GET", f"http://127.0.0.1:{api_port}/api/health")
+        assert status == 200 and health["worker_running"]
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=20) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def test_a_bad_source_is_refused_with_the_valid_forms() -> None:
+    result = subprocess.run([sys.executable, "-m", "app.cli", "serve", "--source", "webcam"],
+                            cwd=REPO_ROOT, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 1
+    assert "invalid source 'webcam'" in result.stderr and "camera:N" in result.stderr
