@@ -2,7 +2,8 @@
 
 Board frame: origin at the first inner corner, x along the columns, y along the rows,
 z = x × y (so, for a board lying face up, z points into the table); all lengths in [m].
-A board lying on the table defines the user workspace H this way.
+A board lying on the table defines the user workspace H this way, or, with its y-axis
+reversed so that z points up, by ``WorkspacePlane.from_board(..., z_up=True)``.
 """
 
 from __future__ import annotations

@@ -119,12 +119,13 @@ def master_sheet(master: WorkspaceMaster, margin_mm: float = 60.0) -> Sheet:
     x_min, y_min, x_max, y_max = (v * 1e3 for v in master.extent_m())
     pw = x_max - x_min + 2 * margin_mm
     ph = y_max - y_min + 2 * margin_mm
-    ox, oy = margin_mm - x_min, margin_mm - y_min   # page position of H's origin
+    # page position (y down the page) of H's origin; H's y runs up the page
+    ox, oy = margin_mm - x_min, margin_mm + y_max
     sheet = Sheet(pw, ph, "workspace master")
     dictionary = master.aruco_dictionary()
     m = master.marker_m * 1e3
     for k, (point, mid) in enumerate(zip(master.points_m * 1e3, master.ids)):
-        cx, cy = ox + point[0], oy + point[1]
+        cx, cy = ox + point[0], oy - point[1]
         sheet.shapes += _marker(dictionary, int(mid), cx - m / 2, cy - m / 2, m)
         arm = m / 2 + 4
         inner = m / 2 + 1
@@ -133,28 +134,29 @@ def master_sheet(master: WorkspaceMaster, margin_mm: float = 60.0) -> Sheet:
                          Text(cx - m / 2, cy + m / 2 + 8, f"P{k} (id {mid})", 3.0),
                          Text(cx - m / 2, cy + m / 2 + 12, f"x {point[0]:.1f}, y {point[1]:.1f} mm",
                               2.5)]
-    # axes from the origin, and the overall dimensions
-    sheet.shapes += [Line(ox, oy - m, ox + 60, oy - m, 0.5), Text(ox + 62, oy - m + 1, "x", 4),
-                     Line(ox - m, oy, ox - m, oy + 60, 0.5), Text(ox - m - 1.5, oy + 66, "y", 4)]
+    # axes from the origin (x right, y up the page), and the overall dimensions
+    sheet.shapes += [Line(ox, oy + m, ox + 60, oy + m, 0.5), Text(ox + 62, oy + m + 1, "x", 4),
+                     Line(ox - m, oy, ox - m, oy - 60, 0.5), Text(ox - m - 1.5, oy - 63, "y", 4)]
     w, h = x_max - x_min, y_max - y_min
-    dim_y = oy + y_max + m / 2 + 22
+    top, bottom = oy - y_max, oy - y_min
+    dim_y = top - m / 2 - 14
     sheet.shapes += [Line(ox + x_min, dim_y, ox + x_max, dim_y),
                      Line(ox + x_min, dim_y - 3, ox + x_min, dim_y + 3),
                      Line(ox + x_max, dim_y - 3, ox + x_max, dim_y + 3),
                      Text(ox + x_min + w / 2 - 12, dim_y - 2, f"{w:.1f} mm", 3.5)]
-    dim_x = ox + x_max + m / 2 + 22
-    sheet.shapes += [Line(dim_x, oy + y_min, dim_x, oy + y_max),
-                     Line(dim_x - 3, oy + y_min, dim_x + 3, oy + y_min),
-                     Line(dim_x - 3, oy + y_max, dim_x + 3, oy + y_max),
-                     Text(dim_x + 4, oy + y_min + h / 2, f"{h:.1f} mm", 3.5)]
+    dim_x = ox + x_max + m / 2 + 8
+    sheet.shapes += [Line(dim_x, top, dim_x, bottom),
+                     Line(dim_x - 3, top, dim_x + 3, top),
+                     Line(dim_x - 3, bottom, dim_x + 3, bottom),
+                     Text(dim_x + 4, top + h / 2, f"{h:.1f} mm", 3.5)]
     sheet.shapes += [
         Text(8, 10, f"Hands-Free workspace master: {len(master.ids)} markers "
-                    f"{m:.1f} mm ({master.dictionary}); origin at P0, x right, y down; "
-                    f"sheet {pw:.0f} × {ph:.0f} mm", 4.0),
+                    f"{m:.1f} mm ({master.dictionary}); origin at P0 (bottom left), x right, "
+                    f"y up; sheet {pw:.0f} × {ph:.0f} mm", 4.0),
         Text(8, 16, "print at 100 % (no 'fit to page'); the bar must measure "
                     f"{SCALE_BAR_MM:.0f} mm", 3.0),
     ]
-    sheet.shapes += _scale_bar(8, ph - 14)
+    sheet.shapes += _scale_bar(8, ph - 8)
     return sheet
 
 

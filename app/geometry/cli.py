@@ -54,6 +54,9 @@ def _parser() -> argparse.ArgumentParser:
     src.add_argument("--points", type=Path,
                      help="CSV with columns u_px, v_px, x_m|x_mm, y_m|y_mm (≥ 4 markers)")
     plane.add_argument("--board", type=board_argument, help="board in --image (as for camera)")
+    plane.add_argument("--board-frame", action="store_true",
+                       help="with --image: H is the board's own frame (z into the table) "
+                            "instead of x along its columns, y against its rows, z up")
     plane.add_argument("--master-marker", default="40mm",
                        help="marker side of the master in --master-image (default 40mm)")
     plane.add_argument("--profile", type=Path, required=True,
@@ -117,7 +120,7 @@ def _plane(args) -> int:
         if args.board is None:
             raise ConfigError("--image needs --board (e.g. --board charuco:7x5:40mm:30mm)")
         image = _read_image(args.image)
-        plane = WorkspacePlane.from_board(camera, image, args.board)
+        plane = WorkspacePlane.from_board(camera, image, args.board, z_up=not args.board_frame)
         residual_lines: list[str] = []
     elif args.master_image is not None:
         master = WorkspaceMaster.paper(parse_length_m(args.master_marker))

@@ -1,9 +1,9 @@
 """The workspace master: a printed sheet of ArUco markers at known table positions.
 
 It plays the part of the paper's Fig. 3 master (13 markers on a 450 × 700 mm grid): lying on
-the table it defines H (origin at marker 0's centre, x right and y down the sheet as
-printed, z into the table), and its marker corners give :meth:`WorkspacePlane.from_points`
-its correspondences.
+the table it defines H (origin at marker 0's centre in the sheet's bottom-left, x to the
+right and y up the sheet as printed, so z points up out of the table), and its marker
+corners give :meth:`WorkspacePlane.from_points` its correspondences.
 """
 
 from __future__ import annotations
@@ -65,9 +65,9 @@ class WorkspaceMaster:
 
     def marker_corners_m(self) -> np.ndarray:
         """(N, 4, 2) corners of each marker in H [m]: top-left, top-right, bottom-right,
-        bottom-left as printed (OpenCV's order)."""
+        bottom-left as printed (OpenCV's order; "top" is +y)."""
         h = self.marker_m / 2
-        offsets = np.array([[-h, -h], [h, -h], [h, h], [-h, h]])
+        offsets = np.array([[-h, h], [h, h], [h, -h], [-h, -h]])
         return self.points_m[:, None, :] + offsets[None]
 
     def correspondences(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -83,10 +83,12 @@ class WorkspacePlane:
 
     @classmethod
     def from_board(cls, camera: CameraCalibration, image_bgr: np.ndarray, board: Board, *,
-                   pixel_sigma_px: float | None = None) -> WorkspacePlane:
+                   z_up: bool = False, pixel_sigma_px: float | None = None) -> WorkspacePlane:
         """The pose of a board lying at H's origin, from one image (PnP).
 
-        H is the board frame (see :mod:`app.geometry.board`). A plain chessboard with an
+        H is the board frame (see :mod:`app.geometry.board`: z into the table); with
+        ``z_up`` its y-axis is reversed instead, so that H is a right-handed table frame with
+        z up (as the workspace master's and the demo rig's are). A plain chessboard with an
         even × odd corner grid can be found rotated by 180°; use ChArUco or marker points
         (:meth:`from_points`) when the origin must be unambiguous.
         """
@@ -97,7 +99,8 @@ class WorkspacePlane:
         det = board.detect(image_bgr)
         if det is None:
             raise CalibrationError(f"no {board.kind} {board.spec} found in the image")
-        return cls._fit(camera, det.object_m, det.image_px, pixel_sigma_px)
+        obj = det.object_m * ([1.0, -1.0, 1.0] if z_up else 1.0)
+        return cls._fit(camera, obj, det.image_px, pixel_sigma_px)
 
     @classmethod
     def from_master(cls, camera: CameraCalibration, image_bgr: np.ndarray,

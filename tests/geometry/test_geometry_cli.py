@@ -109,8 +109,9 @@ def test_printed_master_gives_the_plane():
     image = rasterize(sheet, 2.0)
     uv, xy, ids = master.correspondences(image)
     assert sorted(ids.tolist()) == list(range(13))
-    # sheet pixel centres: (mm + margin) · 2 − 0.5
-    np.testing.assert_allclose(uv, (xy * 1e3 + 60.0) * 2.0 - 0.5, atol=0.35)
+    # y runs up the sheet from P0, 60 mm above its bottom edge; pixel centres: mm · 2 − 0.5
+    page_mm = np.column_stack([xy[:, 0] * 1e3 + 60.0, sheet.height_mm - 60.0 - xy[:, 1] * 1e3])
+    np.testing.assert_allclose(uv, page_mm * 2.0 - 0.5, atol=0.35)
 
 
 def _master_view():
@@ -118,10 +119,13 @@ def _master_view():
     import cv2
 
     master = WorkspaceMaster.paper()
-    sheet_px = rasterize(master_sheet(master), 2.0)
-    T = look_at([0.22, 0.36, -1.0], [0.22, 0.33, 0.0], up=(0.0, -1.0, 0.0))
-    # sheet pixel → master metres (P0 at 60 mm from the sheet's corner) → camera pixel
-    A = np.array([[0.5e-3, 0, 0.25e-3 - 0.06], [0, 0.5e-3, 0.25e-3 - 0.06], [0, 0, 1]])
+    sheet = master_sheet(master)
+    sheet_px = rasterize(sheet, 2.0)
+    # a camera 1 m above the table (H's z is up), the sheet's top towards the image's top
+    T = look_at([0.22, 0.36, 1.0], [0.22, 0.33, 0.0], up=(0.0, 1.0, 0.0))
+    # sheet pixel → master metres (P0 60 mm from the left and bottom edges) → camera pixel
+    top = (sheet.height_mm - 60.0) * 1e-3
+    A = np.array([[0.5e-3, 0, 0.25e-3 - 0.06], [0, -0.5e-3, top - 0.25e-3], [0, 0, 1]])
     H = SIM_K @ np.column_stack([T[:3, 0], T[:3, 1], T[:3, 3]]) @ A
     view = cv2.warpPerspective(sheet_px, H, SIM_SIZE, flags=cv2.INTER_LINEAR, borderValue=255)
     return cv2.cvtColor(view, cv2.COLOR_GRAY2BGR), T

@@ -125,3 +125,14 @@ def test_non_rigid_pose_is_refused():
     T[2, 3] = 1.0
     with pytest.raises(InvalidInputError, match="det"):
         WorkspacePlane.from_pose(sim_camera(), T)
+
+
+def test_from_board_z_up_reverses_y_and_keeps_the_origin():
+    board = Board.charuco(7, 5, 0.04, 0.03)
+    cam = CameraCalibration(K=SIM_K, dist=np.zeros(5), image_size=SIM_SIZE)
+    image = render_board(board, look_at([0.12, 0.05, -0.9], [0.1, 0.07, 0.0], up=(0.0, -1.0, 0.0)))
+    board_frame = WorkspacePlane.from_board(cam, image, board)
+    z_up = WorkspacePlane.from_board(cam, image, board, z_up=True)
+    assert board_frame.camera_center_h[2] < 0 < z_up.camera_center_h[2]
+    uv = board_frame.plane_to_pixel(np.array([[0.0, 0.0], [0.08, 0.12]]))
+    np.testing.assert_allclose(z_up.pixel_to_plane(uv), [[0.0, 0.0], [0.08, -0.12]], atol=2e-4)
