@@ -90,6 +90,8 @@ class CalibrationWizard:
     get_hand_px: returns the operator's hand keypoints (21, 2) [px] for the live H → W
         preview; by default taken from frames that carry hands (the demo's).
     on_preview: called with the draft profile whenever K_s / rotation / offset change.
+    on_step: called with the step index (0 Camera … 3 Save) whenever a step opens, e.g. to
+        pause teleoperation while the Robot step (index 2) moves the arm.
     board: the board selected at start.
     scene_root: scene node whose frame is the robot frame R.
     """
@@ -101,6 +103,7 @@ class CalibrationWizard:
                  T_robot_workspace_shown: np.ndarray | None = None,
                  get_hand_px: Callable[[], np.ndarray | None] | None = None,
                  on_preview: Callable[[CalibrationProfile], None] | None = None,
+                 on_step: Callable[[int], None] | None = None,
                  board: Board | None = None, scene_root: str = "/calibration",
                  config: WizardConfig | None = None) -> None:
         self.config = config or WizardConfig()
@@ -108,6 +111,7 @@ class CalibrationWizard:
         self._get_frame = get_frame
         self._get_profile = get_profile
         self._get_hand_px = get_hand_px
+        self._on_step = on_step
         self.draft = WizardDraft()
         gui = server.gui
         folder = gui.add_folder(self.config.folder_label)
@@ -153,6 +157,8 @@ class CalibrationWizard:
         current = self._steps[self.step]
         if hasattr(current, "on_enter"):
             current.on_enter()
+        if self._on_step is not None:
+            self._on_step(self.step)
         self.refresh()
 
     def refresh(self) -> None:

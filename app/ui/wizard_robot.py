@@ -12,6 +12,7 @@ Scene nodes live under ``<scene_root>/robot_fit``; the scene root is the robot f
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
@@ -75,6 +76,49 @@ class SimTool:
                 break
         if self._on_move is not None:
             self._on_move(self.q.copy())
+        return self.tool_position_R()
+
+
+class ControllerTool:
+    """:class:`ToolLink` through the app's running :class:`app.robot.RobotController`.
+
+    The move goes through the controller's safety stage (targets clipped to its W),
+    motion limits and tool speed cap, so the arm shown in the app moves as it would under
+    teleoperation. The target is re-sent every ``poll_s`` [s] to keep the watchdog fed
+    until the tool is within ``tolerance_m`` [m] of it or ``timeout_s`` [s] pass; then the
+    controller is released and the robot holds. Meant for the simulated arm: a real one is
+    jogged by hand and read with :class:`JointStateTool`.
+    """
+
+    can_move = True
+
+    def __init__(self, controller, *, timeout_s: float = 10.0, poll_s: float = 0.02,
+                 tolerance_m: float = 5e-4) -> None:
+        self._controller = controller
+        self._timeout_s = timeout_s
+        self._poll_s = poll_s
+        self._tolerance_m = tolerance_m
+
+    def tool_position_R(self) -> np.ndarray:
+        return np.asarray(self._controller.state.tool_position, dtype=np.float64).copy()
+
+    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
+        target = np.asarray(p_R, dtype=np.float64).reshape(3)
+        deadline = time.monotonic() + self._timeout_s
+        last_tick = -1
+        try:
+            while time.monotonic() < deadline:
+                self._controller.set_target(target)
+                state = self._controller.state
+                fresh = state.tick != last_tick
+                last_tick = state.tick
+                goal = state.target if state.target is not None else target
+                if fresh and state.at_rest and np.linalg.norm(
+                        state.tool_position - goal) < self._tolerance_m:
+                    break
+                time.sleep(self._poll_s)
+        finally:
+            self._controller.release()
         return self.tool_position_R()
 
 

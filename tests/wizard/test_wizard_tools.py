@@ -1,0 +1,51 @@
+"""The robot links the Robot step reads and moves: the app's controller, and a real arm's
+joint state."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from app.errors import CalibrationError
+from app.robot.bridges.sim import SimBridge
+from app.robot.controller import Mode, RobotController
+from app.ui.wizard_robot import ControllerTool, JointStateTool, RobotStep, default_markers_w
+from app.ui.wizard_state import WizardDraft
+
+
+def test_controller_tool_moves_the_arm_through_the_running_control_loop(sawyer):
+    model, config, workspace = sawyer
+    controller = RobotController(model, workspace, SimBridge())
+    controller.start()
+    try:
+        tool = ControllerTool(controller, timeout_s=15.0)
+        marker = workspace.to_robot(default_markers_w(config.workspace.size_m)[4])
+        reached = tool.move_tool_to(marker)
+        assert np.linalg.norm(reached - marker) < 1e-3
+        assert np.linalg.norm(controller.state.measured_q - controller.state.q) < 1e-9
+        deadline = time.monotonic() + 1.0
+        while controller.state.mode is Mode.FOLLOW and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert controller.state.mode is not Mode.FOLLOW, "the wizard must release the arm"
+    finally:
+        controller.stop()
+
+
+def test_joint_state_tool_reads_fk_and_the_step_says_when_there_is_no_joint_state(sawyer, server):
+    model, config, _ = sawyer
+    state = {"q": None}
+    tool = JointStateTool(model, lambda: state["q"])
+    with pytest.raises(CalibrationError, match="no joint state"):
+        tool.tool_position_R()
+    step = RobotStep(server, WizardDraft(), tool, default_markers_w(config.workspace.size_m))
+    assert not step.gui.move.visible and not step.gui.target_mm.visible
+    assert step.record(0) is None
+    assert step.message.text == ("Problem: no joint state from the robot yet; check the "
+                                 "connection.")
+    assert step.move_tool(np.zeros(3)) is None and "jogging" in step.message.text
+    state["q"] = model.home_q.copy()
+    p = step.record(0)
+    np.testing.assert_allclose(p, model.tool_position(model.home_q), atol=1e-12)
+    assert "Recorded M1" in step.message.text
