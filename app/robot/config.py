@@ -7,7 +7,7 @@ the joint velocity and acceleration limits and the default robot workspace W. Le
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +18,10 @@ from app.errors import ConfigError, choices_message
 
 ROBOTS_DIR = Path(__file__).resolve().parents[2] / "robots"
 """The robot descriptions shipped with the repository (``robots/<name>/robot.yaml``)."""
+
+_ROBOT_KEYS = {"name", "urdf", "tool_frame", "joint_names", "home_q", "velocity_limits",
+               "acceleration_limits", "tool_speed_limit", "workspace"}
+_WORKSPACE_KEYS = {"origin_m", "x_axis", "y_axis", "size_m", "normal_range_m", "margin_m"}
 
 
 def _floats(data: dict[str, Any], key: str, n: int | None, where: str) -> tuple[float, ...]:
@@ -60,6 +64,10 @@ class WorkspaceConfig:
         """Build from the ``workspace`` mapping of robot.yaml (see robots/sawyer/robot.yaml)."""
         if not isinstance(data, dict):
             raise ConfigError(f"{where}: expected a mapping, got {type(data).__name__}")
+        unknown = sorted(set(data) - _WORKSPACE_KEYS)
+        if unknown:
+            raise ConfigError(f"{where}: unknown field {unknown[0]!r}; valid fields: "
+                              + ", ".join(sorted(_WORKSPACE_KEYS)))
         origin = np.array(_floats(data, "origin_m", 3, where))
         x_axis = np.array(_floats(data, "x_axis", 3, where))
         y_axis = np.array(_floats(data, "y_axis", 3, where))
@@ -115,7 +123,6 @@ class RobotConfig:
     acceleration_limits: tuple[float, ...]
     workspace: WorkspaceConfig
     tool_speed_limit: float = 0.25
-    extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
     @property
     def n_joints(self) -> int:
@@ -138,6 +145,10 @@ class RobotConfig:
         if not isinstance(data, dict):
             raise ConfigError(f"{path}: expected a mapping at the top level")
         where = str(path)
+        unknown = sorted(set(data) - _ROBOT_KEYS)
+        if unknown:
+            raise ConfigError(f"{where}: unknown field {unknown[0]!r}; valid fields: "
+                              + ", ".join(sorted(_ROBOT_KEYS)))
         if urdf is None:
             if "urdf" not in data:
                 raise ConfigError(f"{where}: missing field 'urdf' (or pass --urdf PATH)")
@@ -159,8 +170,6 @@ class RobotConfig:
             raise ConfigError(f"{where}: tool_speed_limit must be > 0 [m/s], got {tool_speed}")
         if "tool_frame" not in data:
             raise ConfigError(f"{where}: missing field 'tool_frame'")
-        known = {"name", "urdf", "tool_frame", "joint_names", "home_q", "velocity_limits",
-                 "acceleration_limits", "tool_speed_limit", "workspace"}
         return cls(
             name=str(data.get("name", path.parent.name)),
             urdf_path=urdf_path,
@@ -171,7 +180,6 @@ class RobotConfig:
             acceleration_limits=acc,
             workspace=WorkspaceConfig.from_dict(data.get("workspace"), f"{where}: workspace"),
             tool_speed_limit=tool_speed,
-            extra={k: v for k, v in data.items() if k not in known},
         )
 
     @classmethod

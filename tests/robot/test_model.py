@@ -91,6 +91,9 @@ def _write_yaml(tmp_path: Path, sawyer_dir: Path, **changes) -> Path:
     ({"workspace": {"origin_m": [0, 0, 0], "x_axis": [1, 0, 0], "y_axis": [1, 1, 0],
                     "size_m": [0.4, 0.7]}}, "orthogonal"),
     ({"home_q": [9.0] * 7}, "outside the joint limits"),
+    ({"tool_speed_limt": 0.1}, "unknown field 'tool_speed_limt'; valid fields: .*tool_speed_limit"),
+    ({"workspace": {"origin_m": [0, 0, 0], "x_axis": [0, 1, 0], "y_axis": [0, 0, 1],
+                    "size_m": [0.4, 0.7], "margin": 0.1}}, "unknown field 'margin'"),
 ])
 def test_bad_robot_yaml_gets_a_clear_error(tmp_path, sawyer, changes, words):
     path = _write_yaml(tmp_path, sawyer.urdf_path.parent, **changes)
