@@ -81,6 +81,9 @@ class DemoSource(FrameSource):
         self._table = self._render_table()
         self._thread: threading.Thread | None = None
         self._t0 = 0.0
+        self.show_hand = True
+        """False: the operator steps away (no hand drawn or reported), e.g. while the
+        calibration wizard is shown a board."""
 
     def add_overlay(self, overlay: Overlay) -> None:
         """Call ``overlay(image, rig)`` on every frame from now on, before the hand is drawn."""
@@ -116,8 +119,9 @@ class DemoSource(FrameSource):
         last = self._script[-1]
         return last.pose, np.asarray(last.end_m, dtype=float)
 
-    def render(self, t_s: float) -> tuple[np.ndarray, Hand]:
-        """The image (H, W, 3) uint8 and the scripted hand at script time ``t_s`` [s]."""
+    def render(self, t_s: float, draw_hand: bool = True) -> tuple[np.ndarray, Hand]:
+        """The image (H, W, 3) uint8 and the scripted hand at script time ``t_s`` [s]
+        (the hand is drawn into the image only when ``draw_hand``)."""
         pose, anchor = self.phase_at(t_s)
         tremor = 0.0007 * np.array([np.sin(7.1 * t_s), np.cos(5.3 * t_s)])
         yaw = 0.12 * np.sin(0.6 * t_s)
@@ -128,7 +132,8 @@ class DemoSource(FrameSource):
         for overlay in overlays:
             overlay(image, self.rig)
         hand = self._hand_from_table(points_table)
-        self._draw_hand(image, points_table, hand.keypoints_px)
+        if draw_hand:
+            self._draw_hand(image, points_table, hand.keypoints_px)
         return image, hand
 
     def _run(self) -> None:
@@ -136,8 +141,9 @@ class DemoSource(FrameSource):
         next_t = time.monotonic()
         while not self._stop.is_set():
             now = time.monotonic()
-            image, hand = self.render(now - self._t0)
-            self._publish(self._make_frame(image, timestamp_s=now, hands=(hand,)))
+            image, hand = self.render(now - self._t0, draw_hand=self.show_hand)
+            hands = (hand,) if self.show_hand else ()
+            self._publish(self._make_frame(image, timestamp_s=now, hands=hands))
             next_t += period
             if next_t < time.monotonic():
                 next_t = time.monotonic()

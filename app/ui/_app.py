@@ -22,10 +22,11 @@ from app.geometry.profile import CalibrationProfile
 from app.pipeline import Pipeline
 from app.robot import RobotController, RobotModel
 from app.robot.bridges.sim import SimBridge
-from app.sources import FrameSource, PushSource, open_source
+from app.sources import DemoSource, FrameSource, PushSource, open_source
 from app.ui._api import ApiServer
 from app.ui._control import ControlArbiter
 from app.ui._controls import ControlsPanel
+from app.ui._demo_board import DemoBoardPanel
 from app.ui._panels import CameraPanel
 from app.ui._scene import SceneGeometry, SceneView
 from app.ui._wiring import (LazyTracker, RobotAdapter, Teleop, TimedBridge, make_commander,
@@ -184,6 +185,10 @@ class TeleopApp:
             server.gui.add_markdown(f"Browser camera page and HTTP API: port "
                                     f"{self.config.server.resolved_api_port or 'auto'}")
         with calibration:
+            source = self.pipeline.source
+            if isinstance(source, DemoSource):
+                with server.gui.add_folder("Demo board", expand_by_default=False):
+                    self.demo_board = DemoBoardPanel(server, source)
             self.wizard = self._mount_wizard(server)
 
     def _source_spec(self) -> str:
@@ -204,7 +209,11 @@ class TeleopApp:
 
         tool = SimTool(self.robot_model, self.controller.ik)
         ws = self.robot_model.config.workspace
-        return CalibrationWizard(server, latest_frame, tool=tool,
+        def hand_px():
+            hands = self.pipeline.snapshot().hands
+            return hands[0].keypoints_px if hands else None
+
+        return CalibrationWizard(server, latest_frame, tool=tool, get_hand_px=hand_px,
                                  get_profile=lambda: self.mapper.profile,
                                  on_save=self.switch_profile,
                                  profile_dir=Path(self.config.profile).parent,

@@ -130,3 +130,20 @@ def test_default_profile_is_the_demo_rig() -> None:
     uv = np.array([[320.0, 240.0], [100.0, 400.0]])
     np.testing.assert_allclose(saved.mapper().pixel_to_robot(uv),
                                built.mapper().pixel_to_robot(uv), atol=1e-9)
+
+
+def test_demo_board_on_the_table_is_detected_where_the_rig_puts_it() -> None:
+    from app.geometry.board import Board
+    from app.sources.board_render import board_overlay
+    from app.ui._demo_board import table_board_pose
+
+    source = DemoSource(SourceConfig())
+    board = Board.parse("chessboard:9x6:25mm")
+    source.add_overlay(board_overlay(board, table_board_pose(source, (0.0, 0.35))))
+    image, _ = source.render(0.0, draw_hand=False)
+    found = board.detect(image)
+    assert found is not None
+    # the board's first inner corner lies on the table point (0, 0.35) m
+    expected = source.rig.project(np.array([[0.0, 0.35, 0.0]]))[0]
+    first = found.image_px[np.argmin(np.linalg.norm(found.object_m, axis=1))]
+    assert np.linalg.norm(first - expected) < 1.0
