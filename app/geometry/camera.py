@@ -221,7 +221,7 @@ def calibrate_camera(images_bgr: Sequence[np.ndarray] | Sequence[tuple[str, np.n
     images_bgr: (H, W, 3) uint8 BGR images, all the same size, or (name, image) pairs
         (as :func:`load_images` returns) so that rejections name the file.
     Views where the board is missing, blurred or too partial are rejected with the reason;
-    after a first fit, views with a reprojection RMS above ``config.max_view_rms_px`` are
+    then, while the worst view's reprojection RMS exceeds ``config.max_view_rms_px``, it is
     dropped and the fit is redone. Raises :class:`CalibrationError` with fewer than
     ``config.min_views`` usable views.
     """
@@ -264,13 +264,13 @@ def calibrate_camera(images_bgr: Sequence[np.ndarray] | Sequence[tuple[str, np.n
             raise CalibrationError(f"only {len(detections)} usable views, need "
                                    f"{config.min_views} ({reasons})")
         rms, K, dist, std, per_view = _fit(detections, image_size, flags)
-        bad = [i for i, err in enumerate(per_view) if err > config.max_view_rms_px]
-        if not bad:
+        worst = int(np.argmax(per_view))
+        if per_view[worst] <= config.max_view_rms_px:
             break
-        for i in sorted(bad, reverse=True):
-            name, _ = detections.pop(i)
-            rejected.append(RejectedView(name, f"reprojection RMS {per_view[i]:.2f} px > "
-                                         f"{config.max_view_rms_px:.2f} px"))
+        # one view at a time: a bad view raises the others' errors too
+        name, _ = detections.pop(worst)
+        rejected.append(RejectedView(name, f"reprojection RMS {per_view[worst]:.2f} px > "
+                                     f"{config.max_view_rms_px:.2f} px"))
     coverage = Coverage.of([d.image_px for _, d in detections], image_size, config.coverage_grid)
     return CameraCalibration(K=K, dist=dist.ravel()[:5], image_size=image_size, rms=rms,
                              per_view=per_view, view_names=tuple(n for n, _ in detections),

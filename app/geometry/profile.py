@@ -133,7 +133,8 @@ class CalibrationProfile:
             "robot": {
                 "method": robot.method,
                 "T_robot_workspace": _list(robot.T_robot_workspace),
-                "pairs": {"points_w_m": _list(robot.points_w), "points_r_m": _list(robot.points_r)},
+                "pairs": {"points_w_m": _list(robot.points_w),
+                          "points_r_m": _list(robot.points_r)},
             },
         }
 
@@ -189,7 +190,8 @@ class CalibrationProfile:
         v.rotation(T_cp[:3, :3], "plane.T_camera_plane")
         cov = plane_d.get("pose_covariance")
         plane = v.build("plane", lambda: WorkspacePlane(
-            camera=camera, T_camera_plane=T_cp, rms_px=v.optional_number(plane_d, "plane.rms_px"),
+            camera=camera, T_camera_plane=T_cp,
+            rms_px=v.optional_number(plane_d, "plane.rms_px"),
             pose_covariance=None if cov is None else v.array(plane_d, "plane.pose_covariance",
                                                              (6, 6)),
             num_points=int(plane_d.get("num_points") or 0)))
@@ -201,7 +203,8 @@ class CalibrationProfile:
             rotation_rad=v.number(ws_d, "workspace.rotation_rad"),
             offset_m=tuple(v.array(ws_d, "workspace.offset_m", (2,))),
             affine=None if affine is None else v.array(ws_d, "workspace.affine", (2, 3)),
-            bounds_m=None if bounds is None else tuple(v.array(ws_d, "workspace.bounds_m", (4,)))))
+            bounds_m=None if bounds is None
+            else tuple(v.array(ws_d, "workspace.bounds_m", (4,)))))
         robot_d = v.section(data, "robot")
         method = robot_d.get("method")
         if method not in FIT_METHODS + ("given",):
@@ -372,7 +375,7 @@ class _Validator:
             return make()
         except ProfileError:
             raise
-        except HandsFreeError as exc:
+        except (HandsFreeError, TypeError, ValueError) as exc:
             raise self.fail(field, f"is invalid: {exc}") from exc
 
 

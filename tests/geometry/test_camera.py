@@ -41,6 +41,21 @@ def test_blurred_and_empty_views_are_rejected_with_reasons(rig_images, rig_calib
     assert cam.view_names == tuple(n for n, _ in rig_images[:4])
 
 
+def test_a_warped_view_is_dropped_alone_and_the_fit_redone(rig_images, rig_calibration):
+    """Corners found in a non-perspective (rubber-sheet) warp of a photo fit no camera."""
+    name, image = rig_images[3]
+    h, w = image.shape[:2]
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    warped = cv2.remap(image, xx + 4 * np.sin(2 * np.pi * yy / 120),
+                       yy + 4 * np.sin(2 * np.pi * xx / 150), cv2.INTER_LINEAR)
+    views = list(rig_images[:3]) + list(rig_images[4:7]) + [("warped.png", warped)]
+    cam = calibrate_camera(views, BOARD)
+    assert [r.name for r in cam.rejected] == ["warped.png"]
+    assert "reprojection RMS" in cam.rejected[0].reason
+    assert len(cam.view_names) == 6 and cam.rms < 0.2
+    assert cam.fx == pytest.approx(rig_calibration.fx, rel=0.01)
+
+
 def test_views_above_the_error_threshold_are_dropped_and_the_fit_redone(rig_images):
     cam = calibrate_camera(rig_images, BOARD, config=CameraCalibrationConfig(max_view_rms_px=0.12))
     dropped = [r for r in cam.rejected if "reprojection" in r.reason]
