@@ -99,6 +99,65 @@ class _Instruction:
     release: tuple[int, ...]
 
 
+_Planned = tuple[Callable[..., torch.Tensor], tuple[int, ...], int]
+"""(function, input tensor indices, output tensor index)."""
+
+
+def _residual_conv(module: TfliteModule, k: int, readers: Counter,
+                   producer: dict[int, int]) -> int | None:
+    """The step index of the convolution that step ``k`` (an ADD) can absorb, or None.
+
+    It must be a convolution without activation whose output only this ADD reads, added
+    to a tensor of the same shape (oneDNN's binary post-op does not broadcast).
+    """
+    step, inputs = module.steps[k], module.step_inputs[k]
+    if not isinstance(step, Add) or len(inputs) != 2 or inputs[0] == inputs[1]:
+        return None
+    if _unary_attr(step.activation) is None:
+        return None
+    if module.shapes[inputs[0]] != module.shapes[inputs[1]]:
+        return None
+    for operand in inputs:
+        j = producer.get(operand)
+        if j is None or readers[operand] != 1:
+            continue
+        conv = module.steps[j]
+        if isinstance(conv, Conv2d) and isinstance(conv.activation, nn.Identity):
+            return j
+    return None
+
+
+def _plan(module: TfliteModule) -> list[_Planned]:
+    """One call per step, convolutions in oneDNN, residual convolutions merged into ADDs."""
+    readers = Counter(i for inputs in module.step_inputs for i in inputs)
+    readers.update(module.output_indices)
+    producer = {output: k for k, output in enumerate(module.step_outputs)}
+    planned: dict[int, _Planned] = {}
+    for k, (step, inputs, output) in enumerate(
+            zip(module.steps, module.step_inputs, module.step_outputs)):
+        j = _residual_conv(module, k, readers, producer)
+        if j is not None:
+            other = next(i for i in inputs if i != module.step_outputs[j])
+            del planned[j]
+            fn = _FusedConv(module.steps[j], _unary_attr(step.activation))
+            planned[k] = (fn, (module.step_inputs[j][0], other), output)
+        elif isinstance(step, Conv2d) and _unary_attr(step.activation) is not None:
+            planned[k] = (_FusedConv(step, _unary_attr(step.activation)), inputs, output)
+        else:
+            planned[k] = (step.forward, inputs, output)
+    return [planned[k] for k in sorted(planned)]
+
+
+def _with_releases(plan: list[_Planned], keep: set[int]) -> list[_Instruction]:
+    """Instructions that drop each tensor (other than ``keep``) after its last reader."""
+    last_read = {i: k for k, (_, inputs, _) in enumerate(plan) for i in inputs}
+    return [
+        _Instruction(fn, inputs, output, tuple(
+            sorted(i for i in set(inputs) if last_read[i] == k and i not in keep)))
+        for k, (fn, inputs, output) in enumerate(plan)
+    ]
+
+
 class FusedCpuProgram:
     """A TfliteModule compiled into a flat list of CPU calls (see the module docstring).
 
@@ -108,60 +167,16 @@ class FusedCpuProgram:
     def __init__(self, module: TfliteModule) -> None:
         if not fused_cpu_available():
             raise RuntimeError("this torch build has no oneDNN fused convolution")
-        self.module = module
         self.input_hw = module.input_hw
         self._input_index = module.input_index
         self._input_nchw = module.input_nchw
         self._outputs = module.output_indices
         self._output_nchw = module.output_nchw
-        steps = list(zip(module.steps, module.step_inputs, module.step_outputs))
-        readers = Counter(i for _, inputs, _ in steps for i in inputs)
-        readers.update(self._outputs)
-        producer = {output: k for k, (_, _, output) in enumerate(steps)}
-        fused_away: set[int] = set()
-        planned: list[tuple[Callable[..., torch.Tensor], tuple[int, ...], int]] = []
-        for k, (step, inputs, output) in enumerate(steps):
-            conv_k = self._residual_conv(step, inputs, steps, producer, readers)
-            if conv_k is not None:
-                conv_step, conv_inputs, conv_output = steps[conv_k]
-                other = next(i for i in inputs if i != conv_output)
-                fused_away.add(conv_k)
-                fn = _FusedConv(conv_step, _unary_attr(step.activation))
-                planned.append((fn, (conv_inputs[0], other), output))
-            elif isinstance(step, Conv2d) and _unary_attr(step.activation) is not None:
-                planned.append((_FusedConv(step, _unary_attr(step.activation)), inputs, output))
-            else:
-                planned.append((step.forward, inputs, output))
-        keep = [p for k, p in enumerate(planned) if k not in fused_away]
-        self._num_tensors = 1 + max([self._input_index, *self._outputs]
-                                    + [i for _, ins, out in keep for i in (*ins, out)])
-        last_read: dict[int, int] = {}
-        for k, (_, inputs, _) in enumerate(keep):
-            for i in inputs:
-                last_read[i] = k
-        protected = set(self._outputs)
-        self._program = [
-            _Instruction(fn, inputs, output, tuple(
-                i for i in set(inputs) if last_read[i] == k and i not in protected))
-            for k, (fn, inputs, output) in enumerate(keep)
-        ]
-
-    @staticmethod
-    def _residual_conv(step: nn.Module, inputs: tuple[int, ...], steps: list,
-                       producer: dict[int, int], readers: Counter) -> int | None:
-        """Index of the convolution step that ``step`` (an ADD) can absorb, or None."""
-        if not isinstance(step, Add) or len(inputs) != 2 or inputs[0] == inputs[1]:
-            return None
-        if _unary_attr(step.activation) is None:
-            return None
-        for operand in inputs:
-            k = producer.get(operand)
-            if k is None or readers[operand] != 1:
-                continue
-            conv = steps[k][0]
-            if isinstance(conv, Conv2d) and isinstance(conv.activation, nn.Identity):
-                return k
-        return None
+        self._program = _with_releases(_plan(module), set(self._outputs))
+        self._num_tensors = 1 + max(
+            [self._input_index, *self._outputs]
+            + [i for ins in self._program for i in (*ins.inputs, ins.output)]
+        )
 
     def __call__(self, x: torch.Tensor) -> tuple[torch.Tensor, ...]:
         values: list[torch.Tensor | None] = [None] * self._num_tensors

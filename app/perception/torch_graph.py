@@ -27,6 +27,10 @@ class TfliteModule(nn.Module):
     """The operators of a :class:`TfliteGraph` as torch modules, wired by tensor index.
 
     graph: the parsed graph; it must have one input (the image).
+
+    Attributes beside the steps: ``shapes`` (tensor index → TFLite shape, batch 1, NHWC for
+    rank 4), ``step_inputs`` / ``step_outputs`` (the tensor indices each step reads and
+    writes; constants are inside the steps), ``input_index``, ``output_indices``.
     """
 
     def __init__(self, graph: TfliteGraph) -> None:
@@ -43,6 +47,7 @@ class TfliteModule(nn.Module):
         self.input_nchw = ctx.is_nchw(self.input_index)
         self.output_indices = tuple(graph.outputs)
         self.output_nchw = tuple(ctx.is_nchw(i) for i in graph.outputs)
+        self.shapes = {t.index: t.shape for t in graph.tensors}
         self.steps = nn.ModuleList()
         self.step_inputs: list[tuple[int, ...]] = []
         self.step_outputs: list[int] = []

@@ -64,13 +64,16 @@ class BuildContext:
 
 
 def activation_module(ctx: BuildContext, op: TfliteOp) -> nn.Module:
-    """The op's fused activation (``fused_activation_function`` option) as a module."""
+    """The op's fused activation (``fused_activation_function`` option) as a module.
+
+    In place where torch allows it: it always runs on the op's freshly computed result.
+    """
     code = op.options.get("fused_activation_function", 0)
     modules: dict[int, Callable[[], nn.Module]] = {
         0: nn.Identity,
-        1: nn.ReLU,
-        2: lambda: nn.Hardtanh(-1.0, 1.0),
-        3: nn.ReLU6,
+        1: lambda: nn.ReLU(inplace=True),
+        2: lambda: nn.Hardtanh(-1.0, 1.0, inplace=True),
+        3: lambda: nn.ReLU6(inplace=True),
         4: nn.Tanh,
     }
     if code not in modules:
