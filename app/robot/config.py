@@ -84,7 +84,8 @@ class WorkspaceConfig:
         size = _floats(data, "size_m", 2, where)
         if min(size) <= 0:
             raise ConfigError(f"{where}: size_m must be positive, got {size}")
-        normal = _floats(data, "normal_range_m", 2, where) if "normal_range_m" in data else (0.0, 0.2)
+        normal = (_floats(data, "normal_range_m", 2, where) if "normal_range_m" in data
+                  else (0.0, 0.2))
         if normal[0] > normal[1]:
             raise ConfigError(f"{where}: normal_range_m must be (min, max), got {normal}")
         margin = float(data.get("margin_m", 0.01))

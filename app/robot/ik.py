@@ -5,12 +5,14 @@ task on the tool frame, an optional axis task keeping the tool's axis along a di
 (normal to W, into the pane), a posture task toward the home pose, joint limits and joint
 velocity limits, and a small damping of the joint step. Each iteration is one QP step of
 ``dt_s`` seconds of joint motion at most ``velocity_limits``, aimed at most
-``max_task_error_m`` toward the target (clamped error). At its edges the class speaks numpy arrays in the robot's joint order
-([rad]) and tool positions in R ([m]); PlaCo's state vector and named joints stay inside.
+``max_task_error_m`` toward the target (clamped error). At its edges the class speaks
+numpy arrays in the robot's joint order ([rad]) and tool positions in R ([m]); PlaCo's
+state vector and named joints stay inside.
 """
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,6 +86,9 @@ class IKSolver:
     velocity_limits: (n,) joint speed limits in [rad/s] (the robot.yaml's by default).
     tool_axis_target: (3,) direction in R the tool axis should point along (for W, minus
         its normal: into the pane); None disables the axis task.
+
+    Thread-safe: every public method holds one lock, since PlaCo's robot state is shared
+    by all of them (the control loop and the UI may call the same solver).
     """
 
     def __init__(self, model: RobotModel, config: IKConfig | None = None,
@@ -91,6 +96,7 @@ class IKSolver:
                  tool_axis_target: np.ndarray | None = None) -> None:
         self.model = model
         self.config = config or IKConfig()
+        self._lock = threading.RLock()
         cfg = self.config
         if cfg.dt_s <= 0 or cfg.max_iterations < 1:
             raise InvalidInputError("IKConfig.dt_s must be > 0 and max_iterations >= 1")
@@ -137,19 +143,23 @@ class IKSolver:
 
     def set_tool_axis_target(self, direction_R: np.ndarray) -> None:
         """Point the tool axis along ``direction_R`` (3,) in R (normalised here)."""
-        if self._axis is None:
-            raise RobotError("the axis task is disabled (IKConfig.axis_weight = 0 or no target)")
-        d = np.asarray(direction_R, dtype=np.float64)
-        n = float(np.linalg.norm(d)) if d.shape == (3,) else 0.0
-        if not np.isfinite(n) or n < 1e-9:
-            raise InvalidInputError(f"tool axis direction must be a non-zero (3,) vector, got {d}")
-        self._axis_target = d / n
-        self._axis.targetAxis_world = self._axis_target
+        with self._lock:
+            if self._axis is None:
+                raise RobotError("the axis task is disabled "
+                                 "(IKConfig.axis_weight = 0 or no tool_axis_target)")
+            d = np.asarray(direction_R, dtype=np.float64)
+            n = float(np.linalg.norm(d)) if d.shape == (3,) else 0.0
+            if not np.isfinite(n) or n < 1e-9:
+                raise InvalidInputError(
+                    f"tool axis direction must be a non-zero (3,) vector, got {d}")
+            self._axis_target = d / n
+            self._axis.targetAxis_world = self._axis_target
 
     def set_posture(self, q: np.ndarray) -> None:
         """The joint positions (n,) in [rad] the posture task pulls toward."""
-        q = self.model.check_q(q, "posture")
-        self._posture.set_joints(dict(zip(self.model.joint_names, q.tolist())))
+        with self._lock:
+            q = self.model.check_q(q, "posture")
+            self._posture.set_joints(dict(zip(self.model.joint_names, q.tolist())))
 
     def _set_q(self, q: np.ndarray) -> None:
         state = self._robot.state.q
@@ -164,19 +174,22 @@ class IKSolver:
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """(3,): the tool point in R, [m], for q (n,) in [rad], by PlaCo (pinocchio)."""
-        self._set_q(self.model.check_q(q))
-        return self._tool()
+        with self._lock:
+            self._set_q(self.model.check_q(q))
+            return self._tool()
 
     def tool_transform(self, q: np.ndarray) -> np.ndarray:
         """T_robot_tool (4, 4) for q (n,) in [rad], by PlaCo (pinocchio)."""
-        self._set_q(self.model.check_q(q))
-        return np.array(self._robot.get_T_world_frame(self._tool_frame))
+        with self._lock:
+            self._set_q(self.model.check_q(q))
+            return np.array(self._robot.get_T_world_frame(self._tool_frame))
 
     def tool_jacobian(self, q: np.ndarray) -> np.ndarray:
         """(3, n): d(tool point in R)/dq at q (n,), in [m/rad]."""
-        self._set_q(self.model.check_q(q))
-        J = self._robot.frame_jacobian(self._tool_frame, "local_world_aligned")
-        return np.array(J[:3, self._v_index])
+        with self._lock:
+            self._set_q(self.model.check_q(q))
+            J = self._robot.frame_jacobian(self._tool_frame, "local_world_aligned")
+            return np.array(J[:3, self._v_index])
 
     def _aim(self, target: np.ndarray) -> float:
         """Point the position task at the target, clamped; returns the true error [m]."""
@@ -190,16 +203,17 @@ class IKSolver:
     def step(self, target_R: np.ndarray) -> float:
         """One QP iteration toward ``target_R`` (3,) [m] from the current internal state.
 
-        Returns the distance to the target after the step, [m]. (Used by the benchmark,
-        which times exactly this.)
+        It continues from the joints the previous call left (``fk`` sets them). Returns
+        the distance to the target after the step, [m]. (The benchmark times exactly this.)
         """
-        self._aim(target_R)
-        try:
-            self._solver.solve(True)
-        except RuntimeError as exc:
-            raise RobotError(f"PlaCo IK failed: {exc}") from None
-        self._robot.update_kinematics()
-        return float(np.linalg.norm(self._tool() - target_R))
+        with self._lock:
+            self._aim(target_R)
+            try:
+                self._solver.solve(True)
+            except RuntimeError as exc:
+                raise RobotError(f"PlaCo IK failed: {exc}") from None
+            self._robot.update_kinematics()
+            return float(np.linalg.norm(self._tool() - target_R))
 
     def solve(self, target_R: np.ndarray, q_seed: np.ndarray,
               max_iterations: int | None = None) -> IKResult:
@@ -213,21 +227,23 @@ class IKSolver:
         """
         target = np.asarray(target_R, dtype=np.float64)
         if target.shape != (3,) or not np.all(np.isfinite(target)):
-            raise InvalidInputError(f"IK target must be a finite (3,) position in [m], got {target}")
+            raise InvalidInputError(
+                f"IK target must be a finite (3,) position in [m], got {target}")
         q0 = np.clip(self.model.check_q(q_seed, "q_seed"), self.model.lower, self.model.upper)
-        cfg = self.config
-        n_iter = cfg.max_iterations if max_iterations is None else int(max_iterations)
-        self._set_q(q0)
-        error = float(np.linalg.norm(self._tool() - target))
-        iterations = 0
-        q_prev = q0
-        while iterations < n_iter and error > cfg.tolerance_m:
-            error = self.step(target)
-            iterations += 1
-            q_now = self._get_q()
-            if float(np.max(np.abs(q_now - q_prev))) < cfg.stall_rad:
-                break
-            q_prev = q_now
-        q = np.clip(self._get_q(), self.model.lower, self.model.upper)
-        return IKResult(q=q, tool_position=self._tool(), error_m=error,
-                        reached=error <= cfg.reached_tolerance_m, iterations=iterations)
+        with self._lock:
+            cfg = self.config
+            n_iter = cfg.max_iterations if max_iterations is None else int(max_iterations)
+            self._set_q(q0)
+            error = float(np.linalg.norm(self._tool() - target))
+            iterations = 0
+            q_prev = q0
+            while iterations < n_iter and error > cfg.tolerance_m:
+                error = self.step(target)
+                iterations += 1
+                q_now = self._get_q()
+                if float(np.max(np.abs(q_now - q_prev))) < cfg.stall_rad:
+                    break
+                q_prev = q_now
+            q = np.clip(self._get_q(), self.model.lower, self.model.upper)
+            return IKResult(q=q, tool_position=self._tool(), error_m=error,
+                            reached=error <= cfg.reached_tolerance_m, iterations=iterations)

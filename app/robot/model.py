@@ -7,6 +7,7 @@ against; the UI uses :meth:`RobotModel.load_display_urdf` to draw the robot.
 from __future__ import annotations
 
 import re
+import threading
 import xml.etree.ElementTree as ET
 from functools import cached_property
 
@@ -57,6 +58,7 @@ class RobotModel:
         if np.any(self.home_q < self.lower) or np.any(self.home_q > self.upper):
             raise ConfigError(f"home_q {self.home_q.tolist()} lies outside the joint limits")
         self._actuated = actuated
+        self._fk_lock = threading.Lock()
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -91,12 +93,15 @@ class RobotModel:
         """T_robot_frame (4, 4) by yourdfpy for joint positions q (n,) in [rad].
 
         frame: a link name, the tool frame by default. Joints not in ``joint_names`` are 0.
+        Thread-safe.
         """
         q = self.check_q(q)
         cfg = dict.fromkeys(self._actuated, 0.0)
         cfg.update(zip(self.joint_names, q.tolist()))
-        self.urdf.update_cfg(cfg)
-        return np.array(self.urdf.get_transform(frame or self.config.tool_frame, self.base_frame))
+        with self._fk_lock:
+            self.urdf.update_cfg(cfg)
+            return np.array(self.urdf.get_transform(frame or self.config.tool_frame,
+                                                    self.base_frame))
 
     def tool_position(self, q: np.ndarray) -> np.ndarray:
         """(3,): tool point in R, [m], by yourdfpy FK."""

@@ -148,7 +148,12 @@ class RosBridge:
         while not self._stop.is_set():
             if self._connect_once():
                 delay = self.config.reconnect_initial_s
-                self._lost.wait()
+                # The close event normally ends this wait; the poll catches a close that
+                # happened before the listener was in place.
+                while not self._lost.wait(0.1):
+                    ros = self._ros
+                    if ros is None or not ros.is_connected:
+                        break
                 self._drop()
                 if self._stop.is_set():
                     return
