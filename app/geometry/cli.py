@@ -116,6 +116,11 @@ def _camera(args) -> int:
 
 def _plane(args) -> int:
     camera = load_camera(args.camera)
+    base_path = args.profile if args.profile.exists() else args.base
+    if not base_path.exists():
+        raise ConfigError(f"neither {args.profile} nor the base profile {args.base} exists; "
+                          "pass --base with a profile holding the H → W map and W → R fit")
+    base = CalibrationProfile.load(base_path)
     if args.image is not None:
         if args.board is None:
             raise ConfigError("--image needs --board (e.g. --board charuco:7x5:40mm:30mm)")
@@ -149,11 +154,6 @@ def _plane(args) -> int:
     u, v = camera.image_size[0] / 2, camera.image_size[1] / 2
     std = np.sqrt(np.trace(plane.point_covariance(np.array([[u, v]]), 1.0)[0]))
     print(f"predicted error at the image centre with 1 px fingertip noise: {std*1e3:.2f} mm")
-    base_path = args.profile if args.profile.exists() else args.base
-    if not base_path.exists():
-        raise ConfigError(f"neither {args.profile} nor the base profile {args.base} exists; "
-                          "pass --base with a profile holding the H → W map and W → R fit")
-    base = CalibrationProfile.load(base_path)
     profile = base.replace(camera=camera, plane=plane)
     profile.save(args.profile)
     print(f"wrote {args.profile}" + ("" if base_path == args.profile else
