@@ -33,7 +33,8 @@ def _us(samples_s: list[float]) -> tuple[float, float, int]:
 def cli(argv: list[str]) -> int:
     """Run the benchmark and print a Markdown table (times in [µs])."""
     parser = argparse.ArgumentParser(prog="handsfree bench ik", description=__doc__.split("\n")[0])
-    parser.add_argument("--robot", default="sawyer", help="robot in robots/ (default sawyer)")
+    parser.add_argument("--robot", default="sawyer",
+                        help="a robot in robots/, a robot.yaml or its folder (default sawyer)")
     parser.add_argument("--urdf", default=None, help="use this URDF instead of the robot's")
     parser.add_argument("-n", "--targets", type=int, default=500, help="random targets on W")
     parser.add_argument("--seed", type=int, default=0, help="random seed")
@@ -42,9 +43,7 @@ def cli(argv: list[str]) -> int:
     from app.robot import RobotConfig, RobotController, RobotModel, Workspace
     from app.robot.ik import IKSolver
 
-    config = RobotConfig.named(args.robot)
-    if args.urdf:
-        config = RobotConfig.from_yaml(config.urdf_path.parent / "robot.yaml", urdf=args.urdf)
+    config = RobotConfig.load(args.robot, urdf=args.urdf)
     model = RobotModel(config)
     workspace = Workspace(config.workspace)
     ik = IKSolver(model, tool_axis_target=-workspace.normal_R)

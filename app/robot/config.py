@@ -191,6 +191,23 @@ class RobotConfig:
             raise ConfigError(choices_message("robot", name, available))
         return cls.from_yaml(robots_dir / name / "robot.yaml")
 
+    @classmethod
+    def load(cls, robot: str | Path = "sawyer", urdf: str | Path | None = None,
+             robots_dir: Path = ROBOTS_DIR) -> RobotConfig:
+        """What ``--robot NAME_OR_PATH [--urdf PATH]`` asks for.
+
+        robot: a shipped robot's name (``sawyer``), a robot.yaml, or a folder holding one.
+        urdf: a URDF to use instead of the description's.
+        """
+        path = Path(robot)
+        if path.is_dir():
+            path = path / "robot.yaml"
+        if path.suffix in (".yaml", ".yml") or path.is_file():
+            return cls.from_yaml(path, urdf=urdf)
+        config = cls.named(str(robot), robots_dir)
+        return config if urdf is None else cls.from_yaml(
+            robots_dir / str(robot) / "robot.yaml", urdf=urdf)
+
     def with_workspace(self, workspace: WorkspaceConfig) -> RobotConfig:
         """A copy with another robot workspace W (e.g. from a calibration profile)."""
         return replace(self, workspace=workspace)

@@ -183,6 +183,11 @@ def test_another_robot_through_urdf_option(ros_workspace, monkeypatch):
     moved.write_text(TWO_LINK)
     config = RobotConfig.from_yaml(robot_dir / "robot.yaml", urdf=moved)
     assert config.urdf_path == moved
+    assert RobotConfig.load(robot_dir, urdf=moved) == config       # --robot DIR --urdf PATH
+    assert RobotConfig.load(robot_dir / "robot.yaml").urdf_path == robot_dir / "arm2.urdf"
+    assert RobotConfig.load("sawyer").name == "sawyer"
+    with pytest.raises(ConfigError, match="valid choices: sawyer"):
+        RobotConfig.load("arm2")
     model = RobotModel(config)
     display = model.load_display_urdf()          # meshes found through both routes
     assert len(display.scene.geometry) == 2
