@@ -178,6 +178,11 @@ class FusedCpuProgram:
             + [i for ins in self._program for i in (*ins.inputs, ins.output)]
         )
 
+    @property
+    def num_instructions(self) -> int:
+        """Calls per forward pass: the module's steps minus the ADDs merged into convolutions."""
+        return len(self._program)
+
     def __call__(self, x: torch.Tensor) -> tuple[torch.Tensor, ...]:
         values: list[torch.Tensor | None] = [None] * self._num_tensors
         values[self._input_index] = x.permute(NHWC_TO_NCHW) if self._input_nchw else x

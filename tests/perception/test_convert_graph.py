@@ -89,3 +89,14 @@ def test_load_runner_rejects_bad_names_devices_and_inputs(model_paths) -> None:
         runner(np.zeros((1, 192, 192, 3), np.float32))
     with pytest.raises(InvalidInputError):
         runner(np.zeros((224, 224, 3), np.float32))
+
+
+def test_fused_plan_merges_every_residual_add(model_paths) -> None:
+    """Each residual ADD of the landmark network (9 of them) runs inside its convolution."""
+    from app.perception.torch_fused import FusedCpuProgram
+
+    module = load_tflite_module(model_paths["hand_landmark_full.tflite"])
+    graph = read_tflite(model_paths["hand_landmark_full.tflite"])
+    assert graph.op_names().count("ADD") == 9
+    program = FusedCpuProgram(module)
+    assert program.num_instructions == len(module.steps) - 9
