@@ -45,6 +45,7 @@ __all__ = [
     "board_overlay",
     "board_layer",
     "BoardLayer",
+    "master_texture",
 ]
 
 
@@ -100,6 +101,22 @@ def board_texture(board, px_per_square: int = 48, margin_squares: float = 1.0) -
                                cv2.BORDER_CONSTANT, value=255)
     origin = pattern_origin - margin / ppm
     return BoardTexture(image=sheet, origin_m=origin.astype(float), px_per_m=ppm)
+
+
+def master_texture(master, px_per_mm: float = 4.0, margin_mm: float = 60.0) -> BoardTexture:
+    """The printed workspace master (:class:`app.geometry.master.WorkspaceMaster`) as a
+    texture, drawn by :func:`app.geometry.boards.master_sheet`; coordinates are the
+    master's H (origin at marker 0's centre, y up the sheet, z up out of the table), in
+    [m]. Pass it as ``texture=`` to :func:`render_board` / :func:`board_layer` (their
+    ``board`` is then unused) with the pose ``T_camera_plane`` of that H."""
+    from app.geometry.boards import master_sheet, rasterize
+
+    page = rasterize(master_sheet(master, margin_mm=margin_mm), px_per_mm)
+    x_min, y_min, _, _ = master.extent_m()
+    # The page runs y down; texture rows must grow with H's y, which runs up the page.
+    origin = np.array([x_min - margin_mm / 1e3, y_min - margin_mm / 1e3])
+    return BoardTexture(image=np.ascontiguousarray(page[::-1]), origin_m=origin,
+                        px_per_m=px_per_mm * 1e3)
 
 
 def _check_camera(K: np.ndarray, dist: np.ndarray, image_size: Sequence[int]):

@@ -30,6 +30,7 @@ import viser
 
 from app.geometry.board import Board
 from app.geometry.camera import CameraCalibrationConfig
+from app.geometry.master import WorkspaceMaster
 from app.geometry.profile import CalibrationProfile
 from app.ui.wizard_camera import CameraStep
 from app.ui.wizard_plane import PlaneStep
@@ -93,6 +94,8 @@ class CalibrationWizard:
     on_step: called with the step index (0 Camera … 3 Save) whenever a step opens, e.g. to
         pause teleoperation while the Robot step (index 2) moves the arm.
     board: the board selected at start.
+    master: the printed workspace master step 2 can use instead of the board (the
+        paper's 13 markers by default).
     scene_root: scene node whose frame is the robot frame R.
     """
 
@@ -104,7 +107,8 @@ class CalibrationWizard:
                  get_hand_px: Callable[[], np.ndarray | None] | None = None,
                  on_preview: Callable[[CalibrationProfile], None] | None = None,
                  on_step: Callable[[int], None] | None = None,
-                 board: Board | None = None, scene_root: str = "/calibration",
+                 board: Board | None = None, master: WorkspaceMaster | None = None,
+                 scene_root: str = "/calibration",
                  config: WizardConfig | None = None) -> None:
         self.config = config or WizardConfig()
         self._server = server
@@ -121,7 +125,8 @@ class CalibrationWizard:
                                  format="jpeg", jpeg_quality=80)
             self.camera = CameraStep(server, self.draft, get_frame, config=self.config.camera,
                                      board=board)
-            self.plane = PlaneStep(server, self.draft, get_frame, self._camera_for_plane)
+            self.plane = PlaneStep(server, self.draft, get_frame, self._camera_for_plane,
+                                   master=master)
             self.robot = RobotStep(server, self.draft, tool, markers_w,
                                    T_robot_workspace_shown=T_robot_workspace_shown,
                                    scene_root=scene_root)

@@ -1,17 +1,16 @@
-"""Wizard step 2, User workspace H: the board lying on the table defines H.
+"""Wizard step 2, User workspace H: the board (or the printed master) on the table is H.
 
 Detect finds the board in the newest frame and fits the plane pose
-(:meth:`app.geometry.WorkspacePlane.from_points` on the board's corners) with the step-1
-camera (or the active profile's). From then on the live image shows H's origin, axes and a
-metric grid projected back through the fit, so the user sees whether it sits on the table,
-and the step reports the error the fit predicts for a point.
+(:meth:`app.geometry.WorkspacePlane.from_board`, or ``from_master`` for the workspace
+master) with the step-1 camera (or the active profile's). From then on the live image
+shows H's origin, axes and a metric grid projected back through the fit, so the user sees
+whether it sits on the table, and the step reports the error the fit predicts for a point.
 
-H's axes: origin at the board's first inner corner, x along its columns. The board frame
-itself has z *into* the table, so seen from above its y runs the other way round than in a
-z-up table frame (the demo rig's, ``calibration/default.yaml``'s); an H → W similarity
-cannot undo that mirror. By default ("H z up") y is therefore taken against the board's
-rows, which makes H right-handed with z up out of the table; unticked, H is the board
-frame as :meth:`WorkspacePlane.from_board` defines it.
+H's axes with the board: origin at its first inner corner, x along its columns. The board
+frame itself has z *into* the table, so seen from above its y runs the other way round
+than in a z-up table frame (the master's, the demo rig's, ``calibration/default.yaml``'s);
+an H → W similarity cannot undo that mirror. By default ("H z up") y is therefore taken
+against the board's rows (``from_board(z_up=True)``).
 """
 
 from __future__ import annotations
@@ -21,13 +20,17 @@ from dataclasses import dataclass
 import numpy as np
 import viser
 
-from app.errors import CalibrationError, HandsFreeError
+from app.errors import CalibrationError, InvalidInputError
+from app.geometry.master import WorkspaceMaster
 from app.geometry.plane import WorkspacePlane
 from app.ui.wizard_draw import banner, draw_plane_grid, OK_BGR
 from app.ui.wizard_state import FrameGetter, StepMessage, WizardDraft, frame_image, mm
 
 GRID_STEP_M = 0.05
 """Spacing of the metric grid drawn on the table, [m]."""
+
+TARGETS = ("calibration board", "workspace master")
+"""What lies on the table to define H."""
 
 
 @dataclass
@@ -36,6 +39,7 @@ class PlaneStepGui:
 
     folder: viser.GuiFolderHandle
     camera_note: viser.GuiMarkdownHandle
+    target: viser.GuiDropdownHandle
     z_up: viser.GuiCheckboxHandle
     detect: viser.GuiButtonHandle
     pixel_noise: viser.GuiNumberHandle
@@ -47,29 +51,35 @@ class PlaneStep:
 
     camera_source: returns the camera to use and where it comes from ("step 1" or
         "active profile"), or (None, "") when there is none yet.
+    master: the printed workspace master (the paper's 13 markers by default).
     """
 
     title = "2 Plane H"
 
     def __init__(self, server: viser.ViserServer, draft: WizardDraft, get_frame: FrameGetter,
-                 camera_source) -> None:
+                 camera_source, master: WorkspaceMaster | None = None) -> None:
+        self._master = master or WorkspaceMaster.paper()
         self._draft = draft
         self._get_frame = get_frame
         self._camera_source = camera_source
         gui = server.gui
         folder = gui.add_folder("Step 2: user workspace H (the table)", visible=False)
         with folder:
-            gui.add_markdown("Lay the board flat on the table where H's origin should be "
-                             "(its first corner is the origin, x along its columns), fully "
-                             "in view; then press **Detect board on table**.")
+            gui.add_markdown("Lay the board (or the printed master) flat on the table where "
+                             "H's origin should be (the board's first corner, or the master's "
+                             "P0, is the origin; x along the board's columns), fully in view; "
+                             "then press **Detect board on table**.")
             camera_note = gui.add_markdown(" ")
+            target = gui.add_dropdown("On the table", TARGETS, initial_value=TARGETS[0])
             z_up = gui.add_checkbox("H z up (y against the rows)", True)
             detect = gui.add_button("Detect board on table")
             pixel_noise = gui.add_number("Pixel noise [px]", 0.5, min=0.0, max=10.0, step=0.1)
             self.message = StepMessage(server)
             result = gui.add_markdown(" ")
-        self.gui = PlaneStepGui(folder, camera_note, z_up, detect, pixel_noise, result)
+        self.gui = PlaneStepGui(folder, camera_note, target, z_up, detect, pixel_noise, result)
         detect.on_click(lambda _e: self.detect())
+        target.on_update(lambda _e: setattr(self.gui.z_up, "visible",
+                                            self.gui.target.value == TARGETS[0]))
         pixel_noise.on_update(lambda _e: self._show_result())
 
     def on_enter(self) -> None:
@@ -91,28 +101,20 @@ class PlaneStep:
         if image is None:
             self.message.error("no camera frame yet. Check that the source is running.")
             return None
-        size = (image.shape[1], image.shape[0])
-        if size != camera.image_size:
-            self.message.error(f"the frame is {size[0]}×{size[1]} px but the camera was "
-                               f"calibrated at {camera.image_size[0]}×{camera.image_size[1]} "
-                               "px. Redo step 1 at this resolution.")
-            return None
-        board = self._draft.board
-        detection = board.detect(image)
-        if detection is None:
-            self.message.error(f"no {board.spec} board found on the table. Lay the board "
-                               "flat on the table, entirely inside the image and not covered "
-                               "by a hand, then press Detect again.")
-            return None
         try:
-            plane = WorkspacePlane.from_points(camera, detection.image_px,
-                                               detection.object_m[:, :2] * self._axes())
+            if self.gui.target.value == TARGETS[1]:
+                plane = WorkspacePlane.from_master(camera, image, self._master)
+            else:
+                plane = WorkspacePlane.from_board(camera, image, self._draft.board,
+                                                  z_up=bool(self.gui.z_up.value))
         except CalibrationError as exc:
-            self.message.error(f"{exc}. Lay the whole board flat on the table, then press "
-                               "Detect again.")
+            what = ("the master" if self.gui.target.value == TARGETS[1]
+                    else f"the board ({self._draft.board.spec})")
+            self.message.error(f"{exc}. Lay {what} flat on the table, entirely inside the "
+                               "image and not covered by a hand, then press Detect again.")
             return None
-        except HandsFreeError as exc:
-            self.message.error(f"{exc}.")
+        except InvalidInputError as exc:
+            self.message.error(f"{exc}. Redo step 1 (Camera) at this resolution.")
             return None
         self._draft.plane = plane
         self._show_result()
@@ -155,12 +157,19 @@ class PlaneStep:
         if plane is None or plane.camera.image_size != size:
             banner(image, "press Detect board on table", OK_BGR)
             return image
-        board = self._draft.board
-        bw, bh = board.size_m
-        sq = board.square_m
-        corners = np.array([[-sq, -sq], [bw - sq, bh - sq]]) * self._axes()
-        lo, hi = corners.min(axis=0) - GRID_STEP_M, corners.max(axis=0) + GRID_STEP_M
+        if self.gui.target.value == TARGETS[1]:
+            x0, y0, x1, y1 = self._master.extent_m()
+            lo, hi = np.array([x0, y0]), np.array([x1, y1])
+            axis_m = 2 * self._master.marker_m
+        else:
+            board = self._draft.board
+            bw, bh = board.size_m
+            sq = board.square_m
+            corners = np.array([[-sq, -sq], [bw - sq, bh - sq]]) * self._axes()
+            lo, hi = corners.min(axis=0), corners.max(axis=0)
+            axis_m = 2 * sq
+        lo, hi = lo - GRID_STEP_M, hi + GRID_STEP_M
         extent = (lo[0], lo[1], hi[0], hi[1])
-        draw_plane_grid(image, plane.plane_to_pixel, extent, GRID_STEP_M, axis_m=2 * sq)
+        draw_plane_grid(image, plane.plane_to_pixel, extent, GRID_STEP_M, axis_m=axis_m)
         banner(image, f"H grid {GRID_STEP_M * 100:.0f} cm", OK_BGR)
         return image

@@ -142,7 +142,7 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
             shows("Camera from step 1")
             holder.show(None)
             click("Detect board on table")
-            shows(f"Problem: no {BOARD.spec} board found on the table")
+            shows(f"Problem: no charuco {BOARD.spec} found in the image. Lay the board")
             holder.show(T_camera_board_table)
             click("Detect board on table")
             shows("Done: plane fitted")

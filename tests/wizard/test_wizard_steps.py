@@ -9,10 +9,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.geometry import CalibrationProfile, WorkspaceMap
-from app.sources.board_render import BoardScene, calibration_poses, table_pose
+from app.geometry import CalibrationProfile, CameraCalibration, WorkspaceMap, look_at
+from app.geometry.master import WorkspaceMaster
+from app.sources.board_render import (BoardScene, calibration_poses, master_texture,
+                                      render_board, table_pose)
 from app.ui.wizard import CalibrationWizard
+from app.ui.wizard_plane import TARGETS, PlaneStep
 from app.ui.wizard_robot import SimTool, default_markers_w
+from app.ui.wizard_state import WizardDraft
 
 from .conftest import BOARD, rotation_angle_deg
 
@@ -127,6 +131,30 @@ def test_plane_step_needs_the_board_and_reproduces_its_pose(rig, scene_poses):
     u, v = np.round(plane.plane_to_pixel(origin[:, :2])[0]).astype(int)
     assert not np.array_equal(image[v - 8:v + 9, u - 8:u + 9], scene()[v - 8:v + 9, u - 8:u + 9])
     assert active_path.read_bytes() == before and state["saved"] == []
+
+
+def test_plane_step_takes_the_printed_master_instead_of_the_board(server):
+    master = WorkspaceMaster(np.array([[0.0, 0.0], [0.2, 0.0], [0.2, 0.14], [0.0, 0.14],
+                                       [0.1, 0.07]]), np.arange(5), marker_m=0.04)
+    T_true = look_at(np.array([0.15, -0.2, 0.6]), np.array([0.1, 0.07, 0.0]),
+                     np.array([0.0, 1.0, 0.0]))
+    image = render_board(None, K, DIST, SIZE, T_true, texture=master_texture(master))
+    camera = CameraCalibration(K=K, dist=DIST, image_size=SIZE)
+    frames = {"image": np.full_like(image, 90)}
+    draft = WizardDraft(board=BOARD)
+    step = PlaneStep(server, draft, lambda: frames["image"], lambda: (camera, "test"),
+                     master=master)
+    step.gui.target.value = TARGETS[1]
+    assert not step.gui.z_up.visible
+    assert step.detect() is None
+    assert "found 0 of the master's 5 markers" in step.message.text
+    assert "Lay the master flat on the table" in step.message.text
+    frames["image"] = image
+    plane = step.detect()
+    assert plane is not None, step.message.text
+    assert rotation_angle_deg(plane.T_camera_plane[:3, :3], T_true[:3, :3]) < 0.3
+    assert np.linalg.norm(plane.T_camera_plane[:3, 3] - T_true[:3, 3]) < 0.003
+    assert draft.plane is plane
 
 
 def test_robot_step_rejects_collinear_markers_flags_an_outlier_and_fits_the_sim(rig):
