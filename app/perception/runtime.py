@@ -84,10 +84,14 @@ def resolve_device(device: str) -> torch.device:
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     if device == "cpu":
         return torch.device("cpu")
-    if device == "cuda" or device.startswith("cuda:"):
-        if not torch.cuda.is_available():
-            raise ConfigError(f"device {device!r} requested but torch sees no CUDA GPU; "
-                              f"use device='auto' or 'cpu'")
+    if isinstance(device, str) and (device == "cuda" or device.startswith("cuda:")):
+        count = torch.cuda.device_count() if torch.cuda.is_available() else 0
+        index = device.partition(":")[2] or "0"
+        if not index.isdigit():
+            raise ConfigError(f"device {device!r}: the GPU index must be a number, e.g. cuda:0")
+        if int(index) >= count:
+            raise ConfigError(f"device {device!r} requested but torch sees {count} CUDA "
+                              f"GPU(s); use device='auto' or 'cpu'")
         return torch.device(device)
     raise ConfigError(choices_message("device", device, DEVICES + ("cuda:N",)))
 
@@ -133,6 +137,10 @@ class TorchRunner:
         if batch.ndim != 4 or batch.shape[1:] != (h, w, 3) or batch.shape[0] < 1:
             raise InvalidInputError(
                 f"{self.path.name} expects a (B, {h}, {w}, 3) batch, got shape {batch.shape}"
+            )
+        if not np.issubdtype(batch.dtype, np.floating):
+            raise InvalidInputError(
+                f"{self.path.name} expects float RGB values in [0, 1], got dtype {batch.dtype}"
             )
         x = torch.from_numpy(np.ascontiguousarray(batch, dtype=np.float32))
         with torch.inference_mode():

@@ -7,9 +7,10 @@ depends on the order (RESHAPE, CONCATENATION, FULLY_CONNECTED, MEAN, PAD) conver
 go through NHWC, so results equal TFLite's for any batch size ``B`` (the graphs are saved
 with batch 1; the leading dimension is always the batch here).
 
-Each builder takes the :class:`BuildContext` and one :class:`~app.perception.tflite_reader.TfliteOp`
-and returns a module whose ``forward`` takes the op's *activation* inputs (constants are
-folded into the module at build time) and returns its single output.
+Each builder takes the :class:`BuildContext` and one
+:class:`~app.perception.tflite_reader.TfliteOp` and returns a module whose ``forward``
+takes the op's *activation* inputs (constants are folded into the module at build time)
+and returns its single output.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import tflite
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -30,7 +32,7 @@ NCHW_TO_NHWC = (0, 2, 3, 1)
 NHWC_AXIS_IN_NCHW = (0, 2, 3, 1)
 """``NHWC_AXIS_IN_NCHW[a]``: where TFLite's axis ``a`` of a rank-4 tensor lives in NCHW."""
 
-_SAME, _VALID = 0, 1  # tflite.Padding
+_SAME, _VALID = tflite.Padding.SAME, tflite.Padding.VALID
 
 
 @dataclass(frozen=True)
@@ -77,10 +79,11 @@ def activation_module(ctx: BuildContext, op: TfliteOp) -> nn.Module:
         4: nn.Tanh,
     }
     if code not in modules:
-        names = {5: "SIGN_BIT"}
+        names = {v: k for k, v in vars(tflite.ActivationFunctionType).items()
+                 if not k.startswith("_")}
         raise ctx.unsupported(
             op, f"fused activation {names.get(code, code)} is not supported; valid choices: "
-                "NONE, RELU, RELU_N1_TO_1, RELU6, TANH"
+                + ", ".join(names[c] for c in modules)
         )
     return modules[code]()
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import tflite
+import torch
 
 from app.errors import ConfigError, InvalidInputError, ModelError, UnsupportedOpError
 from app.perception.runtime import load_runner
@@ -89,6 +90,11 @@ def test_load_runner_rejects_bad_names_devices_and_inputs(model_paths) -> None:
         runner(np.zeros((1, 192, 192, 3), np.float32))
     with pytest.raises(InvalidInputError):
         runner(np.zeros((224, 224, 3), np.float32))
+    with pytest.raises(InvalidInputError, match="uint8"):
+        runner(np.zeros((1, 224, 224, 3), np.uint8))
+    if not torch.cuda.is_available():
+        with pytest.raises(ConfigError, match="sees 0 CUDA"):
+            load_runner("hand_landmark_lite", device="cuda")
 
 
 def test_fused_plan_merges_every_residual_add(model_paths) -> None:
