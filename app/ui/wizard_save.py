@@ -26,7 +26,8 @@ from app.types import HAND_CONNECTIONS
 from app.ui.wizard_state import StepMessage, WizardDraft
 
 NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
-HAND_RGB = (250, 140, 60)
+HAND_RGB = (200, 80, 220)
+"""Colour of the hand drawn through the draft chain (distinct from the live AR hand)."""
 
 
 def assemble_profile(draft: WizardDraft, active: CalibrationProfile | None,

@@ -1,0 +1,51 @@
+"""The wizard as the app mounts it: saving switches the running pipeline, no restart."""
+
+from __future__ import annotations
+
+import shutil
+import time
+
+import numpy as np
+
+from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
+from app.geometry import CalibrationProfile
+from app.ui import TeleopApp
+
+from conftest import free_port
+
+
+def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_path):
+    active = tmp_path / "default.yaml"
+    shutil.copy(DEFAULT_PROFILE, active)
+    before_bytes = active.read_bytes()
+    config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
+                       source=SourceConfig(spec="demo", fps=10.0), profile=active)
+    app = TeleopApp(config)
+    app.start()
+    try:
+        wizard = app.wizard
+        assert wizard is not None, "the app did not mount the calibration wizard"
+        previous = app.mapper.profile
+        wizard.show_step(3)
+        wizard.save.gui.offset_mm.value = (10.0, -5.0)
+        assert app.mapper.profile is previous, "editing must not change the running profile"
+        wizard.save.gui.name.value = "retuned"
+        path = wizard.save.save()
+        assert path == tmp_path / "retuned.yaml", wizard.save.message.text
+
+        now = app.mapper.profile
+        assert now.name == "retuned" and now.workspace.offset_m == (0.01, -0.005)
+        uv = np.array([[300.0, 260.0]])
+        shift = now.mapper().pixel_to_workspace(uv) - previous.mapper().pixel_to_workspace(uv)
+        np.testing.assert_allclose(shift, [[0.01, -0.005]], atol=1e-9)
+        assert CalibrationProfile.load(path).workspace == now.workspace
+        assert active.read_bytes() == before_bytes, "the profile the app started with changed"
+
+        seq = app.pipeline.snapshot().seq
+        deadline = time.monotonic() + 5.0
+        while app.pipeline.snapshot().seq <= seq + 3 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert app.pipeline.running and app.pipeline.snapshot().seq > seq + 3, \
+            "the pipeline must keep running after the switch"
+    finally:
+        app.stop()
