@@ -60,10 +60,17 @@ class ControllerConfig:
 
     rate_hz: control loop rate in [Hz] (>= 100 for Sawyer's 100 Hz command stream).
     ik_iterations_per_tick: PlaCo iterations per tick, warm-started from the last tick.
+    setpoint_speed: speed in [m/s] at which the Cartesian setpoint walks the straight
+        line to the target; None uses the robot's tool speed cap (250 mm/s for Sawyer).
+    setpoint_lead_m: the setpoint advances only while the commanded tool is within this
+        distance of it, [m], so the arm never trails a far-away IK goal (whose joint-space
+        path would leave the straight line and could leave W).
     """
 
     rate_hz: float = 100.0
     ik_iterations_per_tick: int = 20
+    setpoint_speed: float | None = None
+    setpoint_lead_m: float = 0.01
     ik: IKConfig = field(default_factory=IKConfig)
     motion: MotionLimiterConfig = field(default_factory=MotionLimiterConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
@@ -81,10 +88,13 @@ class RobotState:
     measured_q: (n,) the bridge's measured joints in [rad], or None.
     tool_position: (3,) tool point in R at ``q``, [m].
     target: (3,) the current target in R after the safety stage, [m], or None.
+    setpoint: (3,) the point on the straight line to the target that the IK solves for
+        this tick, [m], or None.
     requested_target: (3,) the target as asked for, [m], or None.
     clipped: whether the safety stage clipped the target into W.
     ik_q: (n,) the IK solution being tracked, [rad], or None.
-    ik_error_m: the IK solution's distance to the target, [m] (nan without a target).
+    ik_error_m: the IK solution's distance to the setpoint, [m] (nan without a target);
+        large when the setpoint is out of reach.
     reached: the IK found the target (within its tolerance) and the tool is there
         within 1 mm.
     estop: the e-stop is latched; estop_reason: why.
@@ -104,6 +114,7 @@ class RobotState:
     measured_q: np.ndarray | None
     tool_position: np.ndarray
     target: np.ndarray | None
+    setpoint: np.ndarray | None
     requested_target: np.ndarray | None
     clipped: bool
     ik_q: np.ndarray | None
@@ -155,6 +166,8 @@ class RobotController:
         self._requested = None
         self._clipped = False
         self._ik_q: np.ndarray | None = None
+        self._setpoint: np.ndarray | None = None
+        self._setpoint_step_m = (cfg.setpoint_speed or model.config.tool_speed_limit) * dt
         self._ik_error = float("nan")
         self._ik_reached = False
         self._error: str | None = None
@@ -292,6 +305,7 @@ class RobotController:
             # A real robot stopped when the commands stopped: its joints are the truth.
             self.limiter.reset(measured)
         self._ik_q = None
+        self._setpoint = None
 
     def tick(self, now_s: float | None = None) -> RobotState:
         """Run one control cycle at time ``now_s`` [s] and publish its snapshot."""
@@ -335,8 +349,9 @@ class RobotController:
             checked = pending[0]
             self._target, self._requested, self._clipped = (
                 checked.position, checked.requested, checked.clipped)
+            setpoint = self._advance_setpoint(checked.position)
             seed = self.limiter.q if self._ik_q is None else self._ik_q
-            result = self.ik.solve(checked.position, seed,
+            result = self.ik.solve(setpoint, seed,
                                    max_iterations=self.config.ik_iterations_per_tick)
             self._ik_q, self._ik_error, self._ik_reached = result.q, result.error_m, result.reached
             q = self.limiter.step(result.q)
@@ -350,8 +365,29 @@ class RobotController:
                 with self._lock:
                     self._home_requested = False
         else:
+            self._setpoint = None
             self.limiter.step(None)
             self.bridge.hold()
+
+    def _advance_setpoint(self, target: np.ndarray) -> np.ndarray:
+        """Walk the setpoint along the straight line to ``target`` (3,) [m] in R.
+
+        It starts at the tool; it advances by at most ``setpoint_speed * dt`` per tick and
+        only while the commanded tool keeps up. When the IK could not reach it (the edge of
+        the reach), it restarts from the tool, so the arm settles at the nearest point.
+        """
+        tool = self.ik.fk(self.limiter.q)
+        lag = np.inf if self._setpoint is None else float(np.linalg.norm(tool - self._setpoint))
+        if self._setpoint is None or (lag > self.config.setpoint_lead_m and not self._ik_reached):
+            self._setpoint, lag = tool, 0.0
+        if lag <= self.config.setpoint_lead_m:
+            step = target - self._setpoint
+            dist = float(np.linalg.norm(step))
+            if dist <= self._setpoint_step_m:
+                self._setpoint = target.copy()
+            else:
+                self._setpoint = self._setpoint + step * (self._setpoint_step_m / dist)
+        return self._setpoint
 
     def _snapshot(self, now: float) -> RobotState:
         q = self.limiter.q
@@ -359,11 +395,12 @@ class RobotController:
         target = self._target if self._mode in (Mode.FOLLOW, Mode.HOLD) else None
         reached = bool(target is not None and self._ik_reached
                        and np.linalg.norm(tool - target) <= self.ik.config.reached_tolerance_m)
+        setpoint = self._setpoint if self._mode is Mode.FOLLOW else None
         measured = self.bridge.measured_q()
         return RobotState(
             t_s=now, tick=self._tick, mode=self._mode, joint_names=self.model.joint_names,
             q=_frozen(q), qd=_frozen(self.limiter.qd), measured_q=_frozen(measured),
-            tool_position=_frozen(tool), target=_frozen(target),
+            tool_position=_frozen(tool), target=_frozen(target), setpoint=_frozen(setpoint),
             requested_target=None if target is None else _frozen(self._requested),
             clipped=self._clipped and target is not None,
             ik_q=_frozen(self._ik_q),

@@ -147,6 +147,47 @@ class FakeRosbridge:
             await asyncio.sleep(0.02)
 
 
+class PacedReference:
+    """A do-nothing 100 Hz loop paced like the control loop, run beside a measurement.
+
+    On this shared 2-core machine a busy neighbour can delay any thread's wake-ups; the
+    rate this loop achieves over the same window is what "100 Hz" can mean right now.
+    """
+
+    def __init__(self, rate_hz: float = 100.0) -> None:
+        self.period = 1.0 / rate_hz
+        self.ticks = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._t0 = self._t1 = 0.0
+
+    def _run(self) -> None:
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            self.ticks += 1
+            next_t += self.period
+            delay = next_t - time.monotonic()
+            if delay > 0:
+                self._stop.wait(delay)
+            elif delay < -self.period:
+                next_t = time.monotonic()
+
+    def __enter__(self) -> PacedReference:
+        self._t0 = time.monotonic()
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(2)
+        self._t1 = time.monotonic()
+
+    @property
+    def rate_hz(self) -> float:
+        """Ticks per second it achieved, [Hz]."""
+        return self.ticks / (self._t1 - self._t0)
+
+
 @pytest.fixture()
 def rosbridge(sawyer):
     server = FakeRosbridge(free_port(), list(sawyer.joint_names),

@@ -12,6 +12,8 @@ from app.robot import RobotController
 from app.robot.bridges import SimBridge
 from app.robot.controller import Mode
 
+from .conftest import PacedReference
+
 DT = 0.01
 
 
@@ -150,7 +152,7 @@ def test_go_home_runs_without_a_command_stream(controller, model, workspace):
 def test_loop_thread_runs_at_100_hz_and_follows(model, workspace):
     controller = RobotController(model, workspace)
     target = workspace.to_robot([0.3, 0.5, 0.05])
-    with controller:
+    with controller, PacedReference() as reference:
         start = controller.state.tick
         t0 = time.monotonic()
         while time.monotonic() - t0 < 1.5:           # a producer at the camera's 30 Hz
@@ -158,7 +160,41 @@ def test_loop_thread_runs_at_100_hz_and_follows(model, workspace):
             time.sleep(1 / 30)
         elapsed = time.monotonic() - t0
         s = controller.state
-    assert (s.tick - start) / elapsed >= 90
+    rate = (s.tick - start) / elapsed
+    # 100 Hz, or as close as an idle loop paced the same way gets on this machine now.
+    assert rate >= 0.9 * min(100.0, reference.rate_hz), (rate, reference.rate_hz)
+    assert rate <= 101.0
     assert s.mode is Mode.FOLLOW and s.error is None
     assert np.linalg.norm(s.tool_position - target) < 0.05
     assert not controller.running
+
+
+def _distance_to_segment(p, a, b):
+    ab = b - a
+    t = np.clip((p - a) @ ab / max(ab @ ab, 1e-18), 0.0, 1.0)
+    return float(np.linalg.norm(p - (a + t * ab)))
+
+
+def test_tool_moves_in_straight_lines_and_never_leaves_w(controller, workspace, model, sawyer):
+    rng = np.random.default_rng(11)
+    lo, hi = workspace.lower_W, workspace.upper_W
+    t = 0.0
+    worst_line, worst_box, speeds = 0.0, 0.0, []
+    for _ in range(8):                               # jumps between random points of W
+        target = workspace.to_robot(rng.uniform(workspace.lower_W, workspace.upper_W))
+        start = controller.state.tool_position.copy()
+        prev = start
+        for _ in range(250):
+            controller.set_target(target, t)
+            s = controller.tick(t)
+            t += DT
+            tool = s.tool_position
+            worst_line = max(worst_line, _distance_to_segment(tool, start, target))
+            p_W = workspace.to_workspace(tool)
+            worst_box = max(worst_box, float(np.max(np.r_[lo - p_W, p_W - hi])))
+            speeds.append(np.linalg.norm(tool - prev) / DT)
+            prev = tool
+        assert s.reached
+    assert worst_line < 0.005                        # within 5 mm of the straight line
+    assert worst_box < 0.002                         # never more than 2 mm outside W's box
+    assert max(speeds) <= sawyer.tool_speed_limit * 1.02

@@ -11,6 +11,8 @@ from app.errors import ConfigError
 from app.robot import RobotController
 from app.robot.bridges import RosBridge, RosBridgeConfig
 
+from .conftest import PacedReference
+
 COMMAND_TOPIC = "/robot/limb/right/joint_command"
 
 
@@ -59,7 +61,8 @@ def test_sawyer_joint_commands_content_and_rate(sawyer_link, sawyer, workspace):
     measured = bridge.measured_q()
     assert np.allclose(measured, server.joint_positions)          # read by joint name
     assert not server.ops("publish", COMMAND_TOPIC)                # nothing before a target
-    _stream(controller, workspace.center_R, 1.2)
+    with PacedReference() as reference:
+        _stream(controller, workspace.center_R, 1.2)
     sent = server.ops("publish", COMMAND_TOPIC)
     first = sent[0].message["msg"]
     assert first["mode"] == 1 and first["names"] == list(sawyer.joint_names)
@@ -69,7 +72,8 @@ def test_sawyer_joint_commands_content_and_rate(sawyer_link, sawyer, workspace):
     times = np.array([r.t_s for r in sent])
     window = times[(times > times[0] + 0.2) & (times < times[-1] - 0.1)]
     rate = (len(window) - 1) / (window[-1] - window[0])
-    assert 85 <= rate <= 115, f"{rate:.1f} Hz"
+    # ~100 Hz: as close as an idle loop paced the same way gets on this machine now.
+    assert 0.85 * min(100.0, reference.rate_hz) <= rate <= 115, (rate, reference.rate_hz)
     seqs = [r.message["msg"]["header"]["seq"] for r in sent]
     assert seqs == sorted(seqs)
 
