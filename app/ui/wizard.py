@@ -168,6 +168,8 @@ class CalibrationWizard:
 
     def refresh(self) -> None:
         """One live-view update: the newest frame with the open step's drawing."""
+        if not self._server.get_clients():
+            return
         with self._lock:
             item = self._get_frame()
             image = frame_image(item)

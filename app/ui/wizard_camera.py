@@ -8,6 +8,7 @@ and the fit redone.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,9 @@ from app.geometry.board import ARUCO_DICTIONARIES, Board, BoardDetection
 from app.geometry.camera import CameraCalibrationConfig, Coverage, calibrate_camera
 from app.ui.wizard_draw import coverage_image, draw_corners, points_coverage_overlay
 from app.ui.wizard_state import FrameGetter, StepMessage, WizardDraft, frame_image
+
+LIVE_CPU_SHARE = 0.1
+"""Largest share of one CPU core the live corner detection may use."""
 
 SIMILAR_VIEW_FRACTION = 0.02
 """A view whose corners all moved less than this fraction of the image diagonal from an
@@ -78,6 +82,9 @@ class CameraStep:
         self.views: list[CapturedView] = []
         self._next_view = 1
         self._image_size: tuple[int, int] | None = None
+        self._live_detection: BoardDetection | None = None
+        self._live_board: Board | None = None
+        self._next_detect_s = 0.0
         board = board or Board.chessboard(9, 6, 0.025)
         draft.board = board
         gui = server.gui
@@ -109,6 +116,7 @@ class CameraStep:
                                  compute, drop_index, drop, clear, counter, coverage, result)
         for handle in (kind, cols, rows, square, marker, dictionary):
             handle.on_update(lambda _e: self._board_changed())
+        marker.visible = dictionary.visible = board.kind == "charuco"
         capture.on_click(lambda _e: self.capture())
         compute.on_click(lambda _e: self.compute())
         drop.on_click(lambda _e: self.drop(int(self.gui.drop_index.value)))
@@ -266,8 +274,19 @@ class CameraStep:
         self.gui.result.content = "\n".join(lines)
 
     def live_view(self, image: np.ndarray) -> np.ndarray:
-        """The live image with the corners found in it and those of the captured views."""
-        detection = self._draft.board.detect(image)
+        """The live image with the corners found in it and those of the captured views.
+
+        Detection runs at most ``LIVE_CPU_SHARE`` of the time: after a search that took
+        t [s] the next one waits t / LIVE_CPU_SHARE (a chessboard search that finds
+        nothing is slow); frames in between show the latest result.
+        """
+        now = time.monotonic()
+        if now >= self._next_detect_s or self._live_board != self._draft.board:
+            self._live_board = self._draft.board
+            self._live_detection = self._draft.board.detect(image)
+            spent = time.monotonic() - now
+            self._next_detect_s = now + spent / LIVE_CPU_SHARE
+        detection = self._live_detection
         points_coverage_overlay(image, [v.detection.image_px for v in self.views
                                         if v.image_bgr.shape == image.shape])
         draw_corners(image, None if detection is None else detection.image_px,

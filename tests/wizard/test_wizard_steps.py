@@ -80,6 +80,9 @@ def test_camera_step_refuses_bad_views_and_recovers_the_known_intrinsics(rig):
         scene.pose_index = i
         cam_step.capture()
     assert "Views: 8" in cam_step.gui.counter.content
+    live = cam_step.live_view(scene())
+    u, v = np.round(cam_step.views[-1].detection.image_px[0]).astype(int)
+    assert not np.array_equal(live[v - 6:v + 7, u - 6:u + 7], scene()[v - 6:v + 7, u - 6:u + 7])
     assert cam_step.coverage().fraction >= 0.75
 
     camera = cam_step.compute()
