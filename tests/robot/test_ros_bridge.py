@@ -167,3 +167,46 @@ def test_no_server_means_not_connected_and_nothing_sent(sawyer):
 def test_bad_mode_lists_the_choices():
     with pytest.raises(ConfigError, match="sawyer, trajectory"):
         RosBridgeConfig(mode="velocity")
+
+
+def test_reconnect_attempts_back_off(sawyer):
+    """A port that accepts and drops every connection: the attempts spread out."""
+    import socket
+    import threading
+
+    from conftest import free_port
+
+    port = free_port()
+    listener = socket.create_server(("127.0.0.1", port))
+    listener.settimeout(0.1)
+    attempts: list[float] = []
+    stop = threading.Event()
+
+    def accept_and_drop():
+        while not stop.is_set():
+            try:
+                conn, _ = listener.accept()
+            except TimeoutError:
+                continue
+            attempts.append(time.monotonic())
+            conn.close()
+
+    thread = threading.Thread(target=accept_and_drop, daemon=True)
+    thread.start()
+    config = RosBridgeConfig(port=port, connect_timeout_s=0.2, reconnect_initial_s=0.2,
+                             reconnect_max_s=0.8)
+    bridge = RosBridge(sawyer.joint_names, config)
+    bridge.open()
+    try:
+        time.sleep(3.3)
+    finally:
+        bridge.close()
+        stop.set()
+        thread.join(1)
+        listener.close()
+    gaps = np.diff(attempts)
+    # Each attempt waits connect_timeout_s (0.2 s), then 0.2, 0.4, 0.8, 0.8 … s of backoff.
+    assert len(attempts) >= 4
+    assert gaps[1] > gaps[0] + 0.1 and gaps[2] > gaps[1] + 0.2
+    assert np.all(gaps[2:] < 0.8 + 0.2 + 0.3)       # capped at reconnect_max_s
+    assert not bridge.status().connected
