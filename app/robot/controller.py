@@ -9,6 +9,8 @@ Rules the loop keeps:
 - it follows a Cartesian target only while targets keep arriving (watchdog); once they are
   older than ``watchdog_timeout_s`` it brakes to rest and the bridge stops publishing;
 - a latched e-stop does the same until :meth:`RobotController.reset`;
+- the tool walks a straight line in R toward the target at the tool speed cap (a
+  Cartesian setpoint the IK solves for), so it stays inside W's (convex) box;
 - ``go_home`` is a one-off joint move that runs without a command stream (e-stop and any
   new target cancel it);
 - any exception in a tick is recorded in the state, and the robot holds.
@@ -188,6 +190,9 @@ class RobotController:
 
     def set_target(self, target_R: object, now_s: float | None = None) -> None:
         """Ask the tool to go to ``target_R`` (3,) in R, [m]; feeds the watchdog.
+
+        now_s: when the target was produced, in [s] on the controller's clock
+        (``time.monotonic()``; a frame's capture time is right); now by default.
 
         Raises SafetyError (and records it in the state) for a non-finite or malformed
         target, or while the e-stop is latched; the robot then holds.
