@@ -80,8 +80,10 @@ class CalibrationWizard:
     """The wizard, mounted in ``server``'s GUI (inside the caller's current GUI container).
 
     get_frame: returns the newest camera image (BGR array or :class:`app.types.Frame`).
-    tool: the robot's tool (:class:`~app.ui.wizard_robot.SimTool`,
-        :class:`~app.ui.wizard_robot.JointStateTool`), or None when no robot is connected.
+    tool: the robot's tool (:class:`~app.ui.wizard_robot.ControllerTool` for the app's
+        simulated arm, :class:`~app.ui.wizard_robot.SimTool` for a stand-alone one,
+        :class:`~app.ui.wizard_robot.JointStateTool` for a real arm jogged by hand), or
+        None when no robot is connected.
     get_profile: returns the profile the pipeline uses now (None when it has none).
     on_save: called with the saved profile; must switch the running pipeline to it.
     profile_dir: folder profiles are saved to (``<name>.yaml``).
@@ -159,9 +161,7 @@ class CalibrationWizard:
             step.gui.folder.visible = i == self.step
         self.robot.set_visible(self.step == 2)
         self.gui.live.visible = self.step in (0, 1, 3)
-        current = self._steps[self.step]
-        if hasattr(current, "on_enter"):
-            current.on_enter()
+        self._steps[self.step].on_enter()
         if self._on_step is not None:
             self._on_step(self.step)
         self.refresh()

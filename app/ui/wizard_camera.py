@@ -123,6 +123,9 @@ class CameraStep:
         clear.on_click(lambda _e: self.clear())
         self._update_counter()
 
+    def on_enter(self) -> None:
+        """Nothing to prepare: the live view shows the corners."""
+
     # --- board -------------------------------------------------------------------------
 
     def _board_from_gui(self) -> Board:

@@ -262,6 +262,15 @@ class RobotStep:
         self.gui.tool.content = f"Tool at {mm(p_R)} mm in R."
         self._tool_node.position = tuple(float(v) for v in p_R)
 
+    def on_enter(self) -> None:
+        """Show where the tool is now, and put the gizmo and the typed target there."""
+        p_R = self._tool_position_or_none()
+        self._show_tool(p_R)
+        if p_R is not None and self._tool is not None and self._tool.can_move:
+            self.gui.target_mm.value = tuple(float(v) for v in np.round(p_R * 1e3, 1))
+            if self._gizmo is not None:
+                self._gizmo.position = tuple(float(v) for v in p_R)
+
     def set_visible(self, visible: bool) -> None:
         """Show or hide this step's scene nodes (the gizmo only while the step is open)."""
         if self._gizmo is not None:
