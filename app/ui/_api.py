@@ -7,6 +7,7 @@ thread and event loop:
 
 - ``GET /api/health``, ``GET /api/state`` (the newest snapshot as JSON);
 - ``POST /api/control`` takes control (a token), ``DELETE /api/control`` gives it back;
+  every request carrying the token keeps it alive (e.g. polling ``/api/state``);
 - ``POST /api/command`` with ``Authorization: Bearer TOKEN``: mode, N, K_s, enable,
   estop, reset, home; without the controller's token → 403, except a bare
   ``{"estop": true}``, which anyone may send (stopping is never refused);
@@ -43,6 +44,12 @@ MAX_FRAME_BYTES = 8 * 1024 * 1024
 class _Base(tornado.web.RequestHandler):
     def initialize(self, api: ApiServer) -> None:
         self.api = api
+
+    def prepare(self) -> None:
+        # any request that carries the controller's token keeps its lease alive
+        token = self.token()
+        if token is not None:
+            self.api.arbiter.check_token(token)
 
     def reply(self, status: int, body: dict[str, Any]) -> None:
         self.set_status(status)

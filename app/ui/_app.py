@@ -8,6 +8,7 @@ robot, W, the target, the reached point, the mapped hand and the camera.
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from dataclasses import dataclass
@@ -17,7 +18,6 @@ import numpy as np
 import viser
 
 from app.config import FRONTEND_DIR, AppConfig
-from app.errors import HandsFreeError
 from app.geometry.profile import CalibrationProfile
 from app.pipeline import Pipeline
 from app.robot import RobotController, RobotModel
@@ -31,6 +31,8 @@ from app.ui._panels import CameraPanel
 from app.ui._scene import SceneGeometry, SceneView
 from app.ui._wiring import (LazyTracker, RobotAdapter, Teleop, TimedBridge, make_commander,
                             robot_config_for)
+
+_log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -91,7 +93,7 @@ class TeleopApp:
         self.robot = RobotAdapter(self.controller, enabled=config.bridge == "sim",
                                   bridge=self.bridge)
         self.teleop = Teleop(self.mapper, self.gestures, self.robot)
-        self.arbiter = ControlArbiter(config.server.control_lease_s, self.robot.hold)
+        self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_lost)
         src = source if source is not None else open_source(config.source.spec, config.source)
         self.pipeline = Pipeline(src, tracker if tracker is not None else
                                  LazyTracker(config.pipeline), self.gestures, self.mapper,
@@ -103,6 +105,7 @@ class TeleopApp:
         self._ui_thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._ui_updates = 0
+        self._last_ui_error = ""
         self._geometry_dirty = threading.Event()
         self.mapper.on_update(lambda _m: self._geometry_dirty.set())
 
@@ -154,6 +157,15 @@ class TeleopApp:
             self.api.stop()
         if self.server is not None:
             self.server.stop()
+
+    def _control_lost(self, reason: str) -> None:
+        """Control was released or its client went away: the deadman drops, the robot
+        holds until someone takes control and enables it again."""
+        self.robot.set_enabled(False)
+        self.robot.hold(f"{reason}; take control and tick 'Enable' to move")
+        controls = getattr(self, "controls", None)
+        if controls is not None:
+            controls.sync()
 
     def switch_source(self, spec: str) -> None:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
@@ -241,8 +253,11 @@ class TeleopApp:
                     self.controls.refresh_controller()
                 last_seq = snap.seq
                 self._ui_updates += 1
-            except HandsFreeError as exc:
-                self.pipeline_error = str(exc)
+            except Exception as exc:  # noqa: BLE001 - the page must keep updating
+                message = f"{type(exc).__name__}: {exc}"
+                if message != self._last_ui_error:
+                    _log.exception("UI update failed")
+                    self._last_ui_error = message
             next_t += period
             delay = next_t - time.monotonic()
             if delay < -period:

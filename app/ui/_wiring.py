@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from app.config import AppConfig, PipelineConfig
-from app.errors import SafetyError
+from app.errors import InvalidInputError, SafetyError
 from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 from app.gestures.commander import Commander
@@ -215,8 +215,6 @@ class Teleop:
         try:
             self.robot.controller.go_home()
         except SafetyError as exc:
-            from app.errors import InvalidInputError
-
             raise InvalidInputError(str(exc)) from None
 
     def settings(self) -> dict[str, Any]:

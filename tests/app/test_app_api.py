@@ -108,8 +108,18 @@ def test_control_lapses_when_its_client_goes_away(app) -> None:
     assert http("POST", api + "/api/command", {"home": True}, token=token)[0] == 403
     state = http("GET", api + "/api/state")[1]
     assert not state["control"]["held"]
-    assert http("POST", api + "/api/control")[0] == 200  # free again
-    http("DELETE", api + "/api/control")
+    # the deadman dropped with the controller: the robot holds until someone enables it
+    assert not state["robot"]["enabled"] and not state["settings"]["enabled"]
+    assert _wait(lambda: http("GET", api + "/api/state")[1]["robot"]["holding"])
+    token = http("POST", api + "/api/control")[1]["token"]  # free again
+    assert http("POST", api + "/api/command", {"enable": True}, token=token)[0] == 200
+    # polling with the token keeps control (and the deadman) alive past the lease
+    assert _wait(lambda: not http("GET", api + "/api/state", token=token)[1]["robot"]["holding"])
+    for _ in range(5):
+        time.sleep(0.3)
+        state = http("GET", api + "/api/state", token=token)[1]
+    assert state["control"]["held"] and state["robot"]["enabled"]
+    http("DELETE", api + "/api/control", token=token)
 
 
 def test_frames_are_refused_when_the_source_is_not_the_browser(app) -> None:
@@ -119,10 +129,13 @@ def test_frames_are_refused_when_the_source_is_not_the_browser(app) -> None:
 
 def test_worker_exception_is_shown_robot_holds_and_worker_restarts(app) -> None:
     pipeline = app.pipeline
+    app.teleop.set_enabled(True)
+    _wait(lambda: not pipeline.snapshot().robot.holding)  # following the demo's target
     pipeline._gestures = FailOnce(pipeline._gestures, fail_at=5)
     snap = _wait(lambda: (s := pipeline.snapshot()).errors and s)
     assert "injected gesture failure" in snap.errors[0] and "restarting" in snap.errors[0]
-    assert snap.robot.holding
+    # the robot holds while the worker is down (the next control tick brakes it)
+    _wait(lambda: (s := pipeline.snapshot()).errors and s.robot.holding, timeout_s=0.4)
     assert "injected gesture failure" in app.camera_panel.handles.errors.content or _wait(
         lambda: "injected" in app.camera_panel.handles.errors.content)
     after = _wait(lambda: (s := pipeline.snapshot()).worker_restarts == 1 and not s.errors
