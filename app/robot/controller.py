@@ -11,8 +11,9 @@ Rules the loop keeps:
 - a latched e-stop does the same until :meth:`RobotController.reset`;
 - the tool walks a straight line in R toward the target at the tool speed cap (a
   Cartesian setpoint the IK solves for), so it stays inside W's (convex) box;
-- ``go_home`` is a one-off joint move that runs without a command stream (e-stop and any
-  new target cancel it);
+- ``go_home`` runs without a command stream: the tool goes along a straight line to its
+  home point, then the joints settle into the home pose (e-stop and any new target
+  cancel it);
 - any exception in a tick is recorded in the state, and the robot holds.
 """
 
@@ -176,6 +177,7 @@ class RobotController:
         self._tick = 0
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
+        self._home_tool = self.ik.fk(model.home_q)
         start = self.bridge.measured_q()
         self.limiter.reset(model.home_q if start is None else start)
         self._state = self._snapshot(clock())
@@ -363,8 +365,24 @@ class RobotController:
             self.bridge.send(q, self.limiter.qd)
         elif self._mode is Mode.HOME:
             self._target = self._requested = None
-            self._ik_q, self._ik_error, self._ik_reached = self.model.home_q, float("nan"), False
-            q = self.limiter.step(self.model.home_q)
+            home_tool = self._home_tool
+            tool = self.ik.fk(self.limiter.q)
+            if self._setpoint is not None or np.linalg.norm(tool - home_tool) > 1e-3:
+                # First the tool goes to its home point along a straight line (inside W) …
+                setpoint = self._advance_setpoint(home_tool)
+                result = self.ik.solve(setpoint, self.limiter.q if self._ik_q is None
+                                       else self._ik_q,
+                                       max_iterations=self.config.ik_iterations_per_tick)
+                self._ik_q, self._ik_error, self._ik_reached = (
+                    result.q, result.error_m, result.reached)
+                goal = result.q
+                if np.allclose(setpoint, home_tool) and np.linalg.norm(tool - home_tool) <= 1e-3:
+                    self._setpoint = None
+            else:
+                # … then the joints settle into the home pose (the tool barely moves).
+                goal = self.model.home_q
+                self._ik_q, self._ik_error, self._ik_reached = goal, float("nan"), False
+            q = self.limiter.step(goal)
             self.bridge.send(q, self.limiter.qd)
             if self.limiter.at_rest and np.allclose(q, self.model.home_q, atol=1e-6):
                 with self._lock:

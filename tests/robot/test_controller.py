@@ -140,13 +140,18 @@ def test_an_exception_in_a_tick_is_reported_and_the_robot_holds(model, workspace
 
 
 def test_go_home_runs_without_a_command_stream(controller, model, workspace):
-    t = _follow(controller, workspace.to_robot([0.4, 0.65, 0.0]), 0.0, 2.0)
+    t = _follow(controller, workspace.to_robot([0.43, 0.68, 0.0]), 0.0, 4.0)
     controller.release()
     controller.go_home()
-    for _ in range(400):
+    worst_box = 0.0
+    for _ in range(600):
         s = controller.tick(t)
         t += DT
+        p_W = workspace.to_workspace(s.tool_position)
+        worst_box = max(worst_box, float(np.max(np.r_[workspace.lower_W - p_W,
+                                                      p_W - workspace.upper_W])))
     assert np.allclose(s.q, model.home_q, atol=1e-6) and s.at_rest and s.mode is Mode.IDLE
+    assert worst_box < 0.002                         # the way home stays inside W too
 
 
 def test_loop_thread_runs_at_100_hz_and_follows(model, workspace):
