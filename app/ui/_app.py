@@ -175,7 +175,7 @@ class TeleopApp:
     def switch_profile(self, profile: CalibrationProfile) -> None:
         """The hook the calibration wizard calls after saving: new mapping from the next
         frame on, W redrawn, the robot holds; nothing restarts."""
-        self.teleop.switch_profile(profile)
+        self.teleop.switch_profile(profile, self.robot_model.config)
 
     # -- page ----------------------------------------------------------------------------
     def _build_page(self) -> None:

@@ -21,7 +21,7 @@ from app.geometry.profile import CalibrationProfile
 from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
 from app.pipeline import IkReport, RobotView
-from app.robot import Mode, RobotConfig, RobotController, WorkspaceConfig
+from app.robot import Mode, RobotConfig, RobotController, Workspace, WorkspaceConfig
 from app.types import Hand
 
 
@@ -222,22 +222,30 @@ class Teleop:
                 "scale": self.mapper.workspace_map.scale, "enabled": self.robot.enabled,
                 "estop": self.robot.controller.state.estop}
 
-    def switch_profile(self, profile: CalibrationProfile) -> None:
-        """Use ``profile`` from the next frame on (the wizard's save); the robot holds."""
+    def switch_profile(self, profile: CalibrationProfile, robot: RobotConfig) -> None:
+        """Use ``profile`` from the next frame on (the wizard's save): the robot holds, the
+        safety stage clips to the new W, the mapping uses the new chain."""
         self.robot.hold("calibration profile switched")
+        self.robot.controller.set_workspace(Workspace(workspace_for(robot, profile)))
         self.mapper.profile = profile
 
 
-def robot_config_for(config: AppConfig, profile: CalibrationProfile) -> RobotConfig:
-    """The robot description with W placed where the profile's W → R fit puts it."""
-    robot = RobotConfig.named(config.robot)
+def workspace_for(robot: RobotConfig, profile: CalibrationProfile) -> WorkspaceConfig:
+    """The robot's W placed where the profile's W → R fit puts it (same size and limits);
+    the description's own W when the fit is not rigid (a similarity fit with scale)."""
     T = np.asarray(profile.robot.T_robot_workspace, dtype=float)
-    if abs(np.linalg.det(T[:3, :3]) - 1.0) > 1e-6:
-        return robot  # a similarity fit; keep the description's W for the safety bounds
     ws = robot.workspace
-    return robot.with_workspace(WorkspaceConfig(
-        T_robot_workspace=tuple(tuple(float(v) for v in row) for row in T),
-        size_m=ws.size_m, normal_range_m=ws.normal_range_m, margin_m=ws.margin_m))
+    if abs(np.linalg.det(T[:3, :3]) - 1.0) > 1e-6:
+        return ws
+    return WorkspaceConfig(T_robot_workspace=tuple(tuple(float(v) for v in row) for row in T),
+                           size_m=ws.size_m, normal_range_m=ws.normal_range_m,
+                           margin_m=ws.margin_m)
+
+
+def robot_config_for(config: AppConfig, profile: CalibrationProfile) -> RobotConfig:
+    """The robot description ``config.robot`` with W from ``profile``."""
+    robot = RobotConfig.named(config.robot)
+    return robot.with_workspace(workspace_for(robot, profile))
 
 
 def make_commander(profile: CalibrationProfile) -> GestureAdapter:

@@ -127,6 +127,27 @@ def test_frames_are_refused_when_the_source_is_not_the_browser(app) -> None:
     assert status == 409 and "--source browser" in body["error"]
 
 
+def test_switching_profile_takes_effect_without_restart(app) -> None:
+    from app.geometry.robot_fit import RobotFit
+
+    old = app.mapper.profile
+    T = np.array(old.robot.T_robot_workspace, dtype=float)
+    T[2, 3] += 0.05  # W raised by 5 cm in R
+    new = old.replace(robot=RobotFit.from_transform(T))
+    seq = app.pipeline.snapshot().seq
+    app.switch_profile(new)
+    try:
+        snap = _wait(lambda: (s := app.pipeline.snapshot()).seq > seq + 2 and s.hands and s)
+        expected = new.mapper().pixel_to_robot(snap.hands[0].keypoints_px)
+        np.testing.assert_allclose(snap.hand_R, expected, atol=1e-9)
+        # the safety stage clips to the new W too
+        np.testing.assert_allclose(app.controller.workspace.center_R[2] -
+                                   0.05, old.mapper().workspace_to_robot(
+                                       np.array([[0.225, 0.35]]))[0][2], atol=1e-9)
+    finally:
+        app.switch_profile(old)
+
+
 def test_worker_exception_is_shown_robot_holds_and_worker_restarts(app) -> None:
     pipeline = app.pipeline
     app.teleop.set_enabled(True)

@@ -147,3 +147,27 @@ def test_demo_board_on_the_table_is_detected_where_the_rig_puts_it() -> None:
     expected = source.rig.project(np.array([[0.0, 0.35, 0.0]]))[0]
     first = found.image_px[np.argmin(np.linalg.norm(found.object_m, axis=1))]
     assert np.linalg.norm(first - expected) < 1.0
+
+
+def test_folder_source_plays_images_and_counts_unreadable_ones(tmp_path: Path) -> None:
+    from app.sources import FolderSource
+
+    for i in range(2):
+        cv2.imwrite(str(tmp_path / f"{i}.png"), np.full((60, 80, 3), 40 * (i + 1), np.uint8))
+    (tmp_path / "2.jpg").write_bytes(b"not an image")
+    source = FolderSource(tmp_path, SourceConfig(fps=50.0, loop=False))
+    source.start()
+    try:
+        _ = source.wait_newer(-1, 2.0)
+        deadline = time.monotonic() + 3.0
+        while source.stats.status != "ended" and time.monotonic() < deadline:
+            time.sleep(0.02)
+        stats = source.stats
+        assert (stats.frames, stats.dropped, stats.status) == (2, 1, "ended")
+        assert "2.jpg" in stats.last_error
+    finally:
+        source.stop()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(SourceError, match="no .jpg"):
+        FolderSource(empty, SourceConfig())
