@@ -59,5 +59,5 @@ class FolderSource(FrameSource):
                 next_t += period
                 self._stop.wait(max(0.0, next_t - time.monotonic()))
             if not self._config.loop:
-                self._set_status("ended", "folder played to its end")
+                self._set_status("ended")
                 return

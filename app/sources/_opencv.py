@@ -97,7 +97,7 @@ class OpenCVSource(FrameSource):
             if self._stop.is_set():
                 break
             if self._kind == "file" and not self._config.loop:
-                self._set_status("ended", f"{self.name} reached its end")
+                self._set_status("ended")
                 return
             if self._kind != "file":
                 self._set_status("reopening", f"{self.name} stopped delivering frames")
