@@ -16,8 +16,8 @@ The demo source (:class:`app.sources.DemoSource`) draws it into its table image 
 
 Use::
 
-    from app.sources.board_render import render_board, look_at, BoardScene
-    image = render_board(board, K, dist, (1280, 720), look_at(board, eye_m=(0.1, -0.2, 0.6)))
+    from app.sources.board_render import render_board, look_at_board, BoardScene
+    image = render_board(board, K, dist, (1280, 720), look_at_board(board, eye_m=(0.1, 0.06, -0.6)))
     scene = BoardScene(board, K, dist, (1280, 720), poses=calibration_poses(board, K, (1280, 720)))
     frame = scene()          # the newest BGR image, as a frame callable
 """
@@ -39,7 +39,7 @@ __all__ = [
     "BoardScene",
     "board_texture",
     "render_board",
-    "look_at",
+    "look_at_board",
     "calibration_poses",
     "table_pose",
     "board_overlay",
@@ -238,7 +238,7 @@ def _board_center(board) -> np.ndarray:
     return 0.5 * (pts.min(axis=0) + pts.max(axis=0))
 
 
-def look_at(board, eye_m: Sequence[float], target_m: Sequence[float] | None = None,
+def look_at_board(board, eye_m: Sequence[float], target_m: Sequence[float] | None = None,
             up: Sequence[float] = (0.0, -1.0, 0.0)) -> np.ndarray:
     """T_camera_board (4, 4) for a camera at ``eye_m`` looking at ``target_m``.
 
@@ -252,7 +252,7 @@ def look_at(board, eye_m: Sequence[float], target_m: Sequence[float] | None = No
     z /= np.linalg.norm(z)
     x = np.cross(z, -np.asarray(up, dtype=float))
     if np.linalg.norm(x) < 1e-9:
-        raise InvalidInputError("look_at: the viewing direction is parallel to 'up'")
+        raise InvalidInputError("look_at_board: the viewing direction is parallel to 'up'")
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
     R_board_camera = np.stack([x, y, z], axis=1)
@@ -314,7 +314,8 @@ def calibration_poses(board, K: np.ndarray, image_size: Sequence[int], n: int = 
         axis[2] = 0.0
         axis /= np.linalg.norm(axis)
         angle = rng.uniform(0.15, max_tilt_rad)
-        R = cv2.Rodrigues(axis * angle)[0] @ cv2.Rodrigues(np.array([0, 0, rng.uniform(-0.4, 0.4)]))[0]
+        spin = cv2.Rodrigues(np.array([0.0, 0.0, rng.uniform(-0.4, 0.4)]))[0]
+        R = cv2.Rodrigues(axis * angle)[0] @ spin
         depth = base_depth * rng.uniform(0.8, 1.25)
         uv = np.array([rng.uniform(0.25, 0.75) * w, rng.uniform(0.25, 0.75) * h])
         ray = np.linalg.solve(K, np.array([uv[0], uv[1], 1.0]))

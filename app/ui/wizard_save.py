@@ -106,7 +106,8 @@ class SaveStep:
                              "profile**. The app switches to it at once.")
             scale = gui.add_number("K_s (W per H)", round(base.scale, 6), min=0.01, max=100.0,
                                    step=0.01)
-            rotation = gui.add_number("H→W rotation [deg]", round(np.degrees(base.rotation_rad), 4),
+            rotation = gui.add_number("H→W rotation [deg]",
+                                      round(float(np.degrees(base.rotation_rad)), 4),
                                       min=-180.0, max=180.0, step=0.5)
             offset = gui.add_vector2("H→W offset [mm]",
                                      tuple(round(v * 1e3, 3) for v in base.offset_m), step=1.0)

@@ -8,8 +8,8 @@ import pytest
 
 from app.errors import InvalidInputError
 from app.geometry.board import Board
-from app.sources.board_render import (BoardScene, calibration_poses, look_at, render_board,
-                                      table_pose)
+from app.sources.board_render import (BoardScene, calibration_poses, look_at_board,
+                                      render_board, table_pose)
 
 K = np.array([[610.0, 0.0, 322.0], [0.0, 606.0, 236.0], [0.0, 0.0, 1.0]])
 DIST = np.array([-0.11, 0.05, 0.0008, -0.0006, 0.0])
@@ -58,7 +58,7 @@ def test_views_of_the_renderer_calibrate_back_to_the_known_camera():
 
 def test_board_behind_the_camera_or_out_of_view_leaves_the_background():
     board = Board.chessboard(9, 6, 0.025)
-    T = look_at(board, eye_m=(0.1, 0.06, -0.5))
+    T = look_at_board(board, eye_m=(0.1, 0.06, -0.5))
     T_behind = T.copy()
     T_behind[:3, 3] *= -1.0
     empty = render_board(board, K, DIST, SIZE, T_behind)

@@ -176,8 +176,9 @@ def test_robot_step_rejects_collinear_markers_flags_an_outlier_and_fits_the_sim(
         step.record(i)
     fit = step.fit()
     assert fit is not None and fit.rms_m < 1e-3
-    assert rotation_angle_deg(fit.T_robot_workspace[:3, :3], workspace.T_robot_workspace[:3, :3]) < 0.2
-    assert np.linalg.norm(fit.T_robot_workspace[:3, 3] - workspace.T_robot_workspace[:3, 3]) < 1e-3
+    T_true = workspace.T_robot_workspace
+    assert rotation_angle_deg(fit.T_robot_workspace[:3, :3], T_true[:3, :3]) < 0.2
+    assert np.linalg.norm(fit.T_robot_workspace[:3, 3] - T_true[:3, 3]) < 1e-3
     assert "| M5 |" in step.gui.table.content and "outlier" not in step.gui.table.content
 
     # A marker recorded 3 cm off is called out as an outlier, in the table and the message.
