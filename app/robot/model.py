@@ -29,6 +29,13 @@ class RobotModel:
     def __init__(self, config: RobotConfig) -> None:
         self.config = config
         try:
+            root = ET.parse(config.urdf_path).getroot()
+        except (ET.ParseError, OSError) as exc:
+            raise ConfigError(f"cannot read URDF {config.urdf_path}: {exc}") from None
+        if root.tag != "robot":
+            raise ConfigError(f"{config.urdf_path} is not a URDF (root element <{root.tag}>, "
+                              "expected <robot>)")
+        try:
             self.urdf = yourdfpy.URDF.load(
                 str(config.urdf_path), load_meshes=False, build_collision_scene_graph=False,
                 load_collision_meshes=False,

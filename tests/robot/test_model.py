@@ -101,6 +101,18 @@ def test_bad_robot_yaml_gets_a_clear_error(tmp_path, sawyer, changes, words):
         RobotModel(RobotConfig.from_yaml(path))
 
 
+@pytest.mark.parametrize("text, words", [
+    ("<robot name='x'><link name='a'>", "cannot read URDF"),
+    ("<sdf version='1.6'/>", "not a URDF"),
+])
+def test_broken_urdf_gets_a_clear_error(tmp_path, sawyer, text, words):
+    urdf = tmp_path / "broken.urdf"
+    urdf.write_text(text)
+    path = _write_yaml(tmp_path, sawyer.urdf_path.parent)
+    with pytest.raises(ConfigError, match=words):
+        RobotModel(RobotConfig.from_yaml(path, urdf=urdf))
+
+
 def test_unknown_robot_lists_the_choices():
     with pytest.raises(ConfigError, match="sawyer"):
         RobotConfig.named("ur5")

@@ -24,6 +24,20 @@ from app.robot.bridges.base import BridgeStatus
 
 LOGGER = logging.getLogger(__name__)
 
+
+class _OwnRetryFilter(logging.Filter):
+    """Drops roslibpy's "Exceeded max reconnect retries (0); giving up": its retry is
+    switched off on purpose (see :class:`RosBridge`), ours goes on, so the line misleads."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "max reconnect retries (0)" not in record.getMessage()
+
+
+def _quiet_roslibpy_retry() -> None:
+    logger = logging.getLogger("roslibpy")
+    if not any(isinstance(f, _OwnRetryFilter) for f in logger.filters):
+        logger.addFilter(_OwnRetryFilter())
+
 MODES = ("sawyer", "trajectory")
 SAWYER_POSITION_MODE = 1
 
@@ -94,6 +108,7 @@ class RosBridge:
                  config: RosBridgeConfig | None = None) -> None:
         self.config = config or RosBridgeConfig()
         self.joint_names = tuple(joint_names)
+        _quiet_roslibpy_retry()
         self._lock = threading.Lock()
         self._ros: roslibpy.Ros | None = None
         self._command: roslibpy.Topic | None = None
