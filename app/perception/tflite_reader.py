@@ -130,7 +130,11 @@ def _snake_case(name: str) -> str:
 
 
 def _read_options(op: tflite.Operator) -> dict[str, Any]:
-    """Every scalar or vector field of an operator's builtin options, generically."""
+    """Every scalar or vector field of an operator's builtin options, generically.
+
+    Only ``builtin_options`` is read; the ``builtin_options_2`` table of operators added
+    after TFLite ran out of union slots is not (none of the MediaPipe graphs has one).
+    """
     options_type = op.BuiltinOptionsType()
     table = op.BuiltinOptions()
     if options_type == 0 or table is None:
@@ -149,7 +153,7 @@ def _read_options(op: tflite.Operator) -> dict[str, Any]:
             continue
         if hasattr(options_class, attr + "AsNumpy"):
             value = getattr(options, attr + "AsNumpy")()
-            value = tuple(int(v) for v in value) if isinstance(value, np.ndarray) else ()
+            value = tuple(value.tolist()) if isinstance(value, np.ndarray) else ()
         elif len(inspect.signature(method).parameters) == 1:
             value = getattr(options, attr)()
         else:
