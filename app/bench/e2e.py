@@ -77,6 +77,7 @@ class _Viewers:
 
 
 def _photo_jpegs(folder: Path) -> list[bytes]:
+    """The .jpg photos of ``folder`` letterboxed to 640x480 and encoded as JPEG."""
     out = []
     for path in sorted(folder.glob("*.jpg")):
         image = cv2.imread(str(path))
@@ -162,15 +163,20 @@ def cli(argv: list[str]) -> int:
     p.add_argument("--fps", type=float, default=30.0, help="input frame rate (30 Hz)")
     p.add_argument("--viewers", type=int, default=5, help="connected viewers (5)")
     p.add_argument("--warmup", type=float, default=3.0, help="seconds before measuring (3)")
-    p.add_argument("--photos", type=Path,
-                   default=(REPO_ROOT / ".." / "shared" / "testdata" / "hands").resolve(),
+    p.add_argument("--photos", default=str((REPO_ROOT / ".." / "shared" / "testdata" / "hands")
+                                           .resolve()),
                    help="folder of hand photos for the tracker run ('' to skip it)")
     args = p.parse_args(argv)
     rows = [run_one("demo operator (scripted hands)", args.duration, args.fps, args.viewers,
                     args.warmup, None)]
-    if str(args.photos) and args.photos.is_dir():
+    if args.photos:
+        photos = _photo_jpegs(Path(args.photos))
+        if not photos:
+            print(f"handsfree bench e2e: no .jpg photos in {args.photos}; pass --photos DIR "
+                  "or --photos '' to skip the tracker run")
+            return 2
         rows.append(run_one("hand photos → HandTracker", args.duration, args.fps, args.viewers,
-                            args.warmup, _photo_jpegs(args.photos)))
+                            args.warmup, photos))
     header = ["input", "frames in / processed [Hz]", "arrival→IK target median / p95 [ms]",
               "arrival→robot command median / p95 [ms]", f"UI updates [Hz] ({args.viewers} viewers)",
               "min msgs/s per viewer", f"RSS growth [MB] over {args.duration:.0f} s"]
