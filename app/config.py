@@ -125,6 +125,8 @@ class AppConfig:
     robot: name of a robot description under ``robots/`` (``sawyer``).
     bridge: ``sim`` (robot state in the app) or ``ros`` (rosbridge; the sim mirrors it).
     rosbridge_url: websocket URL of rosbridge when ``bridge == "ros"``.
+    record: folder to record the processed frames and states into (``replay:DIR`` plays
+        it back), or None.
     """
 
     server: ServerConfig = field(default_factory=ServerConfig)
@@ -134,6 +136,7 @@ class AppConfig:
     robot: str = "sawyer"
     bridge: str = "sim"
     rosbridge_url: str = "ws://127.0.0.1:9090"
+    record: Path | None = None
 
     def __post_init__(self) -> None:
         if self.bridge not in ("sim", "ros"):

@@ -9,14 +9,14 @@ from app.config import SourceConfig
 from app.errors import ConfigError, SourceError
 from app.sources._base import FrameSource
 
-VALID_FORMS = ("auto", "camera:N", "url:RTSP_OR_HTTP", "file:VIDEO", "folder:DIR", "browser",
-               "demo")
+VALID_FORMS = ("auto", "camera:N", "url:RTSP_OR_HTTP", "file:VIDEO", "folder:DIR",
+               "replay:DIR", "browser", "demo")
 """The forms a source spec may take, as shown to users."""
 
 
 @dataclass(frozen=True)
 class SourceSpec:
-    """A parsed source spec: ``kind`` (auto, camera, url, file, folder, browser, demo) and
+    """A parsed source spec: ``kind`` (auto, camera, url, file, folder, replay, browser, demo) and
     its ``target`` (camera index, URL or path; None for auto, browser and demo)."""
 
     kind: str
@@ -46,7 +46,7 @@ def parse_source_spec(spec: str) -> SourceSpec:
                               "rtsp://host/stream or http://host/video.mjpg; valid forms: "
                               + ", ".join(VALID_FORMS))
         return SourceSpec("url", rest)
-    if kind in ("file", "folder"):
+    if kind in ("file", "folder", "replay"):
         if not rest:
             raise bad
         return SourceSpec(kind, rest)
@@ -63,6 +63,7 @@ def open_source(spec: SourceSpec | str, config: SourceConfig) -> FrameSource:
     from app.sources._folder import FolderSource
     from app.sources._opencv import OpenCVSource
     from app.sources._push import PushSource
+    from app.sources._replay import ReplaySource
 
     if isinstance(spec, str):
         spec = parse_source_spec(spec)
@@ -77,6 +78,8 @@ def open_source(spec: SourceSpec | str, config: SourceConfig) -> FrameSource:
         return DemoSource(config)
     if spec.kind == "browser":
         return PushSource(config)
+    if spec.kind == "replay":
+        return ReplaySource(Path(str(spec.target)), config)
     if spec.kind == "folder":
         return FolderSource(Path(str(spec.target)), config)
     if spec.kind == "file":

@@ -22,7 +22,7 @@ from app.geometry.profile import CalibrationProfile
 from app.pipeline import Pipeline
 from app.robot import RobotController, RobotModel
 from app.robot.bridges.sim import SimBridge
-from app.sources import DemoSource, FrameSource, PushSource, open_source
+from app.sources import DemoSource, FrameRecorder, FrameSource, PushSource, open_source
 from app.ui._api import ApiServer
 from app.ui._control import ControlArbiter
 from app.ui._controls import ControlsPanel
@@ -102,6 +102,7 @@ class TeleopApp:
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
+        self.recorder: FrameRecorder | None = None
         self._ui_thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._ui_updates = 0
@@ -143,6 +144,20 @@ class TeleopApp:
         self.api.start()
         self._ui_thread = threading.Thread(target=self._ui_loop, name="ui", daemon=True)
         self._ui_thread.start()
+        if self.config.record is not None:
+            self._start_recording(Path(self.config.record))
+
+    def _start_recording(self, folder: Path) -> None:
+        recorder = FrameRecorder(folder)
+        last = [-1]
+
+        def record(snap) -> None:
+            if snap.frame is not None and snap.frame.index != last[0] and not snap.errors:
+                last[0] = snap.frame.index
+                recorder.add(snap.frame, snap.to_json())
+
+        self.recorder = recorder
+        self.pipeline.add_listener(record)
 
     def stop(self) -> None:
         """Stop everything; the robot holds."""
@@ -152,6 +167,8 @@ class TeleopApp:
         if self.wizard is not None and hasattr(self.wizard, "close"):
             self.wizard.close()
         self.pipeline.stop()
+        if self.recorder is not None:
+            self.recorder.close()
         self.controller.stop()
         if self.api is not None:
             self.api.stop()
@@ -188,7 +205,8 @@ class TeleopApp:
         teleop = group.add_tab("Teleop", viser.Icon.HAND_FINGER)
         calibration = group.add_tab("Calibration", viser.Icon.RULER_MEASURE)
         self.tabs = AppTabs(teleop, calibration)
-        sources = tuple(dict.fromkeys((self._source_spec(), "demo", "browser", "camera:0")))
+        sources = tuple(dict.fromkeys((self._source_spec(), "demo", "browser", "camera:0",
+                                       "camera:1")))
         with teleop:
             self.camera_panel = CameraPanel(server)
             with server.gui.add_folder("Controls"):

@@ -30,6 +30,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", default="full", choices=("full", "lite"),
                    help="hand landmark model")
     p.add_argument("--fps", type=float, default=30.0, help="rate of file/folder/demo sources")
+    p.add_argument("--record", type=Path, default=None, metavar="DIR",
+                   help="record the processed frames and states into DIR (play back with "
+                        "--source replay:DIR)")
     return p
 
 
@@ -41,7 +44,7 @@ def config_from_args(args: argparse.Namespace) -> AppConfig:
         source=SourceConfig(spec=args.source, fps=args.fps),
         pipeline=PipelineConfig(model=args.model),
         profile=args.profile, robot=args.robot, bridge=args.bridge,
-        rosbridge_url=args.rosbridge_url)
+        rosbridge_url=args.rosbridge_url, record=args.record)
 
 
 def cli(argv: list[str]) -> int:

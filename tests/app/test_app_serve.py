@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -12,11 +13,12 @@ from apphelpers import http
 from conftest import REPO_ROOT, free_port
 
 
-def test_serve_prints_the_url_serves_and_stops_on_ctrl_c() -> None:
+def test_serve_prints_the_url_serves_and_stops_on_ctrl_c(tmp_path) -> None:
     port, api_port = free_port(), free_port()
+    record = tmp_path / "session"
     proc = subprocess.Popen(
         [sys.executable, "-m", "app.cli", "--port", str(port), "--api-port", str(api_port),
-         "--source", "demo"], cwd=REPO_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+         "--source", "demo", "--record", str(record)], cwd=REPO_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
         text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
         lines = []
@@ -30,8 +32,14 @@ def test_serve_prints_the_url_serves_and_stops_on_ctrl_c() -> None:
         assert f"http://127.0.0.1:{port}" in out and "demo source" in out
         status, health = http("GET", f"http://127.0.0.1:{api_port}/api/health")
         assert status == 200 and health["worker_running"]
+        time.sleep(1.0)
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=20) == 0
+        # the session was recorded, frame by frame, with what the app made of each
+        frames = (record / "frames.jsonl").read_text().splitlines()
+        states = (record / "state.jsonl").read_text().splitlines()
+        assert len(frames) >= 5 and len(states) == len(frames)
+        assert (record / json.loads(frames[0])["file"]).is_file()
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -171,3 +171,32 @@ def test_folder_source_plays_images_and_counts_unreadable_ones(tmp_path: Path) -
     empty.mkdir()
     with pytest.raises(SourceError, match="no .jpg"):
         FolderSource(empty, SourceConfig())
+
+
+def test_record_then_replay_with_the_recorded_timing(tmp_path: Path) -> None:
+    from app.sources import FrameRecorder, ReplaySource
+
+    recorder = FrameRecorder(tmp_path / "rec")
+    t0 = 100.0
+    for i in range(5):
+        image = np.full((48, 64, 3), 30 * i, np.uint8)
+        recorder.add(Frame(image, t0 + 0.1 * i, i, "camera:0"), {"seq": i})
+    recorder.close()
+    assert recorder.written == 5
+    with pytest.raises(SourceError, match="already holds a recording"):
+        FrameRecorder(tmp_path / "rec")
+    source = open_source(f"replay:{tmp_path / 'rec'}", SourceConfig(loop=False))
+    assert isinstance(source, ReplaySource)
+    source.start()
+    try:
+        times, last, values = [], -1, []
+        while len(times) < 5:
+            frame = source.wait_newer(last, 2.0)
+            assert frame is not None
+            last = frame.index
+            times.append(frame.timestamp_s)
+            values.append(int(frame.image_bgr[0, 0, 0]))
+        assert np.allclose(np.diff(times), 0.1, atol=0.05)  # the recorded 100 ms gaps
+        assert np.allclose(values, [0, 30, 60, 90, 120], atol=3)  # JPEG round trip
+    finally:
+        source.stop()
