@@ -8,6 +8,7 @@ and the fit redone.
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
 
@@ -80,6 +81,9 @@ class CameraStep:
         self._get_frame = get_frame
         self.config = config or CameraCalibrationConfig()
         self.views: list[CapturedView] = []
+        # viser runs GUI callbacks concurrently; each action runs alone and reads the GUI
+        # values when it starts, so the last one to run sees the newest settings.
+        self._lock = threading.RLock()
         self._next_view = 1
         self._image_size: tuple[int, int] | None = None
         self._live_detection: BoardDetection | None = None
@@ -115,16 +119,20 @@ class CameraStep:
         self.gui = CameraStepGui(folder, kind, cols, rows, square, marker, dictionary, capture,
                                  compute, drop_index, drop, clear, counter, coverage, result)
         for handle in (kind, cols, rows, square, marker, dictionary):
-            handle.on_update(lambda _e: self._board_changed())
+            handle.on_update(lambda _e: self._locked(self._board_changed))
         marker.visible = dictionary.visible = board.kind == "charuco"
-        capture.on_click(lambda _e: self.capture())
-        compute.on_click(lambda _e: self.compute())
-        drop.on_click(lambda _e: self.drop(int(self.gui.drop_index.value)))
-        clear.on_click(lambda _e: self.clear())
+        capture.on_click(lambda _e: self._locked(self.capture))
+        compute.on_click(lambda _e: self._locked(self.compute))
+        drop.on_click(lambda _e: self._locked(lambda: self.drop(int(self.gui.drop_index.value))))
+        clear.on_click(lambda _e: self._locked(self.clear))
         self._update_counter()
 
     def on_enter(self) -> None:
         """Nothing to prepare: the live view shows the corners."""
+
+    def _locked(self, action):
+        with self._lock:
+            return action()
 
     # --- board -------------------------------------------------------------------------
 

@@ -12,6 +12,7 @@ switches to it. Nothing is written before Save.
 from __future__ import annotations
 
 import re
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -95,6 +96,7 @@ class SaveStep:
         self._hand_node = f"{scene_root}/mapped_hand"
         self.saved_path: Path | None = None
         self._hand_px: np.ndarray | None = None
+        self._lock = threading.Lock()  # concurrent GUI callbacks: one edit or save at a time
         self.mapped_hand_R: np.ndarray | None = None
         """(21, 3) the last hand drawn, mapped into R [m] through the draft chain."""
         base = self._base_map()
@@ -127,6 +129,10 @@ class SaveStep:
         return active.workspace if active is not None else WorkspaceMap()
 
     def _map_changed(self) -> None:
+        with self._lock:
+            self._apply_map()
+
+    def _apply_map(self) -> None:
         try:
             self._draft.mapping = self._base_map().replace(
                 scale=float(self.gui.scale.value),
@@ -161,6 +167,10 @@ class SaveStep:
 
     def save(self) -> Path | None:
         """Write the profile and switch the pipeline to it; returns the path written."""
+        with self._lock:
+            return self._save()
+
+    def _save(self) -> Path | None:
         name = str(self.gui.name.value).strip()
         if not NAME_PATTERN.fullmatch(name):
             self.message.error(f"the name {name!r} cannot be used; use 1–64 letters, digits, "
