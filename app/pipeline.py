@@ -18,6 +18,7 @@ import threading
 import time
 import traceback
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
@@ -266,7 +267,7 @@ class Pipeline:
         self._skipped = 0
         self._seq = 0
         self._frame_times: deque[float] = deque(maxlen=120)
-        self._listeners: list[Any] = []
+        self._listeners: list[Callable[[StateSnapshot], None]] = []
         self._clutch_origin_W: np.ndarray | None = None
 
     # -- lifecycle ---------------------------------------------------------------------
@@ -297,26 +298,16 @@ class Pipeline:
         return self._thread is not None and self._thread.is_alive()
 
     def switch_source(self, source: FrameSource) -> None:
-        """Replace the frame source: the robot holds, the old source stops, the new starts."""
+        """Replace the frame source: the robot holds, the old source stops, the new starts;
+        the worker resets the tracker and the commander before its first frame."""
         self._robot.hold("switching source")
         old = self._source
+        source.start()
         with self._lock:
             self._source = source
         old.stop()
-        source.start()
-        self._reset_stages()
 
-    def switch_mapper(self, mapper: Mapper) -> None:
-        """Use another calibration from the next frame on (the wizard's "switch profile")."""
-        with self._lock:
-            self._mapper = mapper
-
-    @property
-    def mapper(self) -> Mapper:
-        """The mapping in use."""
-        return self._mapper
-
-    def add_listener(self, callback) -> None:
+    def add_listener(self, callback: Callable[[StateSnapshot], None]) -> None:
         """Call ``callback(snapshot)`` from the worker after each published snapshot; it
         must return quickly (e.g. set an event)."""
         self._listeners.append(callback)
@@ -355,9 +346,11 @@ class Pipeline:
             return self._snapshot
 
     def _run(self) -> None:
-        last_index = -1
+        source, last_index = self._source, -1
         while not self._stop.is_set():
-            source = self._source
+            if self._source is not source:  # switched: frame numbers start again
+                source, last_index = self._source, -1
+                self._reset_stages()
             frame = source.wait_newer(last_index, self.config.frame_wait_s)
             if frame is None:
                 stats = source.stats

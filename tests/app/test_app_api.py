@@ -184,3 +184,23 @@ def test_stalled_source_holds_the_robot_and_bad_uploads_are_counted() -> None:
         assert http("GET", api + "/api/state")[1]["source"]["dropped"] == 2
     finally:
         app.stop()
+
+
+def test_switching_to_the_browser_source_takes_pushed_frames(app, model_paths) -> None:
+    import cv2
+
+    app.switch_source("browser")
+    try:
+        blank = cv2.imencode(".jpg", np.full((480, 640, 3), 128, np.uint8))[1].tobytes()
+
+        def push_and_look():
+            status, body = http("POST", app.api_url + "/api/frame", raw=blank)
+            assert status == 200 and body["accepted"]
+            state = http("GET", app.api_url + "/api/state")[1]
+            return state["source"]["name"] == "browser" and state["frame_index"] is not None \
+                and state["seq"] > 0 and state["hands"] == [] and state
+        # the new source numbers its frames from 0 again; the worker still takes them
+        state = _wait(push_and_look, timeout_s=60)
+        assert not state["source"]["demo"] and state["frame_index"] < state["source"]["frames"]
+    finally:
+        app.switch_source("demo")
