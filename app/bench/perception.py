@@ -127,12 +127,19 @@ def cli(argv: list[str]) -> int:
     parser.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
     parser.add_argument("--image", type=Path, default=None,
                         help=f"photo of a hand (default: the shared test photo {DEFAULT_PHOTO})")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="torch intra-op threads (default: torch's own choice)")
     parser.add_argument("--no-litert", action="store_true", help="torch only")
     args = parser.parse_args(argv)
     if args.frames < 1 or args.warmup < 0:
         raise ConfigError(f"--frames must be >= 1 and --warmup >= 0, got {args.frames}, "
                           f"{args.warmup}")
+    if args.threads is not None and args.threads < 1:
+        raise ConfigError(f"--threads must be >= 1, got {args.threads}")
     import torch
+
+    if args.threads is not None:
+        torch.set_num_threads(args.threads)
 
     from app.perception import HandTracker
 
@@ -149,6 +156,7 @@ def cli(argv: list[str]) -> int:
         raise ConfigError(f"no hand found in {path}; pass --image with a photo of a hand")
     print(f"bench perception: {len(frames)} frames per mode, backends {', '.join(backends)}",
           file=sys.stderr)
+    load_start = os.getloadavg()[0]
     results = {}
     for mode in ("tracking", "detect"):
         start = time.perf_counter()
@@ -158,7 +166,9 @@ def cli(argv: list[str]) -> int:
     print(f"Hand tracker, model {args.model}, {FRAME_WH[0]}x{FRAME_WH[1]} frame with "
           f"{hands} hand(s) of {path.name}, max_hands {args.max_hands}; {args.frames} frames "
           f"per mode after {args.warmup} warm-up; torch {torch.__version__} on {device} with "
-          f"{torch.get_num_threads()} threads, {os.cpu_count()} CPU cores.\n")
+          f"{torch.get_num_threads()} threads, {os.cpu_count()} CPU cores, load average "
+          f"{load_start:.1f} at the start, OMP_WAIT_POLICY "
+          f"{os.environ.get('OMP_WAIT_POLICY', 'unset')}.\n")
     print(table(results, backends))
     if "litert" not in backends:
         print("\nLiteRT not measured (pip install ai-edge-litert, or --no-litert was given).")
