@@ -100,6 +100,19 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
             def shows(text: str, timeout_ms: float = 20000) -> None:
                 expect(page.get_by_text(text).first).to_be_visible(timeout=timeout_ms)
 
+            def press_until_shown(button: str, text: str, tries: int = 3) -> None:
+                """Press ``button`` until ``text`` shows, as a user would when the demo's
+                moving hand happens to cover the board in the frame that was taken."""
+                for attempt in range(tries):
+                    click(button)
+                    try:
+                        shows(text, timeout_ms=8000)
+                        return
+                    except AssertionError:
+                        if attempt == tries - 1:
+                            raise
+                        time.sleep(0.5)
+
             def set_number(label: str, value: float) -> None:
                 box = page.get_by_label(label, exact=True)
                 box.fill(f"{value:g}")
@@ -131,8 +144,7 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
 
             for k, T in enumerate(poses, start=1):
                 holder.show(T)
-                click("Capture view")
-                shows(f"Views: {k}")
+                press_until_shown("Capture view", f"Views: {k}")
             click("Compute camera")
             shows("Done: RMS")
             untouched()
@@ -144,8 +156,7 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
             click("Detect board on table")
             shows(f"Problem: no charuco {BOARD.spec} found in the image. Lay the board")
             holder.show(T_camera_board_table)
-            click("Detect board on table")
-            shows("Done: plane fitted")
+            press_until_shown("Detect board on table", "Done: plane fitted")
             shows("Predicted error of a point")
             untouched()
 
