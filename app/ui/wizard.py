@@ -8,11 +8,13 @@ GUI; tests do the same with their own frame callable.
 
 Use::
 
-    wizard = CalibrationWizard(server, get_frame=source_latest, tool=SimTool(model, ik),
-                               get_profile=lambda: mapper.profile,
-                               on_save=lambda p: setattr(mapper, "profile", p),
-                               profile_dir=Path("calibration"),
-                               markers_w=default_markers_w(workspace.size_m))
+    with tab:                          # any viser GUI container
+        wizard = CalibrationWizard(server, source.latest, tool=ControllerTool(controller),
+                                   get_profile=lambda: mapper.profile,
+                                   on_save=switch_profile,   # e.g. mapper.profile = p
+                                   profile_dir=Path("calibration"),
+                                   markers_w=default_markers_w(workspace.size_m),
+                                   T_robot_workspace_shown=workspace.T_robot_workspace)
     ...
     wizard.close()
 """
