@@ -12,9 +12,18 @@
   const canvas = document.createElement("canvas");
   const context = canvas.getContext("2d");
   const params = new URLSearchParams(location.search);
-  const viewerUrl = params.get("viewer") || `${location.protocol}//${location.hostname}:${Number(location.port) - 1}/`;
-  document.getElementById("viewer-link").href = viewerUrl;
-  document.getElementById("viewer").src = viewerUrl;
+
+  function showViewer(url) {
+    document.getElementById("viewer-link").href = url;
+    document.getElementById("viewer").src = url;
+  }
+  if (params.get("viewer")) {
+    showViewer(params.get("viewer"));
+  } else {
+    // the app knows where its viser page is (its port may have been moved)
+    fetch("/api/health").then((r) => r.json()).then((h) => showViewer(h.viewer_url))
+      .catch(() => show("cannot reach the app's API"));
+  }
 
   const stats = { sent: 0, accepted: 0, dropped: 0, error: "" };
   window.handsfreeCapture = stats;  // read by the browser tests

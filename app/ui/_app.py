@@ -18,6 +18,7 @@ import numpy as np
 import viser
 
 from app.config import FRONTEND_DIR, AppConfig
+from app.errors import ConfigError
 from app.geometry.profile import CalibrationProfile
 from app.pipeline import Pipeline
 from app.robot import RobotController, RobotModel
@@ -83,9 +84,9 @@ class TeleopApp:
         self.robot_model = RobotModel(robot_cfg)
         bridge = SimBridge()
         if config.bridge == "ros":
-            from app.robot.bridges.ros import RosBridge, RosBridgeConfig
+            from app.robot.bridges.ros import RosBridge
 
-            bridge = RosBridge(robot_cfg.joint_names, RosBridgeConfig(url=config.rosbridge_url))
+            bridge = RosBridge(robot_cfg.joint_names, rosbridge_config(config.rosbridge_url))
         self.bridge = TimedBridge(bridge)
         self.controller = RobotController.for_robot(robot_cfg, self.bridge)
         self.mapper = profile.mapper()
@@ -281,6 +282,18 @@ class TeleopApp:
             if delay < -period:
                 next_t = time.monotonic()
             self._stop.wait(max(0.0, delay))
+
+
+def rosbridge_config(url: str):
+    """A :class:`RosBridgeConfig` for ``ws://HOST:PORT`` (port 9090 when absent)."""
+    from urllib.parse import urlparse
+
+    from app.robot.bridges.ros import RosBridgeConfig
+
+    parsed = urlparse(url)
+    if parsed.scheme not in ("ws", "wss") or not parsed.hostname:
+        raise ConfigError(f"rosbridge URL {url!r} must look like ws://HOST:PORT")
+    return RosBridgeConfig(host=parsed.hostname, port=parsed.port or 9090)
 
 
 def _display_host(host: str) -> str:

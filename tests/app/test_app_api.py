@@ -204,3 +204,29 @@ def test_switching_to_the_browser_source_takes_pushed_frames(app, model_paths) -
         assert not state["source"]["demo"] and state["frame_index"] < state["source"]["frames"]
     finally:
         app.switch_source("demo")
+
+
+def test_ros_bridge_starts_disabled_and_holds_without_a_robot() -> None:
+    from app.config import AppConfig, ServerConfig, SourceConfig
+    from app.errors import ConfigError
+    from app.ui import TeleopApp
+    from app.ui._app import rosbridge_config
+
+    assert (rosbridge_config("ws://10.0.0.7:9191").host,
+            rosbridge_config("ws://10.0.0.7:9191").port) == ("10.0.0.7", 9191)
+    with pytest.raises(ConfigError, match="ws://HOST:PORT"):
+        rosbridge_config("http://robot")
+    from conftest import free_port
+
+    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+                              source=SourceConfig(spec="demo"), bridge="ros",
+                              rosbridge_url=f"ws://127.0.0.1:{free_port()}"))
+    app.start()
+    try:
+        # a real arm never moves before someone holds the deadman
+        time.sleep(1.0)
+        state = http("GET", app.api_url + "/api/state")[1]
+        assert not state["robot"]["enabled"] and state["robot"]["holding"]
+        assert "deadman" in state["robot"]["reason"]
+    finally:
+        app.stop()
