@@ -90,6 +90,15 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         page.close()
     # the controller went away: control released
     _wait(lambda: demo_app.arbiter.holder is None, what="control released on disconnect")
+    # the capture page (at the API's root) links to this viser page
+    page = browser.new_page()
+    try:
+        page.goto(demo_app.api_url + "/")
+        link = page.locator("#viewer-link")
+        _wait(lambda: link.get_attribute("href") == demo_app.url, what="viewer link")
+        assert "Start camera" in page.content()
+    finally:
+        page.close()
 
 
 def _write_y4m(path: Path, frames: list[np.ndarray], repeats: int) -> None:
