@@ -190,6 +190,8 @@ class RobotStep:
         self.recorded: dict[int, np.ndarray] = {}
         self._fit_order: list[int] = []
         self._busy = threading.Lock()  # GUI callbacks run concurrently; one move at a time
+        self._gizmo_target: np.ndarray | None = None
+        self._snap_gizmo = False
         self._root = f"{scene_root}/robot_fit"
         self._T_shown = T_robot_workspace_shown
         gui = server.gui
@@ -227,7 +229,7 @@ class RobotStep:
             self._gizmo = server.scene.add_transform_controls(
                 f"{self._root}/tool_target", scale=0.15, disable_rotations=True,
                 position=tuple(start), visible=False)
-            self._gizmo.on_update(lambda _e: self.move_tool(np.asarray(self._gizmo.position)))
+            self._gizmo.on_update(self._gizmo_moved)
         self._tool_node = server.scene.add_icosphere(
             f"{self._root}/tool", radius=0.012, color=RECORDED_RGB, visible=False,
             position=tuple(start) if start is not None else (0.0, 0.0, 0.0))
@@ -299,6 +301,30 @@ class RobotStep:
             self.message.error(f"the tool stopped {gap * 1e3:.1f} mm from the target (out of "
                                "reach or at a joint limit). Pick a target closer to the robot.")
         return reached
+
+    def _gizmo_moved(self, event) -> None:
+        """Follow the gizmo while it is dragged. Drag updates that arrive during a move are
+        merged into the newest one; when the drag ends the gizmo snaps to where the tool
+        actually got."""
+        self._gizmo_target = np.asarray(self._gizmo.position, dtype=np.float64)
+        if getattr(event, "phase", None) == "end":
+            self._snap_gizmo = True
+        while self._gizmo_target is not None:
+            if not self._busy.acquire(blocking=False):
+                return  # the move under way takes the newest target when it ends
+            try:
+                while self._gizmo_target is not None:
+                    target, self._gizmo_target = self._gizmo_target, None
+                    reached = self._tool.move_tool_to(target)
+                    self._show_tool(reached)
+                if self._snap_gizmo:
+                    self._snap_gizmo = False
+                    self._gizmo.position = tuple(float(v) for v in reached)
+            except HandsFreeError as exc:
+                self.message.error(f"{exc}. Drag the gizmo to a place the arm can reach.")
+                self._gizmo_target = None
+            finally:
+                self._busy.release()
 
     def record(self, index: int) -> np.ndarray | None:
         """Record the tool's position now as marker ``index`` (0-based)."""

@@ -4,6 +4,7 @@ joint state."""
 from __future__ import annotations
 
 import time
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -11,7 +12,8 @@ import pytest
 from app.errors import CalibrationError
 from app.robot.bridges.sim import SimBridge
 from app.robot.controller import Mode, RobotController
-from app.ui.wizard_robot import ControllerTool, JointStateTool, RobotStep, default_markers_w
+from app.ui.wizard_robot import (ControllerTool, JointStateTool, RobotStep, SimTool,
+                                 default_markers_w)
 from app.ui.wizard_state import WizardDraft
 
 
@@ -49,3 +51,16 @@ def test_joint_state_tool_reads_fk_and_the_step_says_when_there_is_no_joint_stat
     p = step.record(0)
     np.testing.assert_allclose(p, model.tool_position(model.home_q), atol=1e-12)
     assert "Recorded M1" in step.message.text
+
+
+def test_dragging_the_gizmo_moves_the_sim_tool_and_snaps_the_gizmo_to_it(sawyer, ik, server):
+    model, config, workspace = sawyer
+    step = RobotStep(server, WizardDraft(), SimTool(model, ik),
+                     default_markers_w(config.workspace.size_m))
+    marker = workspace.to_robot(step.markers_w[0])
+    for k, phase in enumerate(("start", "update", "end")):
+        step._gizmo.position = tuple(marker + (2 - k) * np.array([0.0, 0.0, 0.02]))
+        step._gizmo_moved(SimpleNamespace(phase=phase))
+    np.testing.assert_allclose(step._tool.tool_position_R(), marker, atol=1e-3)
+    np.testing.assert_allclose(step._gizmo.position, step._tool.tool_position_R(), atol=1e-9)
+    assert step.gui.tool.content.startswith("Tool at (")
