@@ -24,7 +24,8 @@ class ServerConfig:
     host: bind address; 127.0.0.1 unless the user asks for another with ``--host``.
     port: TCP port of the viser page (the 3-D scene, camera panel and controls).
     api_port: TCP port of the HTTP API, the browser-capture page and its frame websocket;
-        ``None`` means ``port + 1``; 0 lets the OS choose.
+        ``None`` means the port viser got + 1 (viser moves up when its port is taken);
+        0 lets the OS choose.
     ui_rate_hz: most UI refreshes per second in [Hz] (the UI never blocks the pipeline).
     control_lease_s: an HTTP controller that sends nothing for this long in [s] loses
         control and the robot holds.
@@ -45,13 +46,6 @@ class ServerConfig:
             raise ConfigError(f"ui_rate_hz must be in (0, 30] Hz, got {self.ui_rate_hz}")
         if self.control_lease_s <= 0.0:
             raise ConfigError(f"control_lease_s must be > 0 s, got {self.control_lease_s}")
-
-    @property
-    def resolved_api_port(self) -> int:
-        """The API port: ``api_port`` or ``port + 1`` (0 stays 0: the OS chooses)."""
-        if self.api_port is not None:
-            return self.api_port
-        return 0 if self.port == 0 else self.port + 1
 
 
 @dataclass(frozen=True)

@@ -140,9 +140,20 @@ class TeleopApp:
             lambda client: self.arbiter.release_viewer(
                 client.client_id, f"viewer #{client.client_id} disconnected"))
         self._build_page()
+        # viser moves to the next free port when its own is taken; the API follows it
+        api_port = cfg.api_port if cfg.api_port is not None else (
+            0 if cfg.port == 0 else self.server.get_port() + 1)
         self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
-                             cfg.resolved_api_port, self.url, cfg.control_lease_s)
-        self.api.start()
+                             api_port, self.url, cfg.control_lease_s)
+        try:
+            self.api.start()
+            self.api_note.content = (f"Browser camera page and HTTP API: "
+                                     f"[{self.api_url}]({self.api_url}/)")
+        except OSError as exc:
+            self.api = None
+            self.stop()
+            raise ConfigError(f"cannot serve the HTTP API on {cfg.host}:{api_port} ({exc}); "
+                              "choose another with --api-port") from None
         self._ui_thread = threading.Thread(target=self._ui_loop, name="ui", daemon=True)
         self._ui_thread.start()
         if self.config.record is not None:
@@ -213,8 +224,7 @@ class TeleopApp:
             with server.gui.add_folder("Controls"):
                 self.controls = ControlsPanel(server, self.teleop, self.arbiter, sources,
                                               self.switch_source)
-            server.gui.add_markdown(f"Browser camera page and HTTP API: port "
-                                    f"{self.config.server.resolved_api_port or 'auto'}")
+            self.api_note = server.gui.add_markdown("")
         with calibration:
             source = self.pipeline.source
             if isinstance(source, DemoSource):
