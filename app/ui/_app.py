@@ -240,7 +240,7 @@ class TeleopApp:
     def _mount_wizard(self, server: viser.ViserServer):
         try:
             from app.ui.wizard import CalibrationWizard
-            from app.ui.wizard_robot import SimTool, default_markers_w
+            from app.ui.wizard_robot import ControllerTool, JointStateTool, default_markers_w
         except ImportError as exc:
             server.gui.add_markdown(f"The calibration wizard is not available: {exc}")
             return None
@@ -248,12 +248,17 @@ class TeleopApp:
         def latest_frame():
             return self.pipeline.source.latest()
 
-        tool = SimTool(self.robot_model, self.controller.ik)
-        ws = self.robot_model.config.workspace
         def hand_px():
             hands = self.pipeline.snapshot().hands
             return hands[0].keypoints_px if hands else None
 
+        if self.config.bridge == "sim":
+            tool = PausingTool(ControllerTool(self.controller), self.controller,
+                               self._pause_teleop)
+        else:
+            tool = JointStateTool(self.robot_model, lambda: self.controller.state.measured_q)
+        self.wizard_tool = tool
+        ws = self.robot_model.config.workspace
         return CalibrationWizard(server, latest_frame, tool=tool, get_hand_px=hand_px,
                                  get_profile=lambda: self.mapper.profile,
                                  on_save=self.switch_profile,
@@ -261,6 +266,13 @@ class TeleopApp:
                                  markers_w=default_markers_w(ws.size_m),
                                  T_robot_workspace_shown=np.asarray(
                                      self.mapper.profile.robot.T_robot_workspace, float))
+
+    def _pause_teleop(self) -> None:
+        """The wizard moves the arm: teleoperation lets go (deadman off) so the hand does
+        not pull the tool away from the marker being recorded."""
+        if self.robot.enabled:
+            self.robot.set_enabled(False)
+            self.controls.sync()
 
     def _ui_loop(self) -> None:
         period = 1.0 / self.config.server.ui_rate_hz
@@ -292,6 +304,35 @@ class TeleopApp:
             if delay < -period:
                 next_t = time.monotonic()
             self._stop.wait(max(0.0, delay))
+
+
+class PausingTool:
+    """A wizard ``ToolLink`` that pauses teleoperation before each move it makes.
+
+    inner: the tool that moves the arm (``ControllerTool``); controller: the app's
+    ``RobotController``; pause: called first. The new target is handed to the controller
+    and one control tick awaited before ``inner`` takes over, so ``inner`` never mistakes
+    the arm resting at the previous teleoperation target for having arrived.
+    """
+
+    can_move = True
+
+    def __init__(self, inner, controller: RobotController, pause) -> None:
+        self._inner = inner
+        self._controller = controller
+        self._pause = pause
+
+    def tool_position_R(self) -> np.ndarray:
+        return self._inner.tool_position_R()
+
+    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
+        self._pause()
+        tick = self._controller.state.tick
+        self._controller.set_target(p_R)
+        deadline = time.monotonic() + 0.5
+        while self._controller.state.tick <= tick + 1 and time.monotonic() < deadline:
+            time.sleep(0.005)
+        return self._inner.move_tool_to(p_R)
 
 
 def rosbridge_config(url: str):

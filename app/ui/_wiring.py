@@ -131,6 +131,7 @@ class RobotAdapter:
         self._bridge = bridge
         self._last_set: float | None = None
         self._send_ms: float | None = None
+        self._following = False
 
     @property
     def enabled(self) -> bool:
@@ -149,6 +150,7 @@ class RobotAdapter:
             try:
                 self._update_send_ms()
                 self.controller.set_target(p_R)
+                self._following = True
                 self._last_set = time.monotonic()
                 self._reason = ""
             except SafetyError as exc:
@@ -160,8 +162,13 @@ class RobotAdapter:
                         clipped=bool(state.clipped))
 
     def hold(self, reason: str) -> None:
+        """Stop following the targets this adapter sent. Moves someone else started (the
+        calibration wizard's) are left alone; the controller's watchdog still stops them
+        when their stream ends."""
         self._reason = reason
-        self.controller.release()
+        if self._following:
+            self._following = False
+            self.controller.release()
 
     def _update_send_ms(self) -> None:
         if self._bridge is None or self._last_set is None:

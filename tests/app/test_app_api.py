@@ -148,6 +148,15 @@ def test_switching_profile_takes_effect_without_restart(app) -> None:
         app.switch_profile(old)
 
 
+def test_wizard_moves_the_apps_arm_and_pauses_teleoperation(app) -> None:
+    target = app.controller.workspace.center_R + 0.03 * app.controller.workspace.normal_R
+    reached = app.wizard_tool.move_tool_to(target)
+    assert np.linalg.norm(reached - target) < 2e-3
+    assert not app.teleop.settings()["enabled"]  # the demo hand no longer drives the arm
+    time.sleep(0.5)
+    np.testing.assert_allclose(app.controller.state.tool_position, reached, atol=1e-3)
+
+
 def test_worker_exception_is_shown_robot_holds_and_worker_restarts(app) -> None:
     pipeline = app.pipeline
     app.teleop.set_enabled(True)
