@@ -119,7 +119,7 @@ def cli(argv: list[str]) -> int:
     """``handsfree bench perception [--frames N] [--model full|lite] [--image PATH] …``."""
     parser = argparse.ArgumentParser(prog="handsfree bench perception",
                                      description=__doc__.split("\n")[0])
-    parser.add_argument("--frames", type=int, default=150, help="measured frames per mode")
+    parser.add_argument("--frames", type=int, default=300, help="measured frames per mode")
     parser.add_argument("--warmup", type=int, default=10, help="unmeasured frames first")
     parser.add_argument("--model", default="full", choices=["full", "lite"])
     parser.add_argument("--max-hands", type=int, default=1,
