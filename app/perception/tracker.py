@@ -7,7 +7,8 @@ palm detector looks at the whole frame, every palm found (best first, at most
 :meth:`HandTracker.process` is for video. The ROI of each hand in the next frame comes from
 this frame's landmarks; the palm detector runs only while fewer than ``max_hands`` hands
 are tracked, and a palm whose ROI overlaps a tracked hand's ROI (IoU > ``track_iou``) is
-that hand again, not a new one. A hand whose presence drops to ``min_presence`` or below is
+that hand again, not a new one; so is a new hand whose landmarks give an ROI overlapping an
+older hand's. A hand whose presence drops to ``min_presence`` or below is
 no longer tracked. A change of frame size starts over.
 """
 
@@ -154,8 +155,7 @@ class HandTracker:
                 if all(roi_iou(roi, t.roi) <= self.config.track_iou for t in tracks):
                     tracks.append(_Track(roi, palm.score, self._next_id))
                     self._next_id += 1
-        hands = self._landmarks(image, tracks, timer)
-        self._tracks = self._next_tracks(hands)
+        hands, self._tracks = self._next_tracks(self._landmarks(image, tracks, timer))
         timer.lap("postprocess")
         self._finish(timer, ran_palm)
         return hands
@@ -200,15 +200,18 @@ class HandTracker:
         timer.lap("postprocess")
         return hands
 
-    def _next_tracks(self, hands: list[Hand]) -> list[_Track]:
-        """Next frame's ROIs from this frame's landmarks; of two that overlap, the older
-        track stays."""
+    def _next_tracks(self, hands: list[Hand]) -> tuple[list[Hand], list[_Track]]:
+        """Next frame's ROIs from this frame's landmarks. Two hands whose ROIs overlap
+        (IoU > ``track_iou``) are one hand seen twice: the older track stays, the other is
+        neither reported nor tracked."""
+        kept: list[Hand] = []
         tracks: list[_Track] = []
         for hand in hands:
             roi = roi_from_landmarks(hand.keypoints_px)
             if all(roi_iou(roi, t.roi) <= self.config.track_iou for t in tracks):
+                kept.append(hand)
                 tracks.append(_Track(roi, hand.score, hand.track_id))
-        return tracks
+        return kept, tracks
 
     def _finish(self, timer: _Timer, ran_palm: bool) -> None:
         ms = {k: timer.ms[k] for k in STAGES if k in timer.ms}
