@@ -21,6 +21,7 @@ class CameraPanelHandles:
 
     banner: viser.GuiMarkdownHandle
     image: viser.GuiImageHandle
+    progress: viser.GuiProgressBarHandle
     hud: viser.GuiMarkdownHandle
     errors: viser.GuiMarkdownHandle
 
@@ -36,9 +37,13 @@ def hud_markdown(snap: StateSnapshot) -> str:
     lat = " · ".join(f"{_STAGE_LABELS[s]} {snap.latencies_ms[s]:.1f}"
                      for s in STAGES if s in snap.latencies_ms)
     stats = snap.source_stats
+    ik = snap.ik
+    ik_text = "—" if ik is None or not np.isfinite(ik.error_m) else (
+        f"{ik.error_m * 1e3:.1f} mm from target" + (", clipped to W" if ik.clipped else "")
+        + ("" if ik.reachable else ", unreachable: nearest pose"))
     return "\n".join([
         f"**Gesture** {g.gesture.value.upper()} · **mode** {g.mode} · **pick** {k}/{n}",
-        f"**State** {g.status} · **robot** {state}",
+        f"**State** {g.status} · **robot** {state} · **IK** {ik_text}",
         f"**FPS** {snap.fps:.1f} · **source** {snap.source} ({stats.status}, "
         f"{stats.dropped} dropped)",
         f"**Latency [ms]** {lat or '—'}",
@@ -70,6 +75,7 @@ class CameraPanel:
         self.handles = CameraPanelHandles(
             banner=gui.add_markdown(""),
             image=gui.add_image(blank, label="camera", format="jpeg", jpeg_quality=75),
+            progress=gui.add_progress_bar(0.0, animated=False),
             hud=gui.add_markdown("waiting for the first frame…"),
             errors=gui.add_markdown(""),
         )
@@ -84,6 +90,10 @@ class CameraPanel:
         image = camera_image(snap, self._width)
         if image is not None:
             h.image.image = image
+        k, n = snap.gesture.progress
+        fraction = 100.0 * k / max(n, 1)
+        if h.progress.value != fraction:
+            h.progress.value = fraction
         h.hud.content = hud_markdown(snap)
         errors = "\n".join(f"⚠ **{e}**" for e in snap.errors)
         if snap.worker_restarts:
