@@ -120,6 +120,9 @@ class TimedBridge:
 class RobotAdapter:
     """:class:`app.pipeline.RobotPort` over :class:`RobotController`, plus the deadman.
 
+    The IK runs in the controller's loop, warm-started every tick; the :class:`IkReport`
+    returned by :meth:`set_target` is that loop's newest solution (error, clipping).
+
     enabled: motion allowed from the start (the deadman is held).
     """
 
