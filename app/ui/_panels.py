@@ -10,6 +10,7 @@ import viser
 
 from app.perception import draw_hands
 from app.pipeline import STAGES, StateSnapshot
+from app.sources import ScriptedFrame
 
 _STAGE_LABELS = {"capture": "capture", "perception": "perception", "gestures": "gestures",
                  "mapping": "mapping", "ik": "IK", "send": "send"}
@@ -34,7 +35,10 @@ def hud_markdown(snap: StateSnapshot) -> str:
     state = ("E-STOP latched" if robot.estop else
              "disabled (deadman off)" if not robot.enabled else
              f"holding: {robot.reason}" if robot.holding else "moving")
-    lat = " · ".join(f"{_STAGE_LABELS[s]} {snap.latencies_ms[s]:.1f}"
+    labels = dict(_STAGE_LABELS)
+    if snap.frame is not None and isinstance(snap.frame, ScriptedFrame):
+        labels["perception"] = "perception (scripted hand, no tracker)"
+    lat = " · ".join(f"{labels[s]} {snap.latencies_ms[s]:.1f}"
                      for s in STAGES if s in snap.latencies_ms)
     stats = snap.source_stats
     ik = snap.ik
