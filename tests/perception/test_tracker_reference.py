@@ -110,3 +110,30 @@ def test_world_landmarks_turn_with_the_image(testdata, hand_tracker):
     h = image.shape[0]
     expected_px = np.column_stack([h - 1 - upright.keypoints_px[:, 1], upright.keypoints_px[:, 0]])
     assert np.median(np.linalg.norm(turned.keypoints_px - expected_px, axis=1)) < 3.0
+
+
+def test_the_lite_models_find_nearly_the_same_hands(testdata, model_paths):
+    """The reference ran the full models. The lite pair is a smaller network that misses a
+    hand the full one finds (call_21de…, a weak palm at 0.60 with the full model; the
+    official LiteRT interpreter misses it too), so here the torch port of the lite models
+    must agree with LiteRT running them in the same pipeline, and find most reference
+    hands."""
+    from app.perception import HandTracker
+
+    port = HandTracker("lite", device="cpu", max_hands=2)
+    official = HandTracker("lite", max_hands=2, backend="litert")
+    reference = json.loads((testdata / "hands" / "mediapipe_reference.json").read_text())
+    found_ref, n_ref = 0, 0
+    for name, ref_hands in sorted(reference["images"].items()):
+        image = cv2.imread(str(testdata / "hands" / name))
+        ours, theirs = port.detect(image), official.detect(image)
+        assert len(ours) == len(theirs), name
+        for a, b in zip(ours, theirs):
+            assert np.median(np.linalg.norm(a.keypoints_px - b.keypoints_px, axis=1)) < 1.5
+            assert a.handedness == b.handedness
+        for ref in ref_hands:
+            n_ref += 1
+            px = np.asarray(ref["px"])[:, :2]
+            size = float(np.ptp(px, axis=0).max())
+            found_ref += any(np.linalg.norm(h.keypoints_px[0] - px[0]) < 0.1 * size for h in ours)
+    assert found_ref >= n_ref - 2
