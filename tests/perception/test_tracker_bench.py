@@ -32,3 +32,19 @@ def test_bench_refuses_an_image_without_a_hand(tmp_path, model_paths):
     cv2.imwrite(str(blank), np.full((480, 640, 3), 90, np.uint8))
     with pytest.raises(ConfigError, match="no hand found"):
         perception.cli(["--frames", "1", "--image", str(blank), "--no-litert"])
+
+
+@pytest.mark.parametrize("preset, expected", [(None, "PASSIVE"), ("ACTIVE", "ACTIVE")])
+def test_importing_perception_sets_a_passive_openmp_policy_unless_the_user_chose(preset,
+                                                                                expected):
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    if preset:
+        env["OMP_WAIT_POLICY"] = preset
+    code = "import os, app.perception; print(os.environ['OMP_WAIT_POLICY'])"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=120, check=True).stdout.split()
+    assert out[-1] == expected
