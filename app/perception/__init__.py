@@ -8,7 +8,7 @@ Importing this package sets ``OMP_WAIT_POLICY=PASSIVE`` unless the environment a
 sets it, before torch is loaded (only :mod:`app.perception` imports torch). With the default
 policy, torch's idle OpenMP threads spin; on a 2-core machine that is also busy with other
 work they take the cores from the thread with work to do, and the landmark model went from
-11 ms to 90-260 ms a call in our measurements (LiteRT, with its own thread pool, stayed at
+11 ms to 89-265 ms a call in our measurements (LiteRT, with its own thread pool, stayed at
 9-16 ms). Sleeping idle threads keep it at 11-14 ms under the same load.
 """
 
