@@ -59,6 +59,12 @@ class TrackerConfig:
                 raise ConfigError(f"{name} must be in [0, 1], got {value}")
 
 
+def _usable(roi: Roi) -> bool:
+    """A ROI the landmark crop can be cut from: finite, at least one pixel a side."""
+    return bool(np.isfinite(roi.center_px).all() and np.isfinite(roi.rotation_rad)
+                and np.isfinite(roi.size_px).all() and min(roi.size_px) >= 1.0)
+
+
 @dataclass
 class _Track:
     """A hand followed from frame to frame: the ROI to look in next, and where it began."""
@@ -129,7 +135,9 @@ class HandTracker:
         timer = _Timer()
         image = check_image(image_bgr)
         palms = self._detect_palms(image, timer)
-        tracks = [_Track(roi_from_palm(p), p.score, -1) for p in palms[: self.max_hands]]
+        rois = [roi_from_palm(p) for p in palms]
+        tracks = [_Track(roi, p.score, -1) for roi, p in zip(rois, palms) if _usable(roi)]
+        tracks = tracks[: self.max_hands]
         hands = self._landmarks(image, tracks, timer)
         self._finish(timer, ran_palm=True)
         return hands
@@ -152,7 +160,8 @@ class HandTracker:
                 if len(tracks) >= self.max_hands:
                     break
                 roi = roi_from_palm(palm)
-                if all(roi_iou(roi, t.roi) <= self.config.track_iou for t in tracks):
+                if _usable(roi) and all(roi_iou(roi, t.roi) <= self.config.track_iou
+                                        for t in tracks):
                     tracks.append(_Track(roi, palm.score, self._next_id))
                     self._next_id += 1
         hands, self._tracks = self._next_tracks(self._landmarks(image, tracks, timer))
@@ -182,7 +191,8 @@ class HandTracker:
         return palms
 
     def _landmarks(self, image: np.ndarray, tracks: list[_Track], timer: _Timer) -> list[Hand]:
-        """Run the landmark model on every track's ROI in one batch; keep present hands."""
+        """Run the landmark model on every track's ROI in one batch; keep the hands that
+        are present and whose outputs are finite (a NaN never leaves the tracker)."""
         if not tracks:
             return []
         size = self._landmark.input_hw[::-1]
@@ -196,6 +206,7 @@ class HandTracker:
             hand_from_output(outputs, i, crop, t.roi, width, t.score, t.track_id)
             for i, (crop, t) in enumerate(zip(crops, tracks))
             if outputs.presence[i, 0] > self.config.min_presence
+            and np.isfinite(outputs.landmarks[i]).all() and np.isfinite(outputs.world[i]).all()
         ]
         timer.lap("postprocess")
         return hands
@@ -208,6 +219,8 @@ class HandTracker:
         tracks: list[_Track] = []
         for hand in hands:
             roi = roi_from_landmarks(hand.keypoints_px)
+            if not _usable(roi):
+                continue
             if all(roi_iou(roi, t.roi) <= self.config.track_iou for t in tracks):
                 kept.append(hand)
                 tracks.append(_Track(roi, hand.score, hand.track_id))

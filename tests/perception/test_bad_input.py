@@ -110,3 +110,37 @@ def test_bad_settings_name_the_valid_choices(model_paths, kwargs, error, words):
         HandTracker(**kwargs)
     for word in words:
         assert word in str(info.value)
+
+
+class CorruptLandmarks:
+    """Wraps the landmark runner and spoils its keypoints the way a broken model would."""
+
+    def __init__(self, runner, spoil):
+        self._runner, self._spoil = runner, spoil
+        self.input_hw = runner.input_hw
+
+    def __call__(self, batch):
+        landmarks, presence, handedness, world = self._runner(batch)
+        return [self._spoil(landmarks.copy()), presence, handedness, world]
+
+
+def _nan(landmarks):
+    landmarks[:, 5] = np.nan
+    return landmarks
+
+
+def _collapsed(landmarks):
+    landmarks[:] = 112.0
+    return landmarks
+
+
+@pytest.mark.parametrize("spoil", [_nan, _collapsed], ids=["nan", "collapsed"])
+def test_broken_model_outputs_never_leave_the_tracker(hand_tracker, testdata, monkeypatch, spoil):
+    tracker = hand_tracker(max_hands=1)
+    image = cv2.imread(str(testdata / "hands" / ONE_HAND))
+    monkeypatch.setattr(tracker, "_landmark", CorruptLandmarks(tracker._landmark, spoil))
+    if spoil is _nan:
+        assert tracker.detect(image) == []
+    for _ in range(2):
+        assert tracker.process(image) == []
+        assert tracker.last_ran_palm
