@@ -33,6 +33,15 @@ HAND_CONNECTIONS: tuple[tuple[int, int], ...] = (
 """Skeleton edges (pairs of keypoint indices), MediaPipe's layout."""
 
 
+def readonly_copy(a: np.ndarray | None) -> np.ndarray | None:
+    """A read-only float64 copy of ``a`` (None stays None), for immutable snapshots."""
+    if a is None:
+        return None
+    out = np.array(a, dtype=np.float64)
+    out.flags.writeable = False
+    return out
+
+
 @dataclass(frozen=True)
 class Frame:
     """One image from a source.
@@ -55,7 +64,8 @@ class Roi:
 
     center_px: (2,) float, centre (u, v) in [px] of the input image.
     size_px: (2,) float, (width, height) in [px].
-    rotation_rad: rotation in [rad], counter-clockwise positive as MediaPipe defines it.
+    rotation_rad: rotation in [rad] as MediaPipe defines it: 0 when the fingers point up
+        in the image, positive clockwise as seen on screen (v points down).
     """
 
     center_px: np.ndarray

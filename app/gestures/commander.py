@@ -33,18 +33,10 @@ from app.gestures.depth import DepthAxis, hand_position
 from app.gestures.one_euro import OneEuroFilter
 from app.gestures.paper_rules import PaperRules
 from app.gestures.selection import hand_key, select_hand
-from app.types import INDEX_TIP, Gesture, Hand
+from app.types import INDEX_TIP, Gesture, Hand, readonly_copy
 
 DEPTH_FILTER = OneEuroConfig(min_cutoff_hz=0.5, beta=5.0, d_cutoff_hz=1.0)
 """One Euro settings for the PnP depth in [m] (beta in [Hz per m/s])."""
-
-
-def _frozen(a: np.ndarray | None) -> np.ndarray | None:
-    if a is None:
-        return None
-    out = np.array(a, dtype=np.float64)
-    out.flags.writeable = False
-    return out
 
 
 class Commander:
@@ -213,11 +205,11 @@ class Commander:
         command = Command(
             timestamp_s=float(timestamp_s), mode=self.config.mode, gesture=gesture,
             raw_gesture=raw, hand_present=fingertip_px is not None, handedness=handedness,
-            fingertip_px=_frozen(fingertip_px), armed=self._armed, stop=self._stopped,
+            fingertip_px=readonly_copy(fingertip_px), armed=self._armed, stop=self._stopped,
             progress=len(self._samples), frames_to_pick=self.config.frames_to_pick,
-            target_px=_frozen(target), new_target=new_target, clutch=self._clutch,
-            clutch_started=clutch_started, anchor_px=_frozen(anchor),
-            delta_px=_frozen(None if anchor is None or target is None else target - anchor),
+            target_px=readonly_copy(target), new_target=new_target, clutch=self._clutch,
+            clutch_started=clutch_started, anchor_px=readonly_copy(anchor),
+            delta_px=readonly_copy(None if anchor is None or target is None else target - anchor),
             segment=self._segment, depth_m=depth_m, dz_m=dz,
             gripper_closed=self._gripper_closed, gripper_toggled=toggled,
         )

@@ -36,15 +36,7 @@ from app.robot.model import RobotModel
 from app.robot.motion import MotionLimiter, MotionLimiterConfig
 from app.robot.safety import EStop, SafeTarget, SafetyConfig, SafetyStage, Watchdog
 from app.robot.workspace import Workspace
-
-
-def _frozen(a: np.ndarray | None) -> np.ndarray | None:
-    """A read-only copy, so a snapshot cannot be changed after it is published."""
-    if a is None:
-        return None
-    out = np.array(a, dtype=np.float64)
-    out.flags.writeable = False
-    return out
+from app.types import readonly_copy
 
 
 class Mode(enum.Enum):
@@ -422,11 +414,11 @@ class RobotController:
         measured = self.bridge.measured_q()
         return RobotState(
             t_s=now, tick=self._tick, mode=self._mode, joint_names=self.model.joint_names,
-            q=_frozen(q), qd=_frozen(self.limiter.qd), measured_q=_frozen(measured),
-            tool_position=_frozen(tool), target=_frozen(target), setpoint=_frozen(setpoint),
-            requested_target=None if target is None else _frozen(self._requested),
+            q=readonly_copy(q), qd=readonly_copy(self.limiter.qd), measured_q=readonly_copy(measured),
+            tool_position=readonly_copy(tool), target=readonly_copy(target), setpoint=readonly_copy(setpoint),
+            requested_target=None if target is None else readonly_copy(self._requested),
             clipped=self._clipped and target is not None,
-            ik_q=_frozen(self._ik_q),
+            ik_q=readonly_copy(self._ik_q),
             ik_error_m=self._ik_error if target is not None else float("nan"),
             reached=reached, estop=self.estop_latch.engaged,
             estop_reason=self.estop_latch.reason, watchdog_stale=self.watchdog.stale(now),

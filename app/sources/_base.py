@@ -167,3 +167,25 @@ class FrameSource(abc.ABC):
     def _count_reopen(self) -> None:
         with self._counters.lock:
             self._counters.reopen_attempts += 1
+
+
+class ThreadedSource(FrameSource):
+    """A source whose frames come from its own capture thread, which runs :meth:`_run`."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name=f"capture[{self.name}]",
+                                        daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        super().stop()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+
+    @abc.abstractmethod
+    def _run(self) -> None:
+        """The capture loop; returns when ``self._stop`` is set."""

@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 from app.config import SourceConfig
-from app.sources._base import FrameSource
+from app.sources._base import ThreadedSource
 from app.sources._demo_hand import hand_skeleton, place_hand
 from app.sources._demo_rig import DemoRig
 from app.types import HAND_CONNECTIONS, Hand, Roi
@@ -60,7 +60,7 @@ def default_script(rig: DemoRig) -> tuple[DemoPhase, ...]:
     return tuple(phases)
 
 
-class DemoSource(FrameSource):
+class DemoSource(ThreadedSource):
     """The simulated operator at ``config.fps``.
 
     rig: the simulated camera and table (default: :class:`DemoRig`).
@@ -79,7 +79,6 @@ class DemoSource(FrameSource):
         self._overlays: list[Overlay] = []
         self._lock = threading.Lock()
         self._table = self._render_table()
-        self._thread: threading.Thread | None = None
         self._t0 = 0.0
         self.show_hand = True
         """False: the operator steps away (no hand drawn or reported), e.g. while the
@@ -97,13 +96,7 @@ class DemoSource(FrameSource):
 
     def start(self) -> None:
         self._t0 = time.monotonic()
-        self._thread = threading.Thread(target=self._run, name="capture[demo]", daemon=True)
-        self._thread.start()
-
-    def stop(self) -> None:
-        super().stop()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
+        super().start()
 
     def phase_at(self, t_s: float) -> tuple[str, np.ndarray]:
         """Pose name and index-tip anchor (2,) in [m] at script time ``t_s`` [s]."""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import threading
 import time
 from pathlib import Path
 
@@ -10,13 +9,13 @@ import cv2
 
 from app.config import SourceConfig
 from app.errors import InvalidInputError, SourceError
-from app.sources._base import FrameSource
+from app.sources._base import ThreadedSource
 from app.sources._images import check_image
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 
 
-class FolderSource(FrameSource):
+class FolderSource(ThreadedSource):
     """Plays the images of ``folder`` at ``config.fps``; unreadable files are dropped and
     counted.
 
@@ -31,16 +30,6 @@ class FolderSource(FrameSource):
         if not self._paths:
             raise SourceError(f"folder source: no {'/'.join(IMAGE_SUFFIXES)} images in {folder}")
         self._config = config
-        self._thread: threading.Thread | None = None
-
-    def start(self) -> None:
-        self._thread = threading.Thread(target=self._run, name="capture[folder]", daemon=True)
-        self._thread.start()
-
-    def stop(self) -> None:
-        super().stop()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
 
     def _run(self) -> None:
         period = 1.0 / self._config.fps

@@ -7,17 +7,16 @@ holds. A video file paces itself at its own frame rate and loops when asked.
 
 from __future__ import annotations
 
-import threading
 import time
 
 import cv2
 
 from app.config import SourceConfig
 from app.errors import SourceError
-from app.sources._base import FrameSource
+from app.sources._base import ThreadedSource
 
 
-class OpenCVSource(FrameSource):
+class OpenCVSource(ThreadedSource):
     """``camera:N``, ``url:URL`` or ``file:VIDEO``.
 
     target: camera index (int) or a URL / file path (str).
@@ -31,7 +30,6 @@ class OpenCVSource(FrameSource):
         self._kind = kind
         self._config = config
         self._cap: cv2.VideoCapture | None = None
-        self._thread: threading.Thread | None = None
 
     def open_once(self) -> None:
         """Open the device now; raise :class:`SourceError` when it does not deliver a frame."""
@@ -50,16 +48,6 @@ class OpenCVSource(FrameSource):
             cap.set(cv2.CAP_PROP_FRAME_HEIGHT, self._config.height)
             cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)
         return cap
-
-    def start(self) -> None:
-        self._thread = threading.Thread(target=self._run, name=f"capture[{self.name}]",
-                                        daemon=True)
-        self._thread.start()
-
-    def stop(self) -> None:
-        super().stop()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
 
     def _frame_period_s(self, cap: cv2.VideoCapture) -> float:
         if self._kind != "file":

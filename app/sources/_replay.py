@@ -19,7 +19,7 @@ import cv2
 
 from app.config import SourceConfig
 from app.errors import InvalidInputError, SourceError
-from app.sources._base import FrameSource
+from app.sources._base import ThreadedSource
 from app.sources._images import check_image
 from app.types import Frame
 
@@ -27,7 +27,7 @@ INDEX_FILE = "frames.jsonl"
 STATE_FILE = "state.jsonl"
 
 
-class ReplaySource(FrameSource):
+class ReplaySource(ThreadedSource):
     """Plays a recording with the recorded gaps between frames (looping when asked).
 
     folder: a folder written by :class:`FrameRecorder`.
@@ -50,16 +50,6 @@ class ReplaySource(FrameSource):
         if not self._entries:
             raise SourceError(f"replay source: {index} lists no frames")
         self._config = config
-        self._thread: threading.Thread | None = None
-
-    def start(self) -> None:
-        self._thread = threading.Thread(target=self._run, name="capture[replay]", daemon=True)
-        self._thread.start()
-
-    def stop(self) -> None:
-        super().stop()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
 
     def _run(self) -> None:
         while not self._stop.is_set():
