@@ -5,6 +5,17 @@ The package is kept light to import; each stage lives in its own sub-package:
 modes), ``app.geometry`` (calibration and frame mapping), ``app.robot`` (URDF, IK,
 limits, safety, bridges), ``app.sources`` (frame sources), ``app.ui`` (viser app) and
 ``app.pipeline`` (the threads that wire them together).
+
+Importing :mod:`app` sets ``OMP_WAIT_POLICY=PASSIVE`` unless the environment already sets
+it, so that it is in place before any sub-package loads torch. With the default policy
+torch's idle OpenMP threads spin; on a 2-core machine that is busy with other work they
+take the cores from the thread with work to do, and the landmark model went from 11 ms to
+89-265 ms a call in our measurements (LiteRT, with its own thread pool, stayed at
+9-16 ms). Sleeping idle threads kept it at 11-14 ms under the same load.
 """
+
+import os
+
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 __version__ = "0.1.0"
