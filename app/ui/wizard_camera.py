@@ -145,8 +145,11 @@ class CameraStep:
 
     def _board_changed(self) -> None:
         is_charuco = self.gui.kind.value == "charuco"
-        self.gui.marker_mm.visible = is_charuco
-        self.gui.dictionary.visible = is_charuco
+        # Only send what changed: a prop update re-renders the inputs and could swallow
+        # an edit the user is typing into a neighbour.
+        for handle in (self.gui.marker_mm, self.gui.dictionary):
+            if handle.visible != is_charuco:
+                handle.visible = is_charuco
         try:
             board = self._board_from_gui()
         except ConfigError as exc:

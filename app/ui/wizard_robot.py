@@ -189,7 +189,7 @@ class RobotStep:
         self.markers_w = np.asarray(markers_w, dtype=np.float64).reshape(-1, 2)
         self.recorded: dict[int, np.ndarray] = {}
         self._fit_order: list[int] = []
-        self._busy = threading.Lock()  # GUI callbacks run concurrently; one move at a time
+        self._busy = threading.RLock()  # GUI callbacks run concurrently: one action at a time
         self._gizmo_target: np.ndarray | None = None
         self._snap_gizmo = False
         self._root = f"{scene_root}/robot_fit"
@@ -328,6 +328,10 @@ class RobotStep:
 
     def record(self, index: int) -> np.ndarray | None:
         """Record the tool's position now as marker ``index`` (0-based)."""
+        with self._busy:
+            return self._record(index)
+
+    def _record(self, index: int) -> np.ndarray | None:
         if self._tool is None:
             self.message.error("no robot is connected. Connect the robot (sim or real) and "
                                "try again.")
@@ -355,6 +359,10 @@ class RobotStep:
 
     def clear(self) -> None:
         """Forget the recorded positions."""
+        with self._busy:
+            self._clear()
+
+    def _clear(self) -> None:
         self.recorded.clear()
         self._draw_recorded()
         self._update_table()
@@ -362,6 +370,10 @@ class RobotStep:
 
     def fit(self) -> RobotFit | None:
         """Fit W → R to the recorded markers; the result goes to ``draft.robot_fit``."""
+        with self._busy:
+            return self._fit()
+
+    def _fit(self) -> RobotFit | None:
         order = sorted(self.recorded)
         points_w = self.markers_w[order] if order else np.zeros((0, 2))
         points_r = np.array([self.recorded[i] for i in order]).reshape(-1, 3)

@@ -97,6 +97,8 @@ class SaveStep:
         self.saved_path: Path | None = None
         self._hand_px: np.ndarray | None = None
         self._lock = threading.Lock()  # concurrent GUI callbacks: one edit or save at a time
+        self._draw_lock = threading.Lock()
+        self._hand_handle = None
         self.mapped_hand_R: np.ndarray | None = None
         """(21, 3) the last hand drawn, mapped into R [m] through the draft chain."""
         base = self._base_map()
@@ -211,7 +213,11 @@ class SaveStep:
         pts = mapper.pixel_to_robot(self._hand_px)
         if not np.all(np.isfinite(pts)):
             return
-        self.mapped_hand_R = pts
         segments = np.array([[pts[a], pts[b]] for a, b in HAND_CONNECTIONS], dtype=np.float32)
-        self._server.scene.add_line_segments(self._hand_node, segments, colors=HAND_RGB,
-                                             thickness=0.006)
+        with self._draw_lock:  # the live-view thread and GUI edits both draw
+            self.mapped_hand_R = pts
+            if self._hand_handle is None:
+                self._hand_handle = self._server.scene.add_line_segments(
+                    self._hand_node, segments, colors=HAND_RGB, thickness=0.006)
+            else:
+                self._hand_handle.points = segments

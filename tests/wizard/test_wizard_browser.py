@@ -29,7 +29,7 @@ from .conftest import BOARD, rotation_angle_deg
 
 pytestmark = pytest.mark.browser
 
-N_VIEWS = 6
+N_VIEWS = 8
 BOARD_ORIGIN_TABLE_M = (0.075, 0.1725)
 """Where the board's first corner lies on the demo table (table frame, z up) in [m]."""
 
@@ -113,10 +113,24 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
                             raise
                         time.sleep(0.5)
 
-            def set_number(label: str, value: float) -> None:
-                box = page.get_by_label(label, exact=True)
-                box.fill(f"{value:g}")
-                box.press("Enter")
+            def type_into(box, text: str, taken) -> None:
+                """Type like a user: enter the value, then wait until the app has it
+                (``taken()``) before the next field. Edits sent faster than the page's
+                round trip can be overwritten by the echo of the previous one, so an
+                edit that did not arrive is typed again."""
+                for _ in range(3):
+                    box.fill(text)
+                    box.press("Enter")
+                    deadline = time.monotonic() + 3.0
+                    while time.monotonic() < deadline:
+                        if taken():
+                            return
+                        time.sleep(0.05)
+                raise AssertionError(f"the page never delivered {text!r}")
+
+            def set_number(label: str, value: float, handle) -> None:
+                type_into(page.get_by_label(label, exact=True), f"{value:g}",
+                          lambda: abs(float(handle.value) - value) < 1e-9)
 
             def inputs_of(label: str):
                 """The input boxes of a labelled viser row (vector and text inputs)."""
@@ -130,9 +144,11 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
             # Step 1: choose the printed board.
             expect(page.get_by_role("button", name="Capture view")).to_be_visible(timeout=30000)
             choose("Board", "charuco")
-            for label, value in (("Columns", 7), ("Rows", 5), ("Square [mm]", 40),
-                                 ("Marker [mm]", 30)):
-                set_number(label, value)
+            g = wizard.camera.gui
+            for label, value, handle in (("Columns", 7, g.cols), ("Rows", 5, g.rows),
+                                         ("Square [mm]", 40, g.square_mm),
+                                         ("Marker [mm]", 30, g.marker_mm)):
+                set_number(label, value, handle)
             shows(f"Board set to {BOARD.spec}")
 
             # Bad: compute with no views; capture with no board in view.
@@ -147,6 +163,15 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
                 press_until_shown("Capture view", f"Views: {k}")
             click("Compute camera")
             shows("Done: RMS")
+            # The user drops the worst view (the demo's hand may have covered part of the
+            # board in it) and the fit is redone without it.
+            camera = wizard.draft.camera
+            worst = camera.view_names[int(np.argmax(camera.per_view))]
+            expect(page.get_by_role("cell", name=worst, exact=True)).to_be_visible()
+            set_number("View to drop", int(worst.split()[-1]), g.drop_index)
+            click("Drop view")
+            shows(f"Done: dropped {worst}; RMS now")
+            assert worst not in wizard.draft.camera.view_names
             untouched()
 
             # Step 2: the board on the table; first the table without it.
@@ -171,8 +196,8 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
                 p_R = workspace.to_robot(wizard.robot.markers_w[marker]) * 1e3
                 before = tool_text.inner_text()
                 for axis in range(3):
-                    targets.nth(axis).fill(f"{p_R[axis]:.1f}")
-                    targets.nth(axis).press("Enter")
+                    type_into(targets.nth(axis), f"{p_R[axis]:.1f}", lambda a=axis: abs(
+                        wizard.robot.gui.target_mm.value[a] - round(p_R[a], 1)) < 1e-6)
                 click("Move tool")
                 expect(tool_text).not_to_have_text(before, timeout=20000)
                 click("Record tool at marker")
@@ -192,17 +217,16 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
             # Step 4: the offset puts H's origin (the board's corner) where the demo's is.
             click("4 Save")
             k_s = state["active"].workspace.scale
-            set_number("K_s (W per H)", k_s)
+            set_number("K_s (W per H)", k_s, wizard.save.gui.scale)
             offset = inputs_of("H→W offset [mm]")
             for axis, value in enumerate((k_s * x0 * 1e3, k_s * y0 * 1e3)):
-                offset.nth(axis).fill(f"{value:.3f}")
-                offset.nth(axis).press("Enter")
+                type_into(offset.nth(axis), f"{value:.3f}", lambda a=axis, v=value: abs(
+                    wizard.save.gui.offset_mm.value[a] - round(v, 3)) < 1e-6)
             name = inputs_of("Profile name").first
-            name.fill("demo_wizard")
-            name.press("Enter")
+            type_into(name, "demo_wizard", lambda: wizard.save.gui.name.value == "demo_wizard")
             deadline = time.monotonic() + 10
-            while wizard.draft.mapping is None or abs(
-                    wizard.draft.mapping.offset_m[1] - k_s * y0) > 1e-6:
+            while wizard.draft.mapping is None or not np.allclose(
+                    wizard.draft.mapping.offset_m, (k_s * x0, k_s * y0), atol=1e-6):
                 assert time.monotonic() < deadline, "the offset did not reach the wizard"
                 time.sleep(0.1)
             click("Save profile")
@@ -219,7 +243,9 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
     # Camera: the demo's K.
     K = profile.camera.K
     np.testing.assert_allclose([K[0, 0], K[1, 1]], [rig.K[0, 0], rig.K[1, 1]], rtol=0.01)
-    np.testing.assert_allclose([K[0, 2], K[1, 2]], [rig.K[0, 2], rig.K[1, 2]], atol=4.0)
+    # The principal point within three of the fit's own standard deviations (and 4 px).
+    sigma_c = np.asarray(state["active"].camera.std_intrinsics[2:4])
+    assert np.all(np.abs(K[[0, 1], [2, 2]] - rig.K[[0, 1], [2, 2]]) < np.maximum(4.0, 3 * sigma_c))
     # Plane: H is the demo table's frame moved to the board's corner (z up).
     T_true = T_camera_board_table @ np.diag([1.0, -1.0, -1.0, 1.0])
     T_fit = profile.plane.T_camera_plane
