@@ -97,7 +97,7 @@ class CameraStep:
             gui.add_markdown("Hold the board in front of the camera, fully in view. Capture "
                              f"at least {self.config.min_views} views (10–20 is better) at "
                              "different places and tilts, covering the whole image; then "
-                             "press **Compute**.")
+                             "press **Compute camera**.")
             kind = gui.add_dropdown("Board", ("chessboard", "charuco"), initial_value=board.kind)
             cols = gui.add_number("Columns", board.cols, min=2, max=40, step=1)
             rows = gui.add_number("Rows", board.rows, min=2, max=40, step=1)

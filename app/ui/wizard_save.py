@@ -1,8 +1,9 @@
 """Wizard step 4, Save: tune H → W live, name the profile, write it, switch to it.
 
-The H → W map (the paper's scale K_s, a rotation and an offset) is edited here; every
-change redraws the operator's hand mapped through the draft chain into the scene, so the
-user sees where the hand would drive the robot before committing. Save assembles the
+The H → W map (the paper's scale K_s, a rotation and an offset) is edited here (an affine
+map of the active profile is replaced by the similarity once edited); every change
+redraws the operator's hand mapped through the draft chain into the scene, so the user
+sees where the hand would drive the robot before committing. Save assembles the
 profile from this session's steps (falling back to the active profile for a step not
 redone), writes it atomically with a ``.bak`` of the previous file
 (:meth:`CalibrationProfile.save`) and hands it to ``on_save`` so the running pipeline
