@@ -121,6 +121,9 @@ class CalibrationWizard:
         self._get_hand_px = get_hand_px
         self._on_step = on_step
         self.draft = WizardDraft()
+        # Every scene node of the wizard hangs below this frame (identity: R), so that
+        # close() takes them all away.
+        self._scene_frame = server.scene.add_frame(scene_root, show_axes=False)
         gui = server.gui
         folder = gui.add_folder(self.config.folder_label)
         with folder:
@@ -203,7 +206,8 @@ class CalibrationWizard:
                 self._steps[self.step].message.error(f"live view failed: {exc}")
 
     def close(self) -> None:
-        """Stop the live view and remove the wizard's GUI."""
+        """Stop the live view and remove the wizard's GUI and scene nodes."""
         self._stop.set()
         self._thread.join(timeout=2.0)
         self.gui.folder.remove()
+        self._scene_frame.remove()

@@ -12,6 +12,7 @@ import pytest
 from app.errors import CalibrationError
 from app.robot.bridges.sim import SimBridge
 from app.robot.controller import Mode, RobotController
+from app.ui.wizard import CalibrationWizard
 from app.ui.wizard_robot import (ControllerTool, JointStateTool, RobotStep, SimTool,
                                  default_markers_w)
 from app.ui.wizard_state import WizardDraft
@@ -64,3 +65,19 @@ def test_dragging_the_gizmo_moves_the_sim_tool_and_snaps_the_gizmo_to_it(sawyer,
     np.testing.assert_allclose(step._tool.tool_position_R(), marker, atol=1e-3)
     np.testing.assert_allclose(step._gizmo.position, step._tool.tool_position_R(), atol=1e-9)
     assert step.gui.tool.content.startswith("Tool at (")
+
+
+def test_closing_the_wizard_removes_its_gui_and_scene_nodes(sawyer, ik, server, tmp_path):
+    model, config, workspace = sawyer
+    wizard = CalibrationWizard(server, lambda: None, tool=SimTool(model, ik),
+                               get_profile=lambda: None, on_save=None, profile_dir=tmp_path,
+                               markers_w=default_markers_w(config.workspace.size_m),
+                               T_robot_workspace_shown=workspace.T_robot_workspace)
+    nodes = [wizard.robot._tool_node, wizard.robot._gizmo]
+    wizard.close()
+    for node in nodes:
+        with pytest.raises(RuntimeError, match="removed"):
+            node.visible = True
+    with pytest.raises(RuntimeError, match="removed"):
+        wizard.gui.folder.visible = True
+    assert not any(p.is_file() for p in tmp_path.iterdir()), "closing must write nothing"
