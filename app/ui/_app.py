@@ -253,8 +253,7 @@ class TeleopApp:
             return hands[0].keypoints_px if hands else None
 
         if self.config.bridge == "sim":
-            tool = PausingTool(ControllerTool(self.controller), self.controller,
-                               self._pause_teleop)
+            tool = PausingTool(ControllerTool(self.controller), self._pause_teleop)
         else:
             tool = JointStateTool(self.robot_model, lambda: self.controller.state.measured_q)
         self.wizard_tool = tool
@@ -309,17 +308,13 @@ class TeleopApp:
 class PausingTool:
     """A wizard ``ToolLink`` that pauses teleoperation before each move it makes.
 
-    inner: the tool that moves the arm (``ControllerTool``); controller: the app's
-    ``RobotController``; pause: called first. The new target is handed to the controller
-    and one control tick awaited before ``inner`` takes over, so ``inner`` never mistakes
-    the arm resting at the previous teleoperation target for having arrived.
+    inner: the tool that moves the arm (``ControllerTool``); pause: called first.
     """
 
     can_move = True
 
-    def __init__(self, inner, controller: RobotController, pause) -> None:
+    def __init__(self, inner, pause) -> None:
         self._inner = inner
-        self._controller = controller
         self._pause = pause
 
     def tool_position_R(self) -> np.ndarray:
@@ -327,11 +322,6 @@ class PausingTool:
 
     def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
         self._pause()
-        tick = self._controller.state.tick
-        self._controller.set_target(p_R)
-        deadline = time.monotonic() + 0.5
-        while self._controller.state.tick <= tick + 1 and time.monotonic() < deadline:
-            time.sleep(0.005)
         return self._inner.move_tool_to(p_R)
 
 

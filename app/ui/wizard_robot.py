@@ -105,21 +105,25 @@ class ControllerTool:
     def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
         target = np.asarray(p_R, dtype=np.float64).reshape(3)
         deadline = time.monotonic() + self._timeout_s
-        last_tick = -1
         try:
             while time.monotonic() < deadline:
                 self._controller.set_target(target)
                 state = self._controller.state
-                fresh = state.tick != last_tick
-                last_tick = state.tick
-                goal = state.target if state.target is not None else target
-                if fresh and state.at_rest and np.linalg.norm(
-                        state.tool_position - goal) < self._tolerance_m:
+                if self._arrived(state, target):
                     break
                 time.sleep(self._poll_s)
         finally:
             self._controller.release()
         return self.tool_position_R()
+
+    def _arrived(self, state, target: np.ndarray) -> bool:
+        """Whether ``state`` was made for this request (not an earlier target the arm may be
+        resting at) and the tool rests at its goal (the request, clipped by the safety stage)."""
+        if state.requested_target is None or state.target is None:
+            return False
+        if not np.allclose(state.requested_target, target, atol=1e-9):
+            return False
+        return state.at_rest and np.linalg.norm(state.tool_position - state.target) < self._tolerance_m
 
 
 class JointStateTool:
