@@ -10,10 +10,12 @@ Runs the app (viser page, API, pipeline, PlaCo control loop) in this process and
   messages per second each viewer received;
 - resident memory growth between the end of the warm-up and the end of the run.
 
-Two inputs, one after the other in the same process: the demo operator (scripted hands,
-the tracker is skipped: the full mapping → IK → robot path with targets), and the shared
-hand photos pushed at ``--fps`` through the ``browser`` source and the real HandTracker
-(its photos show no INDEX, so it measures perception and the hold path, without targets).
+Three inputs, one after the other in the same process: the demo operator (scripted hands,
+the tracker is skipped: the full mapping → IK → robot path with targets); the shared hand
+photos pushed at ``--fps`` through the ``browser`` source and the real HandTracker (they
+show no INDEX, so this measures perception and the hold path, without targets); and the
+same photos with the gesture classification replaced by :class:`PointingCommander`, so the
+whole chain from the real tracker to robot commands is timed.
 """
 
 from __future__ import annotations
@@ -29,7 +31,10 @@ import numpy as np
 
 from app.bench.stats import markdown_table, summarize_ms
 from app.config import REPO_ROOT, AppConfig, ServerConfig, SourceConfig
+from app.gestures.commander import Commander
+from app.gestures.config import CommanderConfig
 from app.sources import PushSource
+from app.types import INDEX_TIP, Gesture
 
 
 def _rss_mb() -> float:
@@ -91,14 +96,39 @@ def _photo_jpegs(folder: Path) -> list[bytes]:
     return out
 
 
+class PointingCommander(Commander):
+    """Bench only: the real commander in continuous mode, told that the tracked hand opens
+    (to arm) and then points, so photos that show no INDEX still drive mapping → IK → robot
+    behind the real tracker. Its fingertip is the tracker's keypoint 8."""
+
+    def __init__(self, K: np.ndarray, open_frames: int = 5) -> None:
+        super().__init__(CommanderConfig(mode="continuous"), K=K)
+        self._open_frames = open_frames
+        self._seen = 0
+
+    def update(self, hands, timestamp_s: float):
+        if not hands:
+            return self.step(Gesture.NONE, None, timestamp_s)
+        self._seen += 1
+        raw = Gesture.OPEN if self._seen <= self._open_frames else Gesture.INDEX
+        return self.step(raw, hands[0].keypoints_px[INDEX_TIP], timestamp_s)
+
+
 def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: float,
-            photos: list[bytes] | None) -> dict:
-    """Run the app on one input and return its figures."""
+            photos: list[bytes] | None, pointing: bool = False) -> dict:
+    """Run the app on one input and return its figures.
+
+    photos: JPEGs pushed in turn (1 s each) through a push source and the HandTracker, or
+    None for the demo operator. pointing: replace the gesture classification by
+    :class:`PointingCommander` (photos only).
+    """
     from app.ui import TeleopApp
 
     source = PushSource(SourceConfig()) if photos is not None else None
     app = TeleopApp(AppConfig(server=ServerConfig(port=0, api_port=0),
                               source=SourceConfig(spec="demo", fps=fps)), source=source)
+    if pointing:
+        app.gestures.commander = PointingCommander(K=app.mapper.profile.camera.K)
     app.bridge.keep_history(int(200 * (duration_s + warmup_s + 5)))
     arrivals: list[tuple[float, float, bool]] = []  # (arrival, published, has target)
     recording = threading.Event()
@@ -177,6 +207,8 @@ def cli(argv: list[str]) -> int:
             return 2
         rows.append(run_one("hand photos → HandTracker", args.duration, args.fps, args.viewers,
                             args.warmup, photos))
+        rows.append(run_one("hand photos → HandTracker, told to point", args.duration, args.fps,
+                            args.viewers, args.warmup, photos, pointing=True))
     header = ["input", "frames in / processed [Hz]", "arrival→IK target median / p95 [ms]",
               "arrival→robot command median / p95 [ms]", f"UI updates [Hz] ({args.viewers} viewers)",
               "min msgs/s per viewer", f"RSS growth [MB] over {args.duration:.0f} s"]

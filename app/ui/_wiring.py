@@ -68,6 +68,16 @@ class GestureAdapter:
             self._commander.reset()
 
     @property
+    def commander(self) -> Commander:
+        """The commander in use; replacing it takes effect from the next frame."""
+        return self._commander
+
+    @commander.setter
+    def commander(self, commander: Commander) -> None:
+        with self._lock:
+            self._commander = commander
+
+    @property
     def mode(self) -> str:
         return self._commander.mode
 
