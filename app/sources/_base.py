@@ -11,7 +11,12 @@ import abc
 import threading
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
+import cv2
+
+from app.errors import InvalidInputError
+from app.sources._images import check_image
 from app.types import Frame, Hand
 
 
@@ -189,3 +194,16 @@ class ThreadedSource(FrameSource):
     @abc.abstractmethod
     def _run(self) -> None:
         """The capture loop; returns when ``self._stop`` is set."""
+
+    def _publish_file(self, path: Path, max_width: int, max_height: int) -> bool:
+        """Read an image file and publish it, or drop and count it when it is unreadable or
+        its size is outside 32 px … ``max_width`` × ``max_height`` [px]. Returns whether it
+        was published."""
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        try:
+            image = check_image(image, max_width, max_height)
+        except InvalidInputError as exc:
+            self._drop(f"{path.name}: {exc}")
+            return False
+        self._publish(self._make_frame(image))
+        return True

@@ -5,12 +5,9 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import cv2
-
 from app.config import SourceConfig
-from app.errors import InvalidInputError, SourceError
+from app.errors import SourceError
 from app.sources._base import ThreadedSource
-from app.sources._images import check_image
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 
@@ -38,13 +35,7 @@ class FolderSource(ThreadedSource):
             for path in self._paths:
                 if self._stop.is_set():
                     return
-                image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-                try:
-                    image = check_image(image, self._config.max_width, self._config.max_height)
-                except InvalidInputError as exc:
-                    self._drop(f"{path.name}: {exc}")
-                else:
-                    self._publish(self._make_frame(image))
+                self._publish_file(path, self._config.max_width, self._config.max_height)
                 next_t += period
                 self._stop.wait(max(0.0, next_t - time.monotonic()))
             if not self._config.loop:

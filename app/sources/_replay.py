@@ -18,9 +18,8 @@ from pathlib import Path
 import cv2
 
 from app.config import SourceConfig
-from app.errors import InvalidInputError, SourceError
+from app.errors import SourceError
 from app.sources._base import ThreadedSource
-from app.sources._images import check_image
 from app.types import Frame
 
 INDEX_FILE = "frames.jsonl"
@@ -59,13 +58,7 @@ class ReplaySource(ThreadedSource):
                 self._stop.wait(max(0.0, start + (t_s - t_first) - time.monotonic()))
                 if self._stop.is_set():
                     return
-                image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-                try:
-                    image = check_image(image, self._config.max_width, self._config.max_height)
-                except InvalidInputError as exc:
-                    self._drop(f"{path.name}: {exc}")
-                    continue
-                self._publish(self._make_frame(image))
+                self._publish_file(path, self._config.max_width, self._config.max_height)
             if not self._config.loop:
                 self._set_status("ended")
                 return
