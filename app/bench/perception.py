@@ -136,9 +136,9 @@ def cli(argv: list[str]) -> int:
                           f"{args.warmup}")
     if args.threads is not None and args.threads < 1:
         raise ConfigError(f"--threads must be >= 1, got {args.threads}")
-    from app.perception import HandTracker  # first: it sets torch's OpenMP policy
-
     import torch
+
+    from app.perception import HandTracker
 
     if args.threads is not None:
         torch.set_num_threads(args.threads)

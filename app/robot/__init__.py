@@ -12,7 +12,7 @@ from app.robot.controller import ControllerConfig, Mode, RobotController, RobotS
 from app.robot.ik import IKConfig, IKResult, IKSolver
 from app.robot.model import RobotModel
 from app.robot.motion import MotionLimiter, MotionLimiterConfig
-from app.robot.safety import EStop, SafetyConfig, SafetyStage, SafeTarget, Watchdog
+from app.robot.safety import EStop, SafeTarget, SafetyConfig, SafetyStage, Watchdog
 from app.robot.urdf import filename_handler, find_package, resolve_uri
 from app.robot.workspace import Workspace
 

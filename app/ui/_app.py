@@ -30,8 +30,14 @@ from app.ui._controls import ControlsPanel
 from app.ui._demo_board import DemoBoardPanel
 from app.ui._panels import CameraPanel
 from app.ui._scene import SceneGeometry, SceneView
-from app.ui._wiring import (LazyTracker, RobotAdapter, Teleop, TimedBridge, make_commander,
-                            robot_config_for)
+from app.ui._wiring import (
+    LazyTracker,
+    RobotAdapter,
+    Teleop,
+    TimedBridge,
+    make_commander,
+    robot_config_for,
+)
 
 _log = logging.getLogger(__name__)
 

@@ -23,7 +23,7 @@ import viser
 from app.errors import CalibrationError, InvalidInputError
 from app.geometry.master import WorkspaceMaster
 from app.geometry.plane import WorkspacePlane
-from app.ui.wizard_draw import banner, draw_plane_grid, OK_BGR
+from app.ui.wizard_draw import OK_BGR, banner, draw_plane_grid
 from app.ui.wizard_state import FrameGetter, StepMessage, WizardDraft, frame_image, mm
 
 GRID_STEP_M = 0.05

@@ -7,8 +7,8 @@ import time
 
 import numpy as np
 import pytest
-
 from apphelpers import http, make_app
+
 from app.ui.serve import build_parser, config_from_args
 
 

@@ -8,7 +8,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-
 from apphelpers import hand_frames, http, make_app
 from conftest import CHROMIUM_ARGS
 
@@ -115,8 +114,8 @@ def _write_y4m(path: Path, frames: list[np.ndarray], repeats: int) -> None:
 
 def test_browser_camera_page_feeds_the_tracker(playwright, chromium_path, testdata,
                                                model_paths, tmp_path) -> None:
-    from app.sources import PushSource
     from app.config import SourceConfig
+    from app.sources import PushSource
 
     video = tmp_path / "hands.y4m"
     _write_y4m(video, hand_frames(testdata)[:4], repeats=15)

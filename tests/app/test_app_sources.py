@@ -13,8 +13,16 @@ from app.config import DEFAULT_PROFILE, SourceConfig
 from app.errors import ConfigError, SourceError
 from app.geometry.profile import CalibrationProfile
 from app.gestures.classifier import GestureClassifier
-from app.sources import (LatestFrameSlot, OpenCVSource, PushSource, ScriptedFrame, DemoSource,
-                         VALID_FORMS, open_source, parse_source_spec)
+from app.sources import (
+    VALID_FORMS,
+    DemoSource,
+    LatestFrameSlot,
+    OpenCVSource,
+    PushSource,
+    ScriptedFrame,
+    open_source,
+    parse_source_spec,
+)
 from app.sources._demo_profile import demo_profile
 from app.types import Frame, Gesture
 

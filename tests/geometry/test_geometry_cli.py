@@ -8,8 +8,16 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from app.geometry import (Board, CalibrationProfile, CameraCalibration, WorkspaceMaster,
-                          WorkspacePlane, load_camera, look_at, save_camera)
+from app.geometry import (
+    Board,
+    CalibrationProfile,
+    CameraCalibration,
+    WorkspaceMaster,
+    WorkspacePlane,
+    load_camera,
+    look_at,
+    save_camera,
+)
 from app.geometry.boards import DEFAULT_BOARD, charuco_sheet, master_sheet, rasterize
 
 from .conftest import SIM_K, SIM_SIZE, sim_camera, sim_pose

@@ -7,8 +7,13 @@ import pytest
 import yaml
 
 from app.errors import InvalidInputError, ProfileError
-from app.geometry import (CalibrationProfile, WorkspaceMap, WorkspacePlane, fit_robot_workspace,
-                          look_at)
+from app.geometry import (
+    CalibrationProfile,
+    WorkspaceMap,
+    WorkspacePlane,
+    fit_robot_workspace,
+    look_at,
+)
 
 from .conftest import SIM_SIZE, sim_camera, sim_pose
 

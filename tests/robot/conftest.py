@@ -16,10 +16,10 @@ import time
 from dataclasses import dataclass, field
 
 import pytest
+from conftest import free_port  # the suite-wide tests/conftest.py
 from websockets.asyncio.server import serve
 
 from app.robot import IKSolver, RobotConfig, RobotModel, Workspace
-from conftest import free_port  # the suite-wide tests/conftest.py
 
 
 @pytest.fixture(scope="session")

@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import viser
+from conftest import free_port
 
 from app.geometry import Board
 from app.robot.config import ROBOTS_DIR, RobotConfig
 from app.robot.ik import IKSolver
 from app.robot.model import RobotModel
 from app.robot.workspace import Workspace
-
-from conftest import free_port
 
 BOARD = Board.charuco(7, 5, 0.04, 0.03, "DICT_5X5_100")
 """The board of these tests: 7 × 5 squares of 40 mm, 30 mm markers."""

@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import CHROMIUM_ARGS
 from playwright.sync_api import expect, sync_playwright
 
 from app.config import REPO_ROOT, SourceConfig
@@ -22,8 +23,6 @@ from app.sources import DemoSource
 from app.sources.board_render import board_overlay, calibration_poses
 from app.ui.wizard import CalibrationWizard
 from app.ui.wizard_robot import SimTool, default_markers_w
-
-from conftest import CHROMIUM_ARGS
 
 from .conftest import BOARD, rotation_angle_deg
 

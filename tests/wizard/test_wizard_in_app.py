@@ -6,12 +6,11 @@ import shutil
 import time
 
 import numpy as np
+from conftest import free_port
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
 from app.geometry import CalibrationProfile
 from app.ui import TeleopApp
-
-from conftest import free_port
 
 
 def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_path):

@@ -11,8 +11,13 @@ import pytest
 
 from app.geometry import CalibrationProfile, CameraCalibration, WorkspaceMap, look_at
 from app.geometry.master import WorkspaceMaster
-from app.sources.board_render import (BoardScene, calibration_poses, master_texture,
-                                      render_board, table_pose)
+from app.sources.board_render import (
+    BoardScene,
+    calibration_poses,
+    master_texture,
+    render_board,
+    table_pose,
+)
 from app.ui.wizard import CalibrationWizard
 from app.ui.wizard_plane import TARGETS, PlaneStep
 from app.ui.wizard_robot import SimTool, default_markers_w

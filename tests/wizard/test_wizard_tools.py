@@ -13,8 +13,13 @@ from app.errors import CalibrationError
 from app.robot.bridges.sim import SimBridge
 from app.robot.controller import Mode, RobotController
 from app.ui.wizard import CalibrationWizard
-from app.ui.wizard_robot import (ControllerTool, JointStateTool, RobotStep, SimTool,
-                                 default_markers_w)
+from app.ui.wizard_robot import (
+    ControllerTool,
+    JointStateTool,
+    RobotStep,
+    SimTool,
+    default_markers_w,
+)
 from app.ui.wizard_state import WizardDraft
 
 
