@@ -84,8 +84,11 @@ def to_model_input(crops_bgr: list[np.ndarray]) -> np.ndarray:
     """Stack BGR uint8 crops into the models' input batch.
 
     crops_bgr: each (h, w, 3) uint8 BGR, all the same size.
-    Returns (B, h, w, 3) float32 RGB in [0, 1].
+    Returns (B, h, w, 3) float32 RGB in [0, 1], C-contiguous.
     """
-    batch = np.stack(crops_bgr)[..., ::-1].astype(np.float32)
+    # The channel swap is done by OpenCV on the 8-bit crops: casting a reversed-stride
+    # view (``[..., ::-1].astype``) is several times slower, for the same values.
+    batch = np.stack([cv2.cvtColor(c, cv2.COLOR_BGR2RGB) for c in crops_bgr])
+    batch = batch.astype(np.float32)
     batch *= np.float32(1.0 / 255.0)
     return batch

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from app.perception.anchors import ssd_anchors
-from app.perception.crop import crop_for_roi, letterbox_roi, warp
+from app.perception.crop import crop_for_roi, letterbox_roi, to_model_input, warp
 from app.perception.palm import PalmDetection, decode_palms, weighted_nms
 from app.perception.roi import roi_from_landmarks, roi_from_palm, roi_iou
 from app.types import Roi
@@ -117,6 +117,16 @@ def test_letterbox_keeps_the_aspect_ratio_with_a_zero_border():
     assert patch[60:130].min() == 200
     corners = crop.to_image(np.array([[0.0, 48.0], [192.0, 144.0]]))
     assert np.allclose(corners, [[0.0, 0.0], [200.0, 100.0]])
+
+
+def test_model_input_is_rgb_in_unit_range_in_one_contiguous_batch():
+    rng = np.random.default_rng(0)
+    crops = [rng.integers(0, 256, (224, 224, 3), dtype=np.uint8) for _ in range(2)]
+    batch = to_model_input(crops)
+    assert batch.shape == (2, 224, 224, 3) and batch.dtype == np.float32
+    assert batch.flags.c_contiguous
+    expected = np.stack(crops)[..., ::-1].astype(np.float32) * np.float32(1.0 / 255.0)
+    assert np.array_equal(batch, expected)
 
 
 def test_roi_overlap():
