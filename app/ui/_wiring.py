@@ -134,11 +134,16 @@ class RobotAdapter:
     returned by :meth:`set_target` is that loop's newest solution (error, clipping).
 
     enabled: motion allowed from the start (the deadman is held).
+
+    The worker's :meth:`set_target` and the deadman / :meth:`hold` of the UI and API
+    threads run one at a time, so a deadman released while a target is being handed over
+    always ends with the target released.
     """
 
     def __init__(self, controller: RobotController, enabled: bool,
                  bridge: TimedBridge | None = None) -> None:
         self.controller = controller
+        self._lock = threading.RLock()
         self._enabled = enabled
         self._reason = "waiting for a target"
         self._bridge = bridge
@@ -151,23 +156,25 @@ class RobotAdapter:
         return self._enabled
 
     def set_enabled(self, enabled: bool) -> None:
-        self._enabled = enabled
-        if not enabled:
-            self.hold("deadman released")
+        with self._lock:
+            self._enabled = enabled
+            if not enabled:
+                self.hold("deadman released")
 
     def set_target(self, p_R: np.ndarray, timestamp_s: float) -> IkReport:
         state = self.controller.state
-        if not self._enabled:
-            self.hold("deadman released: tick 'Enable' to move")
-        else:
-            try:
-                self._update_send_ms()
-                self.controller.set_target(p_R)
-                self._following = True
-                self._last_set = time.monotonic()
-                self._reason = ""
-            except SafetyError as exc:
-                self.hold(str(exc))
+        with self._lock:
+            if not self._enabled:
+                self.hold("deadman released: tick 'Enable' to move")
+            else:
+                try:
+                    self._update_send_ms()
+                    self.controller.set_target(p_R)
+                    self._following = True
+                    self._last_set = time.monotonic()
+                    self._reason = ""
+                except SafetyError as exc:
+                    self.hold(str(exc))
         q = state.ik_q if state.ik_q is not None else state.q
         return IkReport(q=np.asarray(q), error_m=float(state.ik_error_m),
                         reachable=bool(state.reached or not np.isfinite(state.ik_error_m)
@@ -178,10 +185,11 @@ class RobotAdapter:
         """Stop following the targets this adapter sent. Moves someone else started (the
         calibration wizard's) are left alone; the controller's watchdog still stops them
         when their stream ends."""
-        self._reason = reason
-        if self._following:
-            self._following = False
-            self.controller.release()
+        with self._lock:
+            self._reason = reason
+            if self._following:
+                self._following = False
+                self.controller.release()
 
     def _update_send_ms(self) -> None:
         if self._bridge is None or self._last_set is None:

@@ -1,0 +1,48 @@
+"""The adapters of app.ui._wiring, with fake controllers (no robot model, no threads of
+their own)."""
+
+from __future__ import annotations
+
+import threading
+from types import SimpleNamespace
+
+import numpy as np
+
+from app.ui._wiring import RobotAdapter
+
+
+class _RecordingController:
+    """Records set_target / release; ``during_set_target`` runs inside set_target."""
+
+    def __init__(self) -> None:
+        self.calls: list[str] = []
+        self.during_set_target = None
+        self.state = SimpleNamespace(ik_q=None, q=np.zeros(7), ik_error_m=float("nan"),
+                                     reached=False, clipped=False)
+
+    def set_target(self, p_R) -> None:
+        if self.during_set_target is not None:
+            self.during_set_target()
+        self.calls.append("set_target")
+
+    def release(self) -> None:
+        self.calls.append("release")
+
+
+def test_deadman_released_during_set_target_still_releases_the_target():
+    """The deadman dropped (UI thread) while the worker hands a target to the controller
+    must leave the robot released, not following the target sent at that moment."""
+    controller = _RecordingController()
+    adapter = RobotAdapter(controller, enabled=True)
+    adapter.set_target(np.zeros(3), 0.0)  # following since the previous frame
+    releaser = threading.Thread(target=adapter.set_enabled, args=(False,))
+
+    def release_meanwhile() -> None:
+        releaser.start()
+        releaser.join(timeout=0.3)  # with the adapter's lock it waits until we return
+
+    controller.during_set_target = release_meanwhile
+    adapter.set_target(np.zeros(3), 0.033)
+    releaser.join(timeout=5.0)
+    assert not adapter.enabled
+    assert controller.calls[-1] == "release", controller.calls
