@@ -192,10 +192,10 @@ class RobotController:
         target, or while the e-stop is latched; the robot then holds.
         """
         now = self._clock() if now_s is None else now_s
-        if self.estop_latch.engaged:
-            raise SafetyError(f"e-stop latched ({self.estop_latch.reason}); reset it first")
+        self._refuse_while_estopped()
+        safety = self.safety
         try:
-            checked = self.safety.check(target_R)
+            checked = safety.check(target_R)
         except SafetyError as exc:
             with self._lock:
                 self._error = str(exc)
@@ -203,8 +203,18 @@ class RobotController:
             self.watchdog.clear()
             raise
         with self._lock:
-            self._pending = (checked, now)
-            self._home_requested = False
+            # An e-stop or a new W that came while the target was being checked wins: the
+            # target must not be stored after them (estop and set_workspace drop it first).
+            estop = self.estop_latch.reason
+            stored = estop is None and self.safety is safety
+            if stored:
+                self._pending = (checked, now)
+                self._home_requested = False
+        if estop is not None:
+            raise SafetyError(f"e-stop latched ({estop}); reset it first")
+        if not stored:
+            self.set_target(target_R, now)           # W changed meanwhile: check it again
+            return
         self.watchdog.feed(now)
 
     def release(self) -> None:
@@ -215,12 +225,16 @@ class RobotController:
 
     def go_home(self) -> None:
         """Move to the home pose (no command stream needed; e-stop or a target cancels)."""
-        if self.estop_latch.engaged:
-            raise SafetyError(f"e-stop latched ({self.estop_latch.reason}); reset it first")
+        self._refuse_while_estopped()
         with self._lock:
+            self._refuse_while_estopped()            # an e-stop that came meanwhile wins
             self._pending = None
             self._home_requested = True
         self.watchdog.clear()
+
+    def _refuse_while_estopped(self) -> None:
+        if self.estop_latch.engaged:
+            raise SafetyError(f"e-stop latched ({self.estop_latch.reason}); reset it first")
 
     def estop(self, reason: str = "operator e-stop") -> None:
         """Latch the e-stop: the robot brakes to rest and nothing moves until reset."""

@@ -203,3 +203,45 @@ def test_tool_moves_in_straight_lines_and_never_leaves_w(controller, workspace, 
     assert worst_line < 0.005                        # within 5 mm of the straight line
     assert worst_box < 0.002                         # never more than 2 mm outside W's box
     assert max(speeds) <= sawyer.tool_speed_limit * 1.02
+
+
+class _InterruptedSafety:
+    """A safety stage that lets ``interrupt`` run while it checks (as another thread might)."""
+
+    def __init__(self, inner, interrupt):
+        self.inner, self.interrupt = inner, interrupt
+
+    def check(self, target):
+        checked = self.inner.check(target)
+        interrupt, self.interrupt = self.interrupt, None
+        if interrupt is not None:
+            interrupt()
+        return checked
+
+
+def test_an_estop_during_set_target_is_not_overtaken_by_the_target(controller, workspace):
+    target = workspace.to_robot([0.2, 0.2, 0.0])
+    t = _follow(controller, target, 0.0, 0.3)
+    controller.safety = _InterruptedSafety(controller.safety, lambda: controller.estop("race"))
+    with pytest.raises(SafetyError, match="e-stop"):
+        controller.set_target(target, t)
+    controller.reset()
+    s = controller.tick(t + DT)                      # reset alone moves nothing
+    assert s.mode is Mode.HOLD and not s.bridge.publishing
+
+
+def test_a_new_w_during_set_target_checks_the_target_against_it(controller, workspace, sawyer):
+    from dataclasses import replace
+
+    from app.robot import Workspace
+    T = np.array(sawyer.workspace.T_robot_workspace)
+    T[:3, 3] += 0.2 * T[:3, 0]                       # W moved 20 cm along its x axis
+    moved = Workspace(replace(sawyer.workspace,
+                              T_robot_workspace=tuple(tuple(r) for r in T.tolist())))
+    target = workspace.to_robot([0.05, 0.3, 0.0])    # in the old W, outside the new one
+    assert not moved.contains(target)
+    controller.safety = _InterruptedSafety(controller.safety,
+                                           lambda: controller.set_workspace(moved))
+    controller.set_target(target, 0.0)
+    s = controller.tick(0.0)
+    assert s.mode is Mode.FOLLOW and s.clipped and moved.contains(s.target)
