@@ -21,7 +21,7 @@ import numpy as np
 
 from app.errors import ConfigError, choices_message
 from app.perception.anchors import AnchorConfig, ssd_anchors
-from app.perception.crop import crop_for_roi, letterbox_roi, to_model_input, warp
+from app.perception.crop import Crop, crop_for_roi, letterbox_roi, to_model_input, warp
 from app.perception.landmarks import LandmarkOutputs, hand_from_output
 from app.perception.palm import PalmDecodeConfig, PalmDetection, decode_palms
 from app.perception.roi import roi_from_landmarks, roi_from_palm, roi_iou
@@ -116,6 +116,8 @@ class HandTracker:
         self._decode = PalmDecodeConfig(input_size_px=float(self._palm.input_hw[0]),
                                         min_score=config.min_detection_score,
                                         nms_iou=config.nms_iou)
+        self._letterbox: tuple[tuple[int, int], Crop] | None = None
+        """The palm detector's crop of the whole frame, and the frame size it was made for."""
         self._tracks: list[_Track] = []
         self._frame_hw: tuple[int, int] | None = None
         self._next_id = 0
@@ -176,7 +178,7 @@ class HandTracker:
 
     def _detect_palms(self, image: np.ndarray, timer: _Timer) -> list[PalmDetection]:
         """Palms in the whole image, best first, boxes and keypoints in [px]."""
-        crop = crop_for_roi(letterbox_roi(image.shape[:2]), self._palm.input_hw[::-1])
+        crop = self._letterbox_crop(image.shape[:2])
         batch = to_model_input([warp(image, crop, replicate_border=False)])
         timer.lap("preprocess")
         raw_boxes, raw_scores = self._palm(batch)[:2]
@@ -189,6 +191,13 @@ class HandTracker:
             palms.append(PalmDetection(corners, keypoints, p.score))
         timer.lap("postprocess")
         return palms
+
+    def _letterbox_crop(self, image_hw: tuple[int, int]) -> Crop:
+        """The palm detector's letterbox crop of an (H, W) frame, made once per frame size."""
+        if self._letterbox is None or self._letterbox[0] != image_hw:
+            crop = crop_for_roi(letterbox_roi(image_hw), self._palm.input_hw[::-1])
+            self._letterbox = (image_hw, crop)
+        return self._letterbox[1]
 
     def _landmarks(self, image: np.ndarray, tracks: list[_Track], timer: _Timer) -> list[Hand]:
         """Run the landmark model on every track's ROI in one batch; keep the hands that

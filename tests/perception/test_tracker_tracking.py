@@ -114,6 +114,16 @@ def test_a_new_frame_size_starts_over(one_hand, hand_tracker):
     assert tracker.last_ran_palm and len(hands) == 1
 
 
+def test_the_palm_crop_follows_the_frame_size(one_hand, hand_tracker):
+    tracker = hand_tracker(max_hands=1)
+    bigger = cv2.resize(one_hand, None, fx=1.5, fy=1.5, interpolation=cv2.INTER_LINEAR)
+    first = [tracker.detect(image)[0].keypoints_px for image in (one_hand, bigger)]
+    again = [tracker.detect(image)[0].keypoints_px for image in (bigger, one_hand)]
+    np.testing.assert_array_equal(again[0], first[1])
+    np.testing.assert_array_equal(again[1], first[0])
+    np.testing.assert_allclose(first[1], first[0] * 1.5, atol=6.0)
+
+
 def test_detect_leaves_the_tracking_state_alone(one_hand, hand_tracker):
     tracker = hand_tracker(max_hands=1)
     tracker.process(one_hand)
