@@ -156,7 +156,9 @@ class Commander:
     def _step(self, raw: Gesture, fingertip_px: np.ndarray | None, timestamp_s: float,
               depth_m: float | None, handedness: str | None) -> Command:
         if fingertip_px is not None:
-            fingertip_px = np.asarray(fingertip_px, dtype=np.float64).reshape(-1)
+            # One read-only copy, kept by the pick and shared with the Command: a buffer the
+            # caller reuses for the next frame cannot change either.
+            fingertip_px = readonly_copy(np.reshape(fingertip_px, -1))
             if fingertip_px.shape != (2,) or not np.all(np.isfinite(fingertip_px)):
                 raise InvalidInputError(
                     f"fingertip_px must be 2 finite numbers, got {fingertip_px}")
@@ -205,7 +207,7 @@ class Commander:
         command = Command(
             timestamp_s=float(timestamp_s), mode=self.config.mode, gesture=gesture,
             raw_gesture=raw, hand_present=fingertip_px is not None, handedness=handedness,
-            fingertip_px=readonly_copy(fingertip_px), armed=self._armed, stop=self._stopped,
+            fingertip_px=fingertip_px, armed=self._armed, stop=self._stopped,
             progress=len(self._samples), frames_to_pick=self.config.frames_to_pick,
             target_px=readonly_copy(target), new_target=new_target, clutch=self._clutch,
             clutch_started=clutch_started, anchor_px=readonly_copy(anchor),

@@ -263,3 +263,14 @@ def test_rotated_hands_drive_it_too(hand_of):
     cs = [commander.update([hand_of(Gesture.INDEX, rotation=rot, left=True)], (i + 1) * DT)
           for i in range(7)]
     assert cs[-1].new_target
+
+
+def test_a_fingertip_buffer_reused_by_the_caller_does_not_change_the_pick():
+    commander = Commander(CommanderConfig(debounce=EXACT, frames_to_pick=3))
+    tip_px = np.zeros(2)  # the caller's buffer, overwritten every frame
+    commander.step(Gesture.OPEN, tip_px, 0.0)
+    for k in range(3):
+        tip_px[:] = (10.0 * k, 20.0 * k)
+        c = commander.step(Gesture.INDEX, tip_px, (k + 1) * DT)
+    assert c.new_target
+    np.testing.assert_allclose(c.target_px, [10.0, 20.0])
