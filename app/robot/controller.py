@@ -362,12 +362,8 @@ class RobotController:
             checked = pending[0]
             self._target, self._requested, self._clipped = (
                 checked.position, checked.requested, checked.clipped)
-            setpoint = self._advance_setpoint(checked.position)
-            seed = self.limiter.q if self._ik_q is None else self._ik_q
-            result = self.ik.solve(setpoint, seed,
-                                   max_iterations=self.config.ik_iterations_per_tick)
-            self._ik_q, self._ik_error, self._ik_reached = result.q, result.error_m, result.reached
-            q = self.limiter.step(result.q)
+            setpoint = self._advance_setpoint(checked.position, self.ik.fk(self.limiter.q))
+            q = self.limiter.step(self._solve(setpoint))
             self.bridge.send(q, self.limiter.qd)
         elif self._mode is Mode.HOME:
             self._target = self._requested = None
@@ -375,13 +371,8 @@ class RobotController:
             tool = self.ik.fk(self.limiter.q)
             if self._setpoint is not None or np.linalg.norm(tool - home_tool) > 1e-3:
                 # First the tool goes to its home point along a straight line (inside W) …
-                setpoint = self._advance_setpoint(home_tool)
-                result = self.ik.solve(setpoint, self.limiter.q if self._ik_q is None
-                                       else self._ik_q,
-                                       max_iterations=self.config.ik_iterations_per_tick)
-                self._ik_q, self._ik_error, self._ik_reached = (
-                    result.q, result.error_m, result.reached)
-                goal = result.q
+                setpoint = self._advance_setpoint(home_tool, tool)
+                goal = self._solve(setpoint)
                 if np.allclose(setpoint, home_tool) and np.linalg.norm(tool - home_tool) <= 1e-3:
                     self._setpoint = None
             else:
@@ -398,14 +389,22 @@ class RobotController:
             self.limiter.step(None)
             self.bridge.hold()
 
-    def _advance_setpoint(self, target: np.ndarray) -> np.ndarray:
+    def _solve(self, setpoint: np.ndarray) -> np.ndarray:
+        """IK for ``setpoint`` (3,) [m] in R, warm-started from the last solution (else from
+        the commanded joints); records it and returns its joints (n,) [rad]."""
+        seed = self.limiter.q if self._ik_q is None else self._ik_q
+        result = self.ik.solve(setpoint, seed, max_iterations=self.config.ik_iterations_per_tick)
+        self._ik_q, self._ik_error, self._ik_reached = result.q, result.error_m, result.reached
+        return result.q
+
+    def _advance_setpoint(self, target: np.ndarray, tool: np.ndarray) -> np.ndarray:
         """Walk the setpoint along the straight line to ``target`` (3,) [m] in R.
 
+        tool: (3,) the tool point at the commanded joints, [m] in R.
         It starts at the tool; it advances by at most ``setpoint_speed * dt`` per tick and
         only while the commanded tool keeps up. When the IK could not reach it (the edge of
         the reach), it restarts from the tool, so the arm settles at the nearest point.
         """
-        tool = self.ik.fk(self.limiter.q)
         lag = np.inf if self._setpoint is None else float(np.linalg.norm(tool - self._setpoint))
         if self._setpoint is None or (lag > self.config.setpoint_lead_m and not self._ik_reached):
             self._setpoint, lag = tool, 0.0
