@@ -26,7 +26,7 @@ import numpy as np
 
 from app.config import PipelineConfig
 from app.sources import FrameSource, ScriptedFrame, SourceStats
-from app.types import Frame, Gesture, Hand
+from app.types import INDEX_TIP, Frame, Gesture, Hand
 
 STAGES = ("capture", "perception", "gestures", "mapping", "ik", "send")
 """Per-stage latencies reported in every snapshot, in [ms]."""
@@ -169,9 +169,9 @@ class StateSnapshot:
     source_stats: counters of the source (frames, dropped…).
     hands: hands found (or scripted, for the demo).
     gesture: the gesture report of this frame.
-    fingertip_px: (2,) index fingertip of the driving hand in [px], or None.
+    fingertip_px: (2,) index fingertip in [px] of the hand the commander drives with, or None.
     target_W: (2,) newest target on W in [m], or None; target_R: (3,) the same in R [m].
-    hand_R: (21, 3) the driving hand's skeleton mapped onto W, in R [m] (the AR view),
+    hand_R: (21, 3) that hand's skeleton mapped onto W, in R [m] (the AR view),
         or None.
     ik: the newest IK report, or None.
     robot: the robot as of this snapshot.
@@ -385,8 +385,8 @@ class Pipeline:
 
         prev = self._current()
         mapper = self._mapper
-        driver = _driving_hand(hands)
-        fingertip = None if driver is None else driver.keypoints_px[8].astype(float)
+        fingertip = command.fingertip_px
+        driver = _driving_hand(hands, fingertip)
         hand_R = None
         if driver is not None:
             hand_R = mapper.workspace_to_robot(mapper.pixel_to_workspace(driver.keypoints_px))
@@ -445,9 +445,13 @@ class Pipeline:
             callback(snap)
 
 
-def _driving_hand(hands: list[Hand]) -> Hand | None:
-    """The hand with the highest presence (the one the commander follows by default)."""
-    return max(hands, key=lambda h: h.presence) if hands else None
+def _driving_hand(hands: list[Hand], fingertip_px: np.ndarray | None) -> Hand | None:
+    """The hand the commander selected: the one whose index tip is the command's
+    ``fingertip_px`` (2,) [px], or None when it selected none."""
+    if fingertip_px is None:
+        return None
+    return next((h for h in hands if np.array_equal(h.keypoints_px[INDEX_TIP], fingertip_px)),
+                None)
 
 
 def _rate(times: deque[float], now: float) -> float:

@@ -1,0 +1,60 @@
+"""The pipeline worker's per-frame step with the real Commander and fake mapper/robot."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from app.config import SourceConfig
+from app.gestures.commander import Commander
+from app.gestures.config import CommanderConfig
+from app.pipeline import IkReport, Pipeline, RobotView
+from app.sources import DemoSource, ScriptedFrame, SourceStats
+from app.types import INDEX_TIP
+
+
+class _Source:
+    name = "fake"
+    is_demo = False
+    stats = SourceStats()
+
+
+class _Mapper:
+    """W = pixels / 1000 [m]; R = W lifted to z = 0 (or the given offset)."""
+
+    def pixel_to_workspace(self, uv_px):
+        return np.asarray(uv_px, float).reshape(-1, 2) / 1000.0
+
+    def workspace_to_robot(self, xy_w):
+        xy = np.asarray(xy_w, float)
+        return xy if xy.shape[1] == 3 else np.column_stack([xy, np.zeros(len(xy))])
+
+    def robot_to_workspace(self, p_r):
+        return np.asarray(p_r, float)[:, :2]
+
+
+class _Robot:
+    def set_target(self, p_R, timestamp_s):
+        return IkReport(q=np.zeros(7), error_m=0.0)
+
+    def hold(self, reason):
+        pass
+
+    def view(self):
+        return RobotView()
+
+
+def test_snapshot_shows_the_hand_the_commander_drives():
+    """With two hands, the fingertip and the AR hand of the snapshot are those of the hand
+    the commander selected (here the left one, although the right is more present)."""
+    _, right = DemoSource(SourceConfig()).render(0.0)
+    left = dataclasses.replace(right, keypoints_px=right.keypoints_px + np.float32(40.0),
+                               handedness="Left", presence=0.6, track_id=1)
+    pipeline = Pipeline(_Source(), None, Commander(CommanderConfig(hand="Left")), _Mapper(),
+                        _Robot())
+    frame = ScriptedFrame(image_bgr=np.zeros((480, 640, 3), np.uint8), timestamp_s=1.0,
+                          index=0, hands=(right, left))
+    snap = pipeline._process(frame, t_taken=1.0)
+    np.testing.assert_array_equal(snap.fingertip_px, left.keypoints_px[INDEX_TIP])
+    np.testing.assert_allclose(snap.hand_R[:, :2], left.keypoints_px / 1000.0, rtol=1e-6)
