@@ -63,6 +63,8 @@ class MotionLimiter:
         self.tool_jacobian = tool_jacobian
         self.tool_speed_limit = tool_speed_limit
         self.dt_s = float(dt_s)
+        self._dv = self.acceleration_limits * self.dt_s
+        """(n,): the largest speed change of one tick, [rad/s]."""
         self._q = np.clip(np.zeros(n), self.lower, self.upper)
         self._qd = np.zeros(n)
 
@@ -92,10 +94,11 @@ class MotionLimiter:
     def _desired_velocity(self, goal: np.ndarray) -> np.ndarray:
         e = goal - self._q
         dist = np.abs(e)
-        a, dt = self.acceleration_limits, self.dt_s
-        # Fastest speed from which braking at `a` in steps of dt stops within `dist`.
-        v_brake = a * dt * (np.sqrt(0.25 + 2.0 * dist / (a * dt * dt)) - 0.5)
-        speed = np.minimum.reduce([self.velocity_limits, v_brake, dist / dt])
+        dv, dt = self._dv, self.dt_s
+        # Fastest speed from which braking at `a` in steps of dt stops within `dist`
+        # (dv = a·dt, so dv·dt = a·dt²).
+        v_brake = dv * (np.sqrt(0.25 + 2.0 * dist / (dv * dt)) - 0.5)
+        speed = np.minimum(np.minimum(self.velocity_limits, v_brake), dist / dt)
         return np.sign(e) * speed
 
     def step(self, goal: np.ndarray | None) -> np.ndarray:
@@ -103,7 +106,6 @@ class MotionLimiter:
 
         Returns the new commanded joint positions (n,) in [rad].
         """
-        dt = self.dt_s
         if goal is None:
             v = np.zeros_like(self._qd)
         else:
@@ -115,7 +117,7 @@ class MotionLimiter:
                 speed = float(np.linalg.norm(self.tool_jacobian(self._q) @ v))
                 if speed > self.tool_speed_limit:
                     v = v * (self.tool_speed_limit / speed)
-        dv = self.acceleration_limits * dt
+        dt, dv = self.dt_s, self._dv
         v = np.clip(v, self._qd - dv, self._qd + dv)
         v = np.clip(v, -self.velocity_limits, self.velocity_limits)
         q_new = self._q + v * dt
