@@ -80,6 +80,7 @@ class SceneView:
             frustum=None,
         )
         self._joint_count = len(robot.get_actuated_joint_names())
+        self._q_shown: np.ndarray | None = None  # skip the URDF's FK while the arm rests
         self.set_geometry(geometry)
 
     def set_geometry(self, geometry: SceneGeometry) -> None:
@@ -102,8 +103,10 @@ class SceneView:
         """Move joints, target, reached point and the hand to ``snap``."""
         h = self.handles
         q = snap.robot.q
-        if q.size == self._joint_count:
+        if q.size == self._joint_count and not (
+                self._q_shown is not None and np.array_equal(q, self._q_shown)):
             h.urdf.update_cfg(q)
+            self._q_shown = np.array(q)
         h.reached.position = snap.robot.tool_R
         target = snap.robot.target_R if snap.robot.target_R is not None else snap.target_R
         if target is not None:
