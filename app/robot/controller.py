@@ -34,7 +34,14 @@ from app.robot.config import RobotConfig
 from app.robot.ik import IKConfig, IKSolver
 from app.robot.model import RobotModel
 from app.robot.motion import MotionLimiter, MotionLimiterConfig
-from app.robot.safety import EStop, SafeTarget, SafetyConfig, SafetyStage, Watchdog
+from app.robot.safety import (
+    EStop,
+    SafeTarget,
+    SafetyConfig,
+    SafetyStage,
+    Watchdog,
+    is_finite_time,
+)
 from app.robot.workspace import Workspace
 from app.types import readonly_copy
 
@@ -189,12 +196,15 @@ class RobotController:
         (``time.monotonic()``; a frame's capture time is right); now by default.
 
         Raises SafetyError (and records it in the state) for a non-finite or malformed
-        target, or while the e-stop is latched; the robot then holds.
+        target or time, or while the e-stop is latched; the robot then holds.
         """
         now = self._clock() if now_s is None else now_s
         self._refuse_while_estopped()
         safety = self.safety
         try:
+            if not is_finite_time(now):              # NaN or inf: the watchdog never trips
+                raise SafetyError(f"target time must be a finite time in [s] on the "
+                                  f"controller's clock (time.monotonic()), got {now_s!r}; refused")
             checked = safety.check(target_R)
         except SafetyError as exc:
             with self._lock:

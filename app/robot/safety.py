@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import math
 import threading
 from dataclasses import dataclass
 
@@ -28,6 +29,14 @@ class SafetyConfig:
     watchdog_timeout_s: float = 0.2
 
 
+def is_finite_time(t_s: object) -> bool:
+    """Whether ``t_s`` is a finite number (of seconds); NaN, inf and non-numbers are not."""
+    try:
+        return math.isfinite(t_s)
+    except TypeError:
+        return False
+
+
 class Watchdog:
     """Tracks the age of the newest command; stale once older than ``timeout_s`` [s].
 
@@ -43,7 +52,13 @@ class Watchdog:
         self._lock = threading.Lock()
 
     def feed(self, now_s: float) -> None:
-        """Record a fresh command at time ``now_s`` [s]."""
+        """Record a fresh command at time ``now_s`` [s].
+
+        Raises InvalidInputError for a time that is not finite (NaN or inf would never go
+        stale).
+        """
+        if not is_finite_time(now_s):
+            raise InvalidInputError(f"watchdog time must be a finite time in [s], got {now_s!r}")
         with self._lock:
             self._last_s = now_s
 

@@ -245,3 +245,16 @@ def test_a_new_w_during_set_target_checks_the_target_against_it(controller, work
     controller.set_target(target, 0.0)
     s = controller.tick(0.0)
     assert s.mode is Mode.FOLLOW and s.clipped and moved.contains(s.target)
+
+
+@pytest.mark.parametrize("bad_time", [np.nan, np.inf])
+def test_a_non_finite_target_time_is_refused_and_the_robot_holds(controller, workspace,
+                                                                 bad_time):
+    target = workspace.to_robot([0.2, 0.2, 0.0])
+    t = _follow(controller, target, 0.0, 0.3)
+    with pytest.raises(SafetyError, match="finite"):
+        controller.set_target(target, bad_time)     # would keep the watchdog fresh for ever
+    for _ in range(60):                              # no stream: the robot must hold
+        s = controller.tick(t)
+        t += DT
+    assert s.mode is Mode.HOLD and s.at_rest and s.watchdog_stale and "finite" in s.error

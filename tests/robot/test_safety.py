@@ -60,3 +60,11 @@ def test_estop_latches_until_reset():
     assert stop.engaged                              # still latched, nothing released it
     stop.reset()
     assert not stop.engaged and stop.reason is None
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, None, "now"])
+def test_watchdog_refuses_a_time_that_would_never_go_stale(bad):
+    dog = Watchdog(0.2)
+    with pytest.raises(InvalidInputError, match="finite"):
+        dog.feed(bad)                                # NaN or inf: age 0 for ever
+    assert dog.stale(0.0)
