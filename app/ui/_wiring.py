@@ -10,6 +10,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -265,9 +266,7 @@ def workspace_for(robot: RobotConfig, profile: CalibrationProfile) -> WorkspaceC
     ws = robot.workspace
     if abs(np.linalg.det(T[:3, :3]) - 1.0) > 1e-6:
         return ws
-    return WorkspaceConfig(T_robot_workspace=tuple(tuple(float(v) for v in row) for row in T),
-                           size_m=ws.size_m, normal_range_m=ws.normal_range_m,
-                           margin_m=ws.margin_m)
+    return replace(ws, T_robot_workspace=tuple(tuple(float(v) for v in row) for row in T))
 
 
 def robot_config_for(config: AppConfig, profile: CalibrationProfile) -> RobotConfig:
