@@ -267,7 +267,8 @@ class RobotController:
             self.workspace = workspace
             self.safety = SafetyStage(workspace)
         self.watchdog.clear()
-        self.ik.set_tool_axis_target(-workspace.normal_R)
+        if self.ik.tool_axis_target is not None:     # the axis task may be off (axis_weight 0)
+            self.ik.set_tool_axis_target(-workspace.normal_R)
 
     # -- the loop --------------------------------------------------------------------
 

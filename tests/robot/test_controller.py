@@ -258,3 +258,13 @@ def test_a_non_finite_target_time_is_refused_and_the_robot_holds(controller, wor
         s = controller.tick(t)
         t += DT
     assert s.mode is Mode.HOLD and s.at_rest and s.watchdog_stale and "finite" in s.error
+
+
+def test_set_workspace_works_with_the_axis_task_off(model, workspace):
+    from app.robot import ControllerConfig, IKConfig
+    controller = RobotController(model, workspace,
+                                 config=ControllerConfig(ik=IKConfig(axis_weight=0.0)))
+    controller.set_workspace(workspace)              # nothing to re-aim: no error
+    assert controller.ik.tool_axis_target is None
+    _follow(controller, workspace.to_robot([0.2, 0.3, 0.0]), 0.0, 0.2)
+    assert controller.state.mode is Mode.FOLLOW and controller.state.error is None
