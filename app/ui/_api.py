@@ -22,7 +22,6 @@ import asyncio
 import json
 import threading
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -191,11 +190,11 @@ class ApiServer:
     assets_dir: the ``frontend_assets`` folder.
     host, port: bind address and port (0: the OS chooses; see :attr:`port` after start).
     viewer_url: the viser page's URL, shown by the capture page.
+    lease_s: the arbiter's control lease in [s], told to a client that takes control.
     """
 
     def __init__(self, pipeline: Pipeline, controls: TeleopControls, arbiter: ControlArbiter,
-                 assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float,
-                 push_source: Callable[[], PushSource | None] | None = None) -> None:
+                 assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float) -> None:
         self.pipeline = pipeline
         self.controls = controls
         self.arbiter = arbiter
@@ -204,7 +203,6 @@ class ApiServer:
         self._assets = assets_dir
         self._host = host
         self._port = port
-        self._push_source = push_source
         self._loop: asyncio.AbstractEventLoop | None = None
         self._thread: threading.Thread | None = None
         self._server: tornado.httpserver.HTTPServer | None = None
