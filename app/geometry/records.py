@@ -47,13 +47,6 @@ class Records:
             return [row["point"] for row in self.rows]
         return [f"P{i}" for i in range(len(self.rows))]
 
-    def ints(self, name: str) -> np.ndarray:
-        """(N,) int column ``name`` (no unit)."""
-        if name not in self.columns:
-            raise InvalidInputError(f"{self.path}: column {name!r} is missing; columns are "
-                                    + ", ".join(self.columns))
-        return np.array([int(self._number(row, name)) for row in self.rows])
-
     def lengths(self, *names: str) -> np.ndarray:
         """(N, len(names)) in [m] from columns ``<name>_m|_cm|_mm``."""
         out = []
