@@ -20,6 +20,39 @@ FINGER_NAMES = tuple(FINGERS)
 """("thumb", "index", "middle", "ring", "pinky")."""
 
 _MIN_WORLD_SPREAD_M = 0.01
+_EPS = 1e-12
+"""Lengths in the points' unit below this count as zero: a bone without a direction (its
+joint's flexion is 0), a knuckle or palm of no size."""
+
+
+def _flexion_joints() -> np.ndarray:
+    """The joints whose flexion makes up each finger's curl: (3, 15) keypoint indices of the
+    point before, at and after each joint (the bones in and out of it), three per finger,
+    thumb first: thumb MCP, IP and a padding joint (the wrist three times: bones of no
+    length, flexion 0); then each long finger's MCP (the wrist before it), PIP and DIP."""
+    joints: list[tuple[int, ...]] = []
+    for name in FINGER_NAMES:
+        chain = FINGERS[name] if name == "thumb" else (WRIST, *FINGERS[name])
+        joints += [chain[k:k + 3] for k in range(len(chain) - 2)]
+        joints += [(WRIST, WRIST, WRIST)] * (3 - (len(chain) - 2))
+    return np.array(joints).T
+
+
+_JOINTS = _flexion_joints()
+_KNUCKLES = np.array([FINGERS[n][1] if n == "thumb" else FINGERS[n][0] for n in FINGER_NAMES])
+"""The knuckle of each finger that its reach is relative to (thumb: its MCP, keypoint 2)."""
+_TIPS = np.array([FINGERS[n][-1] for n in FINGER_NAMES])
+
+
+def _dots(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products of two (M, D) arrays, (M,): a stacked matmul, which rounds each
+    row as ``np.dot`` of the two vectors does (``einsum`` and ``(a * b).sum`` do not)."""
+    return (a[:, None, :] @ b[:, :, None])[:, 0, 0]
+
+
+def _norms(a: np.ndarray) -> np.ndarray:
+    """Row-wise Euclidean norms of an (M, D) array, (M,), rounded as ``np.linalg.norm``."""
+    return np.sqrt(_dots(a, a))
 
 
 def hand_points(hand: Hand) -> tuple[np.ndarray, str]:
@@ -45,14 +78,6 @@ def validate_points(points: np.ndarray) -> np.ndarray:
     if not np.all(np.isfinite(pts)):
         raise InvalidInputError("keypoints contain NaN or infinite values")
     return pts
-
-
-def _angle(a: np.ndarray, b: np.ndarray) -> float:
-    """Unsigned angle in [rad] between two vectors (0 when parallel)."""
-    na, nb = np.linalg.norm(a), np.linalg.norm(b)
-    if na < 1e-12 or nb < 1e-12:
-        return 0.0
-    return float(np.arccos(np.clip(a.dot(b) / (na * nb), -1.0, 1.0)))
 
 
 @dataclass(frozen=True)
@@ -89,25 +114,19 @@ def hand_features(points: np.ndarray, source: str = "image") -> HandFeatures:
     """
     pts = validate_points(points)
     wrist = pts[WRIST]
-    curls, reaches = [], []
-    for name in FINGER_NAMES:
-        chain = FINGERS[name]
-        if name == "thumb":
-            joints = [pts[i] for i in chain]
-            bones = [joints[k + 1] - joints[k] for k in range(3)]
-            knuckle = pts[chain[1]]
-        else:
-            joints = [wrist] + [pts[i] for i in chain]
-            bones = [joints[k + 1] - joints[k] for k in range(4)]
-            knuckle = pts[chain[0]]
-        curls.append(sum(_angle(bones[k], bones[k + 1]) for k in range(len(bones) - 1)))
-        d_knuckle = np.linalg.norm(knuckle - wrist)
-        reaches.append(np.linalg.norm(pts[chain[-1]] - wrist) / max(d_knuckle, 1e-12))
-    palm = max(float(np.linalg.norm(pts[9] - wrist)), float(np.linalg.norm(pts[17] - pts[5])))
-    palm = max(palm, 1e-12)
+    before, joint, after = pts[_JOINTS]
+    bone_in, bone_out = joint - before, after - joint
+    n_in, n_out = _norms(bone_in), _norms(bone_out)
+    # A bone shorter than _EPS has no direction: its joint counts as straight (angle 0).
+    ok = (n_in >= _EPS) & (n_out >= _EPS)
+    cos = _dots(bone_in, bone_out) / np.where(ok, n_in * n_out, 1.0)
+    flexion = np.where(ok, np.arccos(np.clip(cos, -1.0, 1.0)), 0.0).reshape(-1, 3)
+    reach = _norms(pts[_TIPS] - wrist) / np.maximum(_norms(pts[_KNUCKLES] - wrist), _EPS)
+    palm = max(float(np.linalg.norm(pts[9] - wrist)), float(np.linalg.norm(pts[17] - pts[5])),
+               _EPS)
     return HandFeatures(
-        curl_rad=np.array(curls),
-        reach=np.array(reaches),
+        curl_rad=flexion[:, 0] + flexion[:, 1] + flexion[:, 2],
+        reach=reach,
         tip_to_index_knuckle=float(np.linalg.norm(pts[4] - pts[5]) / palm),
         tip_to_pinky_knuckle=float(np.linalg.norm(pts[4] - pts[17]) / palm),
         pinch_gap=float(np.linalg.norm(pts[4] - pts[8]) / palm),

@@ -112,3 +112,34 @@ def test_low_presence_is_none_and_bad_keypoints_are_rejected(hand_of):
         GestureClassifier().classify_points(np.zeros((20, 2)))
     with pytest.raises(InvalidInputError, match="NaN"):
         GestureClassifier().classify_points(np.full((21, 2), np.nan))
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    na, nb = np.linalg.norm(a), np.linalg.norm(b)
+    if na < 1e-12 or nb < 1e-12:
+        return 0.0
+    return float(np.arccos(np.clip(a.dot(b) / (na * nb), -1.0, 1.0)))
+
+
+def test_curl_and_reach_are_the_joint_angles_and_distances_they_are_documented_as():
+    # One finger at a time, as HandFeatures documents them: thumb MCP + IP; long fingers
+    # MCP (bone in from the wrist), PIP, DIP. Reach: tip / knuckle distance from the wrist.
+    chains = {0: (1, 2, 3, 4), 1: (0, 5, 6, 7, 8), 2: (0, 9, 10, 11, 12),
+              3: (0, 13, 14, 15, 16), 4: (0, 17, 18, 19, 20)}
+    knuckles = (2, 5, 9, 13, 17)
+    rng = np.random.default_rng(5)
+    for label in LABELS * 3:
+        pts3 = skeleton_hand_frame(random_pose(label, rng)) + rng.normal(0.0, 0.003, (21, 3))
+        for pts in (pts3, pts3[:, :2] * 900.0):
+            features = hand_features(pts)
+            for f, chain in chains.items():
+                bones = [pts[b] - pts[a] for a, b in zip(chain, chain[1:])]
+                curl = sum(_angle(u, v) for u, v in zip(bones, bones[1:]))
+                reach = np.linalg.norm(pts[chain[-1]] - pts[0]) / np.linalg.norm(
+                    pts[knuckles[f]] - pts[0])
+                assert features.curl_rad[f] == pytest.approx(curl, abs=1e-9)
+                assert features.reach[f] == pytest.approx(reach, rel=1e-12)
+    still = np.zeros((21, 2))
+    still[[8, 12, 16, 20]] = 1.0  # every bone but the last of each finger has no length
+    features = hand_features(still)
+    assert np.all(features.curl_rad == 0.0) and features.palm_size == 1e-12
