@@ -345,8 +345,7 @@ class RobotStep:
                                f"{len(self.markers_w)}.")
             return None
         try:
-            with self._busy:
-                p_R = self._tool.tool_position_R()
+            p_R = self._tool.tool_position_R()
         except HandsFreeError as exc:
             self.message.error(f"{exc}.")
             return None
@@ -439,8 +438,6 @@ class RobotStep:
 
     def _draw_recorded(self) -> None:
         pts = np.array([self.recorded[i] for i in sorted(self.recorded)]).reshape(-1, 3)
-        if len(pts) == 0:
-            pts = np.zeros((0, 3))
         self._server.scene.add_point_cloud(f"{self._root}/recorded", pts.astype(np.float32),
                                            colors=RECORDED_RGB, point_size=0.02,
                                            point_shape="circle")
