@@ -80,6 +80,7 @@ class DemoSource(ThreadedSource):
         self._lock = threading.Lock()
         self._table = self._render_table()
         self._t0 = 0.0
+        self._skeletons = {p.pose: hand_skeleton(p.pose) for p in self._script}
         self.show_hand = True
         """False: the operator steps away (no hand drawn or reported), e.g. while the
         calibration wizard is shown a board."""
@@ -118,7 +119,7 @@ class DemoSource(ThreadedSource):
         pose, anchor = self.phase_at(t_s)
         tremor = 0.0007 * np.array([np.sin(7.1 * t_s), np.cos(5.3 * t_s)])
         yaw = 0.12 * np.sin(0.6 * t_s)
-        points_table = place_hand(hand_skeleton(pose), anchor + tremor, yaw, _HAND_HEIGHT_M)
+        points_table = place_hand(self._skeletons[pose], anchor + tremor, yaw, _HAND_HEIGHT_M)
         image = self._table.copy()
         with self._lock:
             overlays = tuple(self._overlays)

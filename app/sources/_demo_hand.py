@@ -60,6 +60,10 @@ def hand_skeleton(pose: str) -> np.ndarray:
     return np.array(keypoints)
 
 
+_INDEX_POSE_TIP = hand_skeleton("index")[8]
+"""(3,) the index tip of the INDEX pose in the hand frame [m], where ``place_hand`` anchors."""
+
+
 def place_hand(skeleton_hand: np.ndarray, anchor_table_m: np.ndarray, yaw_rad: float,
                height_m: float) -> np.ndarray:
     """Put a hand-frame skeleton on the table so that its index tip lies over ``anchor``.
@@ -72,6 +76,5 @@ def place_hand(skeleton_hand: np.ndarray, anchor_table_m: np.ndarray, yaw_rad: f
     """
     c, s = np.cos(yaw_rad), np.sin(yaw_rad)
     R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    tip_index_pose = hand_skeleton("index")[8]
-    offset = np.array([anchor_table_m[0], anchor_table_m[1], height_m]) - R @ tip_index_pose
+    offset = np.array([anchor_table_m[0], anchor_table_m[1], height_m]) - R @ _INDEX_POSE_TIP
     return skeleton_hand @ R.T + offset
