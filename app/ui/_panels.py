@@ -28,7 +28,8 @@ class CameraPanelHandles:
 
 
 def hud_markdown(snap: StateSnapshot) -> str:
-    """The HUD as Markdown: gesture, mode, progress k/N, fps, per-stage latency [ms]."""
+    """The HUD as Markdown: gesture, mode, progress k/N, gesture state, robot state, IK
+    error [mm], fps, source and its dropped frames, per-stage latency [ms]."""
     g = snap.gesture
     k, n = g.progress
     robot = snap.robot
@@ -55,7 +56,8 @@ def hud_markdown(snap: StateSnapshot) -> str:
 
 
 def camera_image(snap: StateSnapshot, width: int) -> np.ndarray | None:
-    """The frame with the skeleton and the fingertip target drawn, RGB, ``width`` [px] wide."""
+    """The frame with the skeletons and the driving fingertip drawn: (h, ``width``, 3) uint8
+    RGB, scaled to ``width`` [px]; None before the first frame."""
     if snap.frame is None:
         return None
     image = draw_hands(snap.frame.image_bgr, list(snap.hands)) if snap.hands else \
