@@ -142,6 +142,7 @@ class Commander:
         raw: this frame's gesture (before debouncing).
         fingertip_px: (2,) index fingertip in [px], None when no hand is seen.
         timestamp_s: time in [s], increasing. depth_m: hand depth in [m] for the Z axis, or None.
+        handedness: the hand's label ("Left" / "Right"), passed on in the Command, or None.
         """
         self._check_time(timestamp_s)
         return self._step(raw, fingertip_px, timestamp_s, depth_m, handedness)

@@ -67,7 +67,8 @@ def _usable(roi: Roi) -> bool:
 
 @dataclass
 class _Track:
-    """A hand followed from frame to frame: the ROI to look in next, and where it began."""
+    """A hand followed from frame to frame: the ROI to look in next, the palm-detection
+    score of the detection that started it, and its id (-1 in :meth:`HandTracker.detect`)."""
 
     roi: Roi
     score: float
