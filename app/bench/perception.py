@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 
 from app.bench.stats import markdown_table, summarize_ms
+from app.config import REPO_ROOT
 from app.errors import ConfigError
 
 FRAME_WH = (640, 480)
@@ -44,8 +45,7 @@ STAGE_LABELS = {
 
 def default_image() -> Path:
     """The shared test photo beside the repository (``../shared/testdata/hands``)."""
-    root = Path(__file__).resolve().parents[2]
-    path = (root / ".." / "shared" / "testdata" / "hands" / DEFAULT_PHOTO).resolve()
+    path = (REPO_ROOT / ".." / "shared" / "testdata" / "hands" / DEFAULT_PHOTO).resolve()
     if not path.is_file():
         raise ConfigError(f"no default photo at {path}; pass --image PATH, a photo of a hand")
     return path
