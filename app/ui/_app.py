@@ -56,8 +56,8 @@ def scene_geometry(profile: CalibrationProfile, size_m: tuple[float, float]) -> 
     w, h = size_m
     corners = mapper.workspace_to_robot(np.array([[0, 0], [w, 0], [w, h], [0, h]], float))
     # The camera's centre and optical axis, lifted from H into W (scaled by K_s) and then R.
-    T_plane_camera = np.linalg.inv(profile.plane.T_camera_plane)
-    centre_h = T_plane_camera[:3, 3]
+    T_plane_camera = profile.plane.T_plane_camera
+    centre_h = profile.plane.camera_center_h
     k = profile.workspace.scale
     xy_w = profile.workspace.plane_to_workspace(centre_h[:2].reshape(1, 2))[0]
     position = mapper.workspace_to_robot(np.array([[xy_w[0], xy_w[1], centre_h[2] * k]]))[0]
