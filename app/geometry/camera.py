@@ -204,13 +204,15 @@ def load_images(folder: str | Path) -> list[tuple[str, np.ndarray]]:
     files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
     if not files:
         raise CalibrationError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in {folder}")
-    out = []
-    for path in files:
-        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        if image is None:
-            raise InvalidInputError(f"{path} is not a readable image")
-        out.append((path.name, image))
-    return out
+    return [(path.name, read_image(path)) for path in files]
+
+
+def read_image(path: str | Path) -> np.ndarray:
+    """One image file as (H, W, 3) uint8 BGR; InvalidInputError when it cannot be read."""
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None:
+        raise InvalidInputError(f"{path} is not a readable image")
+    return image
 
 
 def calibrate_camera(images_bgr: Sequence[np.ndarray] | Sequence[tuple[str, np.ndarray]],

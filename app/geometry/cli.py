@@ -15,7 +15,12 @@ import numpy as np
 from app.errors import ConfigError
 from app.geometry.board import parse_length_m
 from app.geometry.boards import board_argument
-from app.geometry.camera import CameraCalibrationConfig, calibrate_camera, load_images
+from app.geometry.camera import (
+    CameraCalibrationConfig,
+    calibrate_camera,
+    load_images,
+    read_image,
+)
 from app.geometry.hands_free_import import import_hands_free
 from app.geometry.master import WorkspaceMaster
 from app.geometry.plane import WorkspacePlane
@@ -124,12 +129,12 @@ def _plane(args) -> int:
     if args.image is not None:
         if args.board is None:
             raise ConfigError("--image needs --board (e.g. --board charuco:7x5:40mm:30mm)")
-        image = _read_image(args.image)
+        image = read_image(args.image)
         plane = WorkspacePlane.from_board(camera, image, args.board, z_up=not args.board_frame)
         residual_lines: list[str] = []
     elif args.master_image is not None:
         master = WorkspaceMaster.paper(parse_length_m(args.master_marker))
-        image = _read_image(args.master_image)
+        image = read_image(args.master_image)
         plane = WorkspacePlane.from_master(camera, image, master)
         ids, centres = master.centres_px(image)
         err = np.linalg.norm(plane.pixel_to_plane(centres) - master.points_for(ids), axis=1)
@@ -159,15 +164,6 @@ def _plane(args) -> int:
     print(f"wrote {args.profile}" + ("" if base_path == args.profile else
                                      f" (H → W and W → R taken from {base_path})"))
     return 0
-
-
-def _read_image(path: Path) -> np.ndarray:
-    import cv2
-
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if image is None:
-        raise ConfigError(f"{path} is not a readable image")
-    return image
 
 
 def _robot(args) -> int:

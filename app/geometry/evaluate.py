@@ -28,6 +28,7 @@ import numpy as np
 
 from app.errors import CalibrationError, ConfigError
 from app.geometry.board import parse_length_m
+from app.geometry.camera import read_image
 from app.geometry.master import WorkspaceMaster
 from app.geometry.profile import CalibrationProfile
 from app.geometry.records import Records
@@ -91,15 +92,6 @@ def table_master_image(profile: CalibrationProfile, master: WorkspaceMaster,
     ids, centres = ids[order], centres[order]
     names = [f"P{int(np.flatnonzero(master.ids == i)[0])}" for i in ids]
     return table_plane(master.points_for(ids), profile.plane.pixel_to_plane(centres), names)
-
-
-def _read_image(path: Path) -> np.ndarray:
-    import cv2
-
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if image is None:
-        raise ConfigError(f"{path} is not a readable image")
-    return image
 
 
 def table_skeleton(names: list[str], true_px: np.ndarray, detected_px: np.ndarray) -> ErrorTable:
@@ -187,7 +179,7 @@ def cli(argv: list[str]) -> int:
         if profile is None:
             raise ConfigError("--master-image needs --profile to map the marker pixels")
         master = WorkspaceMaster.paper(parse_length_m(args.master_marker))
-        tables.append(table_master_image(profile, master, _read_image(args.master_image)))
+        tables.append(table_master_image(profile, master, read_image(args.master_image)))
     if args.plane_points:
         rec = Records(args.plane_points)
         true = rec.lengths("x", "y")
