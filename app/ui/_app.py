@@ -206,6 +206,9 @@ class TeleopApp:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
         source = open_source(spec, self.config.source)
         self.pipeline.switch_source(source)
+        demo_board = getattr(self, "demo_board", None)
+        if demo_board is not None and isinstance(source, DemoSource):
+            demo_board.attach(source)
 
     def switch_profile(self, profile: CalibrationProfile) -> None:
         """The hook the calibration wizard calls after saving: new mapping from the next

@@ -63,6 +63,13 @@ class DemoBoardPanel:
         h.board.on_update(lambda _e: self._apply())
         h.next_view.on_click(lambda _e: self._next())
 
+    def attach(self, source: DemoSource) -> None:
+        """Draw into ``source`` from now on (the app switched to a new demo source); the
+        board chosen in the panel is put into it."""
+        self._source = source
+        self._overlay = None  # it belonged to the previous source
+        self._apply()
+
     def _next(self) -> None:
         self._view += 1
         self._apply()

@@ -48,3 +48,25 @@ def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_
             "the pipeline must keep running after the switch"
     finally:
         app.stop()
+
+
+def test_demo_board_follows_a_new_demo_source():
+    """Switching the source away from the demo and back opens a new DemoSource; the demo
+    board panel must draw into that one, not the stopped source it was built with."""
+    config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
+                       source=SourceConfig(spec="demo", fps=10.0))
+    app = TeleopApp(config)
+    app.start()
+    try:
+        first = app.pipeline.source
+        app.demo_board.handles.mode.value = "camera views"
+        assert not first.show_hand and first._overlays
+        app.switch_source("browser")
+        app.switch_source("demo")
+        second = app.pipeline.source
+        assert second is not first
+        assert not second.show_hand and len(second._overlays) == 1
+        app.demo_board.handles.mode.value = "off"
+        assert second.show_hand and not second._overlays
+    finally:
+        app.stop()
