@@ -97,8 +97,8 @@ class RobotState:
     ik_q: (n,) the IK solution being tracked, [rad], or None.
     ik_error_m: the IK solution's distance to the setpoint, [m] (nan without a target);
         large when the setpoint is out of reach.
-    reached: the IK found the target (within its tolerance) and the tool is there
-        within 1 mm.
+    reached: the IK reached this tick's setpoint and the tool is within
+        ``IKConfig.reached_tolerance_m`` (1 mm) of the target.
     estop: the e-stop is latched; estop_reason: why.
     watchdog_stale: targets are older than the watchdog timeout.
     command_age_s: age of the newest target in [s] (inf when none).
