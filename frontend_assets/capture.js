@@ -60,8 +60,9 @@
     const now = performance.now();
     if (!stream || inFlight || !socket || socket.readyState !== WebSocket.OPEN) return;
     if (now - lastSent < minGap || video.videoWidth === 0) return;
-    canvas.width = video.videoWidth;
-    canvas.height = video.videoHeight;
+    // assigning a canvas size reallocates it, even to the same size: only on a change
+    if (canvas.width !== video.videoWidth) canvas.width = video.videoWidth;
+    if (canvas.height !== video.videoHeight) canvas.height = video.videoHeight;
     context.drawImage(video, 0, 0);
     inFlight = true;
     lastSent = now;
