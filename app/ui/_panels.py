@@ -12,8 +12,8 @@ from app.perception import draw_hands
 from app.pipeline import STAGES, StateSnapshot
 from app.sources import ScriptedFrame
 
-_STAGE_LABELS = {"capture": "capture", "perception": "perception", "gestures": "gestures",
-                 "mapping": "mapping", "ik": "IK", "send": "send"}
+_STAGE_LABELS = {"ik": "IK"}
+"""HUD names of the stages in ``STAGES`` that are not shown under their own name."""
 
 
 @dataclass
@@ -37,9 +37,9 @@ def hud_markdown(snap: StateSnapshot) -> str:
              "disabled (deadman off)" if not robot.enabled else
              f"holding: {robot.reason}" if robot.holding else "moving")
     labels = dict(_STAGE_LABELS)
-    if snap.frame is not None and isinstance(snap.frame, ScriptedFrame):
+    if isinstance(snap.frame, ScriptedFrame):
         labels["perception"] = "perception (scripted hand, no tracker)"
-    lat = " · ".join(f"{labels[s]} {snap.latencies_ms[s]:.1f}"
+    lat = " · ".join(f"{labels.get(s, s)} {snap.latencies_ms[s]:.1f}"
                      for s in STAGES if s in snap.latencies_ms)
     stats = snap.source_stats
     ik = snap.ik
