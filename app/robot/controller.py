@@ -20,6 +20,7 @@ Rules the loop keeps:
 from __future__ import annotations
 
 import enum
+import logging
 import threading
 import time
 from collections.abc import Callable
@@ -44,6 +45,8 @@ from app.robot.safety import (
 )
 from app.robot.workspace import Workspace
 from app.types import readonly_copy
+
+_log = logging.getLogger(__name__)
 
 
 class Mode(enum.Enum):
@@ -311,7 +314,14 @@ class RobotController:
         period = 1.0 / self.config.rate_hz
         next_t = time.monotonic()
         while not self._stop.is_set():
-            self.tick()
+            try:
+                self.tick()
+            except Exception as exc:  # the loop owns the watchdog: it must outlive a bridge
+                _log.exception("control tick failed outside its own error handling")
+                with self._lock:
+                    self._error = f"{type(exc).__name__}: {exc}"
+                    self._pending = None
+                    self._home_requested = False
             next_t += period
             delay = next_t - time.monotonic()
             if delay > 0:

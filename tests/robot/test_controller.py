@@ -268,3 +268,36 @@ def test_set_workspace_works_with_the_axis_task_off(model, workspace):
     assert controller.ik.tool_axis_target is None
     _follow(controller, workspace.to_robot([0.2, 0.3, 0.0]), 0.0, 0.2)
     assert controller.state.mode is Mode.FOLLOW and controller.state.error is None
+
+
+class _StatusFailsOnce(SimBridge):
+    """A bridge whose status report raises once: outside the tick's own error handling."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.fail = False
+
+    def status(self):
+        if self.fail:
+            self.fail = False
+            raise RuntimeError("status read failed")
+        return super().status()
+
+
+def test_the_loop_thread_outlives_a_failure_outside_the_tick_handler(model, workspace):
+    bridge = _StatusFailsOnce()
+    controller = RobotController(model, workspace, bridge)
+    controller.start()
+    try:
+        time.sleep(0.1)
+        bridge.fail = True
+        deadline = time.monotonic() + 2.0
+        while bridge.fail and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert not bridge.fail, "the loop never reached the failing call"
+        tick = controller.state.tick
+        time.sleep(0.2)
+        assert controller.state.tick > tick, "the control loop died"
+        assert "status read failed" in controller.state.error
+    finally:
+        controller.stop()
