@@ -6,6 +6,7 @@ data, weights or browser are failures, not skips: a green CI must have run every
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import socket
@@ -31,6 +32,13 @@ def testdata() -> Path:
     if not (path / "hands").is_dir() or not (path / "calibration").is_dir():
         missing(f"test data not found at {path}")
     return path
+
+
+@pytest.fixture(scope="session")
+def hands_reference(testdata) -> dict[str, list[dict]]:
+    """What the official MediaPipe 0.10.21 runtime found in ``testdata/hands``: image name →
+    hands, each with ``label`` ("Left"/"Right"), ``score`` and ``px`` (21 × [x px, y px, z])."""
+    return json.loads((testdata / "hands" / "mediapipe_reference.json").read_text())["images"]
 
 
 @pytest.fixture(scope="session")

@@ -8,10 +8,8 @@ the photos (world landmarks included).
 from __future__ import annotations
 
 import collections
-import json
 
 import numpy as np
-import pytest
 
 from app.gestures import Commander, CommanderConfig, GestureClassifier, PaperRules
 from app.types import Gesture
@@ -32,15 +30,10 @@ def table(confusion: collections.Counter) -> str:
     return "\n".join(lines)
 
 
-@pytest.fixture(scope="module")
-def reference(testdata):
-    return json.loads((testdata / "hands" / "mediapipe_reference.json").read_text())["images"]
-
-
-def test_reference_keypoints_no_call_or_four_is_index_or_open(reference):
+def test_reference_keypoints_no_call_or_four_is_index_or_open(hands_reference):
     robust, paper = GestureClassifier(), PaperRules()
     conf_robust, conf_paper = collections.Counter(), collections.Counter()
-    for name, hands in reference.items():
+    for name, hands in hands_reference.items():
         for hand in hands:
             px = np.asarray(hand["px"], dtype=np.float64)[:, :2]
             conf_robust[(photo_class(name), robust.classify_points(px).name)] += 1

@@ -7,7 +7,6 @@ batch 1; LiteRT runs them one by one) is checked on every comparison.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import cv2
@@ -34,11 +33,11 @@ def runners(request, model_paths) -> tuple[str, TorchRunner, LiteRTRunner]:
     return request.param, runner, LiteRTRunner(path)
 
 
-def _hand_images(testdata: Path) -> list[tuple[np.ndarray, list[np.ndarray]]]:
+def _hand_images(testdata: Path, reference: dict[str, list[dict]]
+                 ) -> list[tuple[np.ndarray, list[np.ndarray]]]:
     """(image BGR (H, W, 3) uint8, [keypoints (21, 2) in px per reference hand])."""
-    reference = json.loads((testdata / "hands" / "mediapipe_reference.json").read_text())
     images = []
-    for name, hands in sorted(reference["images"].items()):
+    for name, hands in sorted(reference.items()):
         image = cv2.imread(str(testdata / "hands" / name))
         if image is None or not hands:
             continue
@@ -96,10 +95,10 @@ def test_plain_module_matches_litert(name, model_paths) -> None:
     _assert_outputs_agree(name, runner(batch), LiteRTRunner(model_paths[name])(batch))
 
 
-def test_real_hand_images_match_litert(runners, testdata) -> None:
+def test_real_hand_images_match_litert(runners, testdata, hands_reference) -> None:
     name, torch_runner, litert_runner = runners
     h, _ = torch_runner.input_hw
-    images = _hand_images(testdata)
+    images = _hand_images(testdata, hands_reference)
     if name.startswith("hand_landmark"):
         batch = np.stack([_hand_crop(image, hands[0], h) for image, hands in images[:6]])
     else:

@@ -8,19 +8,16 @@ side of its keypoints' bounding box).
 
 from __future__ import annotations
 
-import json
-
 import cv2
 import numpy as np
 import pytest
 
 
 @pytest.fixture(scope="module")
-def comparison(testdata, hand_tracker):
+def comparison(testdata, hands_reference, hand_tracker):
     tracker = hand_tracker(max_hands=2)
-    reference = json.loads((testdata / "hands" / "mediapipe_reference.json").read_text())
     rows, missed, extra = [], [], 0
-    for name, ref_hands in sorted(reference["images"].items()):
+    for name, ref_hands in sorted(hands_reference.items()):
         image = cv2.imread(str(testdata / "hands" / name))
         assert image is not None, name
         found = tracker.detect(image)
@@ -47,7 +44,7 @@ def comparison(testdata, hand_tracker):
                 "hand": hand,
             })
         extra += len(found) - len(used)
-    n_ref = sum(len(v) for v in reference["images"].values())
+    n_ref = sum(len(v) for v in hands_reference.values())
     print(f"\nreference hands {n_ref}, matched {len(rows)}, missed {len(missed)}, extra {extra}; "
           f"worst per-hand median {max(r['median_px'] for r in rows):.3f} px, "
           f"worst per-hand p90 {max(r['p90_px'] for r in rows):.3f} px, "
@@ -112,7 +109,7 @@ def test_world_landmarks_turn_with_the_image(testdata, hand_tracker):
     assert np.median(np.linalg.norm(turned.keypoints_px - expected_px, axis=1)) < 3.0
 
 
-def test_the_lite_models_find_nearly_the_same_hands(testdata, model_paths):
+def test_the_lite_models_find_nearly_the_same_hands(testdata, hands_reference, model_paths):
     """The reference ran the full models. The lite pair is a smaller network that misses a
     hand the full one finds (call_21de…, a weak palm at 0.60 with the full model; the
     official LiteRT interpreter misses it too), so here the torch port of the lite models
@@ -122,9 +119,8 @@ def test_the_lite_models_find_nearly_the_same_hands(testdata, model_paths):
 
     port = HandTracker("lite", device="cpu", max_hands=2)
     official = HandTracker("lite", max_hands=2, backend="litert")
-    reference = json.loads((testdata / "hands" / "mediapipe_reference.json").read_text())
     found_ref, n_ref = 0, 0
-    for name, ref_hands in sorted(reference["images"].items()):
+    for name, ref_hands in sorted(hands_reference.items()):
         image = cv2.imread(str(testdata / "hands" / name))
         ours, theirs = port.detect(image), official.detect(image)
         assert len(ours) == len(theirs), name
