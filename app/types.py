@@ -87,6 +87,8 @@ class Hand:
         (its label assumes a mirrored, selfie-style image).
     handedness_score: probability in [0, 1] of ``handedness``.
     roi: the region the landmarks were computed in.
+    track_id: identity of the hand across frames in tracking mode (``process``); -1 for
+        a single-image ``detect`` or a source that does not track.
     """
 
     keypoints_px: np.ndarray
