@@ -351,14 +351,19 @@ class Pipeline:
             if self._source is not source:  # switched: frame numbers start again
                 source, last_index = self._source, -1
                 self._reset_stages()
+            t_wait = time.monotonic()
             frame = source.wait_newer(last_index, self.config.frame_wait_s)
             if frame is None:
+                if self._source is not source:
+                    continue  # switched while waiting: the old source's silence is no stall
                 stats = source.stats
                 reason = (f"no frames from {source.name} for {self.config.frame_wait_s:.1f} s "
                           f"(status: {stats.status}{'; ' + stats.last_error if stats.last_error else ''})")
                 self._robot.hold(reason)
                 self._publish(replace(self._current(), errors=(reason,), hands=(),
                                       fingertip_px=None, hand_R=None))
+                # a stopped source answers at once: report it once per frame_wait_s all the same
+                self._stop.wait(max(0.0, t_wait + self.config.frame_wait_s - time.monotonic()))
                 continue
             last_index = frame.index
             t_taken = time.monotonic()

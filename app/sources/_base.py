@@ -71,6 +71,7 @@ class LatestFrameSlot:
         self._cond = threading.Condition()
         self._frame: Frame | None = None
         self._taken = True
+        self._closed = False
 
     def put(self, frame: Frame) -> bool:
         """Store ``frame``; returns True when it replaced a frame nobody had taken."""
@@ -87,16 +88,24 @@ class LatestFrameSlot:
             return self._frame
 
     def wait_newer(self, after_index: int, timeout_s: float) -> Frame | None:
-        """The newest frame with ``index > after_index``, waiting up to ``timeout_s`` [s]."""
+        """The newest frame with ``index > after_index``, waiting up to ``timeout_s`` [s]
+        (not at all once the slot is closed)."""
         deadline = time.monotonic() + timeout_s
         with self._cond:
             while self._frame is None or self._frame.index <= after_index:
                 remaining = deadline - time.monotonic()
-                if remaining <= 0.0:
+                if remaining <= 0.0 or self._closed:
                     return None
                 self._cond.wait(remaining)
             self._taken = True
             return self._frame
+
+    def close(self) -> None:
+        """No more frames will come: wake the waiters (they get None unless a newer frame
+        is there already)."""
+        with self._cond:
+            self._closed = True
+            self._cond.notify_all()
 
 
 class FrameSource(abc.ABC):
@@ -120,8 +129,10 @@ class FrameSource(abc.ABC):
         """Begin delivering frames (returns at once)."""
 
     def stop(self) -> None:
-        """Stop delivering frames and release the device; idempotent."""
+        """Stop delivering frames and release the device; idempotent. A reader waiting in
+        :meth:`wait_newer` returns at once."""
         self._stop.set()
+        self._slot.close()
         self._set_status("stopped")
 
     def latest(self) -> Frame | None:

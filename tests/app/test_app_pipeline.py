@@ -58,3 +58,35 @@ def test_snapshot_shows_the_hand_the_commander_drives():
     snap = pipeline._process(frame, t_taken=1.0)
     np.testing.assert_array_equal(snap.fingertip_px, left.keypoints_px[INDEX_TIP])
     np.testing.assert_allclose(snap.hand_R[:, :2], left.keypoints_px / 1000.0, rtol=1e-6)
+
+
+def test_switching_source_is_no_stall():
+    """The worker waiting on the old source when it is switched moves to the new one at
+    once and reports no 'no frames' error for the stopped source."""
+    import threading
+    import time
+
+    from app.config import PipelineConfig
+
+    config = SourceConfig(fps=30.0)
+    snaps = []
+    pipeline = Pipeline(DemoSource(config), None, Commander(CommanderConfig()), _Mapper(),
+                        _Robot(), PipelineConfig(frame_wait_s=1.0))
+    pipeline.add_listener(snaps.append)
+    pipeline.start()
+    try:
+        deadline = time.monotonic() + 5.0
+        while not snaps and time.monotonic() < deadline:
+            time.sleep(0.01)
+        new = DemoSource(config)
+        new.name = "demo (new)"
+        got_new = threading.Event()
+        pipeline.add_listener(lambda s: s.frame is not None and s.frame.source == new.name
+                              and got_new.set())
+        switched = time.monotonic()
+        pipeline.switch_source(new)
+        assert got_new.wait(5.0)
+        assert time.monotonic() - switched < 0.5, "the worker kept waiting on the old source"
+    finally:
+        pipeline.stop()
+    assert not [s.errors for s in snaps if s.errors]
