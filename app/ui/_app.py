@@ -20,7 +20,7 @@ import viser
 from app.config import FRONTEND_DIR, AppConfig
 from app.errors import ConfigError
 from app.geometry.profile import CalibrationProfile
-from app.pipeline import Pipeline
+from app.pipeline import Pipeline, _driving_hand
 from app.robot import RobotController, RobotModel
 from app.robot.bridges.sim import SimBridge
 from app.sources import DemoSource, FrameRecorder, FrameSource, PushSource, open_source
@@ -258,8 +258,9 @@ class TeleopApp:
             return self.pipeline.source.latest()
 
         def hand_px():
-            hands = self.pipeline.snapshot().hands
-            return hands[0].keypoints_px if hands else None
+            snap = self.pipeline.snapshot()
+            hand = _driving_hand(list(snap.hands), snap.fingertip_px)
+            return None if hand is None else hand.keypoints_px
 
         if self.config.bridge == "sim":
             tool = PausingTool(ControllerTool(self.controller), self._pause_teleop)

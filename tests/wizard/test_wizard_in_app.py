@@ -70,3 +70,20 @@ def test_demo_board_follows_a_new_demo_source():
         assert second.show_hand and not second._overlays
     finally:
         app.stop()
+
+
+def test_save_step_previews_the_hand_that_drives():
+    config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
+                       source=SourceConfig(spec="demo", fps=10.0))
+    app = TeleopApp(config)
+    app.start()
+    try:
+        deadline = time.monotonic() + 5.0
+        while app.pipeline.snapshot().fingertip_px is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        hand = app.wizard._get_hand_px()
+        assert hand is not None and hand.shape == (21, 2)
+        app.wizard.save.draw_hand(hand)
+        assert app.wizard.save.mapped_hand_R is not None
+    finally:
+        app.stop()
