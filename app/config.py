@@ -108,7 +108,9 @@ class PipelineConfig:
         if self.model not in ("full", "lite"):
             raise ConfigError(f"unknown model {self.model!r}; valid choices: full, lite")
         if self.restart_backoff_s < 0.0 or self.frame_wait_s <= 0.0 or self.stale_frame_s <= 0.0:
-            raise ConfigError("pipeline times must be positive")
+            raise ConfigError("pipeline times need restart_backoff_s >= 0 and frame_wait_s, "
+                              f"stale_frame_s > 0 [s]; got {self.restart_backoff_s}, "
+                              f"{self.frame_wait_s} and {self.stale_frame_s}")
 
 
 @dataclass(frozen=True)
