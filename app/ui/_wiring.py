@@ -115,10 +115,12 @@ class TimedBridge:
 
     def first_send_after(self, t_s: float) -> float | None:
         """Time [s] of the first command sent at or after ``t_s``, or None (not yet)."""
-        for t in list(self._sends):
-            if t >= t_s:
-                return t
-        return None
+        first = None
+        for t in reversed(list(self._sends)):  # newest first: only the sends after t_s
+            if t < t_s:
+                break
+            first = t
+        return first
 
     def send(self, q: np.ndarray, qd: np.ndarray) -> None:
         self._bridge.send(q, qd)

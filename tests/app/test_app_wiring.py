@@ -46,3 +46,14 @@ def test_deadman_released_during_set_target_still_releases_the_target():
     releaser.join(timeout=5.0)
     assert not adapter.enabled
     assert controller.calls[-1] == "release", controller.calls
+
+
+def test_first_send_after_is_the_earliest_send_not_before_the_time():
+    from app.ui._wiring import TimedBridge
+
+    bridge = TimedBridge(SimpleNamespace(send=lambda q, qd: None), history=8)
+    bridge._sends.extend([1.0, 2.0, 3.0, 4.0])
+    assert bridge.first_send_after(2.5) == 3.0
+    assert bridge.first_send_after(2.0) == 2.0
+    assert bridge.first_send_after(0.0) == 1.0
+    assert bridge.first_send_after(4.5) is None
