@@ -92,27 +92,29 @@ class ControlArbiter:
         """Release control held by ``token``; False when it did not hold it."""
         if not self.check_token(token):
             return False
-        self._release("the HTTP controller released control")
-        return True
+        return self._release_if(
+            lambda h: h.kind == "http" and secrets.compare_digest(h.ident, token),
+            "the HTTP controller released control")
 
     def release_viewer(self, client_id: int, reason: str) -> None:
         """Release control when viewer ``client_id`` holds it (e.g. it disconnected)."""
-        if self.is_viewer_controller(client_id):
-            self._release(reason)
+        self._release_if(lambda h: self._is(h, "viser", str(client_id)), reason)
 
     def _expire(self) -> None:
-        with self._lock:
-            h = self._holder
-            expired = (h is not None and h.kind == "http"
-                       and time.monotonic() - self._last_seen > self._lease_s)
-        if expired:
-            self._release(f"the HTTP controller sent nothing for {self._lease_s:.1f} s")
+        self._release_if(lambda h: h.kind == "http"
+                         and time.monotonic() - self._last_seen > self._lease_s,
+                         f"the HTTP controller sent nothing for {self._lease_s:.1f} s")
 
-    def _release(self, reason: str) -> None:
+    def _release_if(self, holds: Callable[[Controller], bool], reason: str) -> bool:
+        """Release control when ``holds(holder)``, checked and done under the lock, so
+        a holder that changed meanwhile (or a second caller) is not released again."""
         with self._lock:
+            if self._holder is None or not holds(self._holder):
+                return False
             self._holder = None
         if self._on_release is not None:
             self._on_release(f"control released: {reason}")
+        return True
 
     @staticmethod
     def _is(holder: Controller, kind: str, ident: str) -> bool:

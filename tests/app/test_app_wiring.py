@@ -57,3 +57,27 @@ def test_first_send_after_is_the_earliest_send_not_before_the_time():
     assert bridge.first_send_after(2.0) == 2.0
     assert bridge.first_send_after(0.0) == 1.0
     assert bridge.first_send_after(4.5) is None
+
+
+def test_control_is_released_once_however_many_threads_see_it_lapse():
+    """Threads that find the HTTP lease lapsed at the same time release it once, and a
+    viewer that took control meanwhile keeps it."""
+    import time
+
+    from app.ui._control import ControlArbiter
+
+    released = []
+    arbiter = ControlArbiter(0.05, released.append)
+    assert arbiter.take_http() is not None
+    time.sleep(0.1)
+    threads = [threading.Thread(target=lambda: arbiter.holder) for _ in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(released) == 1, released
+    assert arbiter.take_viewer(3)
+    arbiter.release_viewer(4, "another viewer left")
+    assert arbiter.is_viewer_controller(3) and len(released) == 1
+    arbiter.release_viewer(3, "viewer 3 left")
+    assert arbiter.holder is None and len(released) == 2
