@@ -11,7 +11,8 @@ thread and event loop:
 - ``POST /api/command`` with ``Authorization: Bearer TOKEN``: mode, N, K_s, enable,
   estop, reset, home; without the controller's token → 403, except a bare
   ``{"estop": true}``, which anyone may send (stopping is never refused);
-- ``POST /api/frame`` (a JPEG body) and the websocket ``/ws/frames`` (binary JPEG messages,
+- ``POST /api/frame`` (a JPEG body, ``Content-Type: image/jpeg``) and the same-origin
+  websocket ``/ws/frames`` (binary JPEG messages,
   one JSON acknowledgement per frame) feed the ``browser`` source;
 - ``/`` and ``/assets/*``: the capture page from ``frontend_assets/``.
 """
@@ -134,6 +135,11 @@ class _Frame(_Base):
             self.reply(409, {"error": "the app is not reading pushed frames; start it with "
                                       "--source browser or choose 'browser' as the source"})
             return
+        content_type = self.request.headers.get("Content-Type", "").split(";")[0].strip()
+        if content_type != "image/jpeg":
+            self.reply(415, {"error": f"send the frame as a JPEG body with 'Content-Type: "
+                                      f"image/jpeg' (got {content_type or 'none'!r})"})
+            return
         if len(self.request.body) > MAX_FRAME_BYTES:
             self.reply(413, {"error": f"frame larger than {MAX_FRAME_BYTES} bytes"})
             return
@@ -148,13 +154,14 @@ class _Frame(_Base):
 
 class _FrameSocket(tornado.websocket.WebSocketHandler):
     """Binary messages are frames; each gets ``{"accepted", "dropped", "error"}`` back, and a
-    well-behaved client sends its next frame only then (no queue builds up)."""
+    well-behaved client sends its next frame only then (no queue builds up).
+
+    Tornado's same-origin check stays on: pushed frames can move the robot, so a page from
+    another site must not be able to open this socket in the user's browser (clients that
+    send no Origin header, such as scripts, are let through)."""
 
     def initialize(self, api: ApiServer) -> None:
         self.api = api
-
-    def check_origin(self, origin: str) -> bool:
-        return True
 
     def on_message(self, message: str | bytes) -> None:
         arrival = time.monotonic()

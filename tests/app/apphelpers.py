@@ -21,6 +21,8 @@ def http(method: str, url: str, body: object = None, token: str | None = None,
     """One HTTP request; returns (status, JSON body)."""
     data = raw if raw is not None else (None if body is None else json.dumps(body).encode())
     req = urllib.request.Request(url, data=data, method=method)
+    if raw is not None:
+        req.add_header("Content-Type", "image/jpeg")
     if token is not None:
         req.add_header("Authorization", f"Bearer {token}")
     try:

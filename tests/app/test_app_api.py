@@ -215,6 +215,37 @@ def test_switching_to_the_browser_source_takes_pushed_frames(app, model_paths) -
         app.switch_source("demo")
 
 
+def test_other_sites_cannot_push_frames_from_the_users_browser(app) -> None:
+    import urllib.request
+
+    import websockets.exceptions
+    import websockets.sync.client
+
+    app.switch_source("browser")
+    try:
+        frames = app.pipeline.source.stats.frames
+        req = urllib.request.Request(app.api_url + "/api/frame", data=b"\xff\xd8\xff",
+                                     method="POST", headers={"Content-Type": "text/plain"})
+        try:
+            urllib.request.urlopen(req, timeout=10)
+        except urllib.error.HTTPError as exc:
+            assert exc.code == 415 and b"image/jpeg" in exc.read()
+        else:
+            raise AssertionError("a frame sent as text/plain (a cross-site simple request) "
+                                 "was accepted")
+        ws_url = app.api_url.replace("http://", "ws://") + "/ws/frames"
+        with pytest.raises(websockets.exceptions.InvalidStatus) as refused:
+            websockets.sync.client.connect(ws_url, origin="http://attacker.example",
+                                           open_timeout=10)
+        assert refused.value.response.status_code == 403
+        with websockets.sync.client.connect(ws_url, origin=app.api_url, open_timeout=10) as ws:
+            ws.send(b"\xff\xd8garbage")
+            assert '"accepted": false' in ws.recv(timeout=10)
+        assert app.pipeline.source.stats.frames == frames
+    finally:
+        app.switch_source("demo")
+
+
 def test_ros_bridge_starts_disabled_and_holds_without_a_robot() -> None:
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.errors import ConfigError
