@@ -14,6 +14,8 @@ Rules the loop keeps:
 - ``go_home`` runs without a command stream: the tool goes along a straight line to its
   home point, then the joints settle into the home pose (e-stop and any new target
   cancel it);
+- a real robot (a bridge that ``needs_measured_start``) is moved only while its joint
+  states are fresh: when they stop, the loop holds as it does for a dropped link;
 - any exception in a tick is recorded in the state, and the robot holds.
 """
 
@@ -379,6 +381,10 @@ class RobotController:
             raise RobotError(f"robot link down ({self.bridge.name} bridge); holding")
         if moving and previous not in (Mode.FOLLOW, Mode.HOME):
             self._resync()
+        elif moving and self.bridge.needs_measured_start and self.bridge.measured_q() is None:
+            raise RobotError(f"no fresh joint states from the robot ({self.bridge.name} "
+                             "bridge): it may have stopped or its state publisher is down; "
+                             "holding until they arrive and a new target is sent")
         if self._mode is Mode.FOLLOW:
             checked = pending[0]
             self._target, self._requested, self._clipped = (

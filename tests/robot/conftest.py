@@ -137,6 +137,9 @@ class FakeRosbridge:
     async def _stream_joint_states(self, websocket) -> None:
         seq = 0
         while True:
+            if not self.stream_joint_states:  # the robot's state publisher went quiet
+                await asyncio.sleep(0.02)
+                continue
             seq += 1
             await websocket.send(json.dumps({
                 "op": "publish", "topic": "/robot/joint_states",

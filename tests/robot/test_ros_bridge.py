@@ -126,6 +126,20 @@ def test_no_joint_states_means_no_commands(rosbridge, model, workspace, sawyer):
     assert "no joint states" in state.error and state.at_rest
 
 
+def test_joint_states_going_quiet_on_a_live_link_stops_the_commands(sawyer_link, workspace):
+    rosbridge, bridge, controller = sawyer_link
+    _stream(controller, workspace.center_R, 0.5)
+    assert rosbridge.ops("publish", COMMAND_TOPIC), "no commands while joint states were fresh"
+    rosbridge.stream_joint_states = False
+    _stream(controller, workspace.center_R, 1.0)   # targets keep coming, the link stays up
+    quiet_since = time.monotonic() - 0.3
+    late = [r for r in rosbridge.ops("publish", COMMAND_TOPIC) if r.t_s > quiet_since]
+    state = controller.state
+    assert not late, f"{len(late)} commands sent with joint states older than the timeout"
+    assert bridge.status().connected and not state.bridge.publishing
+    assert "joint states" in state.error
+
+
 def test_generic_mode_publishes_joint_trajectories(rosbridge, sawyer):
     config = RosBridgeConfig(port=rosbridge.port, mode="trajectory",
                              command_topic="/arm/command")
