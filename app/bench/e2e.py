@@ -82,10 +82,12 @@ class _Viewers:
 
 
 def _photo_jpegs(folder: Path) -> list[bytes]:
-    """The .jpg photos of ``folder`` letterboxed to 640x480 and encoded as JPEG."""
+    """The readable .jpg photos of ``folder`` letterboxed to 640x480 and encoded as JPEG."""
     out = []
     for path in sorted(folder.glob("*.jpg")):
         image = cv2.imread(str(path))
+        if image is None:
+            continue
         h, w = image.shape[:2]
         s = min(640 / w, 480 / h)
         canvas = np.zeros((480, 640, 3), np.uint8)
@@ -197,14 +199,14 @@ def cli(argv: list[str]) -> int:
                                            .resolve()),
                    help="folder of hand photos for the tracker run ('' to skip it)")
     args = p.parse_args(argv)
+    photos = _photo_jpegs(Path(args.photos)) if args.photos else None
+    if photos is not None and not photos:
+        print(f"handsfree bench e2e: no .jpg photos in {args.photos}; pass --photos DIR "
+              "or --photos '' to skip the tracker run")
+        return 2
     rows = [run_one("demo operator (scripted hands)", args.duration, args.fps, args.viewers,
                     args.warmup, None)]
-    if args.photos:
-        photos = _photo_jpegs(Path(args.photos))
-        if not photos:
-            print(f"handsfree bench e2e: no .jpg photos in {args.photos}; pass --photos DIR "
-                  "or --photos '' to skip the tracker run")
-            return 2
+    if photos:
         rows.append(run_one("hand photos → HandTracker", args.duration, args.fps, args.viewers,
                             args.warmup, photos))
         rows.append(run_one("hand photos → HandTracker, told to point", args.duration, args.fps,
