@@ -10,7 +10,7 @@ from __future__ import annotations
 import abc
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import cv2
@@ -51,17 +51,6 @@ class SourceStats:
     status: str = "starting"
     last_error: str = ""
     reopen_attempts: int = 0
-
-
-@dataclass
-class _Counters:
-    frames: int = 0
-    dropped: int = 0
-    replaced: int = 0
-    status: str = "starting"
-    last_error: str = ""
-    reopen_attempts: int = 0
-    lock: threading.Lock = field(default_factory=threading.Lock)
 
 
 class LatestFrameSlot:
@@ -120,7 +109,8 @@ class FrameSource(abc.ABC):
     def __init__(self, name: str) -> None:
         self.name = name
         self._slot = LatestFrameSlot()
-        self._counters = _Counters()
+        self._stats = SourceStats()
+        self._stats_lock = threading.Lock()
         self._next_index = 0
         self._stop = threading.Event()
 
@@ -145,44 +135,39 @@ class FrameSource(abc.ABC):
 
     @property
     def stats(self) -> SourceStats:
-        """A copy of the counters."""
-        c = self._counters
-        with c.lock:
-            return SourceStats(c.frames, c.dropped, c.replaced, c.status, c.last_error,
-                               c.reopen_attempts)
+        """The counters now (an immutable snapshot)."""
+        with self._stats_lock:
+            return self._stats
 
     def _make_frame(self, image_bgr, timestamp_s: float | None = None, **extra) -> Frame:
         cls = ScriptedFrame if "hands" in extra else Frame
         ts = time.monotonic() if timestamp_s is None else timestamp_s
-        with self._counters.lock:
+        with self._stats_lock:
             index = self._next_index
             self._next_index += 1
         return cls(image_bgr=image_bgr, timestamp_s=ts, index=index, source=self.name, **extra)
 
     def _publish(self, frame: Frame) -> None:
         replaced = self._slot.put(frame)
-        c = self._counters
-        with c.lock:
-            c.frames += 1
-            c.replaced += int(replaced)
-            c.status = "live"
+        with self._stats_lock:
+            st = self._stats
+            self._stats = replace(st, frames=st.frames + 1, replaced=st.replaced + int(replaced),
+                                  status="live")
 
     def _drop(self, reason: str) -> None:
-        c = self._counters
-        with c.lock:
-            c.dropped += 1
-            c.last_error = reason
+        with self._stats_lock:
+            self._stats = replace(self._stats, dropped=self._stats.dropped + 1,
+                                  last_error=reason)
 
     def _set_status(self, status: str, error: str | None = None) -> None:
-        c = self._counters
-        with c.lock:
-            c.status = status
-            if error is not None:
-                c.last_error = error
+        with self._stats_lock:
+            error = self._stats.last_error if error is None else error
+            self._stats = replace(self._stats, status=status, last_error=error)
 
     def _count_reopen(self) -> None:
-        with self._counters.lock:
-            self._counters.reopen_attempts += 1
+        with self._stats_lock:
+            self._stats = replace(self._stats,
+                                  reopen_attempts=self._stats.reopen_attempts + 1)
 
 
 class ThreadedSource(FrameSource):
