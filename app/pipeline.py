@@ -50,6 +50,7 @@ class GestureReport:
     armed: an OPEN hand armed the commander; stop: FIST stop is latched;
     clutch: the continuous clutch is engaged.
     hold: no live target, the robot holds.
+    gripper_closed: the gripper state, toggled by each PINCH.
     status: the same in words ("armed", "picking 3/7", "clutch engaged", "stop (fist)"…).
     """
 
@@ -60,6 +61,7 @@ class GestureReport:
     stop: bool = False
     clutch: bool = False
     hold: bool = True
+    gripper_closed: bool = False
     status: str = "no hand"
 
     @classmethod
@@ -85,7 +87,7 @@ class GestureReport:
                    progress=(int(command.progress), int(command.frames_to_pick)),
                    armed=bool(command.armed), stop=bool(command.stop),
                    clutch=bool(command.clutch), hold=command.target_px is None or command.stop,
-                   status=status)
+                   gripper_closed=bool(command.gripper_closed), status=status)
 
 
 class GestureStage(Protocol):
@@ -202,6 +204,15 @@ class StateSnapshot:
     worker_restarts: int = 0
     skipped_stale: int = 0
 
+    @property
+    def end_to_end_ms(self) -> float | None:
+        """Frame capture → robot command in [ms]: the sum of this frame's stages (capture
+        wait, perception, gestures, mapping, IK hand-over, the wait for the control tick
+        that sent it); None before the first robot command."""
+        if "send" not in self.latencies_ms:
+            return None
+        return float(sum(self.latencies_ms.get(s, 0.0) for s in STAGES))
+
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict (lists of floats; lengths in [m], angles in [rad], times [ms])."""
 
@@ -222,6 +233,7 @@ class StateSnapshot:
             "gesture": g.gesture.value, "mode": g.mode, "progress": list(g.progress),
             "status": g.status, "hold": g.hold, "armed": g.armed, "stop": g.stop,
             "clutch": g.clutch,
+            "gripper": {"closed": g.gripper_closed},
             "fingertip_px": arr(self.fingertip_px),
             "target_W": arr(self.target_W), "target_R": arr(self.target_R),
             "hand_R": arr(self.hand_R),
@@ -233,6 +245,8 @@ class StateSnapshot:
                       "enabled": self.robot.enabled, "estop": self.robot.estop,
                       "holding": self.robot.holding, "reason": self.robot.reason},
             "latencies_ms": {k: round(v, 3) for k, v in self.latencies_ms.items()},
+            "end_to_end_ms": (None if self.end_to_end_ms is None
+                              else round(self.end_to_end_ms, 3)),
             "fps": round(self.fps, 2),
             "errors": list(self.errors),
             "worker_restarts": self.worker_restarts,

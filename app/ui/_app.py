@@ -1,9 +1,11 @@
 """The teleoperation app: viser page, HTTP API, pipeline and robot, started and stopped
 together.
 
-Page layout (viser GUI): a tab group with **Teleop** (camera panel, HUD, controls) and
+Page layout (viser GUI): each viewer's safety bar (``app.ui._safety_bar``) on top, then a
+tab group with **Teleop** (camera view, HUD, controls; ``app.ui._page``) and
 **Calibration** (the wizard of ``app.ui.wizard``, mounted in that tab). The scene holds the
-robot, W, the target, the reached point, the mapped hand and the camera.
+robot, W with the live camera image on it, the target, the reached point, the mapped hand
+and the camera.
 """
 
 from __future__ import annotations
@@ -26,9 +28,8 @@ from app.robot.bridges.sim import SimBridge
 from app.sources import DemoSource, FrameRecorder, FrameSource, PushSource, open_source
 from app.ui._api import ApiServer
 from app.ui._control import ControlArbiter
-from app.ui._controls import ControlsPanel
 from app.ui._demo_board import DemoBoardPanel
-from app.ui._panels import CameraPanel
+from app.ui._page import OperatorPage
 from app.ui._scene import SceneGeometry, SceneView
 from app.ui._wiring import (
     LazyTracker,
@@ -153,8 +154,8 @@ class TeleopApp:
                              api_port, self.url, cfg.control_lease_s)
         try:
             self.api.start()
-            self.api_note.content = (f"Browser camera page and HTTP API: "
-                                     f"[{self.api_url}]({self.api_url}/)")
+            exposed = cfg.host not in ("127.0.0.1", "localhost", "::1")
+            self.page.set_api(self.api_url, self.api.port if exposed else None)
         except OSError as exc:
             self.api = None
             self.stop()
@@ -198,9 +199,9 @@ class TeleopApp:
         holds until someone takes control and enables it again."""
         self.robot.set_enabled(False)
         self.robot.hold(f"{reason}; take control and tick 'Enable' to move")
-        controls = getattr(self, "controls", None)
-        if controls is not None:
-            controls.sync()
+        page = getattr(self, "page", None)
+        if page is not None:
+            page.viewers.sync()
 
     def switch_source(self, spec: str) -> None:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
@@ -229,11 +230,10 @@ class TeleopApp:
         sources = tuple(dict.fromkeys((self._source_spec(), "demo", "browser", "camera:0",
                                        "camera:1")))
         with teleop:
-            self.camera_panel = CameraPanel(server)
-            with server.gui.add_folder("Controls"):
-                self.controls = ControlsPanel(server, self.teleop, self.arbiter, sources,
-                                              self.switch_source)
-            self.api_note = server.gui.add_markdown("")
+            self.page = OperatorPage(server, self.scene, self.mapper,
+                                     self.robot_model.config.workspace.size_m, self.teleop,
+                                     self.arbiter, sources, self.switch_source,
+                                     lambda by: self.teleop.estop(by=by))
         with calibration:
             source = self.pipeline.source
             if isinstance(source, DemoSource):
@@ -281,7 +281,7 @@ class TeleopApp:
         not pull the tool away from the marker being recorded."""
         if self.robot.enabled:
             self.robot.set_enabled(False)
-            self.controls.sync()
+            self.page.viewers.sync()
 
     def _ui_loop(self) -> None:
         period = 1.0 / self.config.server.ui_rate_hz
@@ -294,13 +294,13 @@ class TeleopApp:
                     self._geometry_dirty.clear()
                     self.scene.set_geometry(scene_geometry(
                         self.mapper.profile, self.robot_model.config.workspace.size_m))
-                    self.controls.sync()
+                    self.page.set_geometry()
+                    self.page.viewers.sync()
                 assert self.server is not None
                 with self.server.atomic():
                     self.scene.update(snap)
-                    if snap.seq != last_seq:
-                        self.camera_panel.update(snap)
-                    self.controls.refresh_controller()
+                    self.page.update(snap, self.pipeline.source, self._source_spec(),
+                                     snap.seq != last_seq)
                 last_seq = snap.seq
                 self._ui_updates += 1
             except Exception as exc:  # noqa: BLE001 - the page must keep updating

@@ -1,13 +1,17 @@
-"""The operator's controls: take control, mode, N, K_s, deadman, e-stop/reset, home, source.
+"""The operator's controls, one set per viewer: deadman, reset e-stop, home, mode, N,
+scale, source.
 
-Every viewer sees the controls; only the viewer holding control may change them (others get
-a notification and the value snaps back). The e-stop works for everyone.
+Every viewer gets its own widgets (viser's per-client GUI), so a viewer who does not hold
+control sees them disabled instead of being refused after the fact. A command that still
+arrives from a viewer without control (a race with a release) is refused with a
+notification and the widget snaps back. E-STOP and Take control live in the safety bar
+(``app.ui._safety_bar``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import viser
@@ -19,13 +23,9 @@ from app.ui._control import ControlArbiter
 
 @dataclass
 class ControlHandles:
-    """GUI handles of the controls folder."""
+    """GUI handles of one viewer's controls."""
 
-    take: viser.GuiButtonHandle
-    release: viser.GuiButtonHandle
-    controller: viser.GuiMarkdownHandle
     enable: viser.GuiCheckboxHandle
-    estop: viser.GuiButtonHandle
     reset: viser.GuiButtonHandle
     home: viser.GuiButtonHandle
     mode: viser.GuiDropdownHandle
@@ -33,10 +33,15 @@ class ControlHandles:
     scale: viser.GuiNumberHandle
     source: viser.GuiDropdownHandle
 
+    def all(self) -> list:
+        """Every handle, in field order."""
+        return [getattr(self, f.name) for f in fields(self)]
+
 
 class ControlsPanel:
-    """Builds the controls in the current GUI container.
+    """Builds one viewer's controls in the current GUI container.
 
+    gui: that viewer's GUI (``client.gui``); client_id: the viewer.
     controls: what the commands act on.
     arbiter: who may command.
     sources: source specs offered in the dropdown (the current one first).
@@ -44,33 +49,33 @@ class ControlsPanel:
         :class:`HandsFreeError` when it cannot be opened.
     """
 
-    def __init__(self, server: viser.ViserServer, controls: TeleopControls,
+    def __init__(self, gui, client_id: int, controls: TeleopControls,
                  arbiter: ControlArbiter, sources: tuple[str, ...],
                  on_source: Callable[[str], None]) -> None:
-        self._server = server
+        self.client_id = client_id
         self._controls = controls
         self._arbiter = arbiter
         self._on_source = on_source
-        gui = server.gui
         s = controls.settings()
         self.handles = h = ControlHandles(
-            take=gui.add_button("Take control", icon=viser.Icon.HAND_STOP),
-            release=gui.add_button("Release control", visible=False),
-            controller=gui.add_markdown("Nobody has control: viewing only."),
-            enable=gui.add_checkbox("Enable (deadman)", initial_value=bool(s["enabled"])),
-            estop=gui.add_button("E-STOP", color="red", icon=viser.Icon.ALERT_OCTAGON),
-            reset=gui.add_button("Reset e-stop"),
-            home=gui.add_button("Home", icon=viser.Icon.HOME),
-            mode=gui.add_dropdown("Mode", MODES, initial_value=s["mode"]),
-            frames_to_pick=gui.add_number("N (index frames)", initial_value=int(s["frames_to_pick"]),
-                                          min=1, max=60, step=1),
-            scale=gui.add_number("K_s (W per H)", initial_value=float(s["scale"]), min=0.05,
-                                 max=20.0, step=0.05),
-            source=gui.add_dropdown("Source", sources, initial_value=sources[0]),
+            enable=gui.add_checkbox("Enable (deadman)", initial_value=bool(s["enabled"]),
+                                    hint="Motion is allowed only while this is ticked"),
+            reset=gui.add_button("Reset e-stop", hint="Clears a latched e-stop; moves nothing"),
+            home=gui.add_button("Home", icon=viser.Icon.HOME,
+                                hint="Send the arm to its home pose"),
+            mode=gui.add_dropdown("Mode", MODES, initial_value=s["mode"],
+                                  hint="discrete: point and hold still to pick a target "
+                                       "(the paper); continuous: follow the index while held"),
+            frames_to_pick=gui.add_number("Frames to pick", initial_value=int(s["frames_to_pick"]),
+                                          min=1, max=60, step=1,
+                                          hint="N: how many still index frames pick a target"),
+            scale=gui.add_number("Scale (robot m per table m)", initial_value=float(s["scale"]),
+                                 min=0.05, max=20.0, step=0.05,
+                                 hint="K_s: a 1 cm hand motion on the table moves the tool "
+                                      "K_s cm in the robot workspace W"),
+            source=gui.add_dropdown("Source", sources, initial_value=sources[0],
+                                    hint="Where camera frames come from"),
         )
-        h.take.on_click(self._take)
-        h.release.on_click(self._release)
-        h.estop.on_click(lambda event: self._command(event, {"estop": True}, anyone=True))
         h.reset.on_click(lambda event: self._command(event, {"reset": True}))
         h.home.on_click(lambda event: self._command(event, {"home": True}))
         h.enable.on_update(lambda event: self._command(event, {"enable": h.enable.value}))
@@ -80,16 +85,19 @@ class ControlsPanel:
         h.scale.on_update(lambda event: self._command(event, {"scale": float(h.scale.value)}))
         h.source.on_update(self._source)
         self._last_source = sources[0]
+        self._enabled_for: bool | None = None
 
-    def refresh_controller(self) -> None:
-        """Show who holds control."""
-        holder = self._arbiter.holder
-        text = ("Nobody has control: viewing only." if holder is None
-                else f"Control: **{holder.label}**; other viewers view only.")
+    def refresh(self, source: str | None = None) -> None:
+        """Enable the widgets only while this viewer holds control; show ``source``."""
+        mine = self._arbiter.is_viewer_controller(self.client_id)
+        if mine != self._enabled_for:
+            for handle in self.handles.all():
+                handle.disabled = not mine
+            self._enabled_for = mine
         h = self.handles
-        if h.controller.content != text:
-            h.controller.content = text
-        h.release.visible = holder is not None and holder.kind == "viser"
+        if source is not None and source != self._last_source and source in h.source.options:
+            h.source.value = source
+            self._last_source = source
 
     def sync(self) -> None:
         """Put the widgets back to the settings in force."""
@@ -100,30 +108,14 @@ class ControlsPanel:
         h.frames_to_pick.value = int(s["frames_to_pick"])
         h.scale.value = float(s["scale"])
 
-    def _notify(self, event: viser.GuiEvent, title: str, body: str, error: bool = True) -> None:
+    def _notify(self, event: viser.GuiEvent, title: str, body: str) -> None:
         if event.client is not None:
-            event.client.add_notification(title, body, auto_close_seconds=4.0,
-                                          color="red" if error else "green")
+            event.client.add_notification(title, body, auto_close_seconds=4.0, color="red")
 
-    def _take(self, event: viser.GuiEvent) -> None:
-        if event.client_id is None:
-            return
-        if self._arbiter.take_viewer(event.client_id):
-            self._notify(event, "You have control", "Other viewers can only watch.", error=False)
-        else:
-            holder = self._arbiter.holder
-            self._notify(event, "View only", f"Control is held by {holder.label if holder else '?'}.")
-        self.refresh_controller()
-
-    def _release(self, event: viser.GuiEvent) -> None:
-        if event.client_id is not None:
-            self._arbiter.release_viewer(event.client_id, f"viewer #{event.client_id} let go")
-        self.refresh_controller()
-
-    def _command(self, event: viser.GuiEvent, body: dict[str, Any], anyone: bool = False) -> None:
+    def _command(self, event: viser.GuiEvent, body: dict[str, Any]) -> None:
         if event.client_id is None:
             return  # our own assignment (sync); nothing to apply
-        if not anyone and not self._arbiter.is_viewer_controller(event.client_id):
+        if not self._arbiter.is_viewer_controller(event.client_id):
             self._notify(event, "View only", "Press 'Take control' first; only the controller "
                                              "can command the robot.")
             self.sync()

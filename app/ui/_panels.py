@@ -1,19 +1,77 @@
-"""The camera panel (live image with the skeleton drawn on it) and the HUD."""
+"""The camera panel: the large live image with its overlays, the HUD, and honest empty
+states (what the page waits for and what to do about it)."""
 
 from __future__ import annotations
 
+import html
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 import viser
 
-from app.perception import draw_hands
-from app.pipeline import STAGES, StateSnapshot
-from app.sources import ScriptedFrame
+from app.geometry.mapper import HandMapper
+from app.pipeline import StateSnapshot
+from app.sources import FrameSource, PushSource
+from app.ui._hud import Hud
+from app.ui._overlays import OverlayOptions, draw_overlays
 
-_STAGE_LABELS = {"ik": "IK"}
-"""HUD names of the stages in ``STAGES`` that are not shown under their own name."""
+_EMPTY_IMAGE_SIZE = (480, 360)
+
+
+@dataclass(frozen=True)
+class EmptyState:
+    """Why there is no live image: ``title`` on the placeholder, ``markdown`` below it."""
+
+    title: str
+    markdown: str
+
+
+def empty_state(snap: StateSnapshot, source: FrameSource, capture_url: str | None
+                ) -> EmptyState | None:
+    """What to say instead of an image, or None when ``snap`` shows a live frame of
+    ``source``. A frame of another source (just switched) or a stalled source counts as
+    no image."""
+    stalled = any(e.startswith("no frames from") for e in snap.errors)
+    live = snap.frame is not None and snap.frame.source == source.name and not stalled
+    if live:
+        return None
+    stats = source.stats
+    if isinstance(source, PushSource):
+        link = f"[the capture page]({capture_url}/)" if capture_url else "the capture page"
+        return EmptyState("waiting for your camera",
+                          f"**Waiting for your camera**: open {link} in a browser with a "
+                          "camera (this computer, or a phone on the same network) and allow "
+                          "the camera.")
+    if stats.status == "reopening" or stats.last_error:
+        return EmptyState(f"{source.name}: no frames",
+                          f"**{html.escape(source.name)} is not delivering frames**: "
+                          f"{html.escape(stats.last_error or stats.status)}. Check that it "
+                          "is connected and not used by another program, or pick another "
+                          "source.")
+    return EmptyState(f"waiting for {source.name}",
+                      f"Waiting for the first frame from **{html.escape(source.name)}**…")
+
+
+def placeholder(title: str, size: tuple[int, int] = _EMPTY_IMAGE_SIZE) -> np.ndarray:
+    """A dark RGB image with ``title`` in its middle."""
+    w, h = size
+    image = np.full((h, w, 3), 32, np.uint8)
+    scale = 0.7
+    (tw, th), _ = cv2.getTextSize(title, cv2.FONT_HERSHEY_SIMPLEX, scale, 2)
+    cv2.putText(image, title, ((w - tw) // 2, (h + th) // 2), cv2.FONT_HERSHEY_SIMPLEX,
+                scale, (230, 230, 230), 2, cv2.LINE_AA)
+    return image
+
+
+def qr_html(url: str) -> str:
+    """A QR code of ``url`` as inline SVG (for a phone on the same network)."""
+    import segno
+
+    svg = segno.make(url, error="m").svg_inline(scale=3, border=2)
+    return (f'<div data-testid="hf-qr" style="display:flex;gap:10px;align-items:center">'
+            f'{svg}<span style="font-size:12px">Scan with a phone on the same network to '
+            f'open the capture page</span></div>')
 
 
 @dataclass
@@ -22,87 +80,82 @@ class CameraPanelHandles:
 
     banner: viser.GuiMarkdownHandle
     image: viser.GuiImageHandle
-    progress: viser.GuiProgressBarHandle
-    hud: viser.GuiMarkdownHandle
-    errors: viser.GuiMarkdownHandle
-
-
-def hud_markdown(snap: StateSnapshot) -> str:
-    """The HUD as Markdown: gesture, mode, progress k/N, gesture state, robot state, IK
-    error [mm], fps, source and its dropped frames, per-stage latency [ms]."""
-    g = snap.gesture
-    k, n = g.progress
-    robot = snap.robot
-    state = ("E-STOP latched" if robot.estop else
-             "disabled (deadman off)" if not robot.enabled else
-             f"holding: {robot.reason}" if robot.holding else "moving")
-    labels = dict(_STAGE_LABELS)
-    if isinstance(snap.frame, ScriptedFrame):
-        labels["perception"] = "perception (scripted hand, no tracker)"
-    lat = " · ".join(f"{labels.get(s, s)} {snap.latencies_ms[s]:.1f}"
-                     for s in STAGES if s in snap.latencies_ms)
-    stats = snap.source_stats
-    ik = snap.ik
-    ik_text = "—" if ik is None or not np.isfinite(ik.error_m) else (
-        f"{ik.error_m * 1e3:.1f} mm from target" + (", clipped to W" if ik.clipped else "")
-        + ("" if ik.reachable else ", unreachable: nearest pose"))
-    return "\n".join([
-        f"**Gesture** {g.gesture.value.upper()} · **mode** {g.mode} · **pick** {k}/{n}",
-        f"**State** {g.status} · **robot** {state} · **IK** {ik_text}",
-        f"**FPS** {snap.fps:.1f} · **source** {snap.source} ({stats.status}, "
-        f"{stats.dropped} dropped)",
-        f"**Latency [ms]** {lat or '—'}",
-    ])
-
-
-def camera_image(snap: StateSnapshot, width: int) -> np.ndarray | None:
-    """The frame with the skeletons and the driving fingertip drawn: (h, ``width``, 3) uint8
-    RGB, scaled to ``width`` [px]; None before the first frame."""
-    if snap.frame is None:
-        return None
-    image = draw_hands(snap.frame.image_bgr, list(snap.hands)) if snap.hands else \
-        snap.frame.image_bgr.copy()
-    if snap.fingertip_px is not None and np.all(np.isfinite(snap.fingertip_px)):
-        u, v = (int(round(c)) for c in snap.fingertip_px)
-        cv2.circle(image, (u, v), 9, (0, 0, 255), 2, cv2.LINE_AA)
-    h, w = image.shape[:2]
-    if w != width:
-        image = cv2.resize(image, (width, int(round(h * width / w))), interpolation=cv2.INTER_AREA)
-    return image[:, :, ::-1]
+    empty: viser.GuiMarkdownHandle
+    qr: viser.GuiHtmlHandle
 
 
 class CameraPanel:
-    """Builds the panel in the current GUI container and refreshes it."""
+    """Builds the camera view in the current GUI container (the HUD where
+    :meth:`add_hud` is called) and refreshes them.
 
-    def __init__(self, server: viser.ViserServer, width_px: int = 480) -> None:
+    mapper: the live calibration (overlays map W back into the image).
+    size_m: W's width and height [m].
+    width_px: width of the image sent to the page [px].
+    """
+
+    def __init__(self, server: viser.ViserServer, mapper: HandMapper,
+                 size_m: tuple[float, float], width_px: int = 640) -> None:
         self._width = width_px
-        blank = np.zeros((int(width_px * 0.75), width_px, 3), np.uint8)
+        self._mapper = mapper
+        self._size_m = size_m
+        self.options = OverlayOptions()
+        self.hud = Hud()
+        self.empty: EmptyState | None = None
         gui = server.gui
         self.handles = CameraPanelHandles(
             banner=gui.add_markdown(""),
-            image=gui.add_image(blank, label="camera", format="jpeg", jpeg_quality=75),
-            progress=gui.add_progress_bar(0.0, animated=False),
-            hud=gui.add_markdown("waiting for the first frame…"),
-            errors=gui.add_markdown(""),
+            image=gui.add_image(placeholder("starting…"), label="camera", format="jpeg",
+                                jpeg_quality=75),
+            empty=gui.add_markdown("", visible=False),
+            qr=gui.add_html("", visible=False),
         )
+        self.hud_html: viser.GuiHtmlHandle | None = None
+        self.errors: viser.GuiMarkdownHandle | None = None
 
-    def update(self, snap: StateSnapshot) -> None:
-        """Show ``snap``: image, HUD, demo banner, errors."""
+    def add_hud(self, gui) -> None:
+        """Build the HUD rows and the error lines in ``gui``'s current container."""
+        self.hud_html = gui.add_html("")
+        self.errors = gui.add_markdown("")
+
+    def set_options(self, options: OverlayOptions) -> None:
+        """Which overlays to draw from the next frame on."""
+        self.options = options
+
+    def update(self, snap: StateSnapshot, source: FrameSource, capture_url: str | None,
+               qr_url: str | None, now_s: float) -> bool:
+        """Show ``snap`` of ``source``; returns True when it showed a live frame."""
         h = self.handles
         banner = ("**DEMO**: a simulated operator drives the robot; choose a camera or the "
-                  "browser as the source to use your own hand." if snap.is_demo else "")
+                  "browser as the source to use your own hand." if source.is_demo else
+                  f"Source: **{html.escape(source.name)}**")
         if h.banner.content != banner:
             h.banner.content = banner
-        image = camera_image(snap, self._width)
-        if image is not None:
-            h.image.image = image
-        k, n = snap.gesture.progress
-        fraction = 100.0 * k / max(n, 1)
-        if h.progress.value != fraction:
-            h.progress.value = fraction
-        h.hud.content = hud_markdown(snap)
-        errors = "\n".join(f"⚠ **{e}**" for e in snap.errors)
-        if snap.worker_restarts:
-            errors += f"\n\nworker restarts: {snap.worker_restarts}"
-        if h.errors.content != errors:
-            h.errors.content = errors
+        empty = empty_state(snap, source, capture_url)
+        if empty != self.empty:
+            self.empty = empty
+            h.empty.content = "" if empty is None else empty.markdown
+            h.empty.visible = empty is not None
+            show_qr = empty is not None and qr_url is not None and isinstance(source, PushSource)
+            h.qr.content = qr_html(qr_url) if show_qr else ""
+            h.qr.visible = show_qr
+            if empty is not None:
+                h.image.image = placeholder(empty.title)
+        if empty is None:
+            self.hud.add(snap)
+            image = draw_overlays(snap, self._mapper, self._size_m, self.options)
+            if image is not None:
+                hh, ww = image.shape[:2]
+                if ww != self._width:
+                    image = cv2.resize(image, (self._width, int(round(hh * self._width / ww))),
+                                       interpolation=cv2.INTER_AREA)
+                h.image.image = image[:, :, ::-1]
+        if self.hud_html is not None and self.errors is not None:
+            hud = self.hud.html(snap, now_s)
+            if self.hud_html.content != hud:
+                self.hud_html.content = hud
+            errors = "\n".join(f"⚠ **{e}**" for e in snap.errors)
+            if snap.worker_restarts:
+                errors += f"\n\nworker restarts: {snap.worker_restarts}"
+            if self.errors.content != errors:
+                self.errors.content = errors
+        return empty is None

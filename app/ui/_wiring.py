@@ -236,8 +236,9 @@ class Teleop:
     def set_enabled(self, enabled: bool) -> None:
         self.robot.set_enabled(enabled)
 
-    def estop(self) -> None:
-        self.robot.controller.estop("operator e-stop")
+    def estop(self, by: str = "an operator") -> None:
+        """Latch the e-stop; ``by`` names who pressed it ("viewer #3"), shown on the page."""
+        self.robot.controller.estop(f"e-stop pressed by {by}")
 
     def reset(self) -> None:
         self.robot.controller.reset()

@@ -166,8 +166,8 @@ def test_worker_exception_is_shown_robot_holds_and_worker_restarts(app) -> None:
     assert "injected gesture failure" in snap.errors[0] and "restarting" in snap.errors[0]
     # the robot holds while the worker is down (the next control tick brakes it)
     _wait(lambda: (s := pipeline.snapshot()).errors and s.robot.holding, timeout_s=0.4)
-    assert "injected gesture failure" in app.camera_panel.handles.errors.content or _wait(
-        lambda: "injected" in app.camera_panel.handles.errors.content)
+    assert "injected gesture failure" in app.page.camera.errors.content or _wait(
+        lambda: "injected" in app.page.camera.errors.content)
     after = _wait(lambda: (s := pipeline.snapshot()).worker_restarts == 1 and not s.errors
                   and s.seq > snap.seq + 5 and s)
     assert after.frame is not None and pipeline.running

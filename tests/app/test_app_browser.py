@@ -70,17 +70,18 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         assert changed.mean() > 0.002, "the rendered robot did not move"
         Path("/tmp/handsfree_demo_page.png").write_bytes(page.screenshot())
 
-        # without control, pressing Home is refused (the robot keeps following the demo)
-        page.get_by_role("button", name="Home").click()
-        page.get_by_text("Press 'Take control' first", exact=False).first.wait_for(timeout=10000)
+        # without control, Home is shown disabled (the robot keeps following the demo)
+        home = page.get_by_role("button", name="Home")
+        assert home.is_disabled()
         page.get_by_role("button", name="Take control").click()
         _wait(lambda: demo_app.arbiter.holder is not None, what="control taken")
+        _wait(lambda: home.is_enabled(), what="Home enabled for the controller")
         # the controller switches the mode from the page
         page.get_by_role("combobox", name="Mode").click()
         page.get_by_role("option", name="continuous").click()
         _wait(lambda: demo_app.teleop.settings()["mode"] == "continuous", what="mode switched")
         # e-stop from the page latches the robot's e-stop
-        page.get_by_role("button", name="E-STOP", exact=True).click()
+        page.get_by_role("button", name="E-STOP (Space)").click()
         _wait(lambda: demo_app.controller.state.estop, what="e-stop latched")
         page.get_by_text("E-STOP latched", exact=False).first.wait_for(timeout=10000)
         page.get_by_role("button", name="Reset e-stop").click()

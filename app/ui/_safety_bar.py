@@ -1,0 +1,139 @@
+"""The safety bar: the top of every viewer's panel, always in the same place.
+
+One bar per viewer (viser's per-client GUI, ``client.gui``), because what it shows
+depends on who looks: a large E-STOP (also on the Space key while the page has focus), a
+fixed-size state chip (LIVE / HOLD / DISABLED / E-STOP LATCHED), who is in control and the
+Take control ↔ Release control button. Every row has a fixed height (single-line HTML
+with an ellipsis), so nothing above or inside the bar rewraps and E-STOP never moves.
+
+The bar shows the control arbiter's state and sends commands through
+:func:`app.ui._commands.apply_command`; the rules of who may command live there and in
+the arbiter, not here.
+"""
+
+from __future__ import annotations
+
+import html
+from dataclasses import dataclass
+
+import viser
+
+from app.pipeline import RobotView
+from app.ui._control import ControlArbiter, Controller
+
+BAR_ORDER = -100.0
+"""GUI order of the bar's first row: below every default order, so it is the panel's top."""
+
+_CHIP_COLOURS = {"LIVE": ("#1b7f3b", "#ffffff"), "HOLD": ("#b7791f", "#ffffff"),
+                 "DISABLED": ("#5f6670", "#ffffff"), "E-STOP LATCHED": ("#c81e1e", "#ffffff")}
+
+
+@dataclass(frozen=True)
+class BarState:
+    """What one viewer's bar shows.
+
+    chip: LIVE, HOLD, DISABLED or E-STOP LATCHED; detail: why, in words.
+    control: the control line ("You are in control", "Viewing — viewer #2 has control"…).
+    in_control: this viewer holds control; can_take: control is free for this viewer.
+    """
+
+    chip: str
+    detail: str
+    control: str
+    in_control: bool
+    can_take: bool
+
+
+def bar_state(robot: RobotView, holder: Controller | None, client_id: int) -> BarState:
+    """The bar of viewer ``client_id`` for the robot ``robot`` and controller ``holder``."""
+    if robot.estop:
+        chip, detail = "E-STOP LATCHED", (robot.reason or "e-stop") + "; press Reset e-stop"
+    elif not robot.enabled:
+        chip, detail = "DISABLED", "deadman off: tick Enable to move"
+    elif robot.holding:
+        chip, detail = "HOLD", robot.reason or "holding still"
+    else:
+        chip, detail = "LIVE", "the robot follows the hand"
+    mine = holder is not None and holder.kind == "viser" and holder.ident == str(client_id)
+    if mine:
+        control = "You are in control"
+    elif holder is None:
+        control = "Nobody has control: press Take control to command"
+    else:
+        control = f"Viewing — {holder.label} has control"
+    return BarState(chip, detail, control, mine, holder is None)
+
+
+def chip_html(state: BarState) -> str:
+    """The chip and its detail as one fixed-height row of HTML."""
+    bg, fg = _CHIP_COLOURS[state.chip]
+    return (
+        '<div data-testid="hf-chip-row" style="display:flex;align-items:center;gap:8px;'
+        'height:34px;padding:0 12px;overflow:hidden;white-space:nowrap;">'
+        f'<span data-testid="hf-chip" style="flex:0 0 150px;width:150px;height:28px;'
+        f'line-height:28px;text-align:center;border-radius:6px;font-weight:700;'
+        f'font-size:13px;background:{bg};color:{fg};">{html.escape(state.chip)}</span>'
+        f'<span title="{html.escape(state.detail)}" style="flex:1 1 auto;overflow:hidden;'
+        f'text-overflow:ellipsis;font-size:12px;">{html.escape(state.detail)}</span></div>')
+
+
+def control_html(state: BarState) -> str:
+    """The control line as one fixed-height row of HTML."""
+    weight = 700 if state.in_control else 400
+    return (f'<div data-testid="hf-control" title="{html.escape(state.control)}" '
+            f'style="height:22px;line-height:22px;padding:0 12px;overflow:hidden;white-space:nowrap;'
+            f'text-overflow:ellipsis;font-size:13px;font-weight:{weight};">'
+            f'{html.escape(state.control)}</div>')
+
+
+class SafetyBar:
+    """One viewer's safety bar, built at the top of its panel.
+
+    client: the viewer.
+    arbiter: who holds control.
+    estop: called with who pressed it ("viewer #3") when this viewer presses E-STOP or
+        Space.
+    """
+
+    def __init__(self, client: viser.ClientHandle, arbiter: ControlArbiter, estop) -> None:
+        self.client_id = client.client_id
+        self._arbiter = arbiter
+        self._estop = estop
+        gui = client.gui
+        self.estop_button = gui.add_button(
+            "E-STOP  (Space)", color="red", icon=viser.Icon.ALERT_OCTAGON, order=BAR_ORDER,
+            hint="Stops the robot at once and latches until Reset e-stop; anyone may press it")
+        self.chip = gui.add_html("", order=BAR_ORDER + 1)
+        self.control = gui.add_html("", order=BAR_ORDER + 2)
+        self.take = gui.add_button("Take control", icon=viser.Icon.HAND_STOP,
+                                   order=BAR_ORDER + 3,
+                                   hint="One viewer commands the robot at a time")
+        self.hotkey = gui.add_command("E-STOP", description="stop the robot now",
+                                      hotkey="space", icon=viser.Icon.ALERT_OCTAGON)
+        self.estop_button.on_click(lambda _e: self._press())
+        self.hotkey.on_trigger(lambda _e: self._press())
+        self.take.on_click(lambda _e: self._toggle_control())
+        self._shown: BarState | None = None
+
+    def _press(self) -> None:
+        self._estop(f"viewer #{self.client_id}")
+
+    def _toggle_control(self) -> None:
+        if self._arbiter.is_viewer_controller(self.client_id):
+            self._arbiter.release_viewer(self.client_id, f"viewer #{self.client_id} let go")
+        else:
+            self._arbiter.take_viewer(self.client_id)
+
+    def refresh(self, robot: RobotView) -> BarState:
+        """Show ``robot`` and the arbiter's controller; sends only what changed."""
+        state = bar_state(robot, self._arbiter.holder, self.client_id)
+        old = self._shown
+        if old is None or (old.chip, old.detail) != (state.chip, state.detail):
+            self.chip.content = chip_html(state)
+        if old is None or (old.control, old.in_control) != (state.control, state.in_control):
+            self.control.content = control_html(state)
+        if old is None or (old.in_control, old.can_take) != (state.in_control, state.can_take):
+            self.take.label = "Release control" if state.in_control else "Take control"
+            self.take.disabled = not (state.in_control or state.can_take)
+        self._shown = state
+        return state

@@ -1,0 +1,87 @@
+"""Per-viewer parts of the page: each viser client gets its own safety bar and controls.
+
+Built when the viewer connects (inside the Teleop tab for the controls), dropped when it
+goes; the UI thread refreshes them all from the same snapshot.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import viser
+
+from app.pipeline import RobotView
+from app.ui._commands import TeleopControls
+from app.ui._control import ControlArbiter
+from app.ui._controls import ControlsPanel
+from app.ui._safety_bar import SafetyBar
+
+
+@dataclass
+class Viewer:
+    """One viewer's bar and controls."""
+
+    bar: SafetyBar
+    controls: ControlsPanel
+
+
+class Viewers:
+    """The connected viewers' per-client GUI.
+
+    server: the viser server; controls_container: where each viewer's controls go (a
+        server-side folder or tab); teleop: what commands act on; arbiter: who may command;
+    sources: the source dropdown's choices; on_source: switches the source;
+    estop: called with who pressed it ("viewer #3").
+    """
+
+    def __init__(self, server: viser.ViserServer, controls_container, teleop: TeleopControls,
+                 arbiter: ControlArbiter, sources: tuple[str, ...],
+                 on_source: Callable[[str], None], estop: Callable[[str], None]) -> None:
+        self._container = controls_container
+        self._teleop = teleop
+        self._arbiter = arbiter
+        self._sources = sources
+        self._on_source = on_source
+        self._estop = estop
+        self._lock = threading.Lock()
+        self._viewers: dict[int, Viewer] = {}
+        server.on_client_connect(self._connect)
+        server.on_client_disconnect(self._disconnect)
+        for client in server.get_clients().values():
+            self._connect(client)
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        if self.get(client.client_id) is not None:
+            return
+        bar = SafetyBar(client, self._arbiter, self._estop)
+        with self._container:
+            controls = ControlsPanel(client.gui, client.client_id, self._teleop, self._arbiter,
+                                     self._sources, self._on_source)
+        with self._lock:
+            self._viewers[client.client_id] = Viewer(bar, controls)
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            self._viewers.pop(client.client_id, None)
+
+    def get(self, client_id: int) -> Viewer | None:
+        """The viewer ``client_id``'s parts, or None."""
+        with self._lock:
+            return self._viewers.get(client_id)
+
+    def _all(self) -> list[Viewer]:
+        with self._lock:
+            return list(self._viewers.values())
+
+    def refresh(self, robot: RobotView, source: str | None = None) -> None:
+        """Every bar shows ``robot`` and the controller; controls follow control."""
+        for viewer in self._all():
+            viewer.bar.refresh(robot)
+            viewer.controls.refresh(source)
+
+    def sync(self) -> None:
+        """Every viewer's widgets back to the settings in force."""
+        for viewer in self._all():
+            viewer.controls.sync()
