@@ -25,13 +25,16 @@
       .catch(() => show("cannot reach the app's API"));
   }
 
-  const stats = { sent: 0, accepted: 0, dropped: 0, error: "" };
+  // fps: frames the app accepted per second (smoothed); rttMs: send → acknowledgement [ms]
+  const stats = { sent: 0, accepted: 0, dropped: 0, error: "", fps: 0, rttMs: 0 };
   window.handsfreeCapture = stats;  // read by the browser tests
   let socket = null;
   let stream = null;
   let inFlight = false;
   let lastSent = 0;
+  let lastAccepted = 0;
   let timer = null;
+  const rateLine = document.getElementById("rate");
 
   function show(text) { statusLine.textContent = text; }
 
@@ -42,8 +45,20 @@
     socket.onopen = () => { inFlight = false; };
     socket.onmessage = (event) => {
       inFlight = false;
+      const now = performance.now();
       const reply = JSON.parse(event.data);
-      if (reply.accepted) { stats.accepted += 1; } else { stats.error = reply.error || ""; }
+      const rtt = now - lastSent;
+      stats.rttMs = stats.rttMs ? 0.8 * stats.rttMs + 0.2 * rtt : rtt;
+      if (reply.accepted) {
+        stats.accepted += 1;
+        if (lastAccepted) {
+          const fps = 1000 / Math.max(now - lastAccepted, 1);
+          stats.fps = stats.fps ? 0.9 * stats.fps + 0.1 * fps : fps;
+        }
+        lastAccepted = now;
+      } else { stats.error = reply.error || ""; }
+      rateLine.textContent =
+        `delivered ${stats.fps.toFixed(1)} fps · round trip ${stats.rttMs.toFixed(0)} ms`;
       stats.dropped = reply.dropped || 0;
       show(reply.accepted
         ? `streaming: ${stats.accepted} frames accepted, ${stats.dropped} dropped`

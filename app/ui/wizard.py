@@ -139,7 +139,9 @@ class CalibrationWizard:
                                    scene_root=scene_root)
             self.save = SaveStep(server, self.draft, profile_dir, get_profile, on_save,
                                  on_preview, scene_root=scene_root,
-                                 default_name=self.config.profile_name)
+                                 default_name=self.config.profile_name,
+                                 centre_w=(np.min(markers_w, axis=0)
+                                           + np.max(markers_w, axis=0)) / 2)
         self.gui = WizardGui(folder, steps, live)
         self._steps = (self.camera, self.plane, self.robot, self.save)
         self.step = 0

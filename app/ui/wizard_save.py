@@ -32,6 +32,23 @@ HAND_RGB = (200, 80, 220)
 """Colour of the hand drawn through the draft chain (distinct from the live AR hand)."""
 
 
+def centred_offset(profile: CalibrationProfile, uv_px: np.ndarray,
+                   centre_w: np.ndarray) -> tuple[float, float]:
+    """The H → W offset [m] that puts the table point under pixel ``uv_px`` (2,) at
+    ``centre_w`` (2,) [m] on W, keeping the profile's K_s and rotation.
+
+    A table plane from a board puts H's origin at the board's corner, wherever the board
+    lay; with the previous offset the hand can then map far outside W. Centring what the
+    camera sees (or the hand) on W's centre gives a chain that drives inside W.
+    """
+    xy_h = profile.plane.pixel_to_plane(np.asarray(uv_px, float).reshape(1, 2))[:, :2]
+    if not np.all(np.isfinite(xy_h)):
+        raise CalibrationError("that pixel does not look at the table; point the camera at it")
+    unshifted = profile.workspace.replace(offset_m=(0.0, 0.0), affine=None)
+    xy_w = unshifted.plane_to_workspace(xy_h)[0]
+    return (float(centre_w[0] - xy_w[0]), float(centre_w[1] - xy_w[1]))
+
+
 def assemble_profile(draft: WizardDraft, active: CalibrationProfile | None,
                      name: str) -> CalibrationProfile:
     """The profile this session would save: the draft's parts, else the active profile's.
@@ -67,6 +84,7 @@ class SaveStepGui:
     rotation_deg: viser.GuiNumberHandle
     offset_mm: viser.GuiVector2Handle
     summary: viser.GuiMarkdownHandle
+    centre: viser.GuiButtonHandle
     name: viser.GuiTextHandle
     save: viser.GuiButtonHandle
 
@@ -79,6 +97,8 @@ class SaveStep:
     on_save: called with the saved profile; switches the running pipeline to it.
     on_preview: optional, called with the draft profile after each H → W edit.
     scene_root: scene node of the robot frame R, where the mapped hand is drawn.
+    centre_w: (2,) W's centre [m]; with it, a table plane new in this session starts with
+        the offset that centres the camera's view on W, and *Centre the hand in W* works.
     """
 
     title = "4 Save"
@@ -87,7 +107,9 @@ class SaveStep:
                  get_active: Callable[[], CalibrationProfile | None],
                  on_save: Callable[[CalibrationProfile], None] | None,
                  on_preview: Callable[[CalibrationProfile], None] | None = None,
-                 scene_root: str = "/calibration", default_name: str = "my_setup") -> None:
+                 scene_root: str = "/calibration", default_name: str = "my_setup",
+                 centre_w: np.ndarray | None = None) -> None:
+        self._centre_w = None if centre_w is None else np.asarray(centre_w, float).reshape(2)
         self._server = server
         self._draft = draft
         self.profile_dir = Path(profile_dir)
@@ -116,11 +138,16 @@ class SaveStep:
                                       min=-180.0, max=180.0, step=0.5)
             offset = gui.add_vector2("H→W offset [mm]",
                                      tuple(round(v * 1e3, 3) for v in base.offset_m), step=1.0)
+            centre = gui.add_button("Centre the hand in W",
+                                    hint="Sets the offset so the hand (or, without one, the "
+                                         "middle of the camera image) maps to W's centre",
+                                    visible=self._centre_w is not None)
             summary = gui.add_markdown(" ")
             name = gui.add_text("Profile name", default_name)
             save = gui.add_button("Save profile")
             self.message = StepMessage(server)
-        self.gui = SaveStepGui(folder, scale, rotation, offset, summary, name, save)
+        self.gui = SaveStepGui(folder, scale, rotation, offset, summary, centre, name, save)
+        centre.on_click(lambda _e: self.centre(use_hand=True))
         for handle in (scale, rotation, offset):
             handle.on_update(lambda _e: self._map_changed())
         save.on_click(lambda _e: self.save())
@@ -152,9 +179,34 @@ class SaveStep:
             except HandsFreeError:
                 pass
 
+    def centre(self, use_hand: bool) -> tuple[float, float] | None:
+        """Set the offset so the hand's centre (``use_hand`` and a hand seen) or the image
+        centre maps to W's centre; returns the offset [m], None when it cannot."""
+        if self._centre_w is None:
+            return None
+        try:
+            profile = assemble_profile(self._draft, self._get_active(), "preview")
+            if use_hand and self._hand_px is not None:
+                uv, what = self._hand_px.mean(axis=0), "the hand"
+            else:
+                uv, what = np.asarray(profile.camera.image_size, float) / 2, \
+                    "the middle of the camera image"
+            offset = centred_offset(profile, uv, self._centre_w)
+        except HandsFreeError as exc:
+            self.message.error(f"cannot centre: {exc}")
+            return None
+        # (assigning the value runs the widget's callback, which applies the map)
+        self.gui.offset_mm.value = tuple(round(v * 1e3, 3) for v in offset)
+        self._map_changed()
+        self.message.ok(f"offset set: {what} now maps to W's centre")
+        return offset
+
     def on_enter(self) -> None:
-        """Say which parts are new and which come from the active profile."""
+        """Say which parts are new and which come from the active profile; a table plane
+        new in this session starts centred on W (its origin is wherever the board lay)."""
         d = self._draft
+        if d.plane is not None and d.mapping is None:
+            self.centre(use_hand=False)
         active = self._get_active()
         parts = [("camera", d.camera, "step 1"), ("table plane", d.plane, "step 2"),
                  ("W → R", d.robot_fit, "step 3")]
@@ -199,7 +251,9 @@ class SaveStep:
                 self.message.error(f"saved to {path}, but the app could not switch to it: "
                                    f"{exc}. It still uses the previous profile.")
                 return path
-        self.message.ok(f"saved to {path}; the app now uses profile {name!r}.")
+        self.message.ok(f"saved to {path}; the app now uses profile {name!r}. "
+                        "Teleoperation is ready: take control and tick Enable (deadman) "
+                        "to move.")
         return path
 
     def draw_hand(self, hand_px: np.ndarray | None) -> None:

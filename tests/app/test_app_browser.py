@@ -132,6 +132,11 @@ def test_browser_camera_page_feeds_the_tracker(playwright, chromium_path, testda
                   timeout_s=60, what="frames accepted by the app")
             state = _wait(lambda: (s := http("GET", app.api_url + "/api/state")[1])["hands"]
                           and s, timeout_s=90, what="a hand detected")
+            # the capture page tells its delivered frame rate and round-trip time
+            _wait(lambda: page.evaluate("window.handsfreeCapture.fps") > 0, what="fps shown")
+            assert page.evaluate("window.handsfreeCapture.rttMs") > 0
+            assert "fps" in page.locator("#rate").inner_text()
+            assert "round trip" in page.locator("#rate").inner_text()
         finally:
             browser.close()
         hand = state["hands"][0]

@@ -213,23 +213,21 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
             click("Fit W → R")
             shows("Done: rigid fit")
 
-            # Step 4: the offset puts H's origin (the board's corner) where the demo's is.
+            # Step 4 with its defaults: the new table plane's origin is the board's corner,
+            # so the wizard centres the camera's view on W (the demo's own offset).
             click("4 Save")
+            shows("now maps to W's centre")
             k_s = state["active"].workspace.scale
-            set_number("K_s (W per H)", k_s, wizard.save.gui.scale)
-            offset = inputs_of("H→W offset [mm]")
-            for axis, value in enumerate((k_s * x0 * 1e3, k_s * y0 * 1e3)):
-                type_into(offset.nth(axis), f"{value:.3f}", lambda a=axis, v=value: abs(
-                    wizard.save.gui.offset_mm.value[a] - round(v, 3)) < 1e-6)
             name = inputs_of("Profile name").first
             type_into(name, "demo_wizard", lambda: wizard.save.gui.name.value == "demo_wizard")
             deadline = time.monotonic() + 10
             while wizard.draft.mapping is None or not np.allclose(
-                    wizard.draft.mapping.offset_m, (k_s * x0, k_s * y0), atol=1e-6):
+                    wizard.draft.mapping.offset_m, (k_s * x0, k_s * y0), atol=0.004):
                 assert time.monotonic() < deadline, "the offset did not reach the wizard"
                 time.sleep(0.1)
             click("Save profile")
             shows("Done: saved to")
+            shows("Teleoperation is ready")
             browser.close()
     finally:
         wizard.close()
@@ -262,3 +260,7 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
     error_R = np.linalg.norm(profile.mapper().pixel_to_robot(uv) - reference.pixel_to_robot(uv),
                              axis=1)
     assert error_R.max() < 0.003, f"pixel → R differs by up to {error_R.max() * 1e3:.1f} mm"
+    # and so the demo operator's fingertip, wherever the script moves it, lands inside W
+    xy_w = profile.mapper().pixel_to_workspace(uv)
+    size_w, size_h = config.workspace.size_m
+    assert np.all((xy_w >= 0) & (xy_w <= [size_w, size_h])), "the hand maps outside W"

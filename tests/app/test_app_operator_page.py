@@ -1,0 +1,158 @@
+"""The operator's page in real headless Chromium: the safety bar stays put and in view at
+desktop, laptop and phone sizes, its chip tells the robot's state, a second viewer sees
+the controls disabled, and Space stops the robot."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from apphelpers import make_app
+from conftest import CHROMIUM_ARGS
+
+pytestmark = pytest.mark.browser
+
+VIEWPORTS = [(1600, 1000), (1280, 720), (390, 844)]
+ESTOP = "E-STOP (Space)"
+
+
+def _wait(predicate, timeout_s: float = 20.0, what: str = "condition"):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"{what} not met within {timeout_s} s")
+
+
+@pytest.fixture(scope="module")
+def demo_app():
+    app = make_app()
+    yield app
+    app.stop()
+
+
+@pytest.fixture(scope="module")
+def browser(chromium_path):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def _open(browser, app, width: int, height: int):
+    page = browser.new_page(viewport={"width": width, "height": height})
+    page.goto(app.url)
+    page.get_by_role("button", name=ESTOP).wait_for(timeout=30000)
+    page.get_by_test_id("hf-chip").wait_for(timeout=30000)
+    return page
+
+
+def _chip(page) -> str:
+    return page.get_by_test_id("hf-chip").inner_text().strip()
+
+
+@pytest.mark.parametrize("width,height", VIEWPORTS)
+def test_estop_is_in_view_and_never_moves(demo_app, browser, width, height) -> None:
+    page = _open(browser, demo_app, width, height)
+    try:
+        button = page.get_by_role("button", name=ESTOP)
+        _wait(lambda: "follows" in page.get_by_test_id("hf-chip-row").inner_text()
+              or _chip(page) == "LIVE", what="the demo live")
+        boxes = []
+        for _ in range(13):  # 3 s while the demo moves the robot and the HUD changes
+            boxes.append(button.bounding_box())
+            time.sleep(0.25)
+        first = boxes[0]
+        assert first is not None
+        assert 0 <= first["y"] and first["y"] + first["height"] <= height, "E-STOP below the fold"
+        assert 0 <= first["x"] and first["x"] + first["width"] <= width
+        assert first["height"] >= 28 and first["width"] >= 200, "E-STOP is not large"
+        for box in boxes[1:]:
+            assert box == first, f"E-STOP moved: {first} -> {box}"
+    finally:
+        page.close()
+
+
+def test_chip_tells_each_state(demo_app, browser) -> None:
+    app = demo_app
+    page = _open(browser, app, 1280, 720)
+    try:
+        app.teleop.set_enabled(True)
+        _wait(lambda: _chip(page) == "LIVE", what="LIVE")
+        app.teleop.set_enabled(False)
+        _wait(lambda: _chip(page) == "DISABLED", what="DISABLED")
+        assert "deadman off" in page.get_by_test_id("hf-chip-row").inner_text()
+        app.teleop.set_enabled(True)
+        # continuous mode with nobody in front of the camera: the clutch is off, it holds
+        app.teleop.set_mode("continuous")
+        app.pipeline.source.show_hand = False
+        _wait(lambda: _chip(page) == "HOLD", what="HOLD")
+        app.pipeline.source.show_hand = True
+        app.teleop.set_mode("discrete")
+        app.teleop.estop(by="the test")
+        _wait(lambda: _chip(page) == "E-STOP LATCHED", what="E-STOP LATCHED")
+        row = page.get_by_test_id("hf-chip-row")
+        assert "pressed by the test" in row.inner_text()
+        colour = page.get_by_test_id("hf-chip").evaluate("e => getComputedStyle(e).backgroundColor")
+        assert colour == "rgb(200, 30, 30)", colour
+        app.teleop.reset()
+        _wait(lambda: _chip(page) in ("LIVE", "HOLD"), what="reset")
+    finally:
+        app.pipeline.source.show_hand = True
+        app.teleop.set_mode("discrete")
+        app.teleop.reset()
+        app.teleop.set_enabled(True)
+        page.close()
+
+
+def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser) -> None:
+    app = demo_app
+    first = _open(browser, app, 1280, 720)
+    second = _open(browser, app, 1280, 720)
+    try:
+        first.get_by_role("button", name="Take control").click()
+        _wait(lambda: app.arbiter.holder is not None, what="control taken")
+        holder = app.arbiter.holder.label
+        _wait(lambda: first.get_by_test_id("hf-control").inner_text() == "You are in control",
+              what="the controller told")
+        assert first.get_by_role("button", name="Release control").is_visible()
+        _wait(lambda: second.get_by_test_id("hf-control").inner_text()
+              == f"Viewing — {holder} has control", what="the viewer told")
+        for page, disabled in ((first, False), (second, True)):
+            for name in ("Home", "Reset e-stop"):
+                _wait(lambda p=page, n=name: p.get_by_role("button", name=n).is_disabled()
+                      == disabled, what=f"{name} disabled={disabled}")
+            enable = page.get_by_role("checkbox", name="Enable (deadman)")
+            _wait(lambda e=enable: e.is_disabled() == disabled, what="Enable state")
+        assert second.get_by_role("button", name="Take control").is_disabled()
+        # the viewer's E-STOP still works
+        assert second.get_by_role("button", name=ESTOP).is_enabled()
+        first.get_by_role("button", name="Release control").click()
+        _wait(lambda: app.arbiter.holder is None, what="released")
+        _wait(lambda: first.get_by_role("button", name="Home").is_disabled(), what="Home off")
+        _wait(lambda: second.get_by_role("button", name="Take control").is_enabled(),
+              what="control free for the second viewer")
+    finally:
+        first.close()
+        second.close()
+
+
+@pytest.mark.parametrize("width,height", [(1280, 720), (390, 844)])
+def test_space_presses_the_estop(demo_app, browser, width, height) -> None:
+    app = demo_app
+    page = _open(browser, app, width, height)
+    try:
+        assert not app.controller.state.estop
+        page.get_by_test_id("hf-control").click()  # the page has focus, no button does
+        page.keyboard.press("Space")
+        _wait(lambda: app.controller.state.estop, timeout_s=5, what="e-stop latched by Space")
+        _wait(lambda: _chip(page) == "E-STOP LATCHED", what="chip latched")
+        client_ids = list(app.server.get_clients())
+        assert any(f"viewer #{c}" in app.controller.state.estop_reason for c in client_ids)
+    finally:
+        app.teleop.reset()
+        page.close()

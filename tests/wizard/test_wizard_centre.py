@@ -1,0 +1,56 @@
+"""Step 4 after a new table plane: the hand maps inside W with the defaults, the user can
+centre it on W, and saving leaves the deadman alone."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+from conftest import free_port
+
+from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
+from app.ui import TeleopApp
+
+from .test_wizard_steps import N_VIEWS, rig, scene_poses  # noqa: F401 - fixtures
+
+
+def test_a_new_plane_starts_centred_on_w_and_the_hand_can_be_centred(rig):  # noqa: F811
+    wizard, scene, _state, _path, _workspace = rig
+    scene.pose_index = N_VIEWS  # the board on the table: H's origin is its corner
+    assert wizard.plane.detect() is not None
+    wizard.show_step(3)
+    mapping = wizard.draft.mapping
+    assert mapping is not None and "maps to W's centre" in wizard.save.message.text
+    plane = wizard.draft.plane
+    markers = wizard.robot.markers_w
+    centre_w = (markers.min(axis=0) + markers.max(axis=0)) / 2
+    w, h = plane.camera.image_size
+    middle_h = plane.pixel_to_plane(np.array([[w / 2, h / 2]]))[:, :2]
+    np.testing.assert_allclose(mapping.plane_to_workspace(middle_h)[0], centre_w, atol=1e-5)
+
+    hand_px = np.array([[120.0 + 2 * k, 90.0 + 3 * k] for k in range(21)])
+    wizard.save.draw_hand(hand_px)
+    offset = wizard.save.centre(use_hand=True)
+    assert offset is not None and "the hand now maps" in wizard.save.message.text
+    mapper = wizard.save._draft.mapping
+    hand_h = plane.pixel_to_plane(hand_px.mean(axis=0, keepdims=True))[:, :2]
+    np.testing.assert_allclose(mapper.plane_to_workspace(hand_h)[0], centre_w, atol=1e-5)
+    path = wizard.save.save()
+    assert path is not None and "Teleoperation is ready" in wizard.save.message.text
+
+
+def test_saving_in_the_app_never_changes_enable(tmp_path):
+    active = tmp_path / "default.yaml"
+    shutil.copy(DEFAULT_PROFILE, active)
+    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=0),
+                              source=SourceConfig(spec="demo", fps=10.0), profile=active))
+    app.start()
+    try:
+        for enabled in (True, False):
+            app.teleop.set_enabled(enabled)
+            app.wizard.show_step(3)
+            app.wizard.save.gui.name.value = f"kept_{enabled}"
+            assert app.wizard.save.save() is not None, app.wizard.save.message.text
+            assert app.robot.enabled is enabled
+    finally:
+        app.stop()
