@@ -124,10 +124,10 @@ def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser) -> None:
               == f"Viewing — {holder} has control", what="the viewer told")
         for page, disabled in ((first, False), (second, True)):
             for name in ("Home", "Reset e-stop"):
-                _wait(lambda p=page, n=name: p.get_by_role("button", name=n).is_disabled()
-                      == disabled, what=f"{name} disabled={disabled}")
+                _wait(lambda p=page, n=name, d=disabled: p.get_by_role("button", name=n)
+                      .is_disabled() == d, what=f"{name} disabled={disabled}")
             enable = page.get_by_role("checkbox", name="Enable (deadman)")
-            _wait(lambda e=enable: e.is_disabled() == disabled, what="Enable state")
+            _wait(lambda e=enable, d=disabled: e.is_disabled() == d, what="Enable state")
         assert second.get_by_role("button", name="Take control").is_disabled()
         # the viewer's E-STOP still works
         assert second.get_by_role("button", name=ESTOP).is_enabled()
