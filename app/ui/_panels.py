@@ -4,14 +4,14 @@ states (what the page waits for and what to do about it)."""
 from __future__ import annotations
 
 import html
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
 import viser
 
 from app.geometry.mapper import HandMapper
-from app.pipeline import StateSnapshot
+from app.pipeline import GestureReport, StateSnapshot
 from app.sources import FrameSource, PushSource
 from app.ui._hud import Hud
 from app.ui._overlays import OverlayOptions, draw_overlays
@@ -150,7 +150,10 @@ class CameraPanel:
                                        interpolation=cv2.INTER_AREA)
                 h.image.image = image[:, :, ::-1]
         if self.hud_html is not None and self.errors is not None:
-            hud = self.hud.html(snap, now_s)
+            shown = snap if empty is None else replace(
+                snap, hands=(), gesture=GestureReport(status="no image"), ik=None,
+                source=source.name, source_stats=source.stats, latencies_ms={})
+            hud = self.hud.html(shown, now_s)
             if self.hud_html.content != hud:
                 self.hud_html.content = hud
             errors = "\n".join(f"⚠ **{e}**" for e in snap.errors)

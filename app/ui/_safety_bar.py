@@ -27,8 +27,7 @@ BAR_ORDER = -100.0
 _ESTOP_ICON = viser.Icon.ALERT_OCTAGON_FILLED
 _ESTOP_STYLE = (
     "<style>button:has(svg.icon-tabler-alert-octagon-filled)"
-    "{height:52px !important;font-size:20px !important;font-weight:800 !important;}"
-    "button:has(svg.icon-tabler-alert-octagon-filled) svg{width:26px;height:26px;}</style>")
+    "{height:52px !important;font-size:20px !important;font-weight:800 !important;}</style>")
 """Makes the E-STOP button (the only button with this icon) tall and bold."""
 
 _CHIP_COLOURS = {"LIVE": ("#1b7f3b", "#ffffff"), "HOLD": ("#b7791f", "#ffffff"),
@@ -54,7 +53,8 @@ class BarState:
 def bar_state(robot: RobotView, holder: Controller | None, client_id: int) -> BarState:
     """The bar of viewer ``client_id`` for the robot ``robot`` and controller ``holder``."""
     if robot.estop:
-        chip, detail = "E-STOP LATCHED", (robot.reason or "e-stop") + "; press Reset e-stop"
+        reason = (robot.reason or "e-stop").removeprefix("e-stop ")
+        chip, detail = "E-STOP LATCHED", f"{reason} · Reset e-stop to clear"
     elif not robot.enabled:
         chip, detail = "DISABLED", "deadman off: tick Enable to move"
     elif robot.holding:

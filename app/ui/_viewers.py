@@ -39,6 +39,7 @@ class Viewers:
     def __init__(self, server: viser.ViserServer, controls_container, teleop: TeleopControls,
                  arbiter: ControlArbiter, sources: tuple[str, ...],
                  on_source: Callable[[str], None], estop: Callable[[str], None]) -> None:
+        self._server = server
         self._container = controls_container
         self._teleop = teleop
         self._arbiter = arbiter
@@ -71,17 +72,30 @@ class Viewers:
         with self._lock:
             return self._viewers.get(client_id)
 
-    def _all(self) -> list[Viewer]:
+    def _each(self, action: Callable[[Viewer], None]) -> None:
+        """Run ``action`` on every connected viewer; a viewer that went away meanwhile
+        (its widgets already removed by viser) is dropped."""
+        connected = self._server.get_clients()
         with self._lock:
-            return list(self._viewers.values())
+            viewers = list(self._viewers.items())
+        for client_id, viewer in viewers:
+            if client_id not in connected:
+                continue
+            try:
+                action(viewer)
+            except RuntimeError:
+                if client_id in self._server.get_clients():
+                    raise
+                with self._lock:
+                    self._viewers.pop(client_id, None)
 
     def refresh(self, robot: RobotView, source: str | None = None) -> None:
         """Every bar shows ``robot`` and the controller; controls follow control."""
-        for viewer in self._all():
+        def show(viewer: Viewer) -> None:
             viewer.bar.refresh(robot)
             viewer.controls.refresh(source)
+        self._each(show)
 
     def sync(self) -> None:
         """Every viewer's widgets back to the settings in force."""
-        for viewer in self._all():
-            viewer.controls.sync()
+        self._each(lambda viewer: viewer.controls.sync())

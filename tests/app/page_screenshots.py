@@ -32,7 +32,8 @@ def _open(browser, app, width: int, height: int):
     page.goto(app.url)
     page.get_by_test_id("hf-chip").wait_for(timeout=60000)
     time.sleep(5.0)
-    for close in page.get_by_role("button", name="Close").all():  # viser's WebGL toast
+    # headless Chromium renders WebGL in software and viser says so in a toast: close it
+    for close in page.locator(".mantine-Notification-closeButton").all():
         close.click()
     return page
 

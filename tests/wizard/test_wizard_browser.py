@@ -260,7 +260,9 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
     error_R = np.linalg.norm(profile.mapper().pixel_to_robot(uv) - reference.pixel_to_robot(uv),
                              axis=1)
     assert error_R.max() < 0.003, f"pixel → R differs by up to {error_R.max() * 1e3:.1f} mm"
-    # and so the demo operator's fingertip, wherever the script moves it, lands inside W
-    xy_w = profile.mapper().pixel_to_workspace(uv)
+    # and so the demo operator's hand, anywhere on the table's workspace, lands inside W
     size_w, size_h = config.workspace.size_m
+    grid_w = np.array([[x, y] for x in np.linspace(0.02, size_w - 0.02, 5)
+                       for y in np.linspace(0.02, size_h - 0.02, 5)])
+    xy_w = profile.mapper().pixel_to_workspace(reference.workspace_to_pixel(grid_w))
     assert np.all((xy_w >= 0) & (xy_w <= [size_w, size_h])), "the hand maps outside W"
