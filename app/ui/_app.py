@@ -273,6 +273,7 @@ class TeleopApp:
                                  on_save=self.switch_profile,
                                  profile_dir=Path(self.config.profile).parent,
                                  markers_w=default_markers_w(ws.size_m),
+                                 workspace_size_m=ws.size_m,
                                  T_robot_workspace_shown=np.asarray(
                                      self.mapper.profile.robot.T_robot_workspace, float))
 

@@ -113,7 +113,8 @@ class CalibrationWizard:
                  on_step: Callable[[int], None] | None = None,
                  board: Board | None = None, master: WorkspaceMaster | None = None,
                  scene_root: str = "/calibration",
-                 config: WizardConfig | None = None) -> None:
+                 config: WizardConfig | None = None,
+                 workspace_size_m: tuple[float, float] | None = None) -> None:
         self.config = config or WizardConfig()
         self._server = server
         self._get_frame = get_frame
@@ -141,7 +142,10 @@ class CalibrationWizard:
                                  on_preview, scene_root=scene_root,
                                  default_name=self.config.profile_name,
                                  centre_w=(np.min(markers_w, axis=0)
-                                           + np.max(markers_w, axis=0)) / 2)
+                                           + np.max(markers_w, axis=0)) / 2
+                                 if workspace_size_m is None
+                                 else np.asarray(workspace_size_m, float) / 2,
+                                 workspace_size_m=workspace_size_m)
         self.gui = WizardGui(folder, steps, live)
         self._steps = (self.camera, self.plane, self.robot, self.save)
         self.step = 0

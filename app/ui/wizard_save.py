@@ -99,6 +99,8 @@ class SaveStep:
     scene_root: scene node of the robot frame R, where the mapped hand is drawn.
     centre_w: (2,) W's centre [m]; with it, a table plane new in this session starts with
         the offset that centres the camera's view on W, and *Centre the hand in W* works.
+    workspace_size_m: W's width and height [m]; with it, a red warning says when the
+        previewed hand falls outside W.
     """
 
     title = "4 Save"
@@ -108,7 +110,9 @@ class SaveStep:
                  on_save: Callable[[CalibrationProfile], None] | None,
                  on_preview: Callable[[CalibrationProfile], None] | None = None,
                  scene_root: str = "/calibration", default_name: str = "my_setup",
-                 centre_w: np.ndarray | None = None) -> None:
+                 centre_w: np.ndarray | None = None,
+                 workspace_size_m: tuple[float, float] | None = None) -> None:
+        self._size_w = workspace_size_m
         self._centre_w = None if centre_w is None else np.asarray(centre_w, float).reshape(2)
         self._server = server
         self._draft = draft
@@ -142,6 +146,7 @@ class SaveStep:
                                     hint="Sets the offset so the hand (or, without one, the "
                                          "middle of the camera image) maps to W's centre",
                                     visible=self._centre_w is not None)
+            self.outside = gui.add_html("", visible=False)
             summary = gui.add_markdown(" ")
             name = gui.add_text("Profile name", default_name)
             save = gui.add_button("Save profile")
@@ -200,6 +205,19 @@ class SaveStep:
         self._map_changed()
         self.message.ok(f"offset set: {what} now maps to W's centre")
         return offset
+
+    def _warn_outside(self, hand_w: np.ndarray) -> None:
+        """Show the red warning while any keypoint of the previewed hand lies outside W."""
+        if self._size_w is None:
+            return
+        inside = np.all((hand_w >= 0.0) & (hand_w <= np.asarray(self._size_w, float)))
+        if self.outside.visible == (not inside):
+            return
+        self.outside.content = "" if inside else (
+            '<div style="color:#c81e1e;font-weight:700;padding:0 12px">The hand maps outside '
+            "the robot's workspace W: every target would be clipped. Press <i>Centre the "
+            "hand in W</i> or change the offset.</div>")
+        self.outside.visible = not inside
 
     def on_enter(self) -> None:
         """Say which parts are new and which come from the active profile; a table plane
@@ -268,6 +286,7 @@ class SaveStep:
         pts = mapper.pixel_to_robot(self._hand_px)
         if not np.all(np.isfinite(pts)):
             return
+        self._warn_outside(mapper.pixel_to_workspace(self._hand_px))
         segments = np.array([[pts[a], pts[b]] for a, b in HAND_CONNECTIONS], dtype=np.float32)
         with self._draw_lock:  # the live-view thread and GUI edits both draw
             self.mapped_hand_R = pts

@@ -54,3 +54,23 @@ def test_saving_in_the_app_never_changes_enable(tmp_path):
             assert app.robot.enabled is enabled
     finally:
         app.stop()
+
+
+def test_step_4_warns_in_red_while_the_hand_maps_outside_w():
+    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=0),
+                              source=SourceConfig(spec="demo", fps=10.0)))
+    app.start()
+    try:
+        save = app.wizard.save
+        app.wizard.show_step(3)
+        hand_px = np.array([[300.0 + 2 * k, 220.0 + 2 * k] for k in range(21)])
+        save.draw_hand(hand_px)
+        assert not save.outside.visible, "the demo's own profile maps this hand inside W"
+        save.gui.offset_mm.value = (0.0, -700.0)  # W moved a pane's height away
+        save.draw_hand(hand_px)
+        assert save.outside.visible and "outside" in save.outside.content
+        assert "#c81e1e" in save.outside.content
+        save.centre(use_hand=True)
+        assert not save.outside.visible
+    finally:
+        app.stop()
