@@ -49,19 +49,30 @@ class WizardDraft:
 
 
 class StepMessage:
-    """A markdown line under a step that says what happened and what to do next.
+    """A markdown line at the top of a step that says what happened and what to do next.
 
-    ``error`` texts start with "Problem:" so a user (and a test) can tell them apart.
+    ``error`` texts start with "Problem:" so a user (and a test) can tell them apart. A
+    problem after a success keeps that success in view (a failed retry never hides a good
+    fit, which the step keeps).
     """
 
+    TOP_ORDER = -10.0
+    """GUI order below every default order: the line sorts first in its step's folder."""
+
     def __init__(self, server, initial: str = "") -> None:
-        self._handle = server.gui.add_markdown(initial or " ")
+        self._handle = server.gui.add_markdown(initial or " ", order=self.TOP_ORDER)
         self.text = initial
         self.level = "info"
+        self._last_ok = ""
 
     def _set(self, level: str, text: str) -> None:
         self.level, self.text = level, text
-        self._handle.content = text
+        shown = text
+        if level == "error" and self._last_ok:
+            shown = f"{text}\n\nThe last good result is kept: {self._last_ok}"
+        elif level == "ok":
+            self._last_ok = text
+        self._handle.content = shown
 
     def info(self, text: str) -> None:
         """A neutral instruction."""

@@ -74,3 +74,17 @@ def test_step_4_warns_in_red_while_the_hand_maps_outside_w():
         assert not save.outside.visible
     finally:
         app.stop()
+
+
+def test_a_failed_retry_keeps_the_good_result_in_view(server):
+    from app.ui.wizard_state import StepMessage
+
+    with server.gui.add_folder("step"):
+        server.gui.add_button("Detect")
+        message = StepMessage(server)
+    message.ok("plane fitted to 24 corners, RMS 0.2 px")
+    message.error("no board found in the image")
+    shown = message._handle.content
+    assert shown.startswith("Problem: no board found")
+    assert "The last good result is kept: Done: plane fitted" in shown
+    assert message._handle.order < 0, "the result line sorts first in its step"
