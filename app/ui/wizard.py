@@ -134,7 +134,7 @@ class CalibrationWizard:
             self.camera = CameraStep(server, self.draft, get_frame, config=self.config.camera,
                                      board=board)
             self.plane = PlaneStep(server, self.draft, get_frame, self._camera_for_plane,
-                                   master=master)
+                                   master=master, reference_plane=self._last_plane)
             self.robot = RobotStep(server, self.draft, tool, markers_w,
                                    T_robot_workspace_shown=T_robot_workspace_shown,
                                    scene_root=scene_root)
@@ -156,6 +156,13 @@ class CalibrationWizard:
         self._thread = threading.Thread(target=self._run, name="calibration-wizard",
                                         daemon=True)
         self._thread.start()
+
+    def _last_plane(self):
+        """The last table plane: this session's, else the active profile's, else None."""
+        if self.draft.plane is not None:
+            return self.draft.plane
+        active = self._get_profile()
+        return None if active is None else active.plane
 
     def _camera_for_plane(self):
         if self.draft.camera is not None:

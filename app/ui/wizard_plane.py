@@ -29,6 +29,10 @@ from app.ui.wizard_state import FrameGetter, StepMessage, WizardDraft, frame_ima
 GRID_STEP_M = 0.05
 """Spacing of the metric grid drawn on the table, [m]."""
 
+MAX_TILT_DEG = 15.0
+"""A new table plane tilted more than this from the last one [deg] is refused (a board
+held up in the air is not the table), unless the user says the camera moved."""
+
 TARGETS = ("calibration board", "workspace master")
 """What lies on the table to define H."""
 
@@ -52,12 +56,17 @@ class PlaneStep:
     camera_source: returns the camera to use and where it comes from ("step 1" or
         "active profile"), or (None, "") when there is none yet.
     master: the printed workspace master (the paper's 13 markers by default).
+    reference_plane: returns the last table plane (this session's or the active
+        profile's), or None; a new fit tilted more than :data:`MAX_TILT_DEG` from it is
+        refused while *The camera moved* is not ticked.
     """
 
     title = "2 Plane H"
 
     def __init__(self, server: viser.ViserServer, draft: WizardDraft, get_frame: FrameGetter,
-                 camera_source, master: WorkspaceMaster | None = None) -> None:
+                 camera_source, master: WorkspaceMaster | None = None,
+                 reference_plane=None) -> None:
+        self._reference_plane = reference_plane or (lambda: None)
         self._master = master or WorkspaceMaster.paper()
         self._draft = draft
         self._get_frame = get_frame
@@ -72,6 +81,10 @@ class PlaneStep:
             camera_note = gui.add_markdown(" ")
             target = gui.add_dropdown("On the table", TARGETS, initial_value=TARGETS[0])
             z_up = gui.add_checkbox("H z up (y against the rows)", True)
+            self.camera_moved = gui.add_checkbox(
+                "The camera moved", False,
+                hint="Tick when the camera was moved since the last table plane: the new "
+                     "plane may then lie at any angle to the old one")
             detect = gui.add_button("Detect board on table")
             pixel_noise = gui.add_number("Pixel noise [px]", 0.5, min=0.0, max=10.0, step=0.1)
             self.message = StepMessage(server)
@@ -116,6 +129,13 @@ class PlaneStep:
         except InvalidInputError as exc:
             self.message.error(f"{exc}. Redo step 1 (Camera) at this resolution.")
             return None
+        tilt = self._tilt_deg(plane)
+        if tilt is not None and tilt > MAX_TILT_DEG and not self.camera_moved.value:
+            self.message.error(f"this board is tilted {tilt:.0f}° from the table found before "
+                               f"(at most {MAX_TILT_DEG:.0f}°): it is not lying on the table. "
+                               "Lay it flat and press Detect again; if the camera itself "
+                               "moved, tick 'The camera moved'.")
+            return None
         self._draft.plane = plane
         self._show_result()
         height = abs(plane.camera_center_h[2])
@@ -123,6 +143,16 @@ class PlaneStep:
                         f"{plane.rms_px:.2f} px; the camera is {height:.3f} m from the table. "
                         "Check that the grid lies on the table, then go on to step 3.")
         return plane
+
+    def _tilt_deg(self, plane: WorkspacePlane) -> float | None:
+        """Angle [deg] between ``plane``'s normal and the reference plane's, both seen
+        from the camera; None without a reference."""
+        ref = self._reference_plane()
+        if ref is None:
+            return None
+        n_new = np.asarray(plane.T_camera_plane, float)[:3, 2]
+        n_ref = np.asarray(ref.T_camera_plane, float)[:3, 2]
+        return float(np.degrees(np.arccos(np.clip(abs(n_new @ n_ref), 0.0, 1.0))))
 
     def _axes(self) -> np.ndarray:
         """(2,) signs that turn board (x, y) into H (x, y)."""

@@ -88,3 +88,20 @@ def test_a_failed_retry_keeps_the_good_result_in_view(server):
     assert shown.startswith("Problem: no board found")
     assert "The last good result is kept: Done: plane fitted" in shown
     assert message._handle.order < 0, "the result line sorts first in its step"
+
+
+def test_a_board_held_up_in_the_air_is_not_taken_for_the_table(rig, scene_poses):  # noqa: F811
+    wizard, scene, _state, _path, _workspace = rig
+    poses, T_table = scene_poses
+    tilts = [np.degrees(np.arccos(abs(T[:3, 2] @ T_table[:3, 2]))) for T in poses]
+    held_up = int(np.argmax(tilts))
+    assert tilts[held_up] > 25.0
+    scene.pose_index = held_up
+    assert wizard.plane.detect() is None
+    assert "tilted" in wizard.plane.message.text and "The camera moved" in wizard.plane.message.text
+    assert wizard.draft.plane is None
+    wizard.plane.camera_moved.value = True  # the user moved the camera: any angle goes
+    assert wizard.plane.detect() is not None
+    wizard.plane.camera_moved.value = False
+    scene.pose_index = N_VIEWS  # back on the table: near the last plane, but tilted from it
+    assert wizard.plane.detect() is None
