@@ -35,6 +35,7 @@ from app.geometry.camera import CameraCalibrationConfig
 from app.geometry.master import WorkspaceMaster
 from app.geometry.profile import CalibrationProfile
 from app.ui.wizard_camera import CameraStep
+from app.ui.wizard_jog import JogControls
 from app.ui.wizard_plane import PlaneStep
 from app.ui.wizard_robot import RobotStep, ToolLink
 from app.ui.wizard_save import SaveStep
@@ -138,6 +139,9 @@ class CalibrationWizard:
             self.robot = RobotStep(server, self.draft, tool, markers_w,
                                    T_robot_workspace_shown=T_robot_workspace_shown,
                                    scene_root=scene_root)
+            self.jog = None
+            if tool is not None and tool.can_move and T_robot_workspace_shown is not None:
+                self.jog = JogControls(server, self.robot, T_robot_workspace_shown)
             self.save = SaveStep(server, self.draft, profile_dir, get_profile, on_save,
                                  on_preview, scene_root=scene_root,
                                  default_name=self.config.profile_name,

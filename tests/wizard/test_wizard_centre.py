@@ -105,3 +105,21 @@ def test_a_board_held_up_in_the_air_is_not_taken_for_the_table(rig, scene_poses)
     wizard.plane.camera_moved.value = False
     scene.pose_index = N_VIEWS  # back on the table: near the last plane, but tilted from it
     assert wizard.plane.detect() is None
+
+
+def test_step_3_snaps_the_sim_tool_to_a_marker_and_jogs_along_w(rig):  # noqa: F811
+    wizard, _scene, _state, _path, workspace = rig
+    jog = wizard.jog
+    assert jog is not None, "the sim's step 3 offers snap and jog"
+    wizard.show_step(2)
+    wizard.robot.gui.marker.value = wizard.robot.label(4)  # the centre marker
+    reached = jog.snap_to_marker()
+    expected = workspace.to_robot(wizard.robot.markers_w[4])
+    assert reached is not None and np.linalg.norm(reached - expected) < 1e-3
+    jog.step_mm.value = 20.0
+    after = jog.jog_by(1)  # +x along W
+    moved_w = workspace.to_workspace(after) - workspace.to_workspace(reached)
+    np.testing.assert_allclose(moved_w, [0.02, 0.0, 0.0], atol=1e-3)
+    wizard.robot.record(4)
+    assert 4 in wizard.robot.recorded
+    assert wizard.robot.gui.marker.value != wizard.robot.label(4), "the marker advances"
