@@ -4,7 +4,7 @@ The package is kept light to import; each stage lives in its own sub-package:
 ``app.perception`` (hand keypoints), ``app.gestures`` (gesture logic and teleoperation
 modes), ``app.geometry`` (calibration and frame mapping), ``app.robot`` (URDF, IK,
 limits, safety, bridges), ``app.sources`` (frame sources), ``app.ui`` (viser app) and
-``app.pipeline`` (the threads that wire them together).
+``app.teleop`` (the loop that takes a frame through them to the robot).
 
 Importing :mod:`app` sets ``OMP_WAIT_POLICY=PASSIVE`` unless the environment already sets
 it, so that it is in place before any sub-package loads torch. With the default policy

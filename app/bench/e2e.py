@@ -113,7 +113,8 @@ class PointingCommander(Commander):
             return self.step(Gesture.NONE, None, timestamp_s)
         self._seen += 1
         raw = Gesture.OPEN if self._seen <= self._open_frames else Gesture.INDEX
-        return self.step(raw, hands[0].keypoints_px[INDEX_TIP], timestamp_s)
+        return self.step(raw, hands[0].keypoints_px[INDEX_TIP], timestamp_s,
+                         hand_index=0, track_id=hands[0].track_id)
 
 
 def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: float,

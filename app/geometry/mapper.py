@@ -66,6 +66,11 @@ class HandMapper:
         self._callbacks.append(callback)
         return callback
 
+    def snapshot(self) -> HandMapper:
+        """A mapper fixed to the profile in use now: every call on it uses that one profile,
+        whatever is swapped here meanwhile (one frame is mapped through one chain)."""
+        return HandMapper(self._profile)
+
     def _notify(self) -> None:
         for callback in list(self._callbacks):
             callback(self)

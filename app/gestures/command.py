@@ -47,6 +47,9 @@ class Command:
     depth_m: the hand's depth from the camera in [m] (Z axis enabled and measurable), or None.
     dz_m: offset along W's normal in [m] (0 when the Z axis is off).
     gripper_closed: gripper state, toggled by each PINCH; gripper_toggled: on this frame.
+    hand_index: position of the selected hand in this frame's ``hands`` list, or None
+        (no hand selected, or a command made by ``Commander.step`` without one).
+    track_id: that hand's ``Hand.track_id`` (its identity across frames), or None.
     """
 
     timestamp_s: float
@@ -71,6 +74,8 @@ class Command:
     dz_m: float
     gripper_closed: bool
     gripper_toggled: bool
+    hand_index: int | None = None
+    track_id: int | None = None
 
     @property
     def hold(self) -> bool:

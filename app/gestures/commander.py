@@ -32,7 +32,7 @@ from app.gestures.debounce import Debouncer
 from app.gestures.depth import DepthAxis, hand_position
 from app.gestures.one_euro import OneEuroFilter
 from app.gestures.paper_rules import PaperRules
-from app.gestures.selection import hand_key, select_hand
+from app.gestures.selection import hand_key, select_hand_index
 from app.types import INDEX_TIP, Gesture, Hand, readonly_copy
 
 DEPTH_FILTER = OneEuroConfig(min_cutoff_hz=0.5, beta=5.0, d_cutoff_hz=1.0)
@@ -117,9 +117,10 @@ class Commander:
         timestamp_s: the frame's time in [s], increasing.
         """
         self._check_time(timestamp_s)
-        hand = select_hand(hands, self.config.hand)
-        if hand is None:
+        index = select_hand_index(hands, self.config.hand)
+        if index is None:
             return self._step(Gesture.NONE, None, timestamp_s, None, None)
+        hand = hands[index]
         key = hand_key(hand)
         if self._hand_key is not None and key != self._hand_key:
             # Another hand took over: never carry a pick or a clutch across hands.
@@ -133,19 +134,23 @@ class Commander:
             if position is not None:
                 depth = float(self._depth_filter(np.array([position.depth_m]), timestamp_s)[0])
         return self._step(self._classifier.classify(hand), hand.keypoints_px[INDEX_TIP],
-                          timestamp_s, depth_m=depth, handedness=hand.handedness)
+                          timestamp_s, depth_m=depth, handedness=hand.handedness,
+                          hand_index=index, track_id=hand.track_id)
 
     def step(self, raw: Gesture, fingertip_px: np.ndarray | None, timestamp_s: float,
-             depth_m: float | None = None, handedness: str | None = None) -> Command:
+             depth_m: float | None = None, handedness: str | None = None,
+             hand_index: int | None = None, track_id: int | None = None) -> Command:
         """One frame from an already classified gesture.
 
         raw: this frame's gesture (before debouncing).
         fingertip_px: (2,) index fingertip in [px], None when no hand is seen.
         timestamp_s: time in [s], increasing. depth_m: hand depth in [m] for the Z axis, or None.
         handedness: the hand's label ("Left" / "Right"), passed on in the Command, or None.
+        hand_index, track_id: which hand of the frame it was, passed on in the Command.
         """
         self._check_time(timestamp_s)
-        return self._step(raw, fingertip_px, timestamp_s, depth_m, handedness)
+        return self._step(raw, fingertip_px, timestamp_s, depth_m, handedness,
+                          hand_index, track_id)
 
     def _check_time(self, timestamp_s: float) -> None:
         if not np.isfinite(timestamp_s) or (self._last_t is not None and
@@ -155,7 +160,8 @@ class Commander:
         self._last_t = float(timestamp_s)
 
     def _step(self, raw: Gesture, fingertip_px: np.ndarray | None, timestamp_s: float,
-              depth_m: float | None, handedness: str | None) -> Command:
+              depth_m: float | None, handedness: str | None,
+              hand_index: int | None = None, track_id: int | None = None) -> Command:
         if fingertip_px is not None:
             # One read-only copy, kept by the pick and shared with the Command: a buffer the
             # caller reuses for the next frame cannot change either.
@@ -215,6 +221,8 @@ class Commander:
             delta_px=readonly_copy(None if anchor is None or target is None else target - anchor),
             segment=self._segment, depth_m=depth_m, dz_m=dz,
             gripper_closed=self._gripper_closed, gripper_toggled=toggled,
+            hand_index=None if fingertip_px is None else hand_index,
+            track_id=None if fingertip_px is None else track_id,
         )
         for callback in self._callbacks:
             callback(command)

@@ -10,7 +10,13 @@ from app.types import Hand
 
 
 def select_hand(hands: Sequence[Hand], preference: str = "any") -> Hand | None:
-    """The hand that drives, chosen deterministically.
+    """The hand that drives (see :func:`select_hand_index`), or None."""
+    index = select_hand_index(hands, preference)
+    return None if index is None else hands[index]
+
+
+def select_hand_index(hands: Sequence[Hand], preference: str = "any") -> int | None:
+    """Position in ``hands`` of the hand that drives, chosen deterministically.
 
     preference: "Right" or "Left" (``Hand.handedness`` as MediaPipe labels it) or "any".
         With a side, only hands of that side are candidates. Among candidates the highest
@@ -24,7 +30,7 @@ def select_hand(hands: Sequence[Hand], preference: str = "any") -> Hand | None:
                   if preference == "any" or h.handedness == preference]
     if not candidates:
         return None
-    return min(candidates, key=lambda c: (-c[1].presence, c[1].track_id, c[0]))[1]
+    return min(candidates, key=lambda c: (-c[1].presence, c[1].track_id, c[0]))[0]
 
 
 def hand_key(hand: Hand) -> tuple[str, int]:

@@ -1,7 +1,8 @@
-"""Wiring of the real stages: HandTracker, Commander, HandMapper and RobotController.
+"""The robot side of the teleop loop: the deadman and hold policy over the controller, and
+the target → command latency.
 
-:class:`Teleop` is the one object the page and the API command; it adapts the packages'
-public APIs to the pipeline's stage protocols without re-implementing any of them.
+:class:`RobotAdapter` is the loop's :class:`app.teleop.ports.RobotPort` over
+:class:`app.robot.RobotController`; :class:`TimedBridge` times the commands it causes.
 """
 
 from __future__ import annotations
@@ -9,92 +10,12 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
-from collections.abc import Sequence
-from dataclasses import replace
-from typing import Any
 
 import numpy as np
 
-from app.config import AppConfig, PipelineConfig
-from app.errors import InvalidInputError, SafetyError
-from app.geometry.mapper import HandMapper
-from app.geometry.profile import CalibrationProfile
-from app.gestures.commander import Commander
-from app.gestures.config import CommanderConfig
-from app.pipeline import IkReport, RobotView
-from app.robot import Mode, RobotConfig, RobotController, Workspace, WorkspaceConfig
-from app.types import Hand
-
-
-class LazyTracker:
-    """A :class:`app.perception.HandTracker` built on first use, so the demo starts without
-    loading the models and a real source loads them once."""
-
-    def __init__(self, config: PipelineConfig) -> None:
-        self._config = config
-        self._tracker = None
-        self._lock = threading.Lock()
-
-    def _get(self):
-        with self._lock:
-            if self._tracker is None:
-                from app.perception import HandTracker
-
-                c = self._config
-                self._tracker = HandTracker(model=c.model, device=c.device,
-                                            max_hands=c.max_hands)
-            return self._tracker
-
-    def process(self, frame_bgr: np.ndarray) -> list[Hand]:
-        return self._get().process(frame_bgr)
-
-    def reset(self) -> None:
-        if self._tracker is not None:
-            self._tracker.reset()
-
-
-class GestureAdapter:
-    """The Commander behind a lock: the worker steps it, the UI changes its settings."""
-
-    def __init__(self, commander: Commander) -> None:
-        self._commander = commander
-        self._lock = threading.Lock()
-
-    def update(self, hands: Sequence[Hand], timestamp_s: float):
-        with self._lock:
-            return self._commander.update(hands, timestamp_s)
-
-    def reset(self) -> None:
-        with self._lock:
-            self._commander.reset()
-
-    @property
-    def commander(self) -> Commander:
-        """The commander in use; replacing it takes effect from the next frame."""
-        return self._commander
-
-    @commander.setter
-    def commander(self, commander: Commander) -> None:
-        with self._lock:
-            self._commander = commander
-
-    @property
-    def mode(self) -> str:
-        return self._commander.mode
-
-    @mode.setter
-    def mode(self, mode: str) -> None:
-        with self._lock:
-            self._commander.mode = mode
-
-    @property
-    def frames_to_pick(self) -> int:
-        return self._commander.frames_to_pick
-
-    @frames_to_pick.setter
-    def frames_to_pick(self, n: int) -> None:
-        with self._lock:
-            self._commander.frames_to_pick = n
+from app.errors import SafetyError
+from app.robot import Mode, RobotController
+from app.teleop.snapshot import IkReport, RobotView
 
 
 class TimedBridge:
@@ -131,7 +52,7 @@ class TimedBridge:
 
 
 class RobotAdapter:
-    """:class:`app.pipeline.RobotPort` over :class:`RobotController`, plus the deadman.
+    """:class:`app.teleop.ports.RobotPort` over :class:`RobotController`, plus the deadman.
 
     The IK runs in the controller's loop, warm-started every tick; the :class:`IkReport`
     returned by :meth:`set_target` is that loop's newest solution (error, clipping).
@@ -210,73 +131,3 @@ class RobotAdapter:
                          target_R=s.target, enabled=self._enabled, estop=s.estop,
                          holding=not moving, reason=reason,
                          send_ms=self._send_ms)
-
-
-class Teleop:
-    """The commands of the page and the API, over the real components.
-
-    mapper: the calibration in use; gestures: the commander; robot: the robot side.
-    """
-
-    def __init__(self, mapper: HandMapper, gestures: GestureAdapter, robot: RobotAdapter) -> None:
-        self.mapper = mapper
-        self.gestures = gestures
-        self.robot = robot
-
-    def set_mode(self, mode: str) -> None:
-        self.gestures.mode = mode
-        self.robot.hold(f"mode changed to {mode}")
-
-    def set_frames_to_pick(self, n: int) -> None:
-        self.gestures.frames_to_pick = n
-
-    def set_scale(self, k_s: float) -> None:
-        self.mapper.update_workspace_map(scale=k_s)
-
-    def set_enabled(self, enabled: bool) -> None:
-        self.robot.set_enabled(enabled)
-
-    def estop(self) -> None:
-        self.robot.controller.estop("operator e-stop")
-
-    def reset(self) -> None:
-        self.robot.controller.reset()
-
-    def home(self) -> None:
-        try:
-            self.robot.controller.go_home()
-        except SafetyError as exc:
-            raise InvalidInputError(str(exc)) from None
-
-    def settings(self) -> dict[str, Any]:
-        return {"mode": self.gestures.mode, "frames_to_pick": self.gestures.frames_to_pick,
-                "scale": self.mapper.workspace_map.scale, "enabled": self.robot.enabled,
-                "estop": self.robot.controller.state.estop}
-
-    def switch_profile(self, profile: CalibrationProfile, robot: RobotConfig) -> None:
-        """Use ``profile`` from the next frame on (the wizard's save): the robot holds, the
-        safety stage clips to the new W, the mapping uses the new chain."""
-        self.robot.hold("calibration profile switched")
-        self.robot.controller.set_workspace(Workspace(workspace_for(robot, profile)))
-        self.mapper.profile = profile
-
-
-def workspace_for(robot: RobotConfig, profile: CalibrationProfile) -> WorkspaceConfig:
-    """The robot's W placed where the profile's W → R fit puts it (same size and limits);
-    the description's own W when the fit is not rigid (a similarity fit with scale)."""
-    T = np.asarray(profile.robot.T_robot_workspace, dtype=float)
-    ws = robot.workspace
-    if abs(np.linalg.det(T[:3, :3]) - 1.0) > 1e-6:
-        return ws
-    return replace(ws, T_robot_workspace=tuple(tuple(float(v) for v in row) for row in T))
-
-
-def robot_config_for(config: AppConfig, profile: CalibrationProfile) -> RobotConfig:
-    """The robot description ``config.robot`` with W from ``profile``."""
-    robot = RobotConfig.named(config.robot)
-    return robot.with_workspace(workspace_for(robot, profile))
-
-
-def make_commander(profile: CalibrationProfile) -> GestureAdapter:
-    """The paper's discrete mode with N = 7 and the robust classifier."""
-    return GestureAdapter(Commander(CommanderConfig(), K=profile.camera.K))

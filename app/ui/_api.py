@@ -32,8 +32,8 @@ import tornado.web
 import tornado.websocket
 
 from app.errors import InvalidInputError
-from app.pipeline import Pipeline
 from app.sources import PushSource
+from app.teleop.loop import Pipeline
 from app.ui._commands import TeleopControls, apply_command
 from app.ui._control import ControlArbiter
 

@@ -19,25 +19,21 @@ import viser
 
 from app.config import FRONTEND_DIR, AppConfig
 from app.errors import ConfigError
+from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
-from app.pipeline import Pipeline, _driving_hand
 from app.robot import RobotController, RobotModel
 from app.robot.bridges.sim import SimBridge
 from app.sources import DemoSource, FrameRecorder, FrameSource, PushSource, open_source
+from app.teleop.loop import Pipeline
+from app.teleop.operator import Teleop, robot_config_for
+from app.teleop.robot_port import RobotAdapter, TimedBridge
+from app.teleop.stages import LazyTracker, make_commander
 from app.ui._api import ApiServer
 from app.ui._control import ControlArbiter
 from app.ui._controls import ControlsPanel
 from app.ui._demo_board import DemoBoardPanel
 from app.ui._panels import CameraPanel
 from app.ui._scene import SceneGeometry, SceneView
-from app.ui._wiring import (
-    LazyTracker,
-    RobotAdapter,
-    Teleop,
-    TimedBridge,
-    make_commander,
-    robot_config_for,
-)
 
 _log = logging.getLogger(__name__)
 
@@ -52,26 +48,13 @@ class AppTabs:
 
 def scene_geometry(profile: CalibrationProfile, size_m: tuple[float, float]) -> SceneGeometry:
     """W's corners and the camera, mapped into R through ``profile``."""
-    mapper = profile.mapper()
-    w, h = size_m
-    corners = mapper.workspace_to_robot(np.array([[0, 0], [w, 0], [w, h], [0, h]], float))
-    # The camera's centre and optical axis, lifted from H into W (scaled by K_s) and then R.
-    T_plane_camera = profile.plane.T_plane_camera
-    centre_h = profile.plane.camera_center_h
-    k = profile.workspace.scale
-    xy_w = profile.workspace.plane_to_workspace(centre_h[:2].reshape(1, 2))[0]
-    position = mapper.workspace_to_robot(np.array([[xy_w[0], xy_w[1], centre_h[2] * k]]))[0]
-    T_rw = np.asarray(profile.robot.T_robot_workspace, float)
-    R_wh = np.eye(3)
-    R_wh[:2, :2] = profile.workspace.matrix[:2, :2] / k
-    R_rc = T_rw[:3, :3] @ R_wh @ T_plane_camera[:3, :3]
-    u, _, vt = np.linalg.svd(R_rc)
-    R_rc = u @ vt
-    wxyz = viser.transforms.SO3.from_matrix(R_rc).wxyz
+    position_R, R_robot_camera = camera_pose_R(profile)
+    wxyz = viser.transforms.SO3.from_matrix(R_robot_camera).wxyz
     K = profile.camera.K
     width, height = profile.camera.image_size
     fov = 2.0 * np.arctan(height / (2.0 * K[1, 1]))
-    return SceneGeometry(corners, position, np.asarray(wxyz), float(fov), width / height)
+    return SceneGeometry(workspace_corners_R(profile, size_m), position_R, np.asarray(wxyz),
+                         float(fov), width / height)
 
 
 class TeleopApp:
@@ -90,9 +73,10 @@ class TeleopApp:
         self.robot_model = RobotModel(robot_cfg)
         bridge = SimBridge()
         if config.bridge == "ros":
-            from app.robot.bridges.ros import RosBridge
+            from app.robot.bridges.ros import RosBridge, RosBridgeConfig
 
-            bridge = RosBridge(robot_cfg.joint_names, rosbridge_config(config.rosbridge_url))
+            bridge = RosBridge(robot_cfg.joint_names,
+                               RosBridgeConfig.from_url(config.rosbridge_url))
         self.bridge = TimedBridge(bridge)
         self.controller = RobotController.for_robot(robot_cfg, self.bridge)
         self.mapper = profile.mapper()
@@ -258,8 +242,7 @@ class TeleopApp:
             return self.pipeline.source.latest()
 
         def hand_px():
-            snap = self.pipeline.snapshot()
-            hand = _driving_hand(list(snap.hands), snap.fingertip_px)
+            hand = self.pipeline.snapshot().driving_hand
             return None if hand is None else hand.keypoints_px
 
         if self.config.bridge == "sim":
@@ -333,18 +316,6 @@ class PausingTool:
     def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
         self._pause()
         return self._inner.move_tool_to(p_R)
-
-
-def rosbridge_config(url: str):
-    """A :class:`RosBridgeConfig` for ``ws://HOST:PORT`` (port 9090 when absent)."""
-    from urllib.parse import urlparse
-
-    from app.robot.bridges.ros import RosBridgeConfig
-
-    parsed = urlparse(url)
-    if parsed.scheme not in ("ws", "wss") or not parsed.hostname:
-        raise ConfigError(f"rosbridge URL {url!r} must look like ws://HOST:PORT")
-    return RosBridgeConfig(host=parsed.hostname, port=parsed.port or 9090)
 
 
 def _display_host(host: str) -> str:

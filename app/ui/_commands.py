@@ -12,7 +12,7 @@ COMMAND_KEYS = ("mode", "frames_to_pick", "scale", "enable", "estop", "reset", "
 
 
 class TeleopControls(Protocol):
-    """What the commands act on (implemented by :class:`app.ui._wiring.Teleop`)."""
+    """What the commands act on (implemented by :class:`app.teleop.operator.Teleop`)."""
 
     def set_mode(self, mode: str) -> None: ...
 

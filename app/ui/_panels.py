@@ -9,8 +9,8 @@ import numpy as np
 import viser
 
 from app.perception import draw_hands
-from app.pipeline import STAGES, StateSnapshot
 from app.sources import ScriptedFrame
+from app.teleop.snapshot import STAGES, StateSnapshot
 
 _STAGE_LABELS = {"ik": "IK"}
 """HUD names of the stages in ``STAGES`` that are not shown under their own name."""

@@ -9,7 +9,7 @@ import numpy as np
 import viser
 from viser.extras import ViserUrdf
 
-from app.pipeline import StateSnapshot
+from app.teleop.snapshot import StateSnapshot
 from app.types import HAND_CONNECTIONS
 
 _EDGES = np.array(HAND_CONNECTIONS)

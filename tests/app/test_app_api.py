@@ -249,8 +249,10 @@ def test_other_sites_cannot_push_frames_from_the_users_browser(app) -> None:
 def test_ros_bridge_starts_disabled_and_holds_without_a_robot() -> None:
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.errors import ConfigError
+    from app.robot.bridges.ros import RosBridgeConfig
     from app.ui import TeleopApp
-    from app.ui._app import rosbridge_config
+
+    rosbridge_config = RosBridgeConfig.from_url
 
     assert (rosbridge_config("ws://10.0.0.7:9191").host,
             rosbridge_config("ws://10.0.0.7:9191").port) == ("10.0.0.7", 9191)

@@ -9,8 +9,9 @@ import numpy as np
 from app.config import SourceConfig
 from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
-from app.pipeline import IkReport, Pipeline, RobotView
 from app.sources import DemoSource, ScriptedFrame, SourceStats
+from app.teleop.loop import Pipeline
+from app.teleop.snapshot import IkReport, RobotView
 from app.types import INDEX_TIP
 
 
@@ -22,6 +23,9 @@ class _Source:
 
 class _Mapper:
     """W = pixels / 1000 [m]; R = W lifted to z = 0 (or the given offset)."""
+
+    def snapshot(self):
+        return self
 
     def pixel_to_workspace(self, uv_px):
         return np.asarray(uv_px, float).reshape(-1, 2) / 1000.0

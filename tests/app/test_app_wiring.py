@@ -1,4 +1,4 @@
-"""The adapters of app.ui._wiring, with fake controllers (no robot model, no threads of
+"""The adapters of app.teleop.robot_port, with fake controllers (no robot model, no threads of
 their own)."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from app.ui._wiring import RobotAdapter
+from app.teleop.robot_port import RobotAdapter
 
 
 class _RecordingController:
@@ -49,7 +49,7 @@ def test_deadman_released_during_set_target_still_releases_the_target():
 
 
 def test_first_send_after_is_the_earliest_send_not_before_the_time():
-    from app.ui._wiring import TimedBridge
+    from app.teleop.robot_port import TimedBridge
 
     bridge = TimedBridge(SimpleNamespace(send=lambda q, qd: None), history=8)
     bridge._sends.extend([1.0, 2.0, 3.0, 4.0])

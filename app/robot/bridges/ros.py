@@ -76,6 +76,16 @@ class RosBridgeConfig:
         if not 0 < self.reconnect_initial_s <= self.reconnect_max_s:
             raise ConfigError("need 0 < reconnect_initial_s <= reconnect_max_s [s]")
 
+    @classmethod
+    def from_url(cls, url: str) -> RosBridgeConfig:
+        """The settings for ``ws://HOST:PORT`` (port 9090 when absent); other fields default."""
+        from urllib.parse import urlparse
+
+        parsed = urlparse(url)
+        if parsed.scheme not in ("ws", "wss") or not parsed.hostname:
+            raise ConfigError(f"rosbridge URL {url!r} must look like ws://HOST:PORT")
+        return cls(host=parsed.hostname, port=parsed.port or 9090)
+
     @property
     def topic(self) -> str:
         """The command topic in use."""
