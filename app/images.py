@@ -1,4 +1,4 @@
-"""Checks on images handed to the perception stage.
+"""The one rule for accepting an image, wherever it comes from (perception, sources).
 
 What is accepted: an ``(H, W, 3)`` ``uint8`` BGR ``numpy`` array with both sides in
 ``[MIN_SIDE_PX, MAX_SIDE_PX]``. Views that are not contiguous (slices, ``image[:, ::-1]``)
@@ -11,7 +11,7 @@ and how to fix it: ``None`` and non-arrays, empty arrays, grayscale ``(H, W)`` o
 NaN or infinite values are named as such), and frames smaller than ``MIN_SIDE_PX`` per side,
 where the detector has too little to look at for an answer to mean anything. Nothing is
 converted silently: a grayscale or BGRA image usually means a wrong capture setting that
-the user wants to hear about.
+the user wants to hear about. Sources pass their configured largest size as well.
 """
 
 from __future__ import annotations
@@ -29,11 +29,14 @@ MAX_SIDE_PX = 16384
 EXPECTED = "expected an (H, W, 3) uint8 BGR image"
 
 
-def check_image(image_bgr: object, what: str = "image") -> np.ndarray:
+def check_image(image_bgr: object, what: str = "image", max_width: int | None = None,
+                max_height: int | None = None) -> np.ndarray:
     """Validate an image and return it as a C-contiguous array.
 
     image_bgr: the candidate, expected ``(H, W, 3)`` uint8 BGR.
     what: how the argument is called in error messages.
+    max_width, max_height: a smaller largest size in [px] than ``MAX_SIDE_PX`` (a source's
+        configured limit), or None.
     Returns the same pixels as an ``(H, W, 3)`` uint8 C-contiguous array (no copy when the
     input already is one).
     """
@@ -81,5 +84,11 @@ def check_image(image_bgr: object, what: str = "image") -> np.ndarray:
         raise InvalidInputError(
             f"{what} is {width}x{height} px; each side must be at most {MAX_SIDE_PX} px "
             "(resize it first, the detector works on a 192x192 view of the frame)"
+        )
+    if (max_width is not None and width > max_width) or (
+            max_height is not None and height > max_height):
+        raise InvalidInputError(
+            f"{what} is {width}x{height} px, larger than {max_width}x{max_height} "
+            "(the source's max_width x max_height; resize it or raise the limit)"
         )
     return np.ascontiguousarray(image)

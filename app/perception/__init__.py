@@ -9,9 +9,9 @@ Torch's OpenMP threads are set to sleep when idle by :mod:`app` (see its docstri
 
 from __future__ import annotations
 
+from app.images import check_image
 from app.perception.drawing import FINGER_COLORS_BGR, PALM_COLOR_BGR, draw_hands
 from app.perception.tracker import STAGES, HandTracker, TrackerConfig
-from app.perception.validation import check_image
 
 __all__ = [
     "FINGER_COLORS_BGR",

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
-from app.perception.validation import check_image
+from app.images import check_image
 from app.types import FINGERS, HAND_CONNECTIONS, WRIST, Hand
 
 FINGER_COLORS_BGR: dict[str, tuple[int, int, int]] = {

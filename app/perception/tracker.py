@@ -20,13 +20,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.errors import ConfigError, choices_message
+from app.images import check_image
 from app.perception.anchors import AnchorConfig, ssd_anchors
 from app.perception.crop import Crop, crop_for_roi, letterbox_roi, to_model_input, warp
 from app.perception.landmarks import LandmarkOutputs, hand_from_output
 from app.perception.palm import PalmDecodeConfig, PalmDetection, decode_palms
 from app.perception.roi import roi_from_landmarks, roi_from_palm, roi_iou
 from app.perception.runtime import ModelRunner, check_backend, load_runner
-from app.perception.validation import check_image
 from app.perception.weights import model_file_name
 from app.types import Hand, Roi, StageTimes
 
@@ -131,7 +131,7 @@ class HandTracker:
     def detect(self, image_bgr: np.ndarray) -> list[Hand]:
         """Hands in one image, with palm detection on the whole image.
 
-        image_bgr: (H, W, 3) uint8 BGR (see :mod:`app.perception.validation`).
+        image_bgr: (H, W, 3) uint8 BGR (see :mod:`app.images`).
         Returns hands best detection score first; ``track_id`` is -1. Tracking state of
         :meth:`process` is left as it is.
         """

@@ -1,6 +1,6 @@
 """The calibration profile of the demo rig (``calibration/default.yaml``).
 
-Regenerate the file with ``python -m app.sources._demo_profile`` after changing the rig.
+Regenerate the file with ``python -m app.sim.demo_profile`` after changing the rig.
 The profile is built with the geometry package's own API from the rig's true camera and
 table pose and the robot's default workspace W, so the demo's pixels map exactly.
 """
@@ -16,7 +16,7 @@ from app.config import DEFAULT_PROFILE
 from app.geometry.profile import CalibrationProfile
 from app.geometry.workspace_map import WorkspaceMap
 from app.robot import RobotConfig
-from app.sources._demo_rig import DemoRig
+from app.sim.demo_rig import DemoRig
 
 
 def demo_profile(rig: DemoRig | None = None, robot: RobotConfig | None = None

@@ -2,11 +2,11 @@
 
 A scripted right hand does the paper's protocol again and again: OPEN at a point, INDEX
 held there, INDEX moving to the next point, OPEN again. The image is rendered from the
-:class:`~app.sources._demo_rig.DemoRig` camera, so ``calibration/default.yaml`` (the
+:class:`~app.sim.demo_rig.DemoRig` camera, so ``calibration/default.yaml`` (the
 profile of that rig) maps it into the robot workspace.
 
 The drawn hand is not a photograph, so the neural network would not find it: the frames
-are :class:`~app.sources._base.ScriptedFrame` objects that carry the scripted
+are :class:`~app.sources.ScriptedFrame` objects that carry the scripted
 :class:`~app.types.Hand` and the pipeline uses those instead of the tracker. Every real
 source goes through the HandTracker.
 """
@@ -22,9 +22,9 @@ import cv2
 import numpy as np
 
 from app.config import SourceConfig
-from app.sources._base import ThreadedSource
-from app.sources._demo_hand import hand_skeleton, place_hand
-from app.sources._demo_rig import DemoRig
+from app.sim.demo_hand import hand_skeleton, place_hand
+from app.sim.demo_rig import DemoRig
+from app.sources import ThreadedSource
 from app.types import HAND_CONNECTIONS, Hand, Roi
 
 Overlay = Callable[[np.ndarray, DemoRig], None]

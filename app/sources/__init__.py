@@ -1,22 +1,28 @@
-"""Frame sources: cameras, URLs and files (OpenCV), folders, the browser, and the demo.
+"""Frame sources: cameras, URLs and files (OpenCV), folders, the browser, replays.
+
+The simulated operator (``demo``) is :class:`app.sim.DemoSource`; ``open_source("demo")``
+imports it on demand, so this package needs only ``app.types``, ``app.errors``,
+``app.images`` and ``app.config``.
 
 Every source keeps only the newest frame (latest-frame-wins) and counts what it drops.
 """
 
-from app.sources._base import FrameSource, LatestFrameSlot, ScriptedFrame, SourceStats
-from app.sources._demo import DemoPhase, DemoSource, default_script
-from app.sources._demo_rig import DemoRig
+from app.sources._base import (
+    FrameSource,
+    LatestFrameSlot,
+    ScriptedFrame,
+    SourceStats,
+    ThreadedSource,
+)
 from app.sources._folder import FolderSource
-from app.sources._images import check_image, decode_jpeg
+from app.sources._images import decode_jpeg
 from app.sources._opencv import OpenCVSource
 from app.sources._push import PushSource
 from app.sources._replay import FrameRecorder, ReplaySource
 from app.sources._spec import VALID_FORMS, SourceSpec, open_source, parse_source_spec
 
 __all__ = [
-    "VALID_FORMS", "DemoPhase", "DemoRig", "DemoSource", "FolderSource", "FrameRecorder",
-    "FrameSource", "ReplaySource",
-    "LatestFrameSlot", "OpenCVSource", "PushSource", "ScriptedFrame", "SourceSpec",
-    "SourceStats", "check_image", "decode_jpeg", "default_script", "open_source",
-    "parse_source_spec",
+    "VALID_FORMS", "FolderSource", "FrameRecorder", "FrameSource", "LatestFrameSlot",
+    "OpenCVSource", "PushSource", "ReplaySource", "ScriptedFrame", "SourceSpec",
+    "SourceStats", "ThreadedSource", "decode_jpeg", "open_source", "parse_source_spec",
 ]

@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 
 from app.errors import InvalidInputError
-from app.sources._images import check_image
+from app.images import check_image
 from app.types import Frame, Hand
 
 
@@ -197,7 +197,7 @@ class ThreadedSource(FrameSource):
         was published."""
         image = cv2.imread(str(path), cv2.IMREAD_COLOR)
         try:
-            image = check_image(image, max_width, max_height)
+            image = check_image(image, "image file", max_width, max_height)
         except InvalidInputError as exc:
             self._drop(f"{path.name}: {exc}")
             return False

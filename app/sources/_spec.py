@@ -59,7 +59,7 @@ def open_source(spec: SourceSpec | str, config: SourceConfig) -> FrameSource:
     ``auto`` tries camera 0 and falls back to the demo when no camera opens. A missing file
     or folder raises :class:`SourceError`.
     """
-    from app.sources._demo import DemoSource
+    from app.sim.demo_source import DemoSource
     from app.sources._folder import FolderSource
     from app.sources._opencv import OpenCVSource
     from app.sources._push import PushSource

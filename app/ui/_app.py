@@ -23,7 +23,8 @@ from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
 from app.robot import RobotController, RobotModel
 from app.robot.bridges.sim import SimBridge
-from app.sources import DemoSource, FrameRecorder, FrameSource, PushSource, open_source
+from app.sim import DemoSource
+from app.sources import FrameRecorder, FrameSource, PushSource, open_source
 from app.teleop.loop import Pipeline
 from app.teleop.operator import Teleop, robot_config_for
 from app.teleop.robot_port import RobotAdapter, TimedBridge
@@ -232,8 +233,9 @@ class TeleopApp:
 
     def _mount_wizard(self, server: viser.ViserServer):
         try:
+            from app.robot.tool_links import ControllerTool, JointStateTool
             from app.ui.wizard import CalibrationWizard
-            from app.ui.wizard_robot import ControllerTool, JointStateTool, default_markers_w
+            from app.ui.wizard_robot import default_markers_w
         except ImportError as exc:
             server.gui.add_markdown(f"The calibration wizard is not available: {exc}")
             return None

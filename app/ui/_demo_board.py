@@ -5,7 +5,7 @@ board flat with its first inner corner on the far-left corner of the demo's user
 workspace (table point (0, 0.35) m); "camera views" holds it in front of the camera at one
 of a set of varied poses ("Next view" moves it), for the camera step, while the simulated
 operator steps away (no hand). The renderer is
-``app.sources.board_render``; this module only chooses poses and adds the overlay.
+``app.sim.board_render``; this module only chooses poses and adds the overlay.
 """
 
 from __future__ import annotations
@@ -16,8 +16,9 @@ import numpy as np
 import viser
 
 from app.geometry.board import Board
-from app.sources import DemoSource
-from app.sources.board_render import board_overlay, calibration_poses
+from app.sim import DemoSource
+from app.sim.board_poses import calibration_poses
+from app.sim.board_render import board_overlay
 
 CHOICES = ("off", "on the table", "camera views")
 DEFAULT_BOARD = "chessboard:9x6:25mm"

@@ -34,9 +34,10 @@ from app.geometry.board import Board
 from app.geometry.camera import CameraCalibrationConfig
 from app.geometry.master import WorkspaceMaster
 from app.geometry.profile import CalibrationProfile
+from app.robot.tool_links import ToolLink
 from app.ui.wizard_camera import CameraStep
 from app.ui.wizard_plane import PlaneStep
-from app.ui.wizard_robot import RobotStep, ToolLink
+from app.ui.wizard_robot import RobotStep
 from app.ui.wizard_save import SaveStep
 from app.ui.wizard_state import FrameGetter, WizardDraft, frame_image
 
@@ -82,9 +83,9 @@ class CalibrationWizard:
     """The wizard, mounted in ``server``'s GUI (inside the caller's current GUI container).
 
     get_frame: returns the newest camera image (BGR array or :class:`app.types.Frame`).
-    tool: the robot's tool (:class:`~app.ui.wizard_robot.ControllerTool` for the app's
-        simulated arm, :class:`~app.ui.wizard_robot.SimTool` for a stand-alone one,
-        :class:`~app.ui.wizard_robot.JointStateTool` for a real arm jogged by hand), or
+    tool: the robot's tool (:class:`~app.robot.tool_links.ControllerTool` for the app's
+        simulated arm, :class:`~app.sim.tool.SimTool` for a stand-alone one,
+        :class:`~app.robot.tool_links.JointStateTool` for a real arm jogged by hand), or
         None when no robot is connected.
     get_profile: returns the profile the pipeline uses now (None when it has none).
     on_save: called with the saved profile; must switch the running pipeline to it.

@@ -12,141 +12,20 @@ Scene nodes live under ``<scene_root>/robot_fit``; the scene root is the robot f
 from __future__ import annotations
 
 import threading
-import time
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 import viser
 
 from app.errors import CalibrationError, HandsFreeError
 from app.geometry.robot_fit import FIT_METHODS, RobotFit, fit_robot_workspace
+from app.robot.tool_links import ToolLink
 from app.ui.wizard_state import StepMessage, WizardDraft, mm
 
 MARKER_RGB = (250, 200, 40)
 RECORDED_RGB = (60, 140, 250)
 FITTED_RGB = (60, 200, 60)
 OUTLIER_RGB = (230, 40, 40)
-
-
-class ToolLink(Protocol):
-    """What the step needs of a robot: where its tool is, and (sim only) moving it."""
-
-    can_move: bool
-    """True when :meth:`move_tool_to` works (the simulated robot)."""
-
-    def tool_position_R(self) -> np.ndarray:
-        """(3,) tool point in R, [m], from the current joint state."""
-        ...
-
-    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
-        """Drive the tool toward ``p_R`` (3,) [m]; returns where it got, (3,) [m]."""
-        ...
-
-
-class SimTool:
-    """:class:`ToolLink` of the simulated robot: PlaCo IK moves the tool, FK reads it.
-
-    model: an :class:`app.robot.model.RobotModel`. ik: an :class:`app.robot.ik.IKSolver`
-    for it. q0: (n,) start joints in [rad] (home by default). on_move: called with the new
-    joints (n,) [rad] after every move, so the app can show the arm there.
-    max_calls: IK calls per move at most (each call's motion is bounded).
-    """
-
-    can_move = True
-
-    def __init__(self, model, ik, q0: np.ndarray | None = None,
-                 on_move: Callable[[np.ndarray], None] | None = None, max_calls: int = 30):
-        self._model = model
-        self._ik = ik
-        self.q = np.array(model.home_q if q0 is None else q0, dtype=np.float64)
-        self._on_move = on_move
-        self._max_calls = max_calls
-
-    def tool_position_R(self) -> np.ndarray:
-        return np.asarray(self._model.tool_position(self.q), dtype=np.float64)
-
-    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
-        target = np.asarray(p_R, dtype=np.float64).reshape(3)
-        for _ in range(self._max_calls):
-            result = self._ik.solve(target, self.q)
-            self.q = result.q
-            if result.reached:
-                break
-        if self._on_move is not None:
-            self._on_move(self.q.copy())
-        return self.tool_position_R()
-
-
-class ControllerTool:
-    """:class:`ToolLink` through the app's running :class:`app.robot.RobotController`.
-
-    The move goes through the controller's safety stage (targets clipped to its W),
-    motion limits and tool speed cap, so the arm shown in the app moves as it would under
-    teleoperation. The target is re-sent every ``poll_s`` [s] to keep the watchdog fed
-    until the tool is within ``tolerance_m`` [m] of it or ``timeout_s`` [s] pass; then the
-    controller is released and the robot holds. Meant for the simulated arm: a real one is
-    jogged by hand and read with :class:`JointStateTool`.
-    """
-
-    can_move = True
-
-    def __init__(self, controller, *, timeout_s: float = 10.0, poll_s: float = 0.02,
-                 tolerance_m: float = 5e-4) -> None:
-        self._controller = controller
-        self._timeout_s = timeout_s
-        self._poll_s = poll_s
-        self._tolerance_m = tolerance_m
-
-    def tool_position_R(self) -> np.ndarray:
-        return np.asarray(self._controller.state.tool_position, dtype=np.float64).copy()
-
-    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
-        target = np.asarray(p_R, dtype=np.float64).reshape(3)
-        deadline = time.monotonic() + self._timeout_s
-        try:
-            while time.monotonic() < deadline:
-                self._controller.set_target(target)
-                state = self._controller.state
-                if self._arrived(state, target):
-                    break
-                time.sleep(self._poll_s)
-        finally:
-            self._controller.release()
-        return self.tool_position_R()
-
-    def _arrived(self, state, target: np.ndarray) -> bool:
-        """Whether ``state`` was made for this request (not an earlier target the arm may be
-        resting at) and the tool rests at its goal (the request, clipped by the safety stage)."""
-        if state.requested_target is None or state.target is None:
-            return False
-        if not np.allclose(state.requested_target, target, atol=1e-9):
-            return False
-        return state.at_rest and np.linalg.norm(state.tool_position - state.target) < self._tolerance_m
-
-
-class JointStateTool:
-    """:class:`ToolLink` of a real robot: joint state (from its bridge) + forward kinematics.
-
-    model: an :class:`app.robot.model.RobotModel`. get_q: returns the latest measured
-    joints (n,) in [rad], or None when no joint state has arrived.
-    """
-
-    can_move = False
-
-    def __init__(self, model, get_q: Callable[[], np.ndarray | None]):
-        self._model = model
-        self._get_q = get_q
-
-    def tool_position_R(self) -> np.ndarray:
-        q = self._get_q()
-        if q is None:
-            raise CalibrationError("no joint state from the robot yet; check the connection")
-        return np.asarray(self._model.tool_position(np.asarray(q, dtype=np.float64)))
-
-    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
-        raise CalibrationError("a real robot is moved by jogging it, not from here")
 
 
 def default_markers_w(size_m: tuple[float, float], inset_m: float = 0.05) -> np.ndarray:

@@ -9,7 +9,8 @@ import numpy as np
 from app.config import SourceConfig
 from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
-from app.sources import DemoSource, ScriptedFrame, SourceStats
+from app.sim import DemoSource
+from app.sources import ScriptedFrame, SourceStats
 from app.teleop.loop import Pipeline
 from app.teleop.snapshot import IkReport, RobotView
 from app.types import INDEX_TIP

@@ -13,9 +13,10 @@ from app.config import DEFAULT_PROFILE, SourceConfig
 from app.errors import ConfigError, SourceError
 from app.geometry.profile import CalibrationProfile
 from app.gestures.classifier import GestureClassifier
+from app.sim import DemoSource
+from app.sim.demo_profile import demo_profile
 from app.sources import (
     VALID_FORMS,
-    DemoSource,
     LatestFrameSlot,
     OpenCVSource,
     PushSource,
@@ -23,7 +24,6 @@ from app.sources import (
     open_source,
     parse_source_spec,
 )
-from app.sources._demo_profile import demo_profile
 from app.types import Frame, Gesture
 
 
@@ -142,7 +142,7 @@ def test_default_profile_is_the_demo_rig() -> None:
 
 def test_demo_board_on_the_table_is_detected_where_the_rig_puts_it() -> None:
     from app.geometry.board import Board
-    from app.sources.board_render import board_overlay
+    from app.sim.board_render import board_overlay
     from app.ui._demo_board import table_board_pose
 
     source = DemoSource(SourceConfig())

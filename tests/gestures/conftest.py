@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.gestures.synthetic import make_hand, random_pose
+from app.sim.synthetic_hand import make_hand, random_pose
 from app.types import Gesture, Hand
 
 

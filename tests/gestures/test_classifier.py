@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from app.errors import InvalidInputError
 from app.gestures import GestureClassifier, PaperRules, hand_features
-from app.gestures.synthetic import NEGATIVE_SHAPES, make_hand, random_pose, skeleton_hand_frame
+from app.sim.synthetic_hand import NEGATIVE_SHAPES, make_hand, random_pose, skeleton_hand_frame
 from app.types import Gesture
 
 LABELS = [Gesture.OPEN, Gesture.INDEX, Gesture.FIST, Gesture.PINCH, *NEGATIVE_SHAPES]

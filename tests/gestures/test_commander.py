@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from app.errors import ConfigError
 from app.gestures import Commander, CommanderConfig, DebounceConfig, DepthConfig
-from app.gestures.synthetic import SyntheticCamera, make_hand, moved, random_pose
+from app.sim.synthetic_hand import SyntheticCamera, make_hand, moved, random_pose
 from app.types import INDEX_TIP, Gesture
 
 DT = 1.0 / 30.0

@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from app.errors import InvalidInputError
 from app.gestures import DepthAxis, DepthConfig, hand_position
-from app.gestures.synthetic import SyntheticCamera, make_hand, random_pose
+from app.sim.synthetic_hand import SyntheticCamera, make_hand, random_pose
 from app.types import Gesture
 
 

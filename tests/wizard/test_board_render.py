@@ -8,13 +8,8 @@ import pytest
 
 from app.errors import InvalidInputError
 from app.geometry.board import Board
-from app.sources.board_render import (
-    BoardScene,
-    calibration_poses,
-    look_at_board,
-    render_board,
-    table_pose,
-)
+from app.sim.board_poses import calibration_poses, look_at_board, table_pose
+from app.sim.board_render import BoardScene, render_board
 
 K = np.array([[610.0, 0.0, 322.0], [0.0, 606.0, 236.0], [0.0, 0.0, 1.0]])
 DIST = np.array([-0.11, 0.05, 0.0008, -0.0006, 0.0])

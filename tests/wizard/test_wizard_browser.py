@@ -19,10 +19,12 @@ from playwright.sync_api import expect, sync_playwright
 
 from app.config import REPO_ROOT, SourceConfig
 from app.geometry import CalibrationProfile
-from app.sources import DemoSource
-from app.sources.board_render import board_overlay, calibration_poses
+from app.sim import DemoSource
+from app.sim.board_poses import calibration_poses
+from app.sim.board_render import board_overlay
+from app.sim.tool import SimTool
 from app.ui.wizard import CalibrationWizard
-from app.ui.wizard_robot import SimTool, default_markers_w
+from app.ui.wizard_robot import default_markers_w
 
 from .conftest import BOARD, rotation_angle_deg
 

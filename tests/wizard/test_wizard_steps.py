@@ -11,16 +11,12 @@ import pytest
 
 from app.geometry import CalibrationProfile, CameraCalibration, WorkspaceMap, look_at
 from app.geometry.master import WorkspaceMaster
-from app.sources.board_render import (
-    BoardScene,
-    calibration_poses,
-    master_texture,
-    render_board,
-    table_pose,
-)
+from app.sim.board_poses import calibration_poses, table_pose
+from app.sim.board_render import BoardScene, master_texture, render_board
+from app.sim.tool import SimTool
 from app.ui.wizard import CalibrationWizard
 from app.ui.wizard_plane import TARGETS, PlaneStep
-from app.ui.wizard_robot import SimTool, default_markers_w
+from app.ui.wizard_robot import default_markers_w
 from app.ui.wizard_state import WizardDraft
 
 from .conftest import BOARD, rotation_angle_deg

@@ -12,14 +12,10 @@ import pytest
 from app.errors import CalibrationError
 from app.robot.bridges.sim import SimBridge
 from app.robot.controller import Mode, RobotController
+from app.robot.tool_links import ControllerTool, JointStateTool
+from app.sim.tool import SimTool
 from app.ui.wizard import CalibrationWizard
-from app.ui.wizard_robot import (
-    ControllerTool,
-    JointStateTool,
-    RobotStep,
-    SimTool,
-    default_markers_w,
-)
+from app.ui.wizard_robot import RobotStep, default_markers_w
 from app.ui.wizard_state import WizardDraft
 
 
