@@ -27,7 +27,12 @@ import numpy as np
 from app.errors import ConfigError, InvalidInputError, choices_message
 from app.gestures.classifier import GestureClassifier
 from app.gestures.command import Command
-from app.gestures.config import MODES, CommanderConfig, OneEuroConfig, validate_frames_to_pick
+from app.gestures.config import (
+    COMMANDER_MODES,
+    CommanderConfig,
+    OneEuroConfig,
+    validate_frames_to_pick,
+)
 from app.gestures.debounce import Debouncer
 from app.gestures.depth import DepthAxis, hand_position
 from app.gestures.one_euro import OneEuroFilter
@@ -68,8 +73,8 @@ class Commander:
 
     @mode.setter
     def mode(self, mode: str) -> None:
-        if mode not in MODES:
-            raise ConfigError(choices_message("commander mode", mode, MODES))
+        if mode not in COMMANDER_MODES:
+            raise ConfigError(choices_message("commander mode", mode, COMMANDER_MODES))
         self.config = replace(self.config, mode=mode)
         self.reset()
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 from app.errors import ConfigError, choices_message
 
-MODES = ("discrete", "continuous")
+COMMANDER_MODES = ("discrete", "continuous")
 HAND_CHOICES = ("Right", "Left", "any")
 CLASSIFIERS = ("robust", "paper")
 
@@ -148,8 +148,8 @@ class CommanderConfig:
     depth: DepthConfig = field(default_factory=DepthConfig)
 
     def __post_init__(self) -> None:
-        if self.mode not in MODES:
-            raise ConfigError(choices_message("commander mode", self.mode, MODES))
+        if self.mode not in COMMANDER_MODES:
+            raise ConfigError(choices_message("commander mode", self.mode, COMMANDER_MODES))
         if self.hand not in HAND_CHOICES:
             raise ConfigError(choices_message("hand", self.hand, HAND_CHOICES))
         if self.classifier not in CLASSIFIERS:

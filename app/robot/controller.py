@@ -232,7 +232,7 @@ class RobotController:
             return
         self.watchdog.feed(now)
 
-    def release(self) -> None:
+    def hold(self) -> None:
         """Stop following targets: the robot brakes to rest and holds."""
         with self._lock:
             self._pending = None

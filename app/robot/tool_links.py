@@ -38,7 +38,7 @@ class ControllerTool:
     motion limits and tool speed cap, so the arm shown in the app moves as it would under
     teleoperation. The target is re-sent every ``poll_s`` [s] to keep the watchdog fed
     until the tool is within ``tolerance_m`` [m] of it or ``timeout_s`` [s] pass; then the
-    controller is released and the robot holds. Meant for the simulated arm: a real one is
+    controller holds. Meant for the simulated arm: a real one is
     jogged by hand and read with :class:`JointStateTool`.
     """
 
@@ -65,7 +65,7 @@ class ControllerTool:
                     break
                 time.sleep(self._poll_s)
         finally:
-            self._controller.release()
+            self._controller.hold()
         return self.tool_position_R()
 
     def _arrived(self, state, target: np.ndarray) -> bool:

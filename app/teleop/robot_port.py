@@ -113,7 +113,7 @@ class RobotAdapter:
             self._reason = reason
             if self._following:
                 self._following = False
-                self.controller.release()
+                self.controller.hold()
 
     def _update_send_ms(self) -> None:
         if self._bridge is None or self._last_set is None:

@@ -34,8 +34,8 @@ import tornado.websocket
 from app.errors import InvalidInputError
 from app.sources import PushSource
 from app.teleop.loop import Pipeline
-from app.ui._commands import TeleopControls, apply_command
-from app.ui._control import ControlArbiter
+from app.ui.commands import TeleopControls, apply_command
+from app.ui.control_arbiter import ControlArbiter
 
 MAX_FRAME_BYTES = 8 * 1024 * 1024
 """Largest accepted frame upload in [bytes]."""

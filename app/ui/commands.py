@@ -5,8 +5,8 @@ from __future__ import annotations
 from typing import Any, Protocol
 
 from app.errors import InvalidInputError, choices_message
+from app.gestures.config import COMMANDER_MODES
 
-MODES = ("discrete", "continuous")
 COMMAND_KEYS = ("mode", "frames_to_pick", "scale", "enable", "estop", "reset", "home")
 """Keys a command may hold; several may be combined in one request."""
 
@@ -52,8 +52,8 @@ def apply_command(controls: TeleopControls, body: object) -> dict[str, Any]:
     for key in body:
         if key not in COMMAND_KEYS:
             raise InvalidInputError(choices_message("command", key, COMMAND_KEYS))
-    if "mode" in body and body["mode"] not in MODES:
-        raise InvalidInputError(choices_message("mode", body["mode"], MODES))
+    if "mode" in body and body["mode"] not in COMMANDER_MODES:
+        raise InvalidInputError(choices_message("mode", body["mode"], COMMANDER_MODES))
     if "frames_to_pick" in body:
         n = body["frames_to_pick"]
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 60:

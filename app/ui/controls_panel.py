@@ -13,8 +13,9 @@ from typing import Any
 import viser
 
 from app.errors import HandsFreeError
-from app.ui._commands import MODES, TeleopControls, apply_command
-from app.ui._control import ControlArbiter
+from app.gestures.config import COMMANDER_MODES
+from app.ui.commands import TeleopControls, apply_command
+from app.ui.control_arbiter import ControlArbiter
 
 
 @dataclass
@@ -61,7 +62,7 @@ class ControlsPanel:
             estop=gui.add_button("E-STOP", color="red", icon=viser.Icon.ALERT_OCTAGON),
             reset=gui.add_button("Reset e-stop"),
             home=gui.add_button("Home", icon=viser.Icon.HOME),
-            mode=gui.add_dropdown("Mode", MODES, initial_value=s["mode"]),
+            mode=gui.add_dropdown("Mode", COMMANDER_MODES, initial_value=s["mode"]),
             frames_to_pick=gui.add_number("N (index frames)", initial_value=int(s["frames_to_pick"]),
                                           min=1, max=60, step=1),
             scale=gui.add_number("K_s (W per H)", initial_value=float(s["scale"]), min=0.05,

@@ -51,7 +51,7 @@ def cli(argv: list[str]) -> int:
     """Run until Ctrl-C (or SIGTERM); returns 0 after a clean stop."""
     args = build_parser().parse_args(argv)
     config = config_from_args(args)
-    from app.ui._app import TeleopApp
+    from app.ui.teleop_app import TeleopApp
 
     app = TeleopApp(config)
     app.start()

@@ -29,12 +29,12 @@ from app.teleop.loop import Pipeline
 from app.teleop.operator import Teleop, robot_config_for
 from app.teleop.robot_port import RobotAdapter, TimedBridge
 from app.teleop.stages import LazyTracker, make_commander
-from app.ui._api import ApiServer
-from app.ui._control import ControlArbiter
-from app.ui._controls import ControlsPanel
-from app.ui._demo_board import DemoBoardPanel
-from app.ui._panels import CameraPanel
-from app.ui._scene import SceneGeometry, SceneView
+from app.ui.api import ApiServer
+from app.ui.camera_panel import CameraPanel
+from app.ui.control_arbiter import ControlArbiter
+from app.ui.controls_panel import ControlsPanel
+from app.ui.demo_board_panel import DemoBoardPanel
+from app.ui.scene import SceneGeometry, SceneView
 
 _log = logging.getLogger(__name__)
 

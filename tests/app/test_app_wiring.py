@@ -25,7 +25,7 @@ class _RecordingController:
             self.during_set_target()
         self.calls.append("set_target")
 
-    def release(self) -> None:
+    def hold(self) -> None:
         self.calls.append("release")
 
 
@@ -64,7 +64,7 @@ def test_control_is_released_once_however_many_threads_see_it_lapse():
     viewer that took control meanwhile keeps it."""
     import time
 
-    from app.ui._control import ControlArbiter
+    from app.ui.control_arbiter import ControlArbiter
 
     released = []
     arbiter = ControlArbiter(0.05, released.append)

@@ -141,7 +141,7 @@ def test_an_exception_in_a_tick_is_reported_and_the_robot_holds(model, workspace
 
 def test_go_home_runs_without_a_command_stream(controller, model, workspace):
     t = _follow(controller, workspace.to_robot([0.43, 0.68, 0.0]), 0.0, 4.0)
-    controller.release()
+    controller.hold()
     controller.go_home()
     worst_box = 0.0
     for _ in range(600):

@@ -38,7 +38,7 @@ def _quiet_roslibpy_retry() -> None:
     if not any(isinstance(f, _OwnRetryFilter) for f in logger.filters):
         logger.addFilter(_OwnRetryFilter())
 
-MODES = ("sawyer", "trajectory")
+ROS_BRIDGE_MODES = ("sawyer", "trajectory")
 SAWYER_POSITION_MODE = 1
 
 
@@ -69,8 +69,8 @@ class RosBridgeConfig:
     reconnect_max_s: float = 5.0
 
     def __post_init__(self) -> None:
-        if self.mode not in MODES:
-            raise ConfigError(choices_message("ROS bridge mode", self.mode, MODES))
+        if self.mode not in ROS_BRIDGE_MODES:
+            raise ConfigError(choices_message("ROS bridge mode", self.mode, ROS_BRIDGE_MODES))
         if not 0 < self.port < 65536:
             raise ConfigError(f"rosbridge port must be in 1..65535, got {self.port}")
         if not 0 < self.reconnect_initial_s <= self.reconnect_max_s:
