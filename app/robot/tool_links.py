@@ -99,3 +99,23 @@ class JointStateTool:
 
     def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
         raise CalibrationError("a real robot is moved by jogging it, not from here")
+
+
+class PausingTool:
+    """A :class:`ToolLink` that pauses teleoperation before each move it makes.
+
+    inner: the tool that moves the arm (``ControllerTool``); pause: called first.
+    """
+
+    can_move = True
+
+    def __init__(self, inner, pause) -> None:
+        self._inner = inner
+        self._pause = pause
+
+    def tool_position_R(self) -> np.ndarray:
+        return self._inner.tool_position_R()
+
+    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
+        self._pause()
+        return self._inner.move_tool_to(p_R)

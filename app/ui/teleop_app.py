@@ -21,14 +21,9 @@ from app.config import FRONTEND_DIR, AppConfig
 from app.errors import ConfigError
 from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
-from app.robot import RobotController, RobotModel
-from app.robot.bridges.sim import SimBridge
 from app.sim import DemoSource
-from app.sources import FrameRecorder, FrameSource, PushSource, open_source
-from app.teleop.loop import Pipeline
-from app.teleop.operator import Teleop, robot_config_for
-from app.teleop.robot_port import RobotAdapter, TimedBridge
-from app.teleop.stages import LazyTracker, make_commander
+from app.sources import FrameSource, PushSource
+from app.teleop.session import TeleopSession
 from app.ui.api import ApiServer
 from app.ui.camera_panel import CameraPanel
 from app.ui.control_arbiter import ControlArbiter
@@ -69,32 +64,20 @@ class TeleopApp:
     def __init__(self, config: AppConfig, source: FrameSource | None = None,
                  tracker=None) -> None:
         self.config = config
-        profile = CalibrationProfile.load(config.profile)
-        robot_cfg = robot_config_for(config, profile)
-        self.robot_model = RobotModel(robot_cfg)
-        bridge = SimBridge()
-        if config.bridge == "ros":
-            from app.robot.bridges.ros import RosBridge, RosBridgeConfig
-
-            bridge = RosBridge(robot_cfg.joint_names,
-                               RosBridgeConfig.from_url(config.rosbridge_url))
-        self.bridge = TimedBridge(bridge)
-        self.controller = RobotController.for_robot(robot_cfg, self.bridge)
-        self.mapper = profile.mapper()
-        self.gestures = make_commander(profile)
-        self.robot = RobotAdapter(self.controller, enabled=config.bridge == "sim",
-                                  bridge=self.bridge)
-        self.teleop = Teleop(self.mapper, self.gestures, self.robot)
+        self.session = session = TeleopSession(config, source, tracker)
+        self.robot_model = session.robot_model
+        self.bridge = session.bridge
+        self.controller = session.controller
+        self.mapper = session.mapper
+        self.gestures = session.gestures
+        self.robot = session.robot
+        self.teleop = session.teleop
+        self.pipeline = session.pipeline
         self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_lost)
-        src = source if source is not None else open_source(config.source.spec, config.source)
-        self.pipeline = Pipeline(src, tracker if tracker is not None else
-                                 LazyTracker(config.pipeline), self.gestures, self.mapper,
-                                 self.robot, config.pipeline)
         self.server: viser.ViserServer | None = None
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
-        self.recorder: FrameRecorder | None = None
         self._ui_thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._ui_updates = 0
@@ -123,8 +106,7 @@ class TeleopApp:
     def start(self) -> None:
         """Start robot loop, pipeline, viser page, API and the UI thread."""
         cfg = self.config.server
-        self.controller.start()
-        self.pipeline.start()
+        self.session.start()
         self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="Hands-Free",
                                         verbose=False)
         self.server.on_client_disconnect(
@@ -148,19 +130,12 @@ class TeleopApp:
         self._ui_thread = threading.Thread(target=self._ui_loop, name="ui", daemon=True)
         self._ui_thread.start()
         if self.config.record is not None:
-            self._start_recording(Path(self.config.record))
+            self.session.start_recording(Path(self.config.record))
 
-    def _start_recording(self, folder: Path) -> None:
-        recorder = FrameRecorder(folder)
-        last = [-1]
-
-        def record(snap) -> None:
-            if snap.frame is not None and snap.frame.index != last[0] and not snap.errors:
-                last[0] = snap.frame.index
-                recorder.add(snap.frame, snap.to_json())
-
-        self.recorder = recorder
-        self.pipeline.add_listener(record)
+    @property
+    def recorder(self):
+        """The frame recorder of ``--record``, or None."""
+        return self.session.recorder
 
     def stop(self) -> None:
         """Stop everything; the robot holds."""
@@ -169,28 +144,23 @@ class TeleopApp:
             self._ui_thread.join(timeout=3.0)
         if self.wizard is not None and hasattr(self.wizard, "close"):
             self.wizard.close()
-        self.pipeline.stop()
-        if self.recorder is not None:
-            self.recorder.close()
-        self.controller.stop()
+        self.session.stop()
         if self.api is not None:
             self.api.stop()
         if self.server is not None:
             self.server.stop()
 
     def _control_lost(self, reason: str) -> None:
-        """Control was released or its client went away: the deadman drops, the robot
-        holds until someone takes control and enables it again."""
-        self.robot.set_enabled(False)
-        self.robot.hold(f"{reason}; take control and tick 'Enable' to move")
+        """Control was released or its client went away: the robot holds (see
+        :meth:`TeleopSession.control_lost`) and the controls show it."""
+        self.session.control_lost(reason)
         controls = getattr(self, "controls", None)
         if controls is not None:
             controls.sync()
 
     def switch_source(self, spec: str) -> None:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
-        source = open_source(spec, self.config.source)
-        self.pipeline.switch_source(source)
+        source = self.session.switch_source(spec)
         demo_board = getattr(self, "demo_board", None)
         if demo_board is not None and isinstance(source, DemoSource):
             demo_board.attach(source)
@@ -198,7 +168,7 @@ class TeleopApp:
     def switch_profile(self, profile: CalibrationProfile) -> None:
         """The hook the calibration wizard calls after saving: new mapping from the next
         frame on, W redrawn, the robot holds; nothing restarts."""
-        self.teleop.switch_profile(profile, self.robot_model.config)
+        self.session.switch_profile(profile)
 
     # -- page ----------------------------------------------------------------------------
     def _build_page(self) -> None:
@@ -233,7 +203,7 @@ class TeleopApp:
 
     def _mount_wizard(self, server: viser.ViserServer):
         try:
-            from app.robot.tool_links import ControllerTool, JointStateTool
+            from app.robot.tool_links import ControllerTool, JointStateTool, PausingTool
             from app.ui.wizard import CalibrationWizard
             from app.ui.wizard_robot import default_markers_w
         except ImportError as exc:
@@ -243,17 +213,13 @@ class TeleopApp:
         def latest_frame():
             return self.pipeline.source.latest()
 
-        def hand_px():
-            hand = self.pipeline.snapshot().driving_hand
-            return None if hand is None else hand.keypoints_px
-
         if self.config.bridge == "sim":
             tool = PausingTool(ControllerTool(self.controller), self._pause_teleop)
         else:
             tool = JointStateTool(self.robot_model, lambda: self.controller.state.measured_q)
         self.wizard_tool = tool
         ws = self.robot_model.config.workspace
-        return CalibrationWizard(server, latest_frame, tool=tool, get_hand_px=hand_px,
+        return CalibrationWizard(server, latest_frame, tool=tool, get_hand_px=self.session.hand_px,
                                  get_profile=lambda: self.mapper.profile,
                                  on_save=self.switch_profile,
                                  profile_dir=Path(self.config.profile).parent,
@@ -262,10 +228,8 @@ class TeleopApp:
                                      self.mapper.profile.robot.T_robot_workspace, float))
 
     def _pause_teleop(self) -> None:
-        """The wizard moves the arm: teleoperation lets go (deadman off) so the hand does
-        not pull the tool away from the marker being recorded."""
-        if self.robot.enabled:
-            self.robot.set_enabled(False)
+        """The wizard moves the arm: teleoperation lets go (deadman off); the controls show it."""
+        if self.session.pause_for_wizard():
             self.controls.sync()
 
     def _ui_loop(self) -> None:
@@ -298,26 +262,6 @@ class TeleopApp:
             if delay < -period:
                 next_t = time.monotonic()
             self._stop.wait(max(0.0, delay))
-
-
-class PausingTool:
-    """A wizard ``ToolLink`` that pauses teleoperation before each move it makes.
-
-    inner: the tool that moves the arm (``ControllerTool``); pause: called first.
-    """
-
-    can_move = True
-
-    def __init__(self, inner, pause) -> None:
-        self._inner = inner
-        self._pause = pause
-
-    def tool_position_R(self) -> np.ndarray:
-        return self._inner.tool_position_R()
-
-    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
-        self._pause()
-        return self._inner.move_tool_to(p_R)
 
 
 def _display_host(host: str) -> str:

@@ -1,0 +1,114 @@
+"""The teleop loop with its robot, assembled from the app's settings, without any page.
+
+:class:`TeleopSession` builds the robot bridge and controller, the calibration chain, the
+commander and the :class:`~app.teleop.loop.Pipeline`, and owns what happens to them when
+the operator switches the source or the profile, loses control, or the wizard moves the arm.
+The page (``app.ui.teleop_app``) draws a session's state and turns page events into calls.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from app.config import AppConfig
+from app.geometry.profile import CalibrationProfile
+from app.robot import RobotController, RobotModel
+from app.robot.bridges.sim import SimBridge
+from app.sources import FrameRecorder, FrameSource, open_source
+from app.teleop.loop import Pipeline
+from app.teleop.operator import Teleop, robot_config_for
+from app.teleop.robot_port import RobotAdapter, TimedBridge
+from app.teleop.stages import LazyTracker, make_commander
+
+
+class TeleopSession:
+    """Robot loop and pipeline of one ``handsfree serve``.
+
+    config: the app's settings.
+    source: a frame source to use instead of ``config.source.spec`` (tests, benchmarks).
+    tracker: a hand tracker to use instead of the lazily built HandTracker.
+    """
+
+    def __init__(self, config: AppConfig, source: FrameSource | None = None,
+                 tracker=None) -> None:
+        self.config = config
+        profile = CalibrationProfile.load(config.profile)
+        robot_cfg = robot_config_for(config, profile)
+        self.robot_model = RobotModel(robot_cfg)
+        bridge = SimBridge()
+        if config.bridge == "ros":
+            from app.robot.bridges.ros import RosBridge, RosBridgeConfig
+
+            bridge = RosBridge(robot_cfg.joint_names,
+                               RosBridgeConfig.from_url(config.rosbridge_url))
+        self.bridge = TimedBridge(bridge)
+        self.controller = RobotController.for_robot(robot_cfg, self.bridge)
+        self.mapper = profile.mapper()
+        self.gestures = make_commander(profile)
+        self.robot = RobotAdapter(self.controller, enabled=config.bridge == "sim",
+                                  bridge=self.bridge)
+        self.teleop = Teleop(self.mapper, self.gestures, self.robot)
+        src = source if source is not None else open_source(config.source.spec, config.source)
+        self.pipeline = Pipeline(src, tracker if tracker is not None else
+                                 LazyTracker(config.pipeline), self.gestures, self.mapper,
+                                 self.robot, config.pipeline)
+        self.recorder: FrameRecorder | None = None
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def start(self) -> None:
+        """Start the robot loop, then the pipeline (its source with it)."""
+        self.controller.start()
+        self.pipeline.start()
+
+    def start_recording(self, folder: Path) -> None:
+        """Record every processed frame without errors and its snapshot into ``folder``."""
+        recorder = FrameRecorder(folder)
+        last = [-1]
+
+        def record(snap) -> None:
+            if snap.frame is not None and snap.frame.index != last[0] and not snap.errors:
+                last[0] = snap.frame.index
+                recorder.add(snap.frame, snap.to_json())
+
+        self.recorder = recorder
+        self.pipeline.add_listener(record)
+
+    def stop(self) -> None:
+        """Stop the pipeline, the recorder and the robot loop; the robot holds."""
+        self.pipeline.stop()
+        if self.recorder is not None:
+            self.recorder.close()
+        self.controller.stop()
+
+    # -- what the operator changes -------------------------------------------------------
+    def control_lost(self, reason: str) -> None:
+        """Control was released or its client went away: the deadman drops, the robot
+        holds until someone takes control and enables it again."""
+        self.robot.set_enabled(False)
+        self.robot.hold(f"{reason}; take control and tick 'Enable' to move")
+
+    def switch_source(self, spec: str) -> FrameSource:
+        """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
+        source = open_source(spec, self.config.source)
+        self.pipeline.switch_source(source)
+        return source
+
+    def switch_profile(self, profile: CalibrationProfile) -> None:
+        """The calibration wizard saved ``profile``: new mapping from the next frame on, the
+        robot holds; nothing restarts."""
+        self.teleop.switch_profile(profile, self.robot_model.config)
+
+    def pause_for_wizard(self) -> bool:
+        """The wizard moves the arm: teleoperation lets go (deadman off) so the hand does
+        not pull the tool away from the marker being recorded. True when it was enabled."""
+        if not self.robot.enabled:
+            return False
+        self.robot.set_enabled(False)
+        return True
+
+    def hand_px(self) -> np.ndarray | None:
+        """(21, 2) [px] keypoints of the hand the commander drives, or None."""
+        hand = self.pipeline.snapshot().driving_hand
+        return None if hand is None else hand.keypoints_px
