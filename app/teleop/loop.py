@@ -34,6 +34,7 @@ from app.sources import FrameSource, ScriptedFrame
 from app.teleop.ports import GestureStage, Mapper, RobotPort, Tracker
 from app.teleop.snapshot import GestureReport, StateSnapshot
 from app.types import Frame, Hand
+from app.worker import Clock, Worker
 
 
 class Pipeline:
@@ -45,10 +46,13 @@ class Pipeline:
     mapper: pixel → W → R.
     robot: safety, IK and the control loop.
     config: timing of the worker.
+    clock: where the worker reads the time and waits (tests pass a fake one); frame
+        timestamps must come from the same clock.
     """
 
     def __init__(self, source: FrameSource, tracker: Tracker | None, gestures: GestureStage,
-                 mapper: Mapper, robot: RobotPort, config: PipelineConfig | None = None) -> None:
+                 mapper: Mapper, robot: RobotPort, config: PipelineConfig | None = None,
+                 clock: Clock | None = None) -> None:
         self.config = config or PipelineConfig()
         self._source = source
         self._tracker = tracker
@@ -57,8 +61,8 @@ class Pipeline:
         self._robot = robot
         self._lock = threading.Lock()
         self._snapshot = StateSnapshot(source=source.name, is_demo=source.is_demo)
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._worker = Worker("pipeline-worker", self._run, on_error=self._failed, clock=clock)
+        self._clock = self._worker.clock
         self._restarts = 0
         self._skipped = 0
         self._seq = 0
@@ -70,16 +74,11 @@ class Pipeline:
     def start(self) -> None:
         """Start the source and the worker thread."""
         self._source.start()
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._supervise, name="pipeline-worker",
-                                        daemon=True)
-        self._thread.start()
+        self._worker.start()
 
     def stop(self) -> None:
         """Stop the worker and the source; the robot holds."""
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
+        self._worker.stop(timeout_s=5.0)
         self._source.stop()
         self._robot.hold("pipeline stopped")
 
@@ -91,7 +90,7 @@ class Pipeline:
     @property
     def running(self) -> bool:
         """True while the worker thread is alive."""
-        return self._thread is not None and self._thread.is_alive()
+        return self._worker.running
 
     def switch_source(self, source: FrameSource) -> None:
         """Replace the frame source: the robot holds, the old source stops, the new starts;
@@ -116,20 +115,18 @@ class Pipeline:
         return replace(snap, robot=self._robot.view(), source_stats=self._source.stats)
 
     # -- worker ----------------------------------------------------------------------------
-    def _supervise(self) -> None:
-        while not self._stop.is_set():
-            try:
-                self._run()
-            except Exception as exc:  # noqa: BLE001 - every failure is reported and survived
-                self._restarts += 1
-                where = traceback.extract_tb(exc.__traceback__)[-1]
-                message = (f"pipeline worker failed: {type(exc).__name__}: {exc} "
-                           f"(at {where.name}, {where.filename.rsplit('/', 1)[-1]}:"
-                           f"{where.lineno}); restarting")
-                self._robot.hold(message)
-                self._publish(replace(self._current(), errors=(message,)))
-                self._stop.wait(self.config.restart_backoff_s)
-                self._reset_stages()
+    def _failed(self, exc: Exception) -> None:
+        """A stage raised: report it, hold the robot, and restart with fresh stages after
+        ``restart_backoff_s``."""
+        self._restarts += 1
+        where = traceback.extract_tb(exc.__traceback__)[-1]
+        message = (f"pipeline worker failed: {type(exc).__name__}: {exc} "
+                   f"(at {where.name}, {where.filename.rsplit('/', 1)[-1]}:"
+                   f"{where.lineno}); restarting")
+        self._robot.hold(message)
+        self._publish(replace(self._current(), errors=(message,)))
+        self._worker.wait(self.config.restart_backoff_s)
+        self._reset_stages()
 
     def _reset_stages(self) -> None:
         if self._tracker is not None:
@@ -143,11 +140,11 @@ class Pipeline:
 
     def _run(self) -> None:
         source, last_index = self._source, -1
-        while not self._stop.is_set():
+        while not self._worker.stopping:
             if self._source is not source:  # switched: frame numbers start again
                 source, last_index = self._source, -1
                 self._reset_stages()
-            t_wait = time.monotonic()
+            t_wait = self._clock.now()
             frame = source.wait_newer(last_index, self.config.frame_wait_s)
             if frame is None:
                 if self._source is not source:
@@ -159,10 +156,10 @@ class Pipeline:
                 self._publish(replace(self._current(), errors=(reason,), hands=(),
                                       fingertip_px=None, hand_R=None))
                 # a stopped source answers at once: report it once per frame_wait_s all the same
-                self._stop.wait(max(0.0, t_wait + self.config.frame_wait_s - time.monotonic()))
+                self._worker.wait(t_wait + self.config.frame_wait_s - self._clock.now())
                 continue
             last_index = frame.index
-            t_taken = time.monotonic()
+            t_taken = self._clock.now()
             if t_taken - frame.timestamp_s > self.config.stale_frame_s:
                 self._skipped += 1
                 continue
@@ -218,7 +215,7 @@ class Pipeline:
         if robot.send_ms is not None:
             lat["send"] = robot.send_ms
 
-        now = time.monotonic()
+        now = self._clock.now()
         self._frame_times.append(now)
         fps = _rate(self._frame_times, now)
         return StateSnapshot(

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import logging
 import threading
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +29,7 @@ from app.ui.control_arbiter import ControlArbiter
 from app.ui.controls_panel import ControlsPanel
 from app.ui.demo_board_panel import DemoBoardPanel
 from app.ui.scene import SceneGeometry, SceneView
+from app.worker import Worker
 
 _log = logging.getLogger(__name__)
 
@@ -78,8 +78,9 @@ class TeleopApp:
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
-        self._ui_thread: threading.Thread | None = None
-        self._stop = threading.Event()
+        self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
+                          on_error=self._ui_failed)
+        self._last_seq = -1
         self._ui_updates = 0
         self._last_ui_error = ""
         self._geometry_dirty = threading.Event()
@@ -127,8 +128,7 @@ class TeleopApp:
             self.stop()
             raise ConfigError(f"cannot serve the HTTP API on {cfg.host}:{api_port} ({exc}); "
                               "choose another with --api-port") from None
-        self._ui_thread = threading.Thread(target=self._ui_loop, name="ui", daemon=True)
-        self._ui_thread.start()
+        self._ui.start()
         if self.config.record is not None:
             self.session.start_recording(Path(self.config.record))
 
@@ -139,9 +139,7 @@ class TeleopApp:
 
     def stop(self) -> None:
         """Stop everything; the robot holds."""
-        self._stop.set()
-        if self._ui_thread is not None:
-            self._ui_thread.join(timeout=3.0)
+        self._ui.stop(timeout_s=3.0)
         if self.wizard is not None and hasattr(self.wizard, "close"):
             self.wizard.close()
         self.session.stop()
@@ -232,36 +230,29 @@ class TeleopApp:
         if self.session.pause_for_wizard():
             self.controls.sync()
 
-    def _ui_loop(self) -> None:
-        period = 1.0 / self.config.server.ui_rate_hz
-        last_seq = -1
-        next_t = time.monotonic()
-        while not self._stop.is_set():
-            try:
-                snap = self.pipeline.snapshot()
-                if self._geometry_dirty.is_set():
-                    self._geometry_dirty.clear()
-                    self.scene.set_geometry(scene_geometry(
-                        self.mapper.profile, self.robot_model.config.workspace.size_m))
-                    self.controls.sync()
-                assert self.server is not None
-                with self.server.atomic():
-                    self.scene.update(snap)
-                    if snap.seq != last_seq:
-                        self.camera_panel.update(snap)
-                    self.controls.refresh_controller()
-                last_seq = snap.seq
-                self._ui_updates += 1
-            except Exception as exc:  # noqa: BLE001 - the page must keep updating
-                message = f"{type(exc).__name__}: {exc}"
-                if message != self._last_ui_error:
-                    _log.exception("UI update failed")
-                    self._last_ui_error = message
-            next_t += period
-            delay = next_t - time.monotonic()
-            if delay < -period:
-                next_t = time.monotonic()
-            self._stop.wait(max(0.0, delay))
+    def _ui_step(self) -> None:
+        """One refresh of the page from the newest snapshot (the UI worker, ≤ ui_rate_hz)."""
+        snap = self.pipeline.snapshot()
+        if self._geometry_dirty.is_set():
+            self._geometry_dirty.clear()
+            self.scene.set_geometry(scene_geometry(
+                self.mapper.profile, self.robot_model.config.workspace.size_m))
+            self.controls.sync()
+        assert self.server is not None
+        with self.server.atomic():
+            self.scene.update(snap)
+            if snap.seq != self._last_seq:
+                self.camera_panel.update(snap)
+            self.controls.refresh_controller()
+        self._last_seq = snap.seq
+        self._ui_updates += 1
+
+    def _ui_failed(self, exc: Exception) -> None:
+        """The page must keep updating: log each new kind of failure once."""
+        message = f"{type(exc).__name__}: {exc}"
+        if message != self._last_ui_error:
+            _log.error("UI update failed", exc_info=exc)
+            self._last_ui_error = message
 
 
 def _display_host(host: str) -> str:

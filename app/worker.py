@@ -1,0 +1,121 @@
+"""One worker primitive for the app's own threads: start, stop, join, a rate, error
+reporting and an injectable clock.
+
+A :class:`Worker` runs ``step()`` on its own daemon thread until stopped: paced at
+``period_s`` (a missed period is not caught up: after falling more than one period behind,
+the schedule restarts from now), or, with ``period_s=None``, again as soon as it returns
+(a step that blocks or loops by itself). An exception in a step goes to ``on_error`` and
+the loop goes on; without ``on_error`` it is logged once per distinct message. Time is
+read and waited through a :class:`Clock`, so tests can drive a worker without sleeping.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from typing import Protocol
+
+_log = logging.getLogger(__name__)
+
+
+class Clock(Protocol):
+    """Where a worker reads the time and waits."""
+
+    def now(self) -> float:
+        """Monotonic time in [s]."""
+        ...
+
+    def wait(self, event: threading.Event, timeout_s: float) -> bool:
+        """Wait up to ``timeout_s`` [s] (≥ 0) for ``event``; True when it is set."""
+        ...
+
+
+class MonotonicClock:
+    """The real clock: ``time.monotonic()`` and ``Event.wait``."""
+
+    def now(self) -> float:
+        return time.monotonic()
+
+    def wait(self, event: threading.Event, timeout_s: float) -> bool:
+        return event.wait(max(0.0, timeout_s))
+
+
+class Worker:
+    """A named thread that runs ``step`` until :meth:`stop`.
+
+    name: the thread's name. step: one unit of work (no arguments).
+    period_s: pace between step starts in [s], or None (run again at once).
+    on_error: called with the exception when a step raises; the loop goes on.
+    clock: time source for pacing and :meth:`wait` (``MonotonicClock`` by default).
+    """
+
+    def __init__(self, name: str, step: Callable[[], None], *, period_s: float | None = None,
+                 on_error: Callable[[Exception], None] | None = None,
+                 clock: Clock | None = None) -> None:
+        if period_s is not None and not period_s > 0:
+            raise ValueError(f"worker {name!r}: period_s must be > 0 [s], got {period_s}")
+        self.name = name
+        self.clock: Clock = clock if clock is not None else MonotonicClock()
+        self._step = step
+        self._period_s = period_s
+        self._on_error = on_error
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._last_logged = ""
+
+    @property
+    def running(self) -> bool:
+        """True while the thread is alive."""
+        return self._thread is not None and self._thread.is_alive()
+
+    @property
+    def stopping(self) -> bool:
+        """True once :meth:`stop` was called (a looping step should return)."""
+        return self._stop.is_set()
+
+    def start(self) -> None:
+        """Start the thread (again, after a :meth:`stop`)."""
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._loop, name=self.name, daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """Ask the loop to end and wait up to ``timeout_s`` [s] for the thread."""
+        self._stop.set()
+        self.join(timeout_s)
+
+    def join(self, timeout_s: float | None = None) -> None:
+        """Wait for the thread to end (up to ``timeout_s`` [s])."""
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout_s)
+
+    def wait(self, timeout_s: float) -> bool:
+        """Sleep up to ``timeout_s`` [s] on the worker's clock; True when stopped meanwhile."""
+        return self.clock.wait(self._stop, max(0.0, timeout_s))
+
+    def _loop(self) -> None:
+        period = self._period_s
+        next_t = self.clock.now()
+        while not self._stop.is_set():
+            try:
+                self._step()
+            except Exception as exc:  # noqa: BLE001 - reported, and the loop goes on
+                self._report(exc)
+            if period is None:
+                continue
+            next_t += period
+            delay = next_t - self.clock.now()
+            if delay < -period:
+                next_t = self.clock.now()
+            self.wait(delay)
+
+    def _report(self, exc: Exception) -> None:
+        if self._on_error is not None:
+            self._on_error(exc)
+            return
+        message = f"{type(exc).__name__}: {exc}"
+        if message != self._last_logged:
+            self._last_logged = message
+            _log.error("worker %s: step failed: %s", self.name, message, exc_info=exc)
