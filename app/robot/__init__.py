@@ -8,7 +8,8 @@ here; the modules behind are private to the package.
 from __future__ import annotations
 
 from app.robot.config import ROBOTS_DIR, RobotConfig, WorkspaceConfig
-from app.robot.controller import ControllerConfig, Mode, RobotController, RobotState
+from app.robot.control_types import ControllerConfig, Mode, RobotState
+from app.robot.controller import RobotController
 from app.robot.ik import IKConfig, IKResult, IKSolver
 from app.robot.model import RobotModel
 from app.robot.motion import MotionLimiter, MotionLimiterConfig
