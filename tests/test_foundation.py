@@ -33,6 +33,7 @@ def test_models_are_cached_and_verified(model_paths):
         assert sha256_of(path) == MODEL_FILES[name].sha256
 
 
+@pytest.mark.slow
 def test_offline_with_nothing_cached_gives_one_clear_error(tmp_path):
     env = dict(os.environ, HANDSFREE_CACHE_DIR=str(tmp_path), PIP_NO_INDEX="1",
                PIP_FIND_LINKS="", PIP_CONFIG_FILE=os.devnull)

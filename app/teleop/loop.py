@@ -154,7 +154,7 @@ class Pipeline:
                           f"(status: {stats.status}{'; ' + stats.last_error if stats.last_error else ''})")
                 self._robot.hold(reason)
                 self._publish(replace(self._current(), errors=(reason,), hands=(),
-                                      fingertip_px=None, hand_R=None))
+                                      driving_hand=None, fingertip_px=None, hand_R=None))
                 # a stopped source answers at once: report it once per frame_wait_s all the same
                 self._worker.wait(t_wait + self.config.frame_wait_s - self._clock.now())
                 continue

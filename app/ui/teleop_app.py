@@ -54,12 +54,8 @@ def scene_geometry(profile: CalibrationProfile, size_m: tuple[float, float]) -> 
 
 
 class TeleopApp:
-    """Everything ``handsfree serve`` runs.
-
-    config: the app's settings.
-    source: a frame source to use instead of ``config.source.spec`` (tests, benchmarks).
-    tracker: a hand tracker to use instead of the lazily built HandTracker.
-    """
+    """Everything ``handsfree serve`` runs: a :class:`TeleopSession` (built from ``config``,
+    ``source`` and ``tracker`` as documented there) with its page, API and UI thread."""
 
     def __init__(self, config: AppConfig, source: FrameSource | None = None,
                  tracker=None) -> None:

@@ -15,6 +15,8 @@ import cv2
 import numpy as np
 from conftest import free_port  # the suite-wide tests/conftest.py
 
+from app.teleop.snapshot import IkReport, RobotView
+
 
 def http(method: str, url: str, body: object = None, token: str | None = None,
          raw: bytes | None = None, timeout: float = 10.0) -> tuple[int, dict]:
@@ -60,3 +62,37 @@ def make_app(source=None, tracker=None, **server):
     app = TeleopApp(cfg, source=source, tracker=tracker)
     app.start()
     return app
+
+
+class PixelMapper:
+    """A fake calibration chain: W = pixels / 1000 [m]; R = W lifted to z = 0 (or the given
+    offset along the normal)."""
+
+    def snapshot(self):
+        return self
+
+    def pixel_to_workspace(self, uv_px):
+        return np.asarray(uv_px, float).reshape(-1, 2) / 1000.0
+
+    def workspace_to_robot(self, xy_w):
+        xy = np.asarray(xy_w, float)
+        return xy if xy.shape[1] == 3 else np.column_stack([xy, np.zeros(len(xy))])
+
+    def robot_to_workspace(self, p_r):
+        return np.asarray(p_r, float)[:, :2]
+
+
+class RecordingRobot:
+    """A fake robot port that accepts every target and records why it was told to hold."""
+
+    def __init__(self) -> None:
+        self.holds: list[str] = []
+
+    def set_target(self, p_R, timestamp_s):
+        return IkReport(q=np.zeros(7), error_m=0.0)
+
+    def hold(self, reason):
+        self.holds.append(reason)
+
+    def view(self):
+        return RobotView()

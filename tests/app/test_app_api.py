@@ -55,11 +55,13 @@ def test_binds_to_localhost_unless_asked() -> None:
         "0.0.0.0"
 
 
+@pytest.mark.slow
 def test_server_sockets_are_on_loopback(app) -> None:
     assert app.server.get_host() == "127.0.0.1"
     assert app.url.startswith("http://127.0.0.1:") and app.api_url.startswith("http://127.0.0.1:")
 
 
+@pytest.mark.slow
 def test_health_and_state_show_the_demo_loop_moving_the_robot(app) -> None:
     status, health = http("GET", app.api_url + "/api/health")
     assert status == 200 and health["worker_running"] and health["demo"]
@@ -100,6 +102,7 @@ def test_second_client_cannot_command_without_the_token(app) -> None:
         http("DELETE", api + "/api/control", token=token)
 
 
+@pytest.mark.slow
 def test_control_lapses_when_its_client_goes_away(app) -> None:
     api = app.api_url
     token = http("POST", api + "/api/control")[1]["token"]
@@ -148,6 +151,7 @@ def test_switching_profile_takes_effect_without_restart(app) -> None:
         app.switch_profile(old)
 
 
+@pytest.mark.slow
 def test_wizard_moves_the_apps_arm_and_pauses_teleoperation(app) -> None:
     target = app.controller.workspace.center_R + 0.03 * app.controller.workspace.normal_R
     reached = app.wizard_tool.move_tool_to(target)
@@ -157,6 +161,7 @@ def test_wizard_moves_the_apps_arm_and_pauses_teleoperation(app) -> None:
     np.testing.assert_allclose(app.controller.state.tool_position, reached, atol=1e-3)
 
 
+@pytest.mark.slow
 def test_worker_exception_is_shown_robot_holds_and_worker_restarts(app) -> None:
     pipeline = app.pipeline
     app.teleop.set_enabled(True)
@@ -173,6 +178,7 @@ def test_worker_exception_is_shown_robot_holds_and_worker_restarts(app) -> None:
     assert after.frame is not None and pipeline.running
 
 
+@pytest.mark.slow
 def test_stalled_source_holds_the_robot_and_bad_uploads_are_counted() -> None:
     import cv2
 
@@ -195,6 +201,7 @@ def test_stalled_source_holds_the_robot_and_bad_uploads_are_counted() -> None:
         app.stop()
 
 
+@pytest.mark.slow
 def test_switching_to_the_browser_source_takes_pushed_frames(app, model_paths) -> None:
     import cv2
 
@@ -246,6 +253,7 @@ def test_other_sites_cannot_push_frames_from_the_users_browser(app) -> None:
         app.switch_source("demo")
 
 
+@pytest.mark.slow
 def test_ros_bridge_starts_disabled_and_holds_without_a_robot() -> None:
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.errors import ConfigError

@@ -11,7 +11,7 @@ import pytest
 from apphelpers import hand_frames, http, make_app
 from conftest import CHROMIUM_ARGS
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
 def _png(data: bytes) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from apphelpers import PixelMapper, RecordingRobot
 
 from app.config import SourceConfig
 from app.gestures.commander import Commander
@@ -12,7 +13,6 @@ from app.gestures.config import CommanderConfig
 from app.sim import DemoSource
 from app.sources import ScriptedFrame, SourceStats
 from app.teleop.loop import Pipeline
-from app.teleop.snapshot import IkReport, RobotView
 from app.types import INDEX_TIP
 
 
@@ -22,42 +22,14 @@ class _Source:
     stats = SourceStats()
 
 
-class _Mapper:
-    """W = pixels / 1000 [m]; R = W lifted to z = 0 (or the given offset)."""
-
-    def snapshot(self):
-        return self
-
-    def pixel_to_workspace(self, uv_px):
-        return np.asarray(uv_px, float).reshape(-1, 2) / 1000.0
-
-    def workspace_to_robot(self, xy_w):
-        xy = np.asarray(xy_w, float)
-        return xy if xy.shape[1] == 3 else np.column_stack([xy, np.zeros(len(xy))])
-
-    def robot_to_workspace(self, p_r):
-        return np.asarray(p_r, float)[:, :2]
-
-
-class _Robot:
-    def set_target(self, p_R, timestamp_s):
-        return IkReport(q=np.zeros(7), error_m=0.0)
-
-    def hold(self, reason):
-        pass
-
-    def view(self):
-        return RobotView()
-
-
 def test_snapshot_shows_the_hand_the_commander_drives():
     """With two hands, the fingertip and the AR hand of the snapshot are those of the hand
     the commander selected (here the left one, although the right is more present)."""
     _, right = DemoSource(SourceConfig()).render(0.0)
     left = dataclasses.replace(right, keypoints_px=right.keypoints_px + np.float32(40.0),
                                handedness="Left", presence=0.6, track_id=1)
-    pipeline = Pipeline(_Source(), None, Commander(CommanderConfig(hand="Left")), _Mapper(),
-                        _Robot())
+    pipeline = Pipeline(_Source(), None, Commander(CommanderConfig(hand="Left")), PixelMapper(),
+                        RecordingRobot())
     frame = ScriptedFrame(image_bgr=np.zeros((480, 640, 3), np.uint8), timestamp_s=1.0,
                           index=0, hands=(right, left))
     snap = pipeline._process(frame, t_taken=1.0)
@@ -75,8 +47,8 @@ def test_switching_source_is_no_stall():
 
     config = SourceConfig(fps=30.0)
     snaps = []
-    pipeline = Pipeline(DemoSource(config), None, Commander(CommanderConfig()), _Mapper(),
-                        _Robot(), PipelineConfig(frame_wait_s=1.0))
+    pipeline = Pipeline(DemoSource(config), None, Commander(CommanderConfig()), PixelMapper(),
+                        RecordingRobot(), PipelineConfig(frame_wait_s=1.0))
     pipeline.add_listener(snaps.append)
     pipeline.start()
     try:

@@ -9,10 +9,12 @@ import subprocess
 import sys
 import time
 
+import pytest
 from apphelpers import http
 from conftest import REPO_ROOT, free_port
 
 
+@pytest.mark.slow
 def test_serve_prints_the_url_serves_and_stops_on_ctrl_c(tmp_path) -> None:
     port, api_port = free_port(), free_port()
     record = tmp_path / "session"
@@ -45,6 +47,7 @@ def test_serve_prints_the_url_serves_and_stops_on_ctrl_c(tmp_path) -> None:
             proc.kill()
 
 
+@pytest.mark.slow
 def test_a_bad_source_is_refused_with_the_valid_forms() -> None:
     result = subprocess.run([sys.executable, "-m", "app.cli", "serve", "--source", "webcam"],
                             cwd=REPO_ROOT, capture_output=True, text=True, timeout=60)

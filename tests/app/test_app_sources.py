@@ -79,6 +79,7 @@ def _write_video(path: Path, n: int) -> None:
     writer.release()
 
 
+@pytest.mark.slow
 def test_a_camera_that_disappears_is_reopened_with_backoff(tmp_path: Path) -> None:
     # A video file opened as a "camera": when it stops delivering, the source reopens it;
     # once the device is gone for good, it keeps retrying (status "reopening") with back-off.
@@ -105,6 +106,7 @@ def test_a_camera_that_disappears_is_reopened_with_backoff(tmp_path: Path) -> No
         source.stop()
 
 
+@pytest.mark.slow
 def test_demo_operator_plays_open_index_move_and_matches_the_default_profile() -> None:
     source = DemoSource(SourceConfig())
     classifier = GestureClassifier()
@@ -140,6 +142,7 @@ def test_default_profile_is_the_demo_rig() -> None:
                                built.mapper().pixel_to_robot(uv), atol=1e-9)
 
 
+@pytest.mark.slow
 def test_demo_board_on_the_table_is_detected_where_the_rig_puts_it() -> None:
     from app.geometry.board import Board
     from app.sim.board_render import board_overlay

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import pytest
+
 from app.cli import main
 
 
+@pytest.mark.slow
 def test_bench_times_the_real_tracker_through_to_robot_commands(testdata, model_paths,
                                                                 capsys):
     assert main(["bench", "e2e", "--duration", "3", "--warmup", "2", "--viewers", "2",

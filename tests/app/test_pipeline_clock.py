@@ -6,13 +6,13 @@ import threading
 import time
 
 import numpy as np
+from apphelpers import PixelMapper, RecordingRobot
 
 from app.config import PipelineConfig
 from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
 from app.sources import ScriptedFrame, SourceStats
 from app.teleop.loop import Pipeline
-from app.teleop.snapshot import IkReport, RobotView
 from app.worker import Worker
 
 
@@ -56,35 +56,6 @@ class _Source:
         return self._frames.pop(0) if self._frames else None
 
 
-class _Mapper:
-    def snapshot(self):
-        return self
-
-    def pixel_to_workspace(self, uv_px):
-        return np.asarray(uv_px, float).reshape(-1, 2) / 1000.0
-
-    def workspace_to_robot(self, xy_w):
-        xy = np.asarray(xy_w, float)
-        return xy if xy.shape[1] == 3 else np.column_stack([xy, np.zeros(len(xy))])
-
-    def robot_to_workspace(self, p_r):
-        return np.asarray(p_r, float)[:, :2]
-
-
-class _Robot:
-    def __init__(self) -> None:
-        self.holds: list[str] = []
-
-    def set_target(self, p_R, timestamp_s):
-        return IkReport(q=np.zeros(7), error_m=0.0)
-
-    def hold(self, reason):
-        self.holds.append(reason)
-
-    def view(self):
-        return RobotView()
-
-
 def _run_until(pipeline: Pipeline, clock: FakeClock, done, timeout_s: float = 5.0) -> list:
     """Run the worker until ``done(snapshots)``; returns the snapshots, each with
     the clock's time when it was published: (t_s, snapshot) pairs."""
@@ -115,8 +86,8 @@ def _frame(index: int, t_s: float) -> ScriptedFrame:
 
 
 def test_a_silent_source_is_reported_once_per_frame_wait_and_the_robot_holds():
-    clock, robot = FakeClock(), _Robot()
-    pipeline = Pipeline(_Source(), None, Commander(CommanderConfig()), _Mapper(), robot,
+    clock, robot = FakeClock(), RecordingRobot()
+    pipeline = Pipeline(_Source(), None, Commander(CommanderConfig()), PixelMapper(), robot,
                         PipelineConfig(frame_wait_s=0.5), clock=clock)
     snaps = _run_until(pipeline, clock, lambda s: len(s) >= 3)
     stalls = [(t, s) for t, s in snaps if s.errors]
@@ -130,8 +101,8 @@ def test_a_silent_source_is_reported_once_per_frame_wait_and_the_robot_holds():
 def test_frames_older_than_stale_frame_s_are_skipped_not_processed():
     clock = FakeClock(t0_s=100.0)
     old, fresh = _frame(0, 100.0 - 0.5), _frame(1, 100.0 - 0.01)
-    pipeline = Pipeline(_Source([old, fresh]), None, Commander(CommanderConfig()), _Mapper(),
-                        _Robot(), PipelineConfig(stale_frame_s=0.2), clock=clock)
+    pipeline = Pipeline(_Source([old, fresh]), None, Commander(CommanderConfig()), PixelMapper(),
+                        RecordingRobot(), PipelineConfig(stale_frame_s=0.2), clock=clock)
     snaps = _frames(_run_until(pipeline, clock, lambda s: any(x.frame is not None for x in s)))
     processed = [s for s in snaps if s.frame is not None and not s.errors]
     assert [s.frame.index for s in processed] == [1]
@@ -140,7 +111,7 @@ def test_frames_older_than_stale_frame_s_are_skipped_not_processed():
 
 
 def test_a_failing_stage_restarts_the_worker_after_the_backoff_on_its_clock():
-    clock, robot = FakeClock(), _Robot()
+    clock, robot = FakeClock(), RecordingRobot()
 
     class _Failing(Commander):
         calls = 0
@@ -152,7 +123,7 @@ def test_a_failing_stage_restarts_the_worker_after_the_backoff_on_its_clock():
             return super().update(hands, timestamp_s)
 
     frames = [_frame(0, 100.0), _frame(1, 100.0)]
-    pipeline = Pipeline(_Source(frames), None, _Failing(CommanderConfig()), _Mapper(), robot,
+    pipeline = Pipeline(_Source(frames), None, _Failing(CommanderConfig()), PixelMapper(), robot,
                         PipelineConfig(restart_backoff_s=2.0, stale_frame_s=10.0), clock=clock)
     snaps = _run_until(pipeline, clock, lambda s: any(x.frame is not None for x in s))
     t_failed, failed = next((t, s) for t, s in snaps if s.errors)

@@ -74,6 +74,7 @@ def test_detect_finds_sub_pixel_corners_where_the_camera_projects_them(board):
     assert found.sharpness_px < 2.6
 
 
+@pytest.mark.slow
 def test_blur_widens_the_measured_edges():
     board = Board.chessboard(9, 6, 0.025)
     image = render_board(board, look_at([0.1, 0.06, -0.7], [0.1, 0.06, 0.0], up=(0, -1, 0)))

@@ -12,6 +12,7 @@ from app.geometry import Board, CameraCalibration, CameraCalibrationConfig, cali
 BOARD = Board.chessboard(9, 6, 0.025)
 
 
+@pytest.mark.slow
 def test_rig_photos_give_the_original_intrinsics(rig_calibration):
     cam = rig_calibration
     assert cam.image_size == (1920, 1080)
@@ -28,6 +29,7 @@ def test_rig_photos_give_the_original_intrinsics(rig_calibration):
     assert "fx, fy" in cam.summary() and "Image6.png" in cam.summary()
 
 
+@pytest.mark.slow
 def test_blurred_and_empty_views_are_rejected_with_reasons(rig_images, rig_calibration):
     name, image = rig_images[0]
     extra = [("blurred.png", cv2.GaussianBlur(image, (0, 0), 3.0)),
@@ -56,6 +58,7 @@ def test_a_warped_view_is_dropped_alone_and_the_fit_redone(rig_images, rig_calib
     assert cam.fx == pytest.approx(rig_calibration.fx, rel=0.01)
 
 
+@pytest.mark.slow
 def test_views_above_the_error_threshold_are_dropped_and_the_fit_redone(rig_images):
     cam = calibrate_camera(rig_images, BOARD, config=CameraCalibrationConfig(max_view_rms_px=0.12))
     dropped = [r for r in cam.rejected if "reprojection" in r.reason]
@@ -71,6 +74,7 @@ def test_too_few_views_is_a_clear_error(rig_images):
         calibrate_camera([], BOARD)
 
 
+@pytest.mark.slow
 def test_progress_is_reported_per_view(rig_images):
     seen = []
     calibrate_camera(rig_images[:3], BOARD, progress=lambda i, n, what: seen.append((i, n)))
@@ -86,6 +90,7 @@ def test_intrinsics_are_validated():
         CameraCalibration(K=np.eye(3), dist=np.zeros(5), image_size=(0, 480))
 
 
+@pytest.mark.slow
 def test_charuco_views_from_captured_frames_calibrate_to_the_true_camera():
     from app.geometry import look_at
 

@@ -23,6 +23,7 @@ from app.geometry.boards import DEFAULT_BOARD, charuco_sheet, master_sheet, rast
 from .conftest import SIM_K, SIM_SIZE, sim_camera, sim_pose
 
 
+@pytest.mark.slow
 def test_calibrate_camera_prints_figures_and_writes_intrinsics(testdata, tmp_path, capsys):
     out = tmp_path / "camera.yaml"
     folder = testdata / "calibration" / "chessboard_9x6"

@@ -70,6 +70,7 @@ def test_from_board_finds_the_board_pose(board):
     assert err.max() < 5e-4  # 0.5 mm from a single rendered view
 
 
+@pytest.mark.slow
 def test_predicted_error_matches_monte_carlo_with_half_pixel_noise():
     """0.5 px noise on the 6 marker pixels the plane is fitted to (pose error), and on the
     query pixel too (total error): both predictions agree with 400 simulated fits."""

@@ -65,6 +65,7 @@ def false_commands(confusion) -> int:
 
 @pytest.mark.parametrize("any_rotation, with_world", [(True, True), (False, False)],
                          ids=["world-landmarks-any-rotation", "image-only-facing-camera"])
+@pytest.mark.slow
 def test_robust_beats_paper_rules_on_synthetic_skeletons(any_rotation, with_world):
     data = labelled_set(seed=7, per_label=30, any_rotation=any_rotation, with_world=with_world)
     robust, robust_conf = score(GestureClassifier().classify, data)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import collections
 
 import numpy as np
+import pytest
 
 from app.gestures import Commander, CommanderConfig, GestureClassifier, PaperRules
 from app.types import Gesture
@@ -46,6 +47,7 @@ def test_reference_keypoints_no_call_or_four_is_index_or_open(hands_reference):
     assert wrong_paper > 0  # the paper's rules do mislabel some: the robust one is better
 
 
+@pytest.mark.slow
 def test_tracker_and_classifier_label_no_call_or_four_as_index_or_open(testdata, hand_tracker):
     import cv2
 

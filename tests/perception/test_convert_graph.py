@@ -39,6 +39,7 @@ def _with_operator_replaced(source: Path, target: Path, old: int, new: int) -> N
     target.write_bytes(bytes(raw))
 
 
+@pytest.mark.slow
 def test_unknown_operator_names_op_and_model(model_paths, tmp_path) -> None:
     patched = tmp_path / "landmark_with_hard_swish.tflite"
     _with_operator_replaced(model_paths["hand_landmark_lite.tflite"], patched,

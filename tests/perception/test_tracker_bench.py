@@ -9,6 +9,7 @@ from app.cli import main
 from app.errors import ConfigError
 
 
+@pytest.mark.slow
 def test_bench_prints_every_stage_for_both_modes_and_backends(testdata, model_paths, capsys):
     image = testdata / "hands" / perception.DEFAULT_PHOTO
     assert main(["bench", "perception", "--frames", "3", "--warmup", "1",
@@ -24,6 +25,7 @@ def test_bench_prints_every_stage_for_both_modes_and_backends(testdata, model_pa
     assert ("detect", "palm model") in rows and ("tracking", "palm model") not in rows
 
 
+@pytest.mark.slow
 def test_bench_refuses_an_image_without_a_hand(tmp_path, model_paths):
     import cv2
     import numpy as np
@@ -34,6 +36,7 @@ def test_bench_refuses_an_image_without_a_hand(tmp_path, model_paths):
         perception.cli(["--frames", "1", "--image", str(blank), "--no-litert"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("preset, expected", [(None, "PASSIVE"), ("ACTIVE", "ACTIVE")])
 def test_importing_perception_sets_a_passive_openmp_policy_unless_the_user_chose(preset,
                                                                                 expected):

@@ -53,6 +53,7 @@ def comparison(testdata, hands_reference, hand_tracker):
     return {"rows": rows, "missed": missed, "extra": extra, "n_ref": n_ref}
 
 
+@pytest.mark.slow
 def test_every_reference_hand_is_found_with_at_most_one_extra(comparison):
     assert comparison["n_ref"] >= 15
     assert comparison["missed"] == []
@@ -109,6 +110,7 @@ def test_world_landmarks_turn_with_the_image(testdata, hand_tracker):
     assert np.median(np.linalg.norm(turned.keypoints_px - expected_px, axis=1)) < 3.0
 
 
+@pytest.mark.slow
 def test_the_lite_models_find_nearly_the_same_hands(testdata, hands_reference, model_paths):
     """The reference ran the full models. The lite pair is a smaller network that misses a
     hand the full one finds (call_21de…, a weak palm at 0.60 with the full model; the

@@ -41,6 +41,7 @@ def one_hand(testdata):
     return cv2.imread(str(testdata / "hands" / ONE_HAND))
 
 
+@pytest.mark.slow
 def test_tracking_reuses_the_roi_and_agrees_with_detect(one_hand, hand_tracker):
     tracker = hand_tracker(max_hands=1)
     frames = moving(one_hand, 8)

@@ -154,6 +154,7 @@ def test_go_home_runs_without_a_command_stream(controller, model, workspace):
     assert worst_box < 0.002                         # the way home stays inside W too
 
 
+@pytest.mark.slow
 def test_loop_thread_runs_at_100_hz_and_follows(model, workspace):
     controller = RobotController(model, workspace)
     target = workspace.to_robot([0.3, 0.5, 0.05])
@@ -180,6 +181,7 @@ def _distance_to_segment(p, a, b):
     return float(np.linalg.norm(p - (a + t * ab)))
 
 
+@pytest.mark.slow
 def test_tool_moves_in_straight_lines_and_never_leaves_w(controller, workspace, model, sawyer):
     rng = np.random.default_rng(11)
     lo, hi = workspace.lower_W, workspace.upper_W

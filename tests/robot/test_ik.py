@@ -9,6 +9,7 @@ from app.errors import InvalidInputError
 from app.robot import IKConfig, IKSolver
 
 
+@pytest.mark.slow
 def test_500_random_targets_on_w_are_solved_within_1mm(model, workspace, ik):
     rng = np.random.default_rng(2026)
     w, h = workspace.size_m

@@ -44,6 +44,7 @@ def test_random_goal_sequence_never_exceeds_any_limit(model, sawyer, limiter):
     assert np.abs(v).max() > 0.2                    # it did move
 
 
+@pytest.mark.slow
 def test_tool_speed_stays_under_250_mm_per_s(model, sawyer, limiter, workspace, ik):
     rng = np.random.default_rng(3)
     speeds = []

@@ -51,6 +51,7 @@ def sawyer_link(rosbridge, model, workspace, sawyer):
     controller.stop()
 
 
+@pytest.mark.slow
 def test_sawyer_joint_commands_content_and_rate(sawyer_link, sawyer, workspace):
     server, bridge, controller = sawyer_link
     assert _wait(lambda: server.ops("advertise", COMMAND_TOPIC), 2.0)
@@ -78,6 +79,7 @@ def test_sawyer_joint_commands_content_and_rate(sawyer_link, sawyer, workspace):
     assert seqs == sorted(seqs)
 
 
+@pytest.mark.slow
 def test_watchdog_silences_the_link_within_300_ms(sawyer_link, workspace):
     server, bridge, controller = sawyer_link
     t_last = _stream(controller, workspace.center_R, 0.5)
@@ -91,6 +93,7 @@ def test_watchdog_silences_the_link_within_300_ms(sawyer_link, workspace):
     assert len(server.ops("publish", COMMAND_TOPIC)) == len(sent)
 
 
+@pytest.mark.slow
 def test_reconnects_after_the_server_restarts(sawyer_link, workspace):
     server, bridge, controller = sawyer_link
     _stream(controller, workspace.center_R, 0.3)
@@ -126,6 +129,7 @@ def test_no_joint_states_means_no_commands(rosbridge, model, workspace, sawyer):
     assert "no joint states" in state.error and state.at_rest
 
 
+@pytest.mark.slow
 def test_joint_states_going_quiet_on_a_live_link_stops_the_commands(sawyer_link, workspace):
     rosbridge, bridge, controller = sawyer_link
     _stream(controller, workspace.center_R, 0.5)
@@ -183,6 +187,7 @@ def test_bad_mode_lists_the_choices():
         RosBridgeConfig(mode="velocity")
 
 
+@pytest.mark.slow
 def test_reconnect_attempts_back_off(sawyer):
     """A port that accepts and drops every connection: the attempts spread out."""
     import socket

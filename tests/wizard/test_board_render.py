@@ -25,6 +25,7 @@ def _projected(board: Board, T: np.ndarray, ids: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("board", [Board.chessboard(9, 6, 0.025),
                                    Board.charuco(7, 5, 0.04, 0.03, "DICT_5X5_100")],
                          ids=["chessboard", "charuco"])
+@pytest.mark.slow
 def test_detected_corners_sit_where_the_known_camera_projects_them(board):
     poses = calibration_poses(board, K, SIZE, 4, dist=DIST, seed=3) + [table_pose(board, K, SIZE)]
     scene = BoardScene(board, K, DIST, SIZE, poses)
@@ -39,6 +40,7 @@ def test_detected_corners_sit_where_the_known_camera_projects_them(board):
         assert err.max() < 0.3, f"pose {i}: corner off by {err.max():.3f} px"
 
 
+@pytest.mark.slow
 def test_views_of_the_renderer_calibrate_back_to_the_known_camera():
     board = Board.chessboard(9, 6, 0.025)
     poses = calibration_poses(board, K, SIZE, 10, dist=DIST, seed=1)
@@ -56,6 +58,7 @@ def test_views_of_the_renderer_calibrate_back_to_the_known_camera():
     assert abs(dist_fit.ravel()[0] - DIST[0]) < 0.02
 
 
+@pytest.mark.slow
 def test_board_behind_the_camera_or_out_of_view_leaves_the_background():
     board = Board.chessboard(9, 6, 0.025)
     T = look_at_board(board, eye_m=(0.1, 0.06, -0.5))

@@ -28,7 +28,7 @@ from app.ui.wizard_robot import default_markers_w
 
 from .conftest import BOARD, rotation_angle_deg
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 N_VIEWS = 8
 BOARD_ORIGIN_TABLE_M = (0.075, 0.1725)

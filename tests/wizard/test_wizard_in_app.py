@@ -6,6 +6,7 @@ import shutil
 import time
 
 import numpy as np
+import pytest
 from conftest import free_port
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
@@ -13,6 +14,7 @@ from app.geometry import CalibrationProfile
 from app.ui import TeleopApp
 
 
+@pytest.mark.slow
 def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_path):
     active = tmp_path / "default.yaml"
     shutil.copy(DEFAULT_PROFILE, active)
@@ -72,6 +74,7 @@ def test_demo_board_follows_a_new_demo_source():
         app.stop()
 
 
+@pytest.mark.slow
 def test_save_step_previews_the_hand_that_drives():
     config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
                        source=SourceConfig(spec="demo", fps=10.0))

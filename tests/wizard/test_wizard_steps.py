@@ -64,6 +64,7 @@ def _capture_all(wizard, scene, n=N_VIEWS):
         assert wizard.camera.capture() is not None, wizard.camera.message.text
 
 
+@pytest.mark.slow
 def test_camera_step_refuses_bad_views_and_recovers_the_known_intrinsics(rig):
     wizard, scene, state, active_path, _ = rig
     cam_step = wizard.camera
@@ -103,6 +104,7 @@ def test_camera_step_refuses_bad_views_and_recovers_the_known_intrinsics(rig):
     assert state["saved"] == [] and CalibrationProfile.load(active_path).name == "previous"
 
 
+@pytest.mark.slow
 def test_plane_step_needs_the_board_and_reproduces_its_pose(rig, scene_poses):
     wizard, scene, state, active_path, _ = rig
     before = active_path.read_bytes()
@@ -137,6 +139,7 @@ def test_plane_step_needs_the_board_and_reproduces_its_pose(rig, scene_poses):
     assert active_path.read_bytes() == before and state["saved"] == []
 
 
+@pytest.mark.slow
 def test_plane_step_takes_the_printed_master_instead_of_the_board(server):
     master = WorkspaceMaster(np.array([[0.0, 0.0], [0.2, 0.0], [0.2, 0.14], [0.0, 0.14],
                                        [0.1, 0.07]]), np.arange(5), marker_m=0.04)
@@ -191,6 +194,7 @@ def test_robot_step_rejects_collinear_markers_flags_an_outlier_and_fits_the_sim(
     assert state["saved"] == []
 
 
+@pytest.mark.slow
 def test_save_writes_atomically_switches_the_profile_and_edits_K_s_live(rig):
     wizard, scene, state, active_path, workspace = rig
     previous_bytes = active_path.read_bytes()

@@ -37,6 +37,7 @@ def test_controller_tool_moves_the_arm_through_the_running_control_loop(sawyer):
         controller.stop()
 
 
+@pytest.mark.slow
 def test_controller_tool_is_not_fooled_by_the_arm_resting_at_an_earlier_target(sawyer):
     model, config, workspace = sawyer
     markers = [workspace.to_robot(m) for m in default_markers_w(config.workspace.size_m)]
