@@ -17,6 +17,8 @@ import time
 from collections.abc import Callable
 from typing import Protocol
 
+from app.errors import ConfigError
+
 _log = logging.getLogger(__name__)
 
 
@@ -55,7 +57,8 @@ class Worker:
                  on_error: Callable[[Exception], None] | None = None,
                  clock: Clock | None = None) -> None:
         if period_s is not None and not period_s > 0:
-            raise ValueError(f"worker {name!r}: period_s must be > 0 [s], got {period_s}")
+            raise ConfigError(f"worker {name!r}: period_s must be > 0 [s], got {period_s}; "
+                              "check the rate it was given [Hz]")
         self.name = name
         self.clock: Clock = clock if clock is not None else MonotonicClock()
         self._step = step

@@ -45,6 +45,7 @@ from app.robot.safety import (
 )
 from app.robot.workspace import Workspace
 from app.types import readonly_copy
+from app.worker import Worker
 
 _log = logging.getLogger(__name__)
 
@@ -92,8 +93,8 @@ class RobotController:
         self._ik_reached = False
         self._error: str | None = None
         self._tick = 0
-        self._thread: threading.Thread | None = None
-        self._stop = threading.Event()
+        self._worker = Worker("robot-control", self.tick, period_s=1.0 / self.config.rate_hz,
+                              on_error=self._tick_failed)
         self._home_tool = self.ik.fk(model.home_q)
         start = self.bridge.measured_q()
         self.limiter.reset(model.home_q if start is None else start)
@@ -198,23 +199,18 @@ class RobotController:
     @property
     def running(self) -> bool:
         """Whether the loop thread runs."""
-        return self._thread is not None and self._thread.is_alive()
+        return self._worker.running
 
     def start(self) -> None:
         """Open the bridge and start the loop thread."""
         if self.running:
             return
         self.bridge.open()
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name="robot-control", daemon=True)
-        self._thread.start()
+        self._worker.start()
 
     def stop(self) -> None:
         """Stop the loop thread and close the bridge (the robot holds)."""
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-            self._thread = None
+        self._worker.stop(timeout_s=2.0)
         self.bridge.hold()
         self.bridge.close()
 
@@ -225,24 +221,14 @@ class RobotController:
     def __exit__(self, *exc: object) -> None:
         self.stop()
 
-    def _run(self) -> None:
-        period = 1.0 / self.config.rate_hz
-        next_t = time.monotonic()
-        while not self._stop.is_set():
-            try:
-                self.tick()
-            except Exception as exc:  # the loop owns the watchdog: it must outlive a bridge
-                _log.exception("control tick failed outside its own error handling")
-                with self._lock:
-                    self._error = f"{type(exc).__name__}: {exc}"
-                    self._pending = None
-                    self._home_requested = False
-            next_t += period
-            delay = next_t - time.monotonic()
-            if delay > 0:
-                self._stop.wait(delay)
-            elif delay < -period:
-                next_t = time.monotonic()  # fell behind by more than a tick: resync
+    def _tick_failed(self, exc: Exception) -> None:
+        """A tick failed outside its own error handling: the loop owns the watchdog, so it
+        must outlive a bridge; the error is kept and the robot holds."""
+        _log.error("control tick failed outside its own error handling", exc_info=exc)
+        with self._lock:
+            self._error = f"{type(exc).__name__}: {exc}"
+            self._pending = None
+            self._home_requested = False
 
     def _resync(self) -> None:
         """Before moving again after a hold, start from where the robot really is."""
