@@ -86,8 +86,12 @@ class Worker:
 
     def stop(self, timeout_s: float = 5.0) -> None:
         """Ask the loop to end and wait up to ``timeout_s`` [s] for the thread."""
-        self._stop.set()
+        self.request_stop()
         self.join(timeout_s)
+
+    def request_stop(self) -> None:
+        """Ask the loop to end without waiting (wake what the step waits on, then join)."""
+        self._stop.set()
 
     def join(self, timeout_s: float | None = None) -> None:
         """Wait for the thread to end (up to ``timeout_s`` [s])."""

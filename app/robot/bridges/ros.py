@@ -21,6 +21,7 @@ import roslibpy
 
 from app.errors import ConfigError, choices_message
 from app.robot.bridges.base import BridgeStatus
+from app.worker import Worker
 
 LOGGER = logging.getLogger(__name__)
 
@@ -130,28 +131,25 @@ class RosBridge:
         self._measured: np.ndarray | None = None
         self._measured_at: float | None = None
         self._connections = 0
-        self._stop = threading.Event()
+        self._worker = Worker("ros-bridge", self._supervise_once, on_error=self._supervisor_failed)
+        self._delay_s = self.config.reconnect_initial_s
         self._lost = threading.Event()
-        self._thread: threading.Thread | None = None
 
     # -- lifecycle -------------------------------------------------------------------
 
     def open(self) -> None:
         """Start the supervisor thread that connects and reconnects; returns at once."""
-        if self._thread is not None:
+        if self._worker.running:
             return
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._supervise, name="ros-bridge", daemon=True)
-        self._thread.start()
+        self._delay_s = self.config.reconnect_initial_s
+        self._worker.start()
 
     def close(self) -> None:
         """Stop publishing, disconnect and stop the supervisor."""
         self.hold()
-        self._stop.set()
+        self._worker.request_stop()
         self._lost.set()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
-            self._thread = None
+        self._worker.join(timeout_s=5.0)
         self._drop()
 
     def wait_connected(self, timeout_s: float) -> bool:
@@ -168,25 +166,35 @@ class RosBridge:
         """How many times the link came up since ``open``."""
         return self._connections
 
-    def _supervise(self) -> None:
-        delay = self.config.reconnect_initial_s
-        while not self._stop.is_set():
-            if self._connect_once():
-                delay = self.config.reconnect_initial_s
-                # The close event normally ends this wait; the poll catches a close that
-                # happened before the listener was in place.
-                while not self._lost.wait(0.1):
-                    ros = self._ros
-                    if ros is None or not ros.is_connected:
-                        break
-                self._drop()
-                if self._stop.is_set():
-                    return
-                LOGGER.warning("rosbridge link to %s:%d lost; reconnecting",
-                               self.config.host, self.config.port)
-            if self._stop.wait(delay):
+    def _supervise_once(self) -> None:
+        """One round of the supervisor: connect, stay while the link is up, then back off
+        (doubling from ``reconnect_initial_s`` to ``reconnect_max_s``)."""
+        if self._connect_once():
+            self._delay_s = self.config.reconnect_initial_s
+            # The close event normally ends this wait; the poll catches a close that
+            # happened before the listener was in place.
+            while not self._lost.wait(0.1):
+                ros = self._ros
+                if ros is None or not ros.is_connected:
+                    break
+            self._drop()
+            if self._worker.stopping:
                 return
-            delay = min(delay * 2.0, self.config.reconnect_max_s)
+            LOGGER.warning("rosbridge link to %s:%d lost; reconnecting",
+                           self.config.host, self.config.port)
+        if self._worker.wait(self._delay_s):
+            return
+        self._delay_s = min(self._delay_s * 2.0, self.config.reconnect_max_s)
+
+    def _supervisor_failed(self, exc: Exception) -> None:
+        """A round failed outside the link's own handling: report it, drop the link and
+        try again after the backoff."""
+        LOGGER.error("rosbridge supervisor failed: %s: %s", type(exc).__name__, exc,
+                     exc_info=exc)
+        self._error = f"{type(exc).__name__}: {exc}"
+        self._drop()
+        if not self._worker.wait(self._delay_s):
+            self._delay_s = min(self._delay_s * 2.0, self.config.reconnect_max_s)
 
     def _connect_once(self) -> bool:
         cfg = self.config
@@ -196,7 +204,7 @@ class RosBridge:
         # Reconnection is ours (with backoff, re-advertising); the factory must not retry.
         ros.factory.maxRetries = 0
         ros.on_ready(ready.set, run_in_thread=False)
-        if not ready.wait(cfg.connect_timeout_s) or self._stop.is_set():
+        if not ready.wait(cfg.connect_timeout_s) or self._worker.stopping:
             self._error = f"no rosbridge at ws://{cfg.host}:{cfg.port}"
             self._discard(ros)
             return False
