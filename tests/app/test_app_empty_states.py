@@ -49,7 +49,7 @@ def test_an_exposed_server_offers_a_qr_code_of_the_capture_page() -> None:
     """(Tests bind loopback only: the page is told it is exposed, as ``--host`` would.)"""
     import pytest
 
-    from app.ui._page import lan_address
+    from app.ui.operator_page import lan_address
 
     if lan_address() is None:
         pytest.skip("this machine has no local-network address")

@@ -6,11 +6,11 @@ import re
 
 import numpy as np
 
-from app.pipeline import GestureReport, RobotView, StateSnapshot
+from app.teleop.snapshot import GestureReport, RobotView, StateSnapshot
 from app.types import Frame, Gesture
-from app.ui._control import Controller
-from app.ui._hud import ROW_HEIGHT_PX, Hud, RateSmoother
-from app.ui._safety_bar import bar_state, chip_html
+from app.ui.control_arbiter import Controller
+from app.ui.hud import ROW_HEIGHT_PX, Hud, RateSmoother
+from app.ui.safety_bar import bar_state, chip_html
 
 
 def test_bunched_frames_give_a_steady_rate() -> None:

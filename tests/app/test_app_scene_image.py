@@ -75,7 +75,7 @@ def test_the_w_texture_sent_to_the_page_is_the_warped_camera_image() -> None:
 
 def test_a_texture_follows_its_profile() -> None:
     """Texels map through the profile: the pixel each looks up projects back to its point."""
-    from app.ui._scene_image import WorkspaceTexture
+    from app.ui.scene_image import WorkspaceTexture
 
     mapper = CalibrationProfile.load(DEFAULT_PROFILE).mapper()
     tex = WorkspaceTexture.build(mapper, (0.45, 0.70), width_px=64)

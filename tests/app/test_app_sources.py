@@ -13,9 +13,10 @@ from app.config import DEFAULT_PROFILE, SourceConfig
 from app.errors import ConfigError, SourceError
 from app.geometry.profile import CalibrationProfile
 from app.gestures.classifier import GestureClassifier
+from app.sim import DemoSource
+from app.sim.demo_profile import demo_profile
 from app.sources import (
     VALID_FORMS,
-    DemoSource,
     LatestFrameSlot,
     OpenCVSource,
     PushSource,
@@ -23,7 +24,6 @@ from app.sources import (
     open_source,
     parse_source_spec,
 )
-from app.sources._demo_profile import demo_profile
 from app.types import Frame, Gesture
 
 
@@ -79,6 +79,7 @@ def _write_video(path: Path, n: int) -> None:
     writer.release()
 
 
+@pytest.mark.slow
 def test_a_camera_that_disappears_is_reopened_with_backoff(tmp_path: Path) -> None:
     # A video file opened as a "camera": when it stops delivering, the source reopens it;
     # once the device is gone for good, it keeps retrying (status "reopening") with back-off.
@@ -105,6 +106,7 @@ def test_a_camera_that_disappears_is_reopened_with_backoff(tmp_path: Path) -> No
         source.stop()
 
 
+@pytest.mark.slow
 def test_demo_operator_plays_open_index_move_and_matches_the_default_profile() -> None:
     source = DemoSource(SourceConfig())
     classifier = GestureClassifier()
@@ -140,10 +142,11 @@ def test_default_profile_is_the_demo_rig() -> None:
                                built.mapper().pixel_to_robot(uv), atol=1e-9)
 
 
+@pytest.mark.slow
 def test_demo_board_on_the_table_is_detected_where_the_rig_puts_it() -> None:
     from app.geometry.board import Board
-    from app.sources.board_render import board_overlay
-    from app.ui._demo_board import table_board_pose
+    from app.sim.board_render import board_overlay
+    from app.ui.demo_board_panel import table_board_pose
 
     source = DemoSource(SourceConfig())
     board = Board.parse("chessboard:9x6:25mm")

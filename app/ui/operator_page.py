@@ -15,15 +15,15 @@ from collections.abc import Callable
 import viser
 
 from app.geometry.mapper import HandMapper
-from app.pipeline import StateSnapshot
 from app.sources import FrameSource
-from app.ui._commands import TeleopControls
-from app.ui._control import ControlArbiter
-from app.ui._overlays import OverlayOptions
-from app.ui._panels import CameraPanel
-from app.ui._scene import SceneView
-from app.ui._scene_image import WorkspaceImage
-from app.ui._viewers import Viewers
+from app.teleop.snapshot import StateSnapshot
+from app.ui.camera_overlays import OverlayOptions
+from app.ui.camera_panel import CameraPanel
+from app.ui.commands import TeleopControls
+from app.ui.control_arbiter import ControlArbiter
+from app.ui.scene import SceneView
+from app.ui.scene_image import WorkspaceImage
+from app.ui.viewers import Viewers
 
 _OVERLAYS = (("skeleton", "Hand skeleton"), ("workspace", "Workspace outline (W)"),
              ("target", "Target"), ("tool", "Robot tool on the table"),

@@ -5,7 +5,7 @@ Every viewer gets its own widgets (viser's per-client GUI), so a viewer who does
 control sees them disabled instead of being refused after the fact. A command that still
 arrives from a viewer without control (a race with a release) is refused with a
 notification and the widget snaps back. E-STOP and Take control live in the safety bar
-(``app.ui._safety_bar``).
+(``app.ui.safety_bar``).
 """
 
 from __future__ import annotations
@@ -17,8 +17,9 @@ from typing import Any
 import viser
 
 from app.errors import HandsFreeError
-from app.ui._commands import MODES, TeleopControls, apply_command
-from app.ui._control import ControlArbiter
+from app.gestures.config import COMMANDER_MODES
+from app.ui.commands import TeleopControls, apply_command
+from app.ui.control_arbiter import ControlArbiter
 
 
 @dataclass
@@ -63,7 +64,7 @@ class ControlsPanel:
             reset=gui.add_button("Reset e-stop", hint="Clears a latched e-stop; moves nothing"),
             home=gui.add_button("Home", icon=viser.Icon.HOME,
                                 hint="Send the arm to its home pose"),
-            mode=gui.add_dropdown("Mode", MODES, initial_value=s["mode"],
+            mode=gui.add_dropdown("Mode", COMMANDER_MODES, initial_value=s["mode"],
                                   hint="discrete: point and hold still to pick a target "
                                        "(the paper); continuous: follow the index while held"),
             frames_to_pick=gui.add_number("Frames to pick", initial_value=int(s["frames_to_pick"]),

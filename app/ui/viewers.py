@@ -12,11 +12,11 @@ from dataclasses import dataclass
 
 import viser
 
-from app.pipeline import RobotView
-from app.ui._commands import TeleopControls
-from app.ui._control import ControlArbiter
-from app.ui._controls import ControlsPanel
-from app.ui._safety_bar import SafetyBar
+from app.teleop.snapshot import RobotView
+from app.ui.commands import TeleopControls
+from app.ui.control_arbiter import ControlArbiter
+from app.ui.controls_panel import ControlsPanel
+from app.ui.safety_bar import SafetyBar
 
 
 @dataclass

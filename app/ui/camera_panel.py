@@ -11,10 +11,10 @@ import numpy as np
 import viser
 
 from app.geometry.mapper import HandMapper
-from app.pipeline import GestureReport, StateSnapshot
 from app.sources import FrameSource, PushSource
-from app.ui._hud import Hud
-from app.ui._overlays import OverlayOptions, draw_overlays
+from app.teleop.snapshot import GestureReport, StateSnapshot
+from app.ui.camera_overlays import OverlayOptions, draw_overlays
+from app.ui.hud import Hud
 
 _EMPTY_IMAGE_SIZE = (480, 360)
 

@@ -7,7 +7,7 @@ Take control ↔ Release control button. Every row has a fixed height (single-li
 with an ellipsis), so nothing above or inside the bar rewraps and E-STOP never moves.
 
 The bar shows the control arbiter's state and sends commands through
-:func:`app.ui._commands.apply_command`; the rules of who may command live there and in
+:func:`app.ui.commands.apply_command`; the rules of who may command live there and in
 the arbiter, not here.
 """
 
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import viser
 
-from app.pipeline import RobotView
-from app.ui._control import ControlArbiter, Controller
+from app.teleop.snapshot import RobotView
+from app.ui.control_arbiter import ControlArbiter, Controller
 
 BAR_ORDER = -100.0
 """GUI order of the bar's first row: below every default order, so it is the panel's top."""

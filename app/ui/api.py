@@ -32,10 +32,10 @@ import tornado.web
 import tornado.websocket
 
 from app.errors import InvalidInputError
-from app.pipeline import Pipeline
 from app.sources import PushSource
-from app.ui._commands import TeleopControls, apply_command
-from app.ui._control import ControlArbiter
+from app.teleop.loop import Pipeline
+from app.ui.commands import TeleopControls, apply_command
+from app.ui.control_arbiter import ControlArbiter
 
 MAX_FRAME_BYTES = 8 * 1024 * 1024
 """Largest accepted frame upload in [bytes]."""

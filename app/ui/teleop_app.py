@@ -1,0 +1,256 @@
+"""The teleoperation app: viser page, HTTP API, pipeline and robot, started and stopped
+together.
+
+Page layout (viser GUI): each viewer's safety bar (``app.ui.safety_bar``) on top, then a
+tab group with **Teleop** (HUD, controls; ``app.ui.operator_page``; the camera view is a
+panel docked left of the 3-D view) and **Calibration** (the wizard of ``app.ui.wizard``,
+mounted in that tab). The scene holds the robot, W with the live camera image on it, the
+target, the reached point, the mapped hand and the camera.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from app.config import FRONTEND_DIR, AppConfig
+from app.errors import ConfigError
+from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
+from app.geometry.profile import CalibrationProfile
+from app.sim import DemoSource
+from app.sources import FrameSource, PushSource
+from app.teleop.session import TeleopSession
+from app.ui.api import ApiServer
+from app.ui.control_arbiter import ControlArbiter
+from app.ui.demo_board_panel import DemoBoardPanel
+from app.ui.operator_page import OperatorPage
+from app.ui.scene import SceneGeometry, SceneView
+from app.worker import Worker
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass
+class AppTabs:
+    """The page's tabs; the calibration wizard mounts itself in ``calibration``."""
+
+    teleop: viser.GuiTabHandle
+    calibration: viser.GuiTabHandle
+
+
+def scene_geometry(profile: CalibrationProfile, size_m: tuple[float, float]) -> SceneGeometry:
+    """W's corners and the camera, mapped into R through ``profile``."""
+    position_R, R_robot_camera = camera_pose_R(profile)
+    wxyz = viser.transforms.SO3.from_matrix(R_robot_camera).wxyz
+    K = profile.camera.K
+    width, height = profile.camera.image_size
+    fov = 2.0 * np.arctan(height / (2.0 * K[1, 1]))
+    return SceneGeometry(workspace_corners_R(profile, size_m), position_R, np.asarray(wxyz),
+                         float(fov), width / height)
+
+
+class TeleopApp:
+    """Everything ``handsfree serve`` runs: a :class:`TeleopSession` (built from ``config``,
+    ``source`` and ``tracker`` as documented there) with its page, API and UI thread."""
+
+    def __init__(self, config: AppConfig, source: FrameSource | None = None,
+                 tracker=None) -> None:
+        self.config = config
+        self.session = session = TeleopSession(config, source, tracker)
+        self.robot_model = session.robot_model
+        self.bridge = session.bridge
+        self.controller = session.controller
+        self.mapper = session.mapper
+        self.gestures = session.gestures
+        self.robot = session.robot
+        self.teleop = session.teleop
+        self.pipeline = session.pipeline
+        self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_lost)
+        self.server: viser.ViserServer | None = None
+        self.api: ApiServer | None = None
+        self.tabs: AppTabs | None = None
+        self.wizard = None
+        self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
+                          on_error=self._ui_failed)
+        self._last_seq = -1
+        self._ui_updates = 0
+        self._last_ui_error = ""
+        self._geometry_dirty = threading.Event()
+        self.mapper.on_update(lambda _m: self._geometry_dirty.set())
+
+    # -- lifecycle -----------------------------------------------------------------------
+    @property
+    def url(self) -> str:
+        """The viser page's URL."""
+        assert self.server is not None
+        return f"http://{_display_host(self.config.server.host)}:{self.server.get_port()}"
+
+    @property
+    def api_url(self) -> str:
+        """The HTTP API's base URL (also serves the capture page at ``/``)."""
+        assert self.api is not None
+        return f"http://{_display_host(self.config.server.host)}:{self.api.port}"
+
+    @property
+    def ui_updates(self) -> int:
+        """UI refreshes pushed since start (for the benchmark)."""
+        return self._ui_updates
+
+    def start(self) -> None:
+        """Start robot loop, pipeline, viser page, API and the UI thread."""
+        cfg = self.config.server
+        self.session.start()
+        self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="Hands-Free",
+                                        verbose=False)
+        self.server.on_client_disconnect(
+            lambda client: self.arbiter.release_viewer(
+                client.client_id, f"viewer #{client.client_id} disconnected"))
+        self._build_page()
+        # viser moves to the next free port when its own is taken; the API follows it
+        api_port = cfg.api_port if cfg.api_port is not None else (
+            0 if cfg.port == 0 else self.server.get_port() + 1)
+        self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
+                             api_port, self.url, cfg.control_lease_s)
+        try:
+            self.api.start()
+            exposed = cfg.host not in ("127.0.0.1", "localhost", "::1")
+            self.page.set_api(self.api_url, self.api.port if exposed else None)
+        except OSError as exc:
+            self.api = None
+            self.stop()
+            raise ConfigError(f"cannot serve the HTTP API on {cfg.host}:{api_port} ({exc}); "
+                              "choose another with --api-port") from None
+        self._ui.start()
+        if self.config.record is not None:
+            self.session.start_recording(Path(self.config.record))
+
+    @property
+    def recorder(self):
+        """The frame recorder of ``--record``, or None."""
+        return self.session.recorder
+
+    def stop(self) -> None:
+        """Stop everything; the robot holds."""
+        self._ui.stop(timeout_s=3.0)
+        if self.wizard is not None and hasattr(self.wizard, "close"):
+            self.wizard.close()
+        self.session.stop()
+        if self.api is not None:
+            self.api.stop()
+        if self.server is not None:
+            self.server.stop()
+
+    def _control_lost(self, reason: str) -> None:
+        """Control was released or its client went away: the robot holds (see
+        :meth:`TeleopSession.control_lost`) and the controls show it."""
+        self.session.control_lost(reason)
+        page = getattr(self, "page", None)
+        if page is not None:
+            page.viewers.sync()
+
+    def switch_source(self, spec: str) -> None:
+        """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
+        source = self.session.switch_source(spec)
+        demo_board = getattr(self, "demo_board", None)
+        if demo_board is not None and isinstance(source, DemoSource):
+            demo_board.attach(source)
+
+    def switch_profile(self, profile: CalibrationProfile) -> None:
+        """The hook the calibration wizard calls after saving: new mapping from the next
+        frame on, W redrawn, the robot holds; nothing restarts."""
+        self.session.switch_profile(profile)
+
+    # -- page ----------------------------------------------------------------------------
+    def _build_page(self) -> None:
+        server = self.server
+        assert server is not None
+        urdf = self.robot_model.load_display_urdf()
+        self.scene = SceneView(server, urdf, scene_geometry(self.mapper.profile,
+                                                            self.robot_model.config.workspace.size_m))
+        group = server.gui.add_tab_group()
+        teleop = group.add_tab("Teleop", viser.Icon.HAND_FINGER)
+        calibration = group.add_tab("Calibration", viser.Icon.RULER_MEASURE)
+        self.tabs = AppTabs(teleop, calibration)
+        sources = tuple(dict.fromkeys((self._source_spec(), "demo", "browser", "camera:0",
+                                       "camera:1")))
+        with teleop:
+            self.page = OperatorPage(server, self.scene, self.mapper,
+                                     self.robot_model.config.workspace.size_m, self.teleop,
+                                     self.arbiter, sources, self.switch_source,
+                                     lambda by: self.teleop.estop(by=by))
+        with calibration:
+            source = self.pipeline.source
+            if isinstance(source, DemoSource):
+                with server.gui.add_folder("Demo board", expand_by_default=False):
+                    self.demo_board = DemoBoardPanel(server, source)
+            self.wizard = self._mount_wizard(server)
+
+    def _source_spec(self) -> str:
+        source = self.pipeline.source
+        return "demo" if source.is_demo else "browser" if isinstance(source, PushSource) \
+            else source.name
+
+    def _mount_wizard(self, server: viser.ViserServer):
+        try:
+            from app.robot.tool_links import ControllerTool, JointStateTool, PausingTool
+            from app.ui.wizard import CalibrationWizard
+            from app.ui.wizard_robot import default_markers_w
+        except ImportError as exc:
+            server.gui.add_markdown(f"The calibration wizard is not available: {exc}")
+            return None
+
+        def latest_frame():
+            return self.pipeline.source.latest()
+
+        if self.config.bridge == "sim":
+            tool = PausingTool(ControllerTool(self.controller), self._pause_teleop)
+        else:
+            tool = JointStateTool(self.robot_model, lambda: self.controller.state.measured_q)
+        self.wizard_tool = tool
+        ws = self.robot_model.config.workspace
+        return CalibrationWizard(server, latest_frame, tool=tool, get_hand_px=self.session.hand_px,
+                                 get_profile=lambda: self.mapper.profile,
+                                 on_save=self.switch_profile,
+                                 profile_dir=Path(self.config.profile).parent,
+                                 markers_w=default_markers_w(ws.size_m),
+                                 workspace_size_m=ws.size_m,
+                                 T_robot_workspace_shown=np.asarray(
+                                     self.mapper.profile.robot.T_robot_workspace, float))
+
+    def _pause_teleop(self) -> None:
+        """The wizard moves the arm: teleoperation lets go (deadman off); the controls show it."""
+        if self.session.pause_for_wizard():
+            self.page.viewers.sync()
+
+    def _ui_step(self) -> None:
+        """One refresh of the page from the newest snapshot (the UI worker, ≤ ui_rate_hz)."""
+        snap = self.pipeline.snapshot()
+        if self._geometry_dirty.is_set():
+            self._geometry_dirty.clear()
+            self.scene.set_geometry(scene_geometry(
+                self.mapper.profile, self.robot_model.config.workspace.size_m))
+            self.page.set_geometry()
+            self.page.viewers.sync()
+        assert self.server is not None
+        with self.server.atomic():
+            self.scene.update(snap)
+            self.page.update(snap, self.pipeline.source, self._source_spec(),
+                             snap.seq != self._last_seq)
+        self._last_seq = snap.seq
+        self._ui_updates += 1
+
+    def _ui_failed(self, exc: Exception) -> None:
+        """The page must keep updating: log each new kind of failure once."""
+        message = f"{type(exc).__name__}: {exc}"
+        if message != self._last_ui_error:
+            _log.error("UI update failed", exc_info=exc)
+            self._last_ui_error = message
+
+
+def _display_host(host: str) -> str:
+    return "127.0.0.1" if host in ("0.0.0.0", "") else host
