@@ -65,13 +65,14 @@ def chromium_path() -> str:
 
 @pytest.fixture(scope="session")
 def hand_tracker(model_paths):
-    """``make(max_hands=2, backend="torch")``: a ``HandTracker("full")`` on the CPU, built
-    once per session and set, reset (no tracked hands), on every call."""
+    """``make(max_hands=2, backend="auto")``: a ``HandTracker("full")`` on the CPU (``auto``
+    is the default runtime there, OpenVINO), built once per session and set, reset (no
+    tracked hands), on every call."""
     from app.perception import HandTracker
 
     cache = {}
 
-    def make(max_hands: int = 2, backend: str = "torch"):
+    def make(max_hands: int = 2, backend: str = "auto"):
         key = (max_hands, backend)
         if key not in cache:
             cache[key] = HandTracker("full", device="cpu", max_hands=max_hands, backend=backend)

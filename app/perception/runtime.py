@@ -1,7 +1,13 @@
-"""Model runners: one call interface over the torch port and the LiteRT reference.
+"""Model runners: one call interface over the runtimes of the torch port and LiteRT.
 
 A runner takes a batch of NHWC float32 images and returns the model's outputs in the
-TFLite graph's output order, each with the batch as its leading dimension.
+TFLite graph's output order, each with the batch as its leading dimension. Backends:
+
+- ``openvino``: the torch port exported to OpenVINO, float32 on the CPU
+  (:mod:`app.perception.openvino_runner`), the CPU default;
+- ``torch``: the torch port itself, on the CPU (oneDNN plan) or CUDA (float16);
+- ``litert``: the official interpreter, the reference (CPU);
+- ``auto``: torch on CUDA when the device resolves to a GPU, else openvino.
 """
 
 from __future__ import annotations
@@ -11,7 +17,8 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from app.errors import ConfigError, InvalidInputError, ModelError, choices_message
+from app.errors import ConfigError, ModelError, choices_message
+from app.perception.validation import check_batch
 
 if TYPE_CHECKING:
     import torch
@@ -34,10 +41,14 @@ class LiteRTRunner:
     """The official LiteRT interpreter (``ai-edge-litert``), the reference for the port.
 
     path: the ``.tflite`` file.
-    num_threads: interpreter threads.
+    num_threads: interpreter threads; default: the cores this process may use.
     """
 
-    def __init__(self, path: Path | str, num_threads: int = 2) -> None:
+    def __init__(self, path: Path | str, num_threads: int | None = None) -> None:
+        from app.perception.openvino_runner import default_threads
+
+        if num_threads is None:
+            num_threads = default_threads()
         try:
             from ai_edge_litert.interpreter import Interpreter
         except ImportError as exc:
@@ -63,7 +74,7 @@ class LiteRTRunner:
                 for i in range(len(self._outputs))]
 
 
-BACKENDS = ("torch", "litert")
+BACKENDS = ("auto", "openvino", "torch", "litert")
 
 
 def check_backend(backend: str) -> str:
@@ -132,16 +143,7 @@ class TorchRunner:
     def __call__(self, batch_nhwc: np.ndarray) -> list[np.ndarray]:
         import torch
 
-        batch = np.asarray(batch_nhwc)
-        h, w = self.input_hw
-        if batch.ndim != 4 or batch.shape[1:] != (h, w, 3) or batch.shape[0] < 1:
-            raise InvalidInputError(
-                f"{self.path.name} expects a (B, {h}, {w}, 3) batch, got shape {batch.shape}"
-            )
-        if not np.issubdtype(batch.dtype, np.floating):
-            raise InvalidInputError(
-                f"{self.path.name} expects float RGB values in [0, 1], got dtype {batch.dtype}"
-            )
+        batch = check_batch(batch_nhwc, self.input_hw, self.path.name)
         x = torch.from_numpy(np.ascontiguousarray(batch, dtype=np.float32))
         with torch.inference_mode():
             outputs = self._forward(x.to(self.device, self._dtype))
@@ -164,18 +166,34 @@ def resolve_model(name_or_path: Path | str) -> Path:
                      + ", or the path of an existing .tflite file")
 
 
-def load_runner(name_or_path: Path | str, backend: str = "torch",
-                device: str = "auto") -> ModelRunner:
+def resolve_backend(backend: str, device: str) -> str:
+    """The backend that runs: ``auto`` becomes ``torch`` when ``device`` resolves to a GPU,
+    else ``openvino``. OpenVINO and LiteRT run on the CPU only."""
+    check_backend(backend)
+    if backend == "auto":
+        return "torch" if resolve_device(device).type == "cuda" else "openvino"
+    if backend in ("openvino", "litert") and device not in ("auto", "cpu"):
+        raise ConfigError(f"the {backend} backend runs on the CPU only; got device {device!r}, "
+                          f"valid choices: auto, cpu (or backend auto/torch for CUDA)")
+    return backend
+
+
+def load_runner(name_or_path: Path | str, backend: str = "auto", device: str = "auto",
+                num_threads: int | None = None) -> ModelRunner:
     """A :class:`ModelRunner` for a model.
 
     name_or_path: e.g. ``"hand_landmark_full"`` or a path to a ``.tflite`` file.
-    backend: ``"torch"`` (the port) or ``"litert"`` (the official interpreter, CPU only).
-    device: for torch, see :func:`resolve_device`; LiteRT accepts only "auto" and "cpu".
+    backend: one of :data:`BACKENDS` (see the module docstring).
+    device: for torch, see :func:`resolve_device`; openvino and litert accept only "auto"
+        and "cpu".
+    num_threads: CPU threads (default: each runtime's default; torch's is process-wide).
     """
-    check_backend(backend)
+    backend = resolve_backend(backend, device)
+    path = resolve_model(name_or_path)
     if backend == "litert":
-        if device not in ("auto", "cpu"):
-            raise ConfigError(f"the litert backend runs on the CPU only; got device {device!r}, "
-                              f"valid choices: auto, cpu")
-        return LiteRTRunner(resolve_model(name_or_path))
-    return TorchRunner(resolve_model(name_or_path), device=device)
+        return LiteRTRunner(path, num_threads=num_threads)
+    if backend == "openvino":
+        from app.perception.openvino_runner import OpenVINORunner
+
+        return OpenVINORunner(path, num_threads=num_threads)
+    return TorchRunner(path, device=device, num_threads=num_threads)

@@ -25,7 +25,7 @@ from app.perception.crop import Crop, crop_for_roi, letterbox_roi, to_model_inpu
 from app.perception.landmarks import LandmarkOutputs, hand_from_output
 from app.perception.palm import PalmDecodeConfig, PalmDetection, decode_palms
 from app.perception.roi import roi_from_landmarks, roi_from_palm, roi_iou
-from app.perception.runtime import ModelRunner, check_backend, load_runner
+from app.perception.runtime import ModelRunner, load_runner, resolve_backend
 from app.perception.validation import check_image
 from app.perception.weights import model_file_name
 from app.types import Hand, Roi, StageTimes
@@ -92,25 +92,31 @@ class HandTracker:
     model: ``"full"`` or ``"lite"`` (MediaPipe's model complexity 1 or 0).
     device: torch device, ``"auto"`` (CUDA when present, else CPU), ``"cpu"``, ``"cuda"``.
     max_hands: most hands reported per frame (≥ 1).
-    backend: ``"torch"`` (the port) or ``"litert"`` (the official interpreter; reference
-        and benchmarks).
+    backend: ``"auto"`` (torch on CUDA when ``device`` resolves to a GPU, else
+        ``"openvino"``), ``"openvino"`` (the port exported to OpenVINO, CPU), ``"torch"``
+        (the port itself) or ``"litert"`` (the official interpreter; reference and
+        benchmarks); see :mod:`app.perception.runtime`.
+    num_threads: CPU threads of the runtime (default: the runtime's own default).
     config: thresholds, see :class:`TrackerConfig`.
     """
 
     def __init__(self, model: str = "full", device: str = "auto", max_hands: int = 2,
-                 backend: str = "torch", config: TrackerConfig = TrackerConfig()) -> None:
+                 backend: str = "auto", config: TrackerConfig = TrackerConfig(),
+                 num_threads: int | None = None) -> None:
         if model not in MODELS:
             raise ConfigError(choices_message("model", model, MODELS))
         if isinstance(max_hands, bool) or not isinstance(max_hands, int) or max_hands < 1:
             raise ConfigError(f"max_hands must be an integer >= 1, got {max_hands!r}")
-        check_backend(backend)
+        backend = resolve_backend(backend, device)
         self.model = model
         self.max_hands = max_hands
         self.backend = backend
+        """The backend that runs the models (``auto`` resolved)."""
         self.config = config
-        self._palm: ModelRunner = load_runner(model_file_name("palm", model), backend, device)
+        self._palm: ModelRunner = load_runner(model_file_name("palm", model), backend, device,
+                                              num_threads)
         self._landmark: ModelRunner = load_runner(model_file_name("landmark", model),
-                                                  backend, device)
+                                                  backend, device, num_threads)
         self.device = str(getattr(self._landmark, "device", "cpu"))
         """Where the models run ("cpu", "cuda:0"…; LiteRT always on the CPU)."""
         self._anchors = ssd_anchors(AnchorConfig(input_size_px=self._palm.input_hw[0]))

@@ -83,3 +83,21 @@ def check_image(image_bgr: object, what: str = "image") -> np.ndarray:
             "(resize it first, the detector works on a 192x192 view of the frame)"
         )
     return np.ascontiguousarray(image)
+
+
+def check_batch(batch_nhwc: object, input_hw: tuple[int, int], model: str) -> np.ndarray:
+    """Validate a model input batch: (B, H, W, 3) floats with B >= 1 and (H, W) = input_hw.
+
+    model: the model's name, for error messages. Returns the batch as an array.
+    """
+    batch = np.asarray(batch_nhwc)
+    h, w = input_hw
+    if batch.ndim != 4 or batch.shape[1:] != (h, w, 3) or batch.shape[0] < 1:
+        raise InvalidInputError(
+            f"{model} expects a (B, {h}, {w}, 3) batch, got shape {batch.shape}"
+        )
+    if not np.issubdtype(batch.dtype, np.floating):
+        raise InvalidInputError(
+            f"{model} expects float RGB values in [0, 1], got dtype {batch.dtype}"
+        )
+    return batch

@@ -82,16 +82,20 @@ def model_file_name(kind: str, variant: str) -> str:
     return f"{stems[kind]}_{variant}.tflite"
 
 
-def cache_dir() -> Path:
-    """The folder where fetched model files are kept."""
+def cache_root() -> Path:
+    """The project's user cache folder: ``$HANDSFREE_CACHE_DIR`` or the platform's user
+    cache dir + ``/handsfree``."""
     root = os.environ.get(CACHE_DIR_ENV)
     if root:
-        base = Path(root)
-    else:
-        from platformdirs import user_cache_dir
+        return Path(root)
+    from platformdirs import user_cache_dir
 
-        base = Path(user_cache_dir("handsfree"))
-    return base / "models" / f"mediapipe-{MEDIAPIPE_VERSION}"
+    return Path(user_cache_dir("handsfree"))
+
+
+def cache_dir() -> Path:
+    """The folder where fetched model files are kept."""
+    return cache_root() / "models" / f"mediapipe-{MEDIAPIPE_VERSION}"
 
 
 def sha256_of(path: Path) -> str:

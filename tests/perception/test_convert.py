@@ -1,4 +1,5 @@
-"""The torch port of the four MediaPipe models against the official LiteRT interpreter.
+"""The torch port of the four MediaPipe models, run by torch and by OpenVINO, against the
+official LiteRT interpreter.
 
 Agreement criterion (issue 2): per output, max |torch − LiteRT| ≤ 1e-3 × max |LiteRT|.
 Batches hold several images, so the port's batch handling (the files are saved with
@@ -13,7 +14,8 @@ import cv2
 import numpy as np
 import pytest
 
-from app.perception.runtime import LiteRTRunner, TorchRunner
+from app.perception.openvino_runner import OpenVINORunner
+from app.perception.runtime import LiteRTRunner, ModelRunner, TorchRunner
 
 MODELS = (
     "palm_detection_full.tflite",
@@ -24,13 +26,19 @@ MODELS = (
 RELATIVE_TOLERANCE = 1e-3
 
 
-@pytest.fixture(scope="module", params=MODELS)
-def runners(request, model_paths) -> tuple[str, TorchRunner, LiteRTRunner]:
-    """The default CPU runner (oneDNN fused plan) and LiteRT, for one model."""
-    path = model_paths[request.param]
-    runner = TorchRunner(path, device="cpu")
-    assert runner.fused, "this torch build should have oneDNN; the fast path is untested"
-    return request.param, runner, LiteRTRunner(path)
+@pytest.fixture(scope="module", params=[(m, b) for m in MODELS for b in ("openvino", "torch")],
+                ids=lambda p: f"{p[0].split('.')[0]}-{p[1]}")
+def runners(request, model_paths) -> tuple[str, ModelRunner, LiteRTRunner]:
+    """A CPU runner of the port (OpenVINO, the default; or torch's oneDNN fused plan) and
+    LiteRT, for one model."""
+    name, backend = request.param
+    path = model_paths[name]
+    if backend == "openvino":
+        runner = OpenVINORunner(path)
+    else:
+        runner = TorchRunner(path, device="cpu")
+        assert runner.fused, "this torch build should have oneDNN; the fast path is untested"
+    return f"{name} ({backend})", runner, LiteRTRunner(path)
 
 
 def _hand_images(testdata: Path, reference: dict[str, list[dict]]
@@ -99,13 +107,13 @@ def test_real_hand_images_match_litert(runners, testdata, hands_reference) -> No
     name, torch_runner, litert_runner = runners
     h, _ = torch_runner.input_hw
     images = _hand_images(testdata, hands_reference)
-    if name.startswith("hand_landmark"):
+    if "landmark" in name:
         batch = np.stack([_hand_crop(image, hands[0], h) for image, hands in images[:6]])
     else:
         batch = np.stack([_letterbox(image, h) for image, _ in images[:6]])
     ours, theirs = torch_runner(batch), litert_runner(batch)
     _assert_outputs_agree(name, ours, theirs)
-    if name.startswith("hand_landmark"):
+    if "landmark" in name:
         # The crops are real hands: the model must say so, else this test checks little.
         assert np.median(theirs[1]) > 0.5
         assert np.median(ours[1]) > 0.5

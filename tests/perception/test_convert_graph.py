@@ -82,7 +82,7 @@ def test_load_runner_rejects_bad_names_devices_and_inputs(model_paths) -> None:
         load_runner("hand_landmark_lite", device="tpu")
     with pytest.raises(ConfigError, match="CPU only"):
         load_runner("hand_landmark_lite", backend="litert", device="cuda")
-    with pytest.raises(ModelError, match="valid choices: torch, litert"):
+    with pytest.raises(ModelError, match="valid choices: auto, openvino, torch, litert"):
         load_runner("hand_landmark_lite", backend="onnx")
     runner = load_runner(model_paths["hand_landmark_lite.tflite"], device="cpu")
     assert runner.input_hw == (224, 224)

@@ -1,0 +1,193 @@
+"""The CPU default runtime: the torch port of a model, exported to OpenVINO.
+
+The torch module of :mod:`app.perception.torch_graph` stays the source of truth: it is what
+is exported (``torch.export`` with a batch-2 example and a dynamic batch dimension, then
+``openvino.convert_model``), and what runs on CUDA. The recipe, and why:
+
+- H and W are set back to the model's static input size after conversion
+  (``convert_model`` of an ExportedProgram leaves them dynamic); the batch stays dynamic,
+  so one compiled model serves one hand and two. A batch-1 example would fix it at 1.
+- The IR is saved with float32 weights (``save_model`` compresses to float16 by default).
+- Compiled with ``INFERENCE_PRECISION_HINT=f32``: on CPUs with bf16 units OpenVINO's
+  default is bf16, which moved keypoints by up to 19 px in our trial. The compiled
+  model's precision is read back and anything but f32 is refused.
+- ``PERFORMANCE_HINT=LATENCY`` (one stream) and ``INFERENCE_NUM_THREADS`` set explicitly.
+
+Export happens once per model file and runtime version; the IR is cached by
+:mod:`app.perception.ir_cache`. A fresh export is checked against the torch module on a
+fixed input before it is cached.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from app.errors import ConfigError, InvalidInputError, ModelError
+from app.perception import ir_cache
+from app.perception.validation import check_batch
+
+MAX_BATCH = 16
+"""Largest batch the exported model accepts (hands per call)."""
+
+PRECISION = "f32"
+
+AGREEMENT = 1e-3
+"""A fresh export must agree with the torch module within this × each output's magnitude."""
+
+
+def default_threads() -> int:
+    """Threads for the CPU runtimes: the cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _stderr(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def _import_openvino():
+    try:
+        import openvino
+    except ImportError as exc:
+        raise ModelError("the openvino backend needs OpenVINO: pip install openvino "
+                         "(or run with --backend torch)") from exc
+    return openvino
+
+
+def export_ir(module: Any) -> Any:
+    """The ``openvino.Model`` of a TfliteModule: dynamic batch, static H and W, float32."""
+    import torch
+
+    ov = _import_openvino()
+    h, w = module.input_hw
+    batch = torch.export.Dim("batch", min=1, max=MAX_BATCH)
+    example = torch.zeros(2, h, w, 3)
+    program = torch.export.export(module, (example,), dynamic_shapes=({0: batch},))
+    model = ov.convert_model(program)
+    model.reshape({model.inputs[0]: ov.PartialShape([-1, h, w, 3])})
+    return model
+
+
+def _probe(h: int, w: int) -> np.ndarray:
+    """A fixed batch of two (2, h, w, 3) float32 images in [0, 1]."""
+    return np.random.default_rng(11).random((2, h, w, 3), dtype=np.float32)
+
+
+class OpenVINORunner:
+    """A ``.tflite`` model's torch port, run by OpenVINO on the CPU in float32.
+
+    path: the ``.tflite`` file.
+    num_threads: inference threads; default :func:`default_threads`.
+    cache_root: folder of the IR cache; default :func:`app.perception.ir_cache.ir_cache_dir`.
+    core: an ``openvino.Core`` to compile with (default: a new one); whatever precision
+        is set on it, the model is compiled in f32.
+    log: where progress messages of a first start go (default: stderr).
+
+    Attributes: ``input_hw`` (H, W) in [px]; ``num_threads``; ``ir_path``; ``built``
+    (whether this start exported the IR rather than reading the cache); ``startup_s``
+    (seconds from the constructor's start to a compiled model). One instance is used by
+    one thread at a time (it has one inference request).
+    """
+
+    def __init__(self, path: Path | str, num_threads: int | None = None,
+                 cache_root: Path | None = None, core: Any = None,
+                 log: Callable[[str], None] = _stderr) -> None:
+        import torch
+
+        start = time.perf_counter()
+        ov = _import_openvino()
+        self.path = Path(path)
+        self.num_threads = default_threads() if num_threads is None else int(num_threads)
+        if self.num_threads < 1:
+            raise ConfigError(f"num_threads must be >= 1, got {num_threads}")
+        key = ir_cache.make_key(self.path, ov.__version__, torch.__version__.split("+")[0])
+        xml, corrupt = ir_cache.cached_xml(key, cache_root)
+        if corrupt:
+            log(f"OpenVINO: the cached IR of {self.path.name} is corrupt ({corrupt}); "
+                "rebuilding it")
+        core = core or ov.Core()
+        self.built = xml is None
+        module = None
+        if xml is not None:
+            try:
+                model = core.read_model(str(xml))
+            except RuntimeError as exc:
+                log(f"OpenVINO: cannot read the cached IR of {self.path.name} ({exc}); "
+                    "rebuilding it")
+                ir_cache.remove_entry(key, cache_root)
+                self.built = True
+        if self.built:
+            log(f"OpenVINO: first start for {self.path.name} with OpenVINO {ov.__version__}: "
+                "exporting the torch module (once per model file and runtime version)…")
+            from app.perception.torch_graph import load_tflite_module
+
+            module = load_tflite_module(self.path)
+            model = export_ir(module)
+        shape = model.inputs[0].get_partial_shape()
+        self.input_hw = (shape[1].get_length(), shape[2].get_length())
+        self._compiled = core.compile_model(model, "CPU", {
+            "INFERENCE_PRECISION_HINT": PRECISION,
+            "PERFORMANCE_HINT": "LATENCY",
+            "INFERENCE_NUM_THREADS": self.num_threads,
+        })
+        precision = self.precision
+        if precision != PRECISION:
+            raise ModelError(f"OpenVINO compiled {self.path.name} in {precision}, not f32; "
+                             "its keypoints would move by pixels; run with --backend torch")
+        self._request = self._compiled.create_infer_request()
+        self._n_outputs = len(self._compiled.outputs)
+        if module is not None:
+            self._check_against(module)
+            self.ir_path = ir_cache.store(
+                key, lambda target: ov.save_model(model, str(target), compress_to_fp16=False),
+                cache_root)
+            log(f"OpenVINO: {self.path.name} exported and cached in {self.ir_path.parent} "
+                f"({time.perf_counter() - start:.1f} s)")
+        else:
+            self.ir_path = xml
+        self.startup_s = time.perf_counter() - start
+
+    @property
+    def precision(self) -> str:
+        """The compiled model's inference precision (``"f32"``, ``"bf16"``, ``"f16"``)."""
+        value = self._compiled.get_property("INFERENCE_PRECISION_HINT")
+        return value.get_type_name() if hasattr(value, "get_type_name") else str(value)
+
+    def _check_against(self, module: Any) -> None:
+        """Refuse an export whose outputs differ from the torch module's on the probe."""
+        import torch
+
+        probe = _probe(*self.input_hw)
+        with torch.inference_mode():
+            expected = [o.numpy() for o in module(torch.from_numpy(probe))]
+        for k, (ours, theirs) in enumerate(zip(self(probe), expected)):
+            scale = max(float(np.abs(theirs).max()), 1e-6)
+            err = float(np.abs(ours.reshape(theirs.shape) - theirs).max())
+            if err > AGREEMENT * scale:
+                raise ModelError(
+                    f"OpenVINO's export of {self.path.name} disagrees with the torch module "
+                    f"on output {k} by {err:.3g} (magnitude {scale:.3g}); not cached; run "
+                    "with --backend torch and report the OpenVINO version")
+
+    def __call__(self, batch_nhwc: np.ndarray) -> list[np.ndarray]:
+        """batch_nhwc: (B, H, W, 3) float RGB in [0, 1], 1 ≤ B ≤ :data:`MAX_BATCH`.
+        Returns the outputs in TFLite order, each (B, …) float32."""
+        import openvino as ov
+
+        batch = check_batch(batch_nhwc, self.input_hw, self.path.name)
+        if batch.shape[0] > MAX_BATCH:
+            raise InvalidInputError(f"{self.path.name} runs at most {MAX_BATCH} images per call, "
+                              f"got {batch.shape[0]}")
+        x = np.ascontiguousarray(batch, dtype=np.float32)
+        self._request.set_input_tensor(ov.Tensor(x, shared_memory=True))
+        self._request.infer()
+        return [self._request.get_output_tensor(i).data.copy() for i in range(self._n_outputs)]

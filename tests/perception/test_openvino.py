@@ -1,0 +1,130 @@
+"""The default CPU runtime (the torch port exported to OpenVINO): equivalence with LiteRT at
+batch 1 and 2, float32 whatever the core's default, and the IR cache (keyed, reused,
+rebuilt when corrupt)."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from app.errors import ConfigError, InvalidInputError
+from app.perception import HandTracker
+from app.perception.ir_cache import ir_cache_dir
+from app.perception.openvino_runner import OpenVINORunner
+from app.perception.runtime import LiteRTRunner, load_runner, resolve_backend
+
+MODELS = (
+    "palm_detection_full.tflite",
+    "palm_detection_lite.tflite",
+    "hand_landmark_full.tflite",
+    "hand_landmark_lite.tflite",
+)
+
+
+def _agree(ours: list[np.ndarray], theirs: list[np.ndarray], what: str) -> None:
+    assert len(ours) == len(theirs), what
+    for k, (a, b) in enumerate(zip(ours, theirs)):
+        assert a.shape == b.shape and a.dtype == np.float32, f"{what} output {k}"
+        error, bound = float(np.abs(a - b).max()), 1e-3 * float(np.abs(b).max())
+        assert error <= bound, f"{what} output {k}: max |diff| {error:.3g} > {bound:.3g}"
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_default_runtime_matches_litert_at_batch_1_and_2(name, model_paths):
+    runner = load_runner(model_paths[name], device="cpu")
+    assert isinstance(runner, OpenVINORunner) and runner.precision == "f32"
+    litert = LiteRTRunner(model_paths[name])
+    rng = np.random.default_rng(7)
+    for batch in (1, 2):
+        x = rng.random((batch, *runner.input_hw, 3), dtype=np.float32)
+        _agree(runner(x), litert(x), f"{name} batch {batch}")
+
+
+@pytest.fixture
+def fresh_cache(tmp_path):
+    return tmp_path / "ir"
+
+
+def test_a_bf16_default_on_the_core_is_overridden_with_f32(model_paths, fresh_cache):
+    import openvino as ov
+
+    core = ov.Core()
+    core.set_property("CPU", {"INFERENCE_PRECISION_HINT": "bf16"})
+    assert core.get_property("CPU", "INFERENCE_PRECISION_HINT").get_type_name() == "bf16"
+    path = model_paths["hand_landmark_lite.tflite"]
+    runner = OpenVINORunner(path, cache_root=fresh_cache, core=core, log=lambda m: None)
+    assert runner.precision == "f32"
+    x = np.random.default_rng(8).random((2, 224, 224, 3), dtype=np.float32)
+    _agree(runner(x), LiteRTRunner(path)(x), "lite landmark on a bf16-preset core")
+
+
+def test_first_start_exports_and_says_so_and_the_next_start_reads_the_cache(
+        model_paths, fresh_cache):
+    path = model_paths["palm_detection_lite.tflite"]
+    messages: list[str] = []
+    first = OpenVINORunner(path, cache_root=fresh_cache, log=messages.append)
+    assert first.built and first.ir_path.is_file()
+    assert first.ir_path.parent.parent == fresh_cache
+    assert any("exporting" in m for m in messages)
+    assert any(str(first.ir_path.parent) in m for m in messages)
+    messages.clear()
+    second = OpenVINORunner(path, cache_root=fresh_cache, log=messages.append)
+    assert not second.built and messages == []
+    assert second.ir_path == first.ir_path
+    x = np.random.default_rng(9).random((2, 192, 192, 3), dtype=np.float32)
+    for a, b in zip(first(x), second(x)):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_the_cache_is_keyed_by_the_model_file(model_paths, fresh_cache, tmp_path):
+    palm = OpenVINORunner(model_paths["palm_detection_lite.tflite"], cache_root=fresh_cache,
+                          log=lambda m: None)
+    renamed = tmp_path / "palm_detection_lite.tflite"
+    shutil.copy(model_paths["palm_detection_full.tflite"], renamed)
+    other = OpenVINORunner(renamed, cache_root=fresh_cache, log=lambda m: None)
+    assert other.built, "another file of the same name must not read the first one's IR"
+    assert other.ir_path != palm.ir_path
+    assert len(list(fresh_cache.iterdir())) == 2
+
+
+@pytest.mark.parametrize("damage", ["truncate_bin", "drop_manifest", "garble_xml"])
+def test_a_corrupt_cache_entry_is_rebuilt_not_trusted(model_paths, fresh_cache, damage):
+    path = model_paths["hand_landmark_lite.tflite"]
+    good = OpenVINORunner(path, cache_root=fresh_cache, log=lambda m: None)
+    folder = good.ir_path.parent
+    if damage == "truncate_bin":
+        data = (folder / "model.bin").read_bytes()
+        (folder / "model.bin").write_bytes(data[: len(data) // 2])
+    elif damage == "drop_manifest":
+        (folder / "manifest.json").unlink()
+    else:
+        (folder / "model.xml").write_text("<net>not a model")
+    messages: list[str] = []
+    again = OpenVINORunner(path, cache_root=fresh_cache, log=messages.append)
+    assert again.built
+    assert any("corrupt" in m for m in messages)
+    x = np.random.default_rng(10).random((1, 224, 224, 3), dtype=np.float32)
+    _agree(again(x), LiteRTRunner(path)(x), f"rebuilt after {damage}")
+    assert not OpenVINORunner(path, cache_root=fresh_cache, log=lambda m: None).built
+
+
+def test_the_default_cache_lives_in_the_user_cache_dir(model_paths):
+    runner = load_runner(model_paths["palm_detection_full.tflite"], device="cpu")
+    assert runner.ir_path.parent.parent == ir_cache_dir()
+
+
+def test_backend_choice_and_bad_inputs(model_paths):
+    assert resolve_backend("auto", "cpu") == "openvino"
+    assert HandTracker("lite", device="cpu", max_hands=1).backend == "openvino"
+    with pytest.raises(ConfigError, match="CPU only"):
+        resolve_backend("openvino", "cuda")
+    with pytest.raises(ConfigError, match="num_threads"):
+        OpenVINORunner(model_paths["palm_detection_lite.tflite"], num_threads=0)
+    runner = OpenVINORunner(model_paths["palm_detection_lite.tflite"], num_threads=1)
+    assert runner.num_threads == 1
+    with pytest.raises(InvalidInputError, match=r"\(B, 192, 192, 3\)"):
+        runner(np.zeros((1, 224, 224, 3), np.float32))
+    with pytest.raises(InvalidInputError, match="at most"):
+        runner(np.zeros((17, 192, 192, 3), np.float32))
