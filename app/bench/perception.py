@@ -1,15 +1,20 @@
-"""``handsfree bench perception``: per-stage latency of the hand tracker, torch vs LiteRT.
+"""``handsfree bench perception``: the hand tracker's runtimes side by side, in one run.
 
-A photo of a hand is fitted into a 640×480 frame that drifts a few pixels each frame, like
-a camera image of a moving hand. Each mode runs every frame through one tracker per
-backend, interleaved frame by frame so that both see the same inputs under the same load:
+Backends (``--backends``, default all three): ``openvino`` (the default CPU runtime),
+``torch`` (the fallback) and ``litert`` (the official interpreter, the reference). Every
+measurement is interleaved: each frame (or model call) goes through every backend in
+turn before the next one, so all see the same inputs under the same load.
 
-- ``tracking``: :meth:`HandTracker.process` (the palm detector runs only while fewer than
-  ``max_hands`` hands are tracked);
+- ``models``: the models alone on fixed inputs: landmark at batch 1 (one hand) and 2 (two
+  hands; LiteRT runs them as two calls), palm at batch 1.
+- ``tracking``: :meth:`HandTracker.process` on a photo of a hand fitted into a 640×480
+  frame that drifts a few pixels each frame (the palm detector runs only while fewer than
+  ``max_hands`` hands are tracked).
 - ``detect``: :meth:`HandTracker.detect` (palm detection on every frame).
+- start-up (:mod:`app.bench.perception_startup`), unless ``--no-startup``.
 
-Prints a Markdown table of median and p95 per stage (pre-processing, palm, landmark,
-post-processing, and the whole frame) in [ms], and the torch/LiteRT ratio of the medians.
+Prints the load average before and after; a run is called quiet only when both are below
+:data:`QUIET_LOAD`, else it is labelled NOT QUIET and its figures are not the figures.
 """
 
 from __future__ import annotations
@@ -33,6 +38,11 @@ FRAME_WH = (640, 480)
 
 DEFAULT_PHOTO = "four_0c960166-75b0-4c1b-a3cc-2ddbd5a21703.jpg"
 """One-hand photo from the shared test data, used when ``--image`` is not given."""
+
+BACKENDS = ("openvino", "torch", "litert")
+
+QUIET_LOAD = 1.5
+"""A run whose 1-minute load average reaches this, before or after, is not quiet."""
 
 STAGE_LABELS = {
     "preprocess": "pre-processing",
@@ -68,10 +78,13 @@ def video_frames(photo_bgr: np.ndarray, count: int) -> list[np.ndarray]:
     return frames
 
 
-def run_mode(trackers: dict, mode: str, frames: list[np.ndarray],
-             warmup: int) -> dict[str, dict[str, list[float]]]:
+Samples = dict[str, dict[str, list[float]]]
+"""Per backend, per row label, the latencies in [s]."""
+
+
+def run_mode(trackers: dict, mode: str, frames: list[np.ndarray], warmup: int) -> Samples:
     """Per backend and stage, the latencies in [s] of every measured frame."""
-    samples: dict[str, dict[str, list[float]]] = {b: {} for b in trackers}
+    samples: Samples = {b: {} for b in trackers}
     for tracker in trackers.values():
         tracker.reset()
     for k, frame in enumerate(frames):
@@ -80,29 +93,47 @@ def run_mode(trackers: dict, mode: str, frames: list[np.ndarray],
             if k < warmup:
                 continue
             for stage, ms in tracker.last_timings.ms.items():
-                samples[backend].setdefault(stage, []).append(ms / 1e3)
+                samples[backend].setdefault(STAGE_LABELS[stage], []).append(ms / 1e3)
     return samples
 
 
-def table(results: dict[str, dict[str, dict[str, list[float]]]], backends: list[str]) -> str:
-    """Markdown table: one row per mode and stage."""
+def run_models(trackers: dict, rounds: int, warmup: int) -> Samples:
+    """The palm and landmark models of every tracker on fixed inputs, interleaved."""
+    some = next(iter(trackers.values()))
+    rng = np.random.default_rng(0)
+    inputs = {
+        "landmark ×1": ("_landmark", rng.random((1, *some._landmark.input_hw, 3), np.float32)),
+        "landmark ×2": ("_landmark", rng.random((2, *some._landmark.input_hw, 3), np.float32)),
+        "palm ×1": ("_palm", rng.random((1, *some._palm.input_hw, 3), np.float32)),
+    }
+    samples: Samples = {b: {} for b in trackers}
+    for k in range(warmup + rounds):
+        for label, (attr, x) in inputs.items():
+            for backend, tracker in trackers.items():
+                start = time.perf_counter()
+                getattr(tracker, attr)(x)
+                if k >= warmup:
+                    samples[backend].setdefault(label, []).append(time.perf_counter() - start)
+    return samples
+
+
+def table(results: dict[str, Samples], backends: list[str]) -> str:
+    """Markdown table: one row per mode and stage; ratios of medians against LiteRT."""
     header = ["mode", "stage"]
     for b in backends:
         header += [f"{b} median ms", f"{b} p95 ms"]
-    if "litert" in backends and "torch" in backends:
-        header.append("torch / LiteRT")
+    against = [b for b in backends if b != "litert"] if "litert" in backends else []
+    header += [f"{b} / LiteRT" for b in against]
     rows = []
     for mode, per_backend in results.items():
-        for stage, label in STAGE_LABELS.items():
-            stats = {b: summarize_ms(per_backend[b].get(stage, [])) for b in backends}
-            if all(s["n"] == 0 for s in stats.values()):
-                continue
+        labels = list(dict.fromkeys(k for b in backends for k in per_backend[b]))
+        for label in labels:
+            stats = {b: summarize_ms(per_backend[b].get(label, [])) for b in backends}
             row: list[object] = [mode, label]
             for b in backends:
                 row += [stats[b]["median_ms"], stats[b]["p95_ms"]]
-            if len(header) > len(row):
-                t, r = stats["torch"]["median_ms"], stats["litert"]["median_ms"]
-                row.append(f"{t / r:.2f}" if r > 0 else "n/a")
+            ref = stats.get("litert", {}).get("median_ms", float("nan"))
+            row += [f"{stats[b]['median_ms'] / ref:.2f}" if ref > 0 else "n/a" for b in against]
             rows.append(row)
     return markdown_table(header, rows)
 
@@ -115,8 +146,20 @@ def litert_available() -> bool:
     return True
 
 
-def cli(argv: list[str]) -> int:
-    """``handsfree bench perception [--frames N] [--model full|lite] [--image PATH] …``."""
+def load_line(label: str, load: tuple[float, float, float]) -> str:
+    return f"load average {label}: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (1, 5, 15 min)"
+
+
+def quiet_verdict(before: float, after: float) -> str:
+    """The run's label from the 1-minute load average before and after it."""
+    worst = max(before, after)
+    if worst >= QUIET_LOAD:
+        return (f"NOT QUIET: load {worst:.2f} >= {QUIET_LOAD}; these are not the figures, "
+                "rerun on a quiet machine")
+    return f"quiet: load below {QUIET_LOAD} before and after"
+
+
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="handsfree bench perception",
                                      description=__doc__.split("\n")[0])
     parser.add_argument("--frames", type=int, default=300, help="measured frames per mode")
@@ -124,52 +167,85 @@ def cli(argv: list[str]) -> int:
     parser.add_argument("--model", default="full", choices=["full", "lite"])
     parser.add_argument("--max-hands", type=int, default=1,
                         help="hands tracked (the app's default is 1)")
-    parser.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
+    parser.add_argument("--device", default="auto",
+                        help="device of the torch backend: auto, cpu, cuda")
     parser.add_argument("--image", type=Path, default=None,
                         help=f"photo of a hand (default: the shared test photo {DEFAULT_PHOTO})")
     parser.add_argument("--threads", type=int, default=None,
-                        help="torch intra-op threads (default: torch's own choice)")
-    parser.add_argument("--no-litert", action="store_true", help="torch only")
-    args = parser.parse_args(argv)
+                        help="threads of every runtime (default: each runtime's default)")
+    parser.add_argument("--backends", default=",".join(BACKENDS),
+                        help=f"comma-separated, from {', '.join(BACKENDS)}")
+    parser.add_argument("--no-litert", action="store_true", help="leave LiteRT out")
+    parser.add_argument("--no-startup", action="store_true", help="skip the start-up rows")
+    return parser
+
+
+def _backends(args: argparse.Namespace) -> list[str]:
+    backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    unknown = [b for b in backends if b not in BACKENDS]
+    if unknown or not backends:
+        raise ConfigError(f"--backends {args.backends!r}: valid choices are "
+                          f"{', '.join(BACKENDS)}, comma-separated")
+    if args.no_litert or not litert_available():
+        backends = [b for b in backends if b != "litert"]
+    return backends
+
+
+def cli(argv: list[str]) -> int:
+    """``handsfree bench perception [--frames N] [--backends …] [--image PATH] …``."""
+    args = _parser().parse_args(argv)
     if args.frames < 1 or args.warmup < 0:
         raise ConfigError(f"--frames must be >= 1 and --warmup >= 0, got {args.frames}, "
                           f"{args.warmup}")
     if args.threads is not None and args.threads < 1:
         raise ConfigError(f"--threads must be >= 1, got {args.threads}")
+    backends = _backends(args)
     import torch
 
     from app.perception import HandTracker
-
-    if args.threads is not None:
-        torch.set_num_threads(args.threads)
 
     path = args.image or default_image()
     photo = cv2.imread(str(path))
     if photo is None:
         raise ConfigError(f"cannot read an image from {path}")
-    backends = ["torch"] + ([] if args.no_litert or not litert_available() else ["litert"])
+    load_before = os.getloadavg()
     trackers = {b: HandTracker(args.model, device=args.device if b == "torch" else "cpu",
-                               max_hands=args.max_hands, backend=b) for b in backends}
+                               max_hands=args.max_hands, backend=b,
+                               num_threads=args.threads) for b in backends}
     frames = video_frames(photo, args.warmup + args.frames)
-    hands = len(trackers["torch"].detect(frames[0]))
+    hands = len(trackers[backends[0]].detect(frames[0]))
     if hands == 0:
         raise ConfigError(f"no hand found in {path}; pass --image with a photo of a hand")
     print(f"bench perception: {len(frames)} frames per mode, backends {', '.join(backends)}",
           file=sys.stderr)
-    load_start = os.getloadavg()[0]
     results = {}
+    start = time.perf_counter()
+    results["models"] = run_models(trackers, args.frames, args.warmup)
+    print(f"  models: {time.perf_counter() - start:.1f} s", file=sys.stderr)
     for mode in ("tracking", "detect"):
         start = time.perf_counter()
         results[mode] = run_mode(trackers, mode, frames, args.warmup)
         print(f"  {mode}: {time.perf_counter() - start:.1f} s", file=sys.stderr)
-    device = trackers["torch"].device
+    startup = None
+    if not args.no_startup:
+        from app.bench.perception_startup import measure_startup, startup_table
+
+        startup = startup_table(measure_startup(backends, args.model, path))
+    load_after = os.getloadavg()
+    threads = {b: getattr(t._landmark, "num_threads", None) for b, t in trackers.items()}
+    threads["torch"] = torch.get_num_threads() if "torch" in trackers else None
     print(f"Hand tracker, model {args.model}, {FRAME_WH[0]}x{FRAME_WH[1]} frame with "
           f"{hands} hand(s) of {path.name}, max_hands {args.max_hands}; {args.frames} frames "
-          f"per mode after {args.warmup} warm-up; torch {torch.__version__} on {device} with "
-          f"{torch.get_num_threads()} threads, {os.cpu_count()} CPU cores, load average "
-          f"{load_start:.1f} at the start, OMP_WAIT_POLICY "
-          f"{os.environ.get('OMP_WAIT_POLICY', 'unset')}.\n")
+          f"per mode after {args.warmup} warm-up; threads "
+          + ", ".join(f"{b} {n}" for b, n in threads.items() if n is not None)
+          + f"; torch {torch.__version__}, {os.cpu_count()} CPU cores, OMP_WAIT_POLICY "
+          f"{os.environ.get('OMP_WAIT_POLICY', 'unset')}.")
+    print(load_line("before", load_before))
+    print(load_line("after", load_after))
+    print(f"Run: {quiet_verdict(load_before[0], load_after[0])}.\n")
     print(table(results, backends))
+    if startup:
+        print("\n" + startup)
     if "litert" not in backends:
-        print("\nLiteRT not measured (pip install ai-edge-litert, or --no-litert was given).")
+        print("\nLiteRT not measured (pip install ai-edge-litert, or it was left out).")
     return 0

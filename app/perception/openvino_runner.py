@@ -15,7 +15,7 @@ is exported (``torch.export`` with a batch-2 example and a dynamic batch dimensi
 
 Export happens once per model file and runtime version; the IR is cached by
 :mod:`app.perception.ir_cache`. A fresh export is checked against the torch module on a
-fixed input before it is cached.
+fixed input before it is cached. A warm start reads the IR and never imports torch.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
@@ -101,15 +102,13 @@ class OpenVINORunner:
     def __init__(self, path: Path | str, num_threads: int | None = None,
                  cache_root: Path | None = None, core: Any = None,
                  log: Callable[[str], None] = _stderr) -> None:
-        import torch
-
         start = time.perf_counter()
         ov = _import_openvino()
         self.path = Path(path)
         self.num_threads = default_threads() if num_threads is None else int(num_threads)
         if self.num_threads < 1:
             raise ConfigError(f"num_threads must be >= 1, got {num_threads}")
-        key = ir_cache.make_key(self.path, ov.__version__, torch.__version__.split("+")[0])
+        key = ir_cache.make_key(self.path, ov.__version__, version("torch"))
         xml, corrupt = ir_cache.cached_xml(key, cache_root)
         if corrupt:
             log(f"OpenVINO: the cached IR of {self.path.name} is corrupt ({corrupt}); "

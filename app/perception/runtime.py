@@ -55,6 +55,7 @@ class LiteRTRunner:
             raise ModelError(
                 "the LiteRT backend needs ai-edge-litert: pip install ai-edge-litert"
             ) from exc
+        self.num_threads = int(num_threads)
         self._interpreter = Interpreter(model_path=str(path), num_threads=num_threads)
         self._interpreter.allocate_tensors()
         self._input = self._interpreter.get_input_details()[0]

@@ -1,4 +1,4 @@
-"""``handsfree bench perception`` runs and prints the per-stage table (timings not judged)."""
+"""``handsfree bench perception`` runs and prints its tables and the load (timings not judged)."""
 
 from __future__ import annotations
 
@@ -9,19 +9,36 @@ from app.cli import main
 from app.errors import ConfigError
 
 
-def test_bench_prints_every_stage_for_both_modes_and_backends(testdata, model_paths, capsys):
+def test_bench_runs_the_three_runtimes_side_by_side_with_the_load(testdata, model_paths,
+                                                                  capsys):
     image = testdata / "hands" / perception.DEFAULT_PHOTO
     assert main(["bench", "perception", "--frames", "3", "--warmup", "1",
                  "--image", str(image)]) == 0
     out = capsys.readouterr().out
-    lines = [line for line in out.splitlines() if line.startswith("| ")]
-    assert "torch median ms" in lines[0] and "litert p95 ms" in lines[0]
-    assert "torch / LiteRT" in lines[0]
-    rows = {tuple(cell.strip() for cell in line.strip("|").split("|")[:2]) for line in lines[1:]}
+    assert "load average before:" in out and "load average after:" in out
+    assert ("Run: quiet" in out) != ("Run: NOT QUIET" in out)
+    tables = [block for block in out.split("\n\n") if block.startswith("| ")]
+    lines = tables[0].splitlines()
+    for backend in ("openvino", "torch", "litert"):
+        assert f"{backend} median ms" in lines[0] and f"{backend} p95 ms" in lines[0]
+    assert "openvino / LiteRT" in lines[0] and "torch / LiteRT" in lines[0]
+    rows = {tuple(cell.strip() for cell in line.strip("|").split("|")[:2]) for line in lines[2:]}
     for stage in ("pre-processing", "landmark model", "post-processing", "frame"):
         assert ("tracking", stage) in rows and ("detect", stage) in rows
+    for call in ("landmark ×1", "landmark ×2", "palm ×1"):
+        assert ("models", call) in rows
     # With one hand tracked, tracking mode never needs the palm detector after warm-up.
     assert ("detect", "palm model") in rows and ("tracking", "palm model") not in rows
+    startup = {line.split("|")[1].strip(): line for line in tables[1].splitlines()[2:]}
+    assert set(startup) == {"openvino, cold cache", "openvino, warm cache", "torch", "litert"}
+
+
+@pytest.mark.parametrize("before, after, quiet", [(0.4, 1.2, True), (0.4, 1.5, False),
+                                                  (3.0, 0.9, False)])
+def test_a_run_is_called_quiet_only_below_the_load_limit(before, after, quiet):
+    verdict = perception.quiet_verdict(before, after)
+    assert verdict.startswith("quiet") == quiet
+    assert ("NOT QUIET" in verdict) != quiet
 
 
 def test_bench_refuses_an_image_without_a_hand(tmp_path, model_paths):
