@@ -5,11 +5,14 @@ palm detector looks at the whole frame, every palm found (best first, at most
 ``max_hands``) becomes a rotated ROI, and the landmark model reads all ROIs in one batch.
 
 :meth:`HandTracker.process` is for video. The ROI of each hand in the next frame comes from
-this frame's landmarks; the palm detector runs only while fewer than ``max_hands`` hands
-are tracked, and a palm whose ROI overlaps a tracked hand's ROI (IoU > ``track_iou``) is
-that hand again, not a new one; so is a new hand whose landmarks give an ROI overlapping an
-older hand's. A hand whose presence drops to ``min_presence`` or below is
-no longer tracked. A change of frame size starts over.
+this frame's landmarks. The palm detector runs on every frame while no hand is tracked, on
+every ``search_every_frames``-th frame while some but fewer than ``max_hands`` are, and not
+while ``max_hands`` are (MediaPipe searches on every frame until ``max_hands`` are found;
+we trade up to two frames' delay in finding a second hand for the palm model's time on
+the other frames). A palm whose ROI overlaps a tracked hand's ROI (IoU > ``track_iou``) is
+that hand again, not a new one; so is a new hand whose landmarks give an ROI overlapping
+an older hand's. A hand whose presence drops to ``min_presence`` or below is no longer
+tracked. A change of frame size starts over.
 """
 
 from __future__ import annotations
@@ -45,18 +48,25 @@ class TrackerConfig:
     nms_iou: palm boxes overlapping a better one by more than this IoU are merged.
     track_iou: a palm ROI overlapping a tracked hand's ROI by more than this IoU is the
         same hand (and one of two tracked ROIs that overlap this much is dropped).
+    search_every_frames: while some but fewer than ``max_hands`` hands are tracked, the
+        palm detector looks for more on every this-many-th frame (1: every frame, as
+        MediaPipe does); with no hand tracked it runs on every frame.
     """
 
     min_detection_score: float = 0.5
     min_presence: float = 0.5
     nms_iou: float = 0.3
     track_iou: float = 0.5
+    search_every_frames: int = 3
 
     def __post_init__(self) -> None:
         for name in ("min_detection_score", "min_presence", "nms_iou", "track_iou"):
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
                 raise ConfigError(f"{name} must be in [0, 1], got {value}")
+        every = self.search_every_frames
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ConfigError(f"search_every_frames must be an integer >= 1, got {every!r}")
 
 
 def _usable(roi: Roi) -> bool:
@@ -128,6 +138,8 @@ class HandTracker:
         self._tracks: list[_Track] = []
         self._frame_hw: tuple[int, int] | None = None
         self._next_id = 0
+        self._frames_unsearched = 0
+        """Frames :meth:`process` ran without the palm detector since it last ran."""
         self.last_timings = StageTimes()
         """Per-stage latency of the last call in [ms]: keys of :data:`STAGES` that ran,
         and ``"total"``."""
@@ -163,7 +175,9 @@ class HandTracker:
             self._tracks = []
             self._frame_hw = image.shape[:2]
         tracks = list(self._tracks)
-        ran_palm = len(tracks) < self.max_hands
+        ran_palm = not tracks or (len(tracks) < self.max_hands and self._frames_unsearched + 1
+                                  >= self.config.search_every_frames)
+        self._frames_unsearched = 0 if ran_palm else self._frames_unsearched + 1
         if ran_palm:
             for palm in self._detect_palms(image, timer):
                 if len(tracks) >= self.max_hands:

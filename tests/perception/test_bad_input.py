@@ -144,3 +144,11 @@ def test_broken_model_outputs_never_leave_the_tracker(hand_tracker, testdata, mo
     for _ in range(2):
         assert tracker.process(image) == []
         assert tracker.last_ran_palm
+
+
+@pytest.mark.parametrize("every", [0, -2, 1.5, True])
+def test_a_bad_search_interval_is_refused(every):
+    from app.perception import TrackerConfig
+
+    with pytest.raises(ConfigError, match="search_every_frames must be an integer >= 1"):
+        TrackerConfig(search_every_frames=every)

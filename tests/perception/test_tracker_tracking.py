@@ -77,14 +77,37 @@ def test_a_lost_hand_is_found_again_by_the_palm_detector(one_hand, hand_tracker)
 
 def test_with_room_for_more_hands_the_palm_detector_keeps_looking(one_hand, hand_tracker):
     tracker = hand_tracker(max_hands=2)
-    ids = set()
-    for frame in moving(one_hand, 4):
+    ids, ran_palm = set(), []
+    for frame in moving(one_hand, 7):
         hands = tracker.process(frame)
-        assert tracker.last_ran_palm
+        ran_palm.append(tracker.last_ran_palm)
         # The palm found again is the tracked hand, not a second one.
         assert len(hands) == 1
         ids.add(hands[0].track_id)
     assert len(ids) == 1
+    every = tracker.config.search_every_frames
+    assert every == 3
+    assert ran_palm == [k % every == 0 for k in range(7)]
+
+
+def test_a_second_hand_is_found_within_the_search_interval(testdata, hand_tracker):
+    tracker = hand_tracker(max_hands=2)
+    both = cv2.imread(str(testdata / "hands" / TWO_HANDS))
+    one = both.copy()
+    one[300:, 250:] = 127  # hides the hand in the lower right
+    assert [len(tracker.process(one)) for _ in range(4)] == [1] * 4
+    found = [len(tracker.process(both)) for _ in range(tracker.config.search_every_frames)]
+    assert found[-1] == 2 and found[:-1] == [1] * (len(found) - 1)
+    assert len(tracker.process(both)) == 2 and not tracker.last_ran_palm
+
+
+def test_searching_on_every_frame_as_mediapipe_does(one_hand, model_paths):
+    from app.perception import HandTracker, TrackerConfig
+
+    tracker = HandTracker("lite", device="cpu", max_hands=2,
+                          config=TrackerConfig(search_every_frames=1))
+    for frame in moving(one_hand, 3):
+        assert len(tracker.process(frame)) == 1 and tracker.last_ran_palm
 
 
 def test_two_hands_are_tracked_in_one_landmark_batch(testdata, hand_tracker, monkeypatch):
