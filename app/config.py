@@ -94,6 +94,8 @@ class PipelineConfig:
         (counted), so a slow stage never works on a backlog.
     model: the HandTracker model, ``full`` or ``lite``.
     device: torch device for the HandTracker (``auto``, ``cpu``, ``cuda``).
+    backend: the HandTracker's runtime (``auto``: torch on CUDA when there is a GPU,
+        else ``openvino``; or ``openvino``, ``torch``, ``litert``).
     max_hands: most hands tracked at once.
     """
 
@@ -102,11 +104,15 @@ class PipelineConfig:
     stale_frame_s: float = 0.5
     model: str = "full"
     device: str = "auto"
+    backend: str = "auto"
     max_hands: int = 1
 
     def __post_init__(self) -> None:
+        from app.perception.runtime import check_backend
+
         if self.model not in ("full", "lite"):
             raise ConfigError(f"unknown model {self.model!r}; valid choices: full, lite")
+        check_backend(self.backend)
         if self.restart_backoff_s < 0.0 or self.frame_wait_s <= 0.0 or self.stale_frame_s <= 0.0:
             raise ConfigError("pipeline times need restart_backoff_s >= 0 and frame_wait_s, "
                               f"stale_frame_s > 0 [s]; got {self.restart_backoff_s}, "

@@ -42,7 +42,7 @@ class LazyTracker:
 
                 c = self._config
                 self._tracker = HandTracker(model=c.model, device=c.device,
-                                            max_hands=c.max_hands)
+                                            max_hands=c.max_hands, backend=c.backend)
             return self._tracker
 
     def process(self, frame_bgr: np.ndarray) -> list[Hand]:

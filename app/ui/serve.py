@@ -29,6 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rosbridge-url", default="ws://127.0.0.1:9090")
     p.add_argument("--model", default="full", choices=("full", "lite"),
                    help="hand landmark model")
+    p.add_argument("--backend", default="auto", choices=("auto", "openvino", "torch", "litert"),
+                   help="hand models' runtime (auto: torch on CUDA if present, else openvino)")
     p.add_argument("--fps", type=float, default=30.0, help="rate of file/folder/demo sources")
     p.add_argument("--record", type=Path, default=None, metavar="DIR",
                    help="record the processed frames and states into DIR (play back with "
@@ -42,7 +44,7 @@ def config_from_args(args: argparse.Namespace) -> AppConfig:
     return AppConfig(
         server=ServerConfig(host=args.host, port=args.port, api_port=args.api_port),
         source=SourceConfig(spec=args.source, fps=args.fps),
-        pipeline=PipelineConfig(model=args.model),
+        pipeline=PipelineConfig(model=args.model, backend=args.backend),
         profile=args.profile, robot=args.robot, bridge=args.bridge,
         rosbridge_url=args.rosbridge_url, record=args.record)
 

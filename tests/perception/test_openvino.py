@@ -128,3 +128,17 @@ def test_backend_choice_and_bad_inputs(model_paths):
         runner(np.zeros((1, 224, 224, 3), np.float32))
     with pytest.raises(InvalidInputError, match="at most"):
         runner(np.zeros((17, 192, 192, 3), np.float32))
+
+
+@pytest.mark.parametrize("option, expected", [([], "openvino"), (["--backend", "torch"], "torch")])
+def test_the_serve_option_picks_the_trackers_runtime(model_paths, testdata, option, expected):
+    import cv2
+
+    from app.ui._wiring import LazyTracker
+    from app.ui.serve import build_parser, config_from_args
+
+    config = config_from_args(build_parser().parse_args(["--model", "lite", *option]))
+    tracker = LazyTracker(config.pipeline)
+    image = cv2.imread(str(testdata / "hands" / "four_0c960166-75b0-4c1b-a3cc-2ddbd5a21703.jpg"))
+    assert len(tracker.process(image)) == 1
+    assert tracker._get().backend == expected
