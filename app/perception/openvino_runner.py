@@ -30,12 +30,12 @@ from typing import Any
 
 import numpy as np
 
-from app.errors import ConfigError, InvalidInputError, ModelError
+from app.errors import ConfigError, ModelError
 from app.perception import ir_cache
 from app.perception.validation import check_batch
 
 MAX_BATCH = 16
-"""Largest batch the exported model accepts (hands per call)."""
+"""Largest batch the exported model runs in one call (hands); larger ones run in parts."""
 
 PRECISION = "f32"
 
@@ -113,7 +113,7 @@ class OpenVINORunner:
         if corrupt:
             log(f"OpenVINO: the cached IR of {self.path.name} is corrupt ({corrupt}); "
                 "rebuilding it")
-        core = core or ov.Core()
+        core = ov.Core() if core is None else core
         self.built = xml is None
         module = None
         if xml is not None:
@@ -146,11 +146,16 @@ class OpenVINORunner:
         self._n_outputs = len(self._compiled.outputs)
         if module is not None:
             self._check_against(module)
-            self.ir_path = ir_cache.store(
-                key, lambda target: ov.save_model(model, str(target), compress_to_fp16=False),
-                cache_root)
-            log(f"OpenVINO: {self.path.name} exported and cached in {self.ir_path.parent} "
-                f"({time.perf_counter() - start:.1f} s)")
+            try:
+                self.ir_path = ir_cache.store(
+                    key, lambda target: ov.save_model(model, str(target),
+                                                      compress_to_fp16=False), cache_root)
+                log(f"OpenVINO: {self.path.name} exported and cached in "
+                    f"{self.ir_path.parent} ({time.perf_counter() - start:.1f} s)")
+            except OSError as exc:
+                self.ir_path = None
+                log(f"OpenVINO: {self.path.name} exported but not cached ({exc}); the next "
+                    "start exports it again")
         else:
             self.ir_path = xml
         self.startup_s = time.perf_counter() - start
@@ -178,14 +183,14 @@ class OpenVINORunner:
                     "with --backend torch and report the OpenVINO version")
 
     def __call__(self, batch_nhwc: np.ndarray) -> list[np.ndarray]:
-        """batch_nhwc: (B, H, W, 3) float RGB in [0, 1], 1 ≤ B ≤ :data:`MAX_BATCH`.
-        Returns the outputs in TFLite order, each (B, …) float32."""
+        """batch_nhwc: (B, H, W, 3) float RGB in [0, 1], B ≥ 1 (more than :data:`MAX_BATCH`
+        run in parts). Returns the outputs in TFLite order, each (B, …) float32."""
         import openvino as ov
 
         batch = check_batch(batch_nhwc, self.input_hw, self.path.name)
         if batch.shape[0] > MAX_BATCH:
-            raise InvalidInputError(f"{self.path.name} runs at most {MAX_BATCH} images per call, "
-                              f"got {batch.shape[0]}")
+            parts = [self(batch[i:i + MAX_BATCH]) for i in range(0, len(batch), MAX_BATCH)]
+            return [np.concatenate(outputs) for outputs in zip(*parts)]
         x = np.ascontiguousarray(batch, dtype=np.float32)
         self._request.set_input_tensor(ov.Tensor(x, shared_memory=True))
         self._request.infer()

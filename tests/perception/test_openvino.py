@@ -126,8 +126,22 @@ def test_backend_choice_and_bad_inputs(model_paths):
     assert runner.num_threads == 1
     with pytest.raises(InvalidInputError, match=r"\(B, 192, 192, 3\)"):
         runner(np.zeros((1, 224, 224, 3), np.float32))
-    with pytest.raises(InvalidInputError, match="at most"):
-        runner(np.zeros((17, 192, 192, 3), np.float32))
+    many = np.random.default_rng(12).random((18, 192, 192, 3), dtype=np.float32)
+    in_parts = runner(many)
+    assert [o.shape[0] for o in in_parts] == [18, 18]
+    for a, b in zip(in_parts, runner(many[16:])):
+        np.testing.assert_allclose(a[16:], b, rtol=1e-5, atol=1e-4)
+
+
+def test_an_unwritable_cache_still_runs_and_says_it_did_not_cache(model_paths, tmp_path):
+    blocked = tmp_path / "file-not-folder"
+    blocked.write_text("")
+    messages: list[str] = []
+    runner = OpenVINORunner(model_paths["palm_detection_lite.tflite"], cache_root=blocked,
+                            log=messages.append)
+    assert runner.built and runner.ir_path is None
+    assert any("not cached" in m for m in messages)
+    assert runner(np.zeros((1, 192, 192, 3), np.float32))[0].shape == (1, 2016, 18)
 
 
 @pytest.mark.parametrize("option, expected", [([], "openvino"), (["--backend", "torch"], "torch")])
