@@ -11,7 +11,10 @@ is exported (``torch.export`` with a batch-2 example and a dynamic batch dimensi
 - Compiled with ``INFERENCE_PRECISION_HINT=f32``: on CPUs with bf16 units OpenVINO's
   default is bf16, which moved keypoints by up to 19 px in our trial. The compiled
   model's precision is read back and anything but f32 is refused.
-- ``PERFORMANCE_HINT=LATENCY`` (one stream) and ``INFERENCE_NUM_THREADS`` set explicitly.
+- ``PERFORMANCE_HINT=LATENCY`` (one stream), ``INFERENCE_NUM_THREADS`` and
+  ``ENABLE_CPU_PINNING`` set explicitly. On the shared 2-core machine at load 18, with the
+  landmark model interleaved in one process, 2 pinned threads measured 10-24 ms median,
+  2 unpinned 32-50 ms, 1 thread 46-66 ms (LiteRT 18-25 ms beside them).
 
 Export happens once per model file and runtime version; the IR is cached by
 :mod:`app.perception.ir_cache`. A fresh export is checked against the torch module on a
@@ -137,6 +140,7 @@ class OpenVINORunner:
             "INFERENCE_PRECISION_HINT": PRECISION,
             "PERFORMANCE_HINT": "LATENCY",
             "INFERENCE_NUM_THREADS": self.num_threads,
+            "ENABLE_CPU_PINNING": True,
         })
         precision = self.precision
         if precision != PRECISION:
