@@ -112,28 +112,9 @@ class OpenVINORunner:
         if self.num_threads < 1:
             raise ConfigError(f"num_threads must be >= 1, got {num_threads}")
         key = ir_cache.make_key(self.path, ov.__version__, version("torch"))
-        xml, corrupt = ir_cache.cached_xml(key, cache_root)
-        if corrupt:
-            log(f"OpenVINO: the cached IR of {self.path.name} is corrupt ({corrupt}); "
-                "rebuilding it")
         core = ov.Core() if core is None else core
-        self.built = xml is None
-        module = None
-        if xml is not None:
-            try:
-                model = core.read_model(str(xml))
-            except RuntimeError as exc:
-                log(f"OpenVINO: cannot read the cached IR of {self.path.name} ({exc}); "
-                    "rebuilding it")
-                ir_cache.remove_entry(key, cache_root)
-                self.built = True
-        if self.built:
-            log(f"OpenVINO: first start for {self.path.name} with OpenVINO {ov.__version__}: "
-                "exporting the torch module (once per model file and runtime version)…")
-            from app.perception.torch_graph import load_tflite_module
-
-            module = load_tflite_module(self.path)
-            model = export_ir(module)
+        model, module = self._read_or_export(core, key, cache_root, log)
+        self.built = module is not None
         shape = model.inputs[0].get_partial_shape()
         self.input_hw = (shape[1].get_length(), shape[2].get_length())
         self._compiled = core.compile_model(model, "CPU", {
@@ -161,8 +142,31 @@ class OpenVINORunner:
                 log(f"OpenVINO: {self.path.name} exported but not cached ({exc}); the next "
                     "start exports it again")
         else:
-            self.ir_path = xml
+            self.ir_path = ir_cache.entry_dir(key, cache_root) / "model.xml"
         self.startup_s = time.perf_counter() - start
+
+    def _read_or_export(self, core: Any, key: ir_cache.IrKey, cache_root: Path | None,
+                        log: Callable[[str], None]) -> tuple[Any, Any]:
+        """(openvino.Model, None) from a good cache entry, else (the fresh export, the
+        torch module it was exported from); a corrupt or unreadable entry is removed."""
+        xml, corrupt = ir_cache.cached_xml(key, cache_root)
+        if corrupt:
+            log(f"OpenVINO: the cached IR of {self.path.name} is corrupt ({corrupt}); "
+                "rebuilding it")
+        if xml is not None:
+            try:
+                return core.read_model(str(xml)), None
+            except RuntimeError as exc:
+                log(f"OpenVINO: cannot read the cached IR of {self.path.name} ({exc}); "
+                    "rebuilding it")
+                ir_cache.remove_entry(key, cache_root)
+        from app.perception.torch_graph import load_tflite_module
+
+        log(f"OpenVINO: first start for {self.path.name} with OpenVINO "
+            f"{key.openvino_version}: exporting the torch module (once per model file and "
+            "runtime version)…")
+        module = load_tflite_module(self.path)
+        return export_ir(module), module
 
     @property
     def precision(self) -> str:
