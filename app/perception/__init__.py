@@ -4,7 +4,9 @@
 >>> hands = tracker.process(frame_bgr)          # video; tracker.detect(image) for photos
 >>> overlay = draw_hands(frame_bgr, hands)
 
-Torch's OpenMP threads are set to sleep when idle by :mod:`app` (see its docstring).
+The models run on OpenVINO on the CPU by default, torch on CUDA when there is a GPU
+(``backend="auto"``; see :mod:`app.perception.runtime`). Torch's OpenMP threads are set to
+sleep when idle by :mod:`app` (see its docstring).
 """
 
 from __future__ import annotations

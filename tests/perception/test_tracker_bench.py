@@ -65,3 +65,8 @@ def test_importing_perception_sets_a_passive_openmp_policy_unless_the_user_chose
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, timeout=120, check=True).stdout.split()
     assert out[-1] == expected
+
+
+def test_bench_refuses_an_unknown_backend_and_names_the_valid_ones():
+    with pytest.raises(ConfigError, match="openvino, torch, litert"):
+        perception.cli(["--backends", "openvino,onnx"])
