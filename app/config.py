@@ -83,6 +83,11 @@ class SourceConfig:
                               f"{self.reopen_min_s} and {self.reopen_max_s}")
 
 
+TRACKER_BACKENDS = ("auto", "openvino", "torch", "litert")
+"""The HandTracker's runtimes (``app.perception.runtime.BACKENDS``, which a test keeps equal;
+config sits below perception, so it names them itself)."""
+
+
 @dataclass(frozen=True)
 class PipelineConfig:
     """The pipeline worker.
@@ -108,11 +113,11 @@ class PipelineConfig:
     max_hands: int = 1
 
     def __post_init__(self) -> None:
-        from app.perception.runtime import check_backend
-
         if self.model not in ("full", "lite"):
             raise ConfigError(f"unknown model {self.model!r}; valid choices: full, lite")
-        check_backend(self.backend)
+        if self.backend not in TRACKER_BACKENDS:
+            raise ConfigError(f"unknown backend {self.backend!r}; valid choices: "
+                              + ", ".join(TRACKER_BACKENDS))
         if self.restart_backoff_s < 0.0 or self.frame_wait_s <= 0.0 or self.stale_frame_s <= 0.0:
             raise ConfigError("pipeline times need restart_backoff_s >= 0 and frame_wait_s, "
                               f"stale_frame_s > 0 [s]; got {self.restart_backoff_s}, "

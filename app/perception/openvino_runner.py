@@ -35,7 +35,7 @@ import numpy as np
 
 from app.errors import ConfigError, ModelError
 from app.perception import ir_cache
-from app.perception.validation import check_batch
+from app.perception.runtime import check_batch
 
 MAX_BATCH = 16
 """Largest batch the exported model runs in one call (hands); larger ones run in parts."""

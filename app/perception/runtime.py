@@ -17,8 +17,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from app.errors import ConfigError, ModelError, choices_message
-from app.perception.validation import check_batch
+from app.errors import ConfigError, InvalidInputError, ModelError, choices_message
 
 if TYPE_CHECKING:
     import torch
@@ -35,6 +34,24 @@ class ModelRunner(Protocol):
     def __call__(self, batch_nhwc: np.ndarray) -> list[np.ndarray]:
         """batch_nhwc: (B, H, W, 3) float32 RGB in [0, 1]. Returns outputs, each (B, ...)."""
         ...
+
+
+def check_batch(batch_nhwc: object, input_hw: tuple[int, int], model: str) -> np.ndarray:
+    """Validate a model input batch: (B, H, W, 3) floats with B >= 1 and (H, W) = input_hw.
+
+    model: the model's name, for error messages. Returns the batch as an array.
+    """
+    batch = np.asarray(batch_nhwc)
+    h, w = input_hw
+    if batch.ndim != 4 or batch.shape[1:] != (h, w, 3) or batch.shape[0] < 1:
+        raise InvalidInputError(
+            f"{model} expects a (B, {h}, {w}, 3) batch, got shape {batch.shape}"
+        )
+    if not np.issubdtype(batch.dtype, np.floating):
+        raise InvalidInputError(
+            f"{model} expects float RGB values in [0, 1], got dtype {batch.dtype}"
+        )
+    return batch
 
 
 class LiteRTRunner:

@@ -7,7 +7,14 @@ import signal
 import threading
 from pathlib import Path
 
-from app.config import DEFAULT_PROFILE, AppConfig, PipelineConfig, ServerConfig, SourceConfig
+from app.config import (
+    DEFAULT_PROFILE,
+    TRACKER_BACKENDS,
+    AppConfig,
+    PipelineConfig,
+    ServerConfig,
+    SourceConfig,
+)
 from app.sources import VALID_FORMS, parse_source_spec
 
 
@@ -29,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rosbridge-url", default="ws://127.0.0.1:9090")
     p.add_argument("--model", default="full", choices=("full", "lite"),
                    help="hand landmark model")
-    p.add_argument("--backend", default="auto", choices=("auto", "openvino", "torch", "litert"),
+    p.add_argument("--backend", default="auto", choices=TRACKER_BACKENDS,
                    help="hand models' runtime (auto: torch on CUDA if present, else openvino)")
     p.add_argument("--fps", type=float, default=30.0, help="rate of file/folder/demo sources")
     p.add_argument("--record", type=Path, default=None, metavar="DIR",
@@ -53,7 +60,7 @@ def cli(argv: list[str]) -> int:
     """Run until Ctrl-C (or SIGTERM); returns 0 after a clean stop."""
     args = build_parser().parse_args(argv)
     config = config_from_args(args)
-    from app.ui._app import TeleopApp
+    from app.ui.teleop_app import TeleopApp
 
     app = TeleopApp(config)
     app.start()

@@ -47,6 +47,7 @@ def fresh_cache(tmp_path):
     return tmp_path / "ir"
 
 
+@pytest.mark.slow
 def test_a_bf16_default_on_the_core_is_overridden_with_f32(model_paths, fresh_cache):
     import openvino as ov
 
@@ -60,6 +61,7 @@ def test_a_bf16_default_on_the_core_is_overridden_with_f32(model_paths, fresh_ca
     _agree(runner(x), LiteRTRunner(path)(x), "lite landmark on a bf16-preset core")
 
 
+@pytest.mark.slow
 def test_first_start_exports_and_says_so_and_the_next_start_reads_the_cache(
         model_paths, fresh_cache):
     path = model_paths["palm_detection_lite.tflite"]
@@ -78,6 +80,7 @@ def test_first_start_exports_and_says_so_and_the_next_start_reads_the_cache(
         np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.slow
 def test_the_cache_is_keyed_by_the_model_file(model_paths, fresh_cache, tmp_path):
     palm = OpenVINORunner(model_paths["palm_detection_lite.tflite"], cache_root=fresh_cache,
                           log=lambda m: None)
@@ -89,6 +92,7 @@ def test_the_cache_is_keyed_by_the_model_file(model_paths, fresh_cache, tmp_path
     assert len(list(fresh_cache.iterdir())) == 2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("damage", ["truncate_bin", "drop_manifest", "garble_xml"])
 def test_a_corrupt_cache_entry_is_rebuilt_not_trusted(model_paths, fresh_cache, damage):
     path = model_paths["hand_landmark_lite.tflite"]
@@ -133,6 +137,7 @@ def test_backend_choice_and_bad_inputs(model_paths):
         np.testing.assert_allclose(a[16:], b, rtol=1e-5, atol=1e-4)
 
 
+@pytest.mark.slow
 def test_an_unwritable_cache_still_runs_and_says_it_did_not_cache(model_paths, tmp_path):
     blocked = tmp_path / "file-not-folder"
     blocked.write_text("")
@@ -144,11 +149,12 @@ def test_an_unwritable_cache_still_runs_and_says_it_did_not_cache(model_paths, t
     assert runner(np.zeros((1, 192, 192, 3), np.float32))[0].shape == (1, 2016, 18)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("option, expected", [([], "openvino"), (["--backend", "torch"], "torch")])
 def test_the_serve_option_picks_the_trackers_runtime(model_paths, testdata, option, expected):
     import cv2
 
-    from app.ui._wiring import LazyTracker
+    from app.teleop.stages import LazyTracker
     from app.ui.serve import build_parser, config_from_args
 
     config = config_from_args(build_parser().parse_args(["--model", "lite", *option]))
@@ -156,3 +162,12 @@ def test_the_serve_option_picks_the_trackers_runtime(model_paths, testdata, opti
     image = cv2.imread(str(testdata / "hands" / "four_0c960166-75b0-4c1b-a3cc-2ddbd5a21703.jpg"))
     assert len(tracker.process(image)) == 1
     assert tracker._get().backend == expected
+
+
+def test_the_apps_backend_choices_are_the_runtimes():
+    from app.config import TRACKER_BACKENDS, PipelineConfig
+    from app.perception.runtime import BACKENDS
+
+    assert TRACKER_BACKENDS == BACKENDS
+    with pytest.raises(ConfigError, match="valid choices: auto, openvino, torch, litert"):
+        PipelineConfig(backend="onnx")

@@ -9,6 +9,7 @@ from app.cli import main
 from app.errors import ConfigError
 
 
+@pytest.mark.slow
 def test_bench_runs_the_three_runtimes_side_by_side_with_the_load(testdata, model_paths,
                                                                   capsys):
     image = testdata / "hands" / perception.DEFAULT_PHOTO
@@ -41,6 +42,7 @@ def test_a_run_is_called_quiet_only_below_the_load_limit(before, after, quiet):
     assert ("NOT QUIET" in verdict) != quiet
 
 
+@pytest.mark.slow
 def test_bench_refuses_an_image_without_a_hand(tmp_path, model_paths):
     import cv2
     import numpy as np
@@ -51,6 +53,7 @@ def test_bench_refuses_an_image_without_a_hand(tmp_path, model_paths):
         perception.cli(["--frames", "1", "--image", str(blank), "--no-litert"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("preset, expected", [(None, "PASSIVE"), ("ACTIVE", "ACTIVE")])
 def test_importing_perception_sets_a_passive_openmp_policy_unless_the_user_chose(preset,
                                                                                 expected):

@@ -41,6 +41,7 @@ def one_hand(testdata):
     return cv2.imread(str(testdata / "hands" / ONE_HAND))
 
 
+@pytest.mark.slow
 def test_tracking_reuses_the_roi_and_agrees_with_detect(one_hand, hand_tracker):
     tracker = hand_tracker(max_hands=1)
     frames = moving(one_hand, 8)
@@ -101,6 +102,7 @@ def test_a_second_hand_is_found_within_the_search_interval(testdata, hand_tracke
     assert len(tracker.process(both)) == 2 and not tracker.last_ran_palm
 
 
+@pytest.mark.slow
 def test_searching_on_every_frame_as_mediapipe_does(one_hand, model_paths):
     from app.perception import HandTracker, TrackerConfig
 
