@@ -210,6 +210,11 @@ class RobotController:
             if not is_finite_time(now):              # NaN or inf: the watchdog never trips
                 raise SafetyError(f"target time must be a finite time in [s] on the "
                                   f"controller's clock (time.monotonic()), got {now_s!r}; refused")
+            ahead_s = now - self._clock()
+            if ahead_s > self.config.safety.future_tolerance_s:   # would keep the watchdog fresh
+                raise SafetyError(f"target time is {ahead_s:.3f} s ahead of the controller's "
+                                  "clock (time.monotonic()); stamp targets with their capture "
+                                  "time, never a later one; refused")
             checked = safety.check(target_R)
         except SafetyError as exc:
             with self._lock:

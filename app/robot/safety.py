@@ -24,9 +24,18 @@ class SafetyConfig:
     """Settings of the safety stage.
 
     watchdog_timeout_s: commands older than this, in [s], are stale and the robot holds.
+    future_tolerance_s: a target stamped later than the controller's clock by more than
+        this, in [s], is refused (a future stamp would keep the watchdog fresh).
     """
 
     watchdog_timeout_s: float = 0.2
+    future_tolerance_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name in ("watchdog_timeout_s", "future_tolerance_s"):
+            value = getattr(self, name)
+            if not (is_finite_time(value) and value >= 0.0):
+                raise InvalidInputError(f"{name} must be a finite time >= 0 [s], got {value!r}")
 
 
 def is_finite_time(t_s: object) -> bool:
@@ -45,8 +54,9 @@ class Watchdog:
     """
 
     def __init__(self, timeout_s: float = 0.2) -> None:
-        if not timeout_s > 0:
-            raise InvalidInputError(f"watchdog timeout must be > 0 [s], got {timeout_s}")
+        if not (is_finite_time(timeout_s) and timeout_s > 0):  # inf would never go stale
+            raise InvalidInputError(f"watchdog timeout must be a finite time > 0 [s], "
+                                    f"got {timeout_s!r}")
         self.timeout_s = float(timeout_s)
         self._last_s: float | None = None
         self._lock = threading.Lock()

@@ -45,6 +45,8 @@ def apply_command(controls: TeleopControls, body: object) -> dict[str, Any]:
         ``{"frames_to_pick": 7}``, ``{"scale": 2.0}`` (K_s), ``{"enable": true}``,
         ``{"reset": true}``, ``{"home": true}``.
     Raises :class:`InvalidInputError` (nothing applied) for an unknown key or a bad value.
+    With ``"estop": true`` the e-stop is applied and ``enable``, ``reset`` and ``home`` in
+    the same body are ignored: the robot stays latched.
     """
     if not isinstance(body, dict) or not body:
         raise InvalidInputError("a command is a non-empty JSON object; valid keys: "
@@ -65,7 +67,11 @@ def apply_command(controls: TeleopControls, body: object) -> dict[str, Any]:
     flags = {key: _flag(body, key) for key in ("enable", "estop", "reset", "home") if key in body}
 
     if flags.get("estop"):
+        # stopping wins: nothing in the same body may release or restart the robot
         controls.estop()
+        flags = {key: value for key, value in flags.items() if key == "estop"}
+        body = {key: value for key, value in body.items() if key not in ("enable", "reset",
+                                                                          "home")}
     if flags.get("reset"):
         controls.reset()
     if "mode" in body:

@@ -167,6 +167,8 @@ class RobotAdapter:
     def set_target(self, p_R: np.ndarray, timestamp_s: float) -> IkReport:
         state = self.controller.state
         with self._lock:
+            if self._enabled and self.controller.estop_latch.engaged:
+                self._enabled = False                # any e-stop drops the deadman
             if not self._enabled:
                 self.hold("deadman released: tick 'Enable' to move")
             else:
@@ -234,12 +236,23 @@ class Teleop:
         self.mapper.update_workspace_map(scale=k_s)
 
     def set_enabled(self, enabled: bool) -> None:
+        """The deadman; Enable is refused while the e-stop is latched."""
+        if enabled and self.robot.controller.estop_latch.engaged:
+            raise InvalidInputError("the e-stop is latched: reset it first, then enable")
+        if enabled and not self.robot.enabled:
+            self.gestures.reset()                    # a fresh arming gesture is needed
         self.robot.set_enabled(enabled)
 
     def estop(self) -> None:
+        """Latch the e-stop, drop the deadman and forget the gestures' picks."""
         self.robot.controller.estop("operator e-stop")
+        self.robot.set_enabled(False)
+        self.gestures.reset()
 
     def reset(self) -> None:
+        """Release the e-stop; the robot holds until Enable and a fresh arming gesture."""
+        self.robot.set_enabled(False)
+        self.gestures.reset()
         self.robot.controller.reset()
 
     def home(self) -> None:
@@ -251,7 +264,7 @@ class Teleop:
     def settings(self) -> dict[str, Any]:
         return {"mode": self.gestures.mode, "frames_to_pick": self.gestures.frames_to_pick,
                 "scale": self.mapper.workspace_map.scale, "enabled": self.robot.enabled,
-                "estop": self.robot.controller.state.estop}
+                "estop": self.robot.controller.estop_latch.engaged}
 
     def switch_profile(self, profile: CalibrationProfile, robot: RobotConfig) -> None:
         """Use ``profile`` from the next frame on (the wizard's save): the robot holds, the

@@ -17,6 +17,7 @@ class _RecordingController:
     def __init__(self) -> None:
         self.calls: list[str] = []
         self.during_set_target = None
+        self.estop_latch = SimpleNamespace(engaged=False)
         self.state = SimpleNamespace(ik_q=None, q=np.zeros(7), ik_error_m=float("nan"),
                                      reached=False, clipped=False)
 

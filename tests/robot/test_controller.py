@@ -301,3 +301,31 @@ def test_the_loop_thread_outlives_a_failure_outside_the_tick_handler(model, work
         assert "status read failed" in controller.state.error
     finally:
         controller.stop()
+
+
+def test_a_target_stamped_in_the_future_is_refused_and_the_robot_holds(model, workspace):
+    """A stamp 3 s ahead of the clock would keep the 200 ms watchdog fresh for 3 s."""
+    clock = [100.0]
+    controller = RobotController(model, workspace, clock=lambda: clock[0])
+    target = workspace.to_robot([0.2, 0.2, 0.0])
+    for _ in range(30):
+        controller.set_target(target, clock[0])
+        controller.tick(clock[0])
+        clock[0] += DT
+    controller.set_target(target, clock[0] + 0.02)   # within the tolerance: a clock's jitter
+    with pytest.raises(SafetyError, match="ahead"):
+        controller.set_target(target, clock[0] + 3.0)
+    for _ in range(60):                              # 0.6 s without a valid target
+        s = controller.tick(clock[0])
+        clock[0] += DT
+    assert s.mode is Mode.HOLD and s.at_rest and s.watchdog_stale and "ahead" in s.error
+
+
+@pytest.mark.parametrize("period", [float("inf"), float("nan"), 0.0, -1.0])
+def test_a_watchdog_period_that_never_expires_is_refused(model, workspace, period):
+    from app.errors import InvalidInputError
+    from app.robot import ControllerConfig, SafetyConfig
+
+    with pytest.raises(InvalidInputError, match="watchdog"):
+        RobotController(model, workspace,
+                        config=ControllerConfig(safety=SafetyConfig(watchdog_timeout_s=period)))
