@@ -11,6 +11,7 @@ import time
 
 from app.config import SourceConfig
 from app.errors import InvalidInputError
+from app.security.image_header import ImageTooLargeError, check_size
 from app.sources._base import FrameSource
 from app.sources._images import decode_jpeg
 
@@ -24,6 +25,17 @@ class PushSource(FrameSource):
 
     def start(self) -> None:
         self._set_status("waiting")
+
+    def check_size(self, data: bytes) -> None:
+        """Refuse (and count) a frame whose header claims more pixels than allowed; raises
+        :class:`ImageTooLargeError`. Costs only the parsing of the header."""
+        try:
+            check_size(data, self._config.max_width, self._config.max_height)
+        except ImageTooLargeError as exc:
+            self._drop(str(exc))
+            raise
+        except InvalidInputError:
+            pass                                     # push_jpeg counts and reports it
 
     def push_jpeg(self, data: bytes, timestamp_s: float | None = None) -> bool:
         """Decode and publish one JPEG/PNG frame.

@@ -20,6 +20,7 @@ thread and event loop:
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import json
 import threading
 import time
@@ -33,6 +34,7 @@ import tornado.websocket
 
 from app.errors import InvalidInputError
 from app.pipeline import Pipeline
+from app.security.image_header import ImageTooLargeError
 from app.sources import PushSource
 from app.ui._commands import TeleopControls, apply_command
 from app.ui._control import ControlArbiter
@@ -129,7 +131,7 @@ class _Command(_Base):
 
 
 class _Frame(_Base):
-    def post(self) -> None:
+    async def post(self) -> None:
         source = self.api.push_source()
         if source is None:
             self.reply(409, {"error": "the app is not reading pushed frames; start it with "
@@ -143,7 +145,12 @@ class _Frame(_Base):
         if len(self.request.body) > MAX_FRAME_BYTES:
             self.reply(413, {"error": f"frame larger than {MAX_FRAME_BYTES} bytes"})
             return
-        accepted = source.push_jpeg(self.request.body, time.monotonic())
+        try:
+            source.check_size(self.request.body)
+        except ImageTooLargeError as exc:
+            self.reply(413, {"accepted": False, "error": str(exc)})
+            return
+        accepted = await self.api.decode(source, self.request.body, time.monotonic())
         stats = source.stats
         if accepted:
             self.reply(200, {"accepted": True, "frames": stats.frames, "dropped": stats.dropped})
@@ -163,7 +170,7 @@ class _FrameSocket(tornado.websocket.WebSocketHandler):
     def initialize(self, api: ApiServer) -> None:
         self.api = api
 
-    def on_message(self, message: str | bytes) -> None:
+    async def on_message(self, message: str | bytes) -> None:
         arrival = time.monotonic()
         source = self.api.push_source()
         if source is None:
@@ -174,7 +181,13 @@ class _FrameSocket(tornado.websocket.WebSocketHandler):
             self.write_message(json.dumps({"accepted": False, "error": "send JPEG frames as "
                                            "binary messages"}))
             return
-        accepted = source.push_jpeg(message, arrival)
+        try:
+            source.check_size(message)
+        except ImageTooLargeError as exc:
+            self.write_message(json.dumps({"accepted": False, "error": str(exc),
+                                           "dropped": source.stats.dropped}))
+            return
+        accepted = await self.api.decode(source, message, arrival)
         stats = source.stats
         self.write_message(json.dumps({"accepted": accepted, "dropped": stats.dropped,
                                        "error": "" if accepted else stats.last_error}))
@@ -213,6 +226,13 @@ class ApiServer:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._thread: threading.Thread | None = None
         self._server: tornado.httpserver.HTTPServer | None = None
+        self._decoder = concurrent.futures.ThreadPoolExecutor(2, "frame-decode")
+
+    async def decode(self, source: PushSource, data: bytes, arrival_s: float) -> bool:
+        """``source.push_jpeg`` on the decoder threads, never on this server's event loop
+        (an e-stop must not wait behind a decode)."""
+        loop = asyncio.get_running_loop()
+        return await loop.run_in_executor(self._decoder, source.push_jpeg, data, arrival_s)
 
     def push_source(self) -> PushSource | None:
         """The running source when it takes pushed frames, else None."""
@@ -274,3 +294,4 @@ class ApiServer:
         loop.call_soon_threadsafe(_halt)
         if self._thread is not None:
             self._thread.join(timeout=5.0)
+        self._decoder.shutdown(wait=False, cancel_futures=True)

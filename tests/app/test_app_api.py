@@ -189,7 +189,7 @@ def test_stalled_source_holds_the_robot_and_bad_uploads_are_counted() -> None:
         assert status == 422 and "not a decodable" in body["error"]
         huge = cv2.imencode(".jpg", np.zeros((700, 1000, 3), np.uint8))[1].tobytes()
         status, body = http("POST", api + "/api/frame", raw=huge)
-        assert status == 422 and "larger than 800x600" in body["error"]
+        assert status == 413 and "more than the 800x600" in body["error"]
         assert http("GET", api + "/api/state")[1]["source"]["dropped"] == 2
     finally:
         app.stop()

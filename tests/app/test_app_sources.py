@@ -67,7 +67,7 @@ def test_corrupt_and_wrong_size_frames_are_dropped_and_counted() -> None:
     assert not source.push_jpeg(_jpeg(np.zeros((700, 1000, 3), np.uint8)))
     stats = source.stats
     assert (stats.frames, stats.dropped) == (1, 4)
-    assert "larger than 800x600" in stats.last_error
+    assert "more than the 800x600" in stats.last_error
     frame = source.wait_newer(-1, 0.1)
     assert frame.image_bgr.shape == (480, 640, 3)
 
