@@ -35,6 +35,8 @@ import tornado.websocket
 from app.errors import InvalidInputError
 from app.pipeline import Pipeline
 from app.security.image_header import ImageTooLargeError
+from app.security.json_body import parse_json_body
+from app.security.tokens import well_formed
 from app.sources import PushSource
 from app.ui._commands import TeleopControls, apply_command
 from app.ui._control import ControlArbiter
@@ -50,8 +52,16 @@ class _Base(tornado.web.RequestHandler):
     def prepare(self) -> None:
         # any request that carries the controller's token keeps its lease alive
         token = self.token()
+        if token is not None and not well_formed(token):
+            self.reply(403, {"error": "malformed control token (expected the URL-safe token "
+                                      "that POST /api/control returned)"})
+            return
         if token is not None:
             self.api.arbiter.check_token(token)
+
+    def write_error(self, status_code: int, **kwargs: Any) -> None:
+        # tornado's own refusals (405, bad requests) answered as JSON like ours
+        self.reply(status_code, {"error": self._reason})
 
     def reply(self, status: int, body: dict[str, Any]) -> None:
         self.set_status(status)
@@ -66,10 +76,7 @@ class _Base(tornado.web.RequestHandler):
         return self.request.headers.get("X-Control-Token")
 
     def json_body(self) -> Any:
-        try:
-            return json.loads(self.request.body or b"null")
-        except json.JSONDecodeError as exc:
-            raise InvalidInputError(f"request body is not JSON: {exc}") from None
+        return parse_json_body(self.request.body)
 
 
 class _Health(_Base):

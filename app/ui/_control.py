@@ -14,6 +14,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from app.security.tokens import well_formed
+
 
 @dataclass(frozen=True)
 class Controller:
@@ -75,7 +77,7 @@ class ControlArbiter:
         """True when ``token`` is the live HTTP controller's; refreshes its lease."""
         self._expire()
         with self._lock:
-            if token is None or self._holder is None or self._holder.kind != "http":
+            if not well_formed(token) or self._holder is None or self._holder.kind != "http":
                 return False
             if not secrets.compare_digest(self._holder.ident, token):
                 return False
