@@ -29,6 +29,10 @@ class ServerConfig:
     ui_rate_hz: most UI refreshes per second in [Hz] (the UI never blocks the pipeline).
     control_lease_s: an HTTP controller that sends nothing for this long in [s] loses
         control and the robot holds.
+    allow_hosts: ``Host`` names served besides the loopback names and the bind address
+        (``--allow-host``; see :mod:`app.security.hosts`).
+    allow_origins: page origins (``scheme://host[:port]``) allowed to open the websockets
+        and send commands besides the page's own (``--allow-origin``).
     """
 
     host: str = "127.0.0.1"
@@ -36,6 +40,8 @@ class ServerConfig:
     api_port: int | None = None
     ui_rate_hz: float = 30.0
     control_lease_s: float = 5.0
+    allow_hosts: tuple[str, ...] = ()
+    allow_origins: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not 0 <= self.port <= 65535:
@@ -46,6 +52,14 @@ class ServerConfig:
             raise ConfigError(f"ui_rate_hz must be in (0, 30] Hz, got {self.ui_rate_hz}")
         if self.control_lease_s <= 0.0:
             raise ConfigError(f"control_lease_s must be > 0 s, got {self.control_lease_s}")
+        for origin in self.allow_origins:
+            scheme, _, rest = origin.partition("://")
+            if scheme not in ("http", "https") or not rest or "/" in rest.rstrip("/"):
+                raise ConfigError(f"--allow-origin {origin!r} must look like "
+                                  "http://host:port or https://host")
+        for name in self.allow_hosts:
+            if not name or any(c in name for c in "/ @"):
+                raise ConfigError(f"--allow-host {name!r} must be a host name or address")
 
 
 @dataclass(frozen=True)

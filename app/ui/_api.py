@@ -36,7 +36,9 @@ from app.errors import InvalidInputError
 from app.pipeline import Pipeline
 from app.security.image_header import ImageTooLargeError
 from app.security.json_body import parse_json_body
+from app.security.policy import WebPolicy
 from app.security.tokens import well_formed
+from app.security.tornado_guard import enforce
 from app.sources import PushSource
 from app.ui._commands import TeleopControls, apply_command
 from app.ui._control import ControlArbiter
@@ -50,6 +52,8 @@ class _Base(tornado.web.RequestHandler):
         self.api = api
 
     def prepare(self) -> None:
+        if not enforce(self, self.api.policy):      # Host, key, Origin, JSON-only commands
+            return
         # any request that carries the controller's token keeps its lease alive
         token = self.token()
         if token is not None and not well_formed(token):
@@ -177,6 +181,12 @@ class _FrameSocket(tornado.websocket.WebSocketHandler):
     def initialize(self, api: ApiServer) -> None:
         self.api = api
 
+    def prepare(self) -> None:
+        enforce(self, self.api.policy)              # Host, key and Origin, as on every route
+
+    def check_origin(self, origin: str) -> bool:
+        return True                                  # checked in prepare, by the policy
+
     async def on_message(self, message: str | bytes) -> None:
         arrival = time.monotonic()
         source = self.api.push_source()
@@ -204,8 +214,20 @@ class _Index(tornado.web.RequestHandler):
     def initialize(self, api: ApiServer) -> None:
         self.api = api
 
+    def prepare(self) -> None:
+        enforce(self, self.api.policy)
+
     def get(self) -> None:
         self.redirect("/assets/capture.html")
+
+
+class _Static(tornado.web.StaticFileHandler):
+    def initialize(self, api: ApiServer, path: str) -> None:
+        super().initialize(path)
+        self.api = api
+
+    def prepare(self) -> None:
+        enforce(self, self.api.policy)
 
 
 class ApiServer:
@@ -218,10 +240,13 @@ class ApiServer:
     host, port: bind address and port (0: the OS chooses; see :attr:`port` after start).
     viewer_url: the viser page's URL, shown by the capture page.
     lease_s: the arbiter's control lease in [s], told to a client that takes control.
+    policy: the Host / key / Origin checks every request goes through first.
     """
 
     def __init__(self, pipeline: Pipeline, controls: TeleopControls, arbiter: ControlArbiter,
-                 assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float) -> None:
+                 assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float,
+                 policy: WebPolicy) -> None:
+        self.policy = policy
         self.pipeline = pipeline
         self.controls = controls
         self.arbiter = arbiter
@@ -274,7 +299,7 @@ class ApiServer:
             (r"/api/command", _Command, args),
             (r"/api/frame", _Frame, args),
             (r"/ws/frames", _FrameSocket, args),
-            (r"/assets/(.*)", tornado.web.StaticFileHandler, {"path": str(self._assets)}),
+            (r"/assets/(.*)", _Static, {"api": self, "path": str(self._assets)}),
         ], websocket_max_message_size=MAX_FRAME_BYTES)
 
         async def begin() -> None:

@@ -23,6 +23,8 @@ from app.geometry.profile import CalibrationProfile
 from app.pipeline import Pipeline, _driving_hand
 from app.robot import RobotController, RobotModel
 from app.robot.bridges.sim import SimBridge
+from app.security.policy import WebPolicy
+from app.security.viser_guard import start_viser
 from app.sources import DemoSource, FrameRecorder, FrameSource, PushSource, open_source
 from app.ui._api import ApiServer
 from app.ui._control import ControlArbiter
@@ -131,6 +133,13 @@ class TeleopApp:
         return f"http://{_display_host(self.config.server.host)}:{self.api.port}"
 
     @property
+    def key_query(self) -> str:
+        """``?key=…`` to open the pages with when the server needs its launch key, else
+        ``""``."""
+        key = self.policy.key
+        return "" if key is None else f"?key={key.secret}"
+
+    @property
     def ui_updates(self) -> int:
         """UI refreshes pushed since start (for the benchmark)."""
         return self._ui_updates
@@ -140,8 +149,14 @@ class TeleopApp:
         cfg = self.config.server
         self.controller.start()
         self.pipeline.start()
-        self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="Hands-Free",
-                                        verbose=False)
+        self.policy = WebPolicy.for_bind(cfg.host, cfg.port, cfg.allow_hosts, cfg.allow_origins)
+        try:
+            self.server = start_viser(self.policy, cfg.host, cfg.port, label="Hands-Free",
+                                      verbose=False)
+        except ConfigError:
+            self.pipeline.stop()
+            self.controller.stop()
+            raise
         self.server.on_client_disconnect(
             lambda client: self.arbiter.release_viewer(
                 client.client_id, f"viewer #{client.client_id} disconnected"))
@@ -150,11 +165,11 @@ class TeleopApp:
         api_port = cfg.api_port if cfg.api_port is not None else (
             0 if cfg.port == 0 else self.server.get_port() + 1)
         self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
-                             api_port, self.url, cfg.control_lease_s)
+                             api_port, self.url, cfg.control_lease_s, self.policy)
         try:
             self.api.start()
             self.api_note.content = (f"Browser camera page and HTTP API: "
-                                     f"[{self.api_url}]({self.api_url}/)")
+                                     f"[{self.api_url}]({self.api_url}/{self.key_query})")
         except OSError as exc:
             self.api = None
             self.stop()

@@ -20,6 +20,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=8080, help="port of the viser page (8080)")
     p.add_argument("--api-port", type=int, default=None,
                    help="port of the HTTP API and browser-camera page (default: port + 1)")
+    p.add_argument("--allow-host", action="append", default=[], metavar="NAME",
+                   help="serve requests whose Host is NAME too (repeatable); loopback names "
+                        "and the bind address are always served")
+    p.add_argument("--allow-origin", action="append", default=[], metavar="ORIGIN",
+                   help="let pages from ORIGIN (http://host:port) use the websockets and "
+                        "commands too (repeatable); the page's own origin always may")
     p.add_argument("--source", default="auto", help="frame source: " + ", ".join(VALID_FORMS))
     p.add_argument("--profile", type=Path, default=DEFAULT_PROFILE,
                    help="calibration profile (default calibration/default.yaml, the demo rig)")
@@ -40,11 +46,26 @@ def config_from_args(args: argparse.Namespace) -> AppConfig:
     """The :class:`AppConfig` of parsed options (raises ConfigError for bad values)."""
     parse_source_spec(args.source)
     return AppConfig(
-        server=ServerConfig(host=args.host, port=args.port, api_port=args.api_port),
+        server=ServerConfig(host=args.host, port=args.port, api_port=args.api_port,
+                            allow_hosts=tuple(args.allow_host),
+                            allow_origins=tuple(args.allow_origin)),
         source=SourceConfig(spec=args.source, fps=args.fps),
         pipeline=PipelineConfig(model=args.model),
         profile=args.profile, robot=args.robot, bridge=args.bridge,
         rosbridge_url=args.rosbridge_url, record=args.record)
+
+
+def exposure_message(host: str, key_query: str) -> str:
+    """Who can reach the servers, in words, for the start-up message."""
+    from app.security.hosts import WILDCARD_BINDS, is_loopback
+
+    if is_loopback(host):
+        return f"reachable from this machine only ({host})"
+    where = "every network interface" if host in WILDCARD_BINDS else host
+    return (f"WARNING: reachable from other machines ({where}): anyone who can reach this "
+            f"address and has the key can view and, holding control, move the robot; "
+            f"open the URLs above with their {key_query.split('=')[0].lstrip('?')} "
+            "(printed only here)")
 
 
 def cli(argv: list[str]) -> int:
@@ -56,8 +77,10 @@ def cli(argv: list[str]) -> int:
     app = TeleopApp(config)
     app.start()
     demo = " (demo source: a simulated operator)" if app.pipeline.source.is_demo else ""
-    print(f"Hands-Free is running{demo}:\n  page        {app.url}\n"
-          f"  camera/API  {app.api_url}   (browser camera page at {app.api_url}/)\n"
+    key = app.key_query
+    print(f"Hands-Free is running{demo}:\n  page        {app.url}/{key}\n"
+          f"  camera/API  {app.api_url}   (browser camera page at {app.api_url}/{key})\n"
+          f"  {exposure_message(config.server.host, key)}\n"
           "Press Ctrl-C to stop.", flush=True)
     done = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: done.set())

@@ -23,6 +23,8 @@ def http(method: str, url: str, body: object = None, token: str | None = None,
     req = urllib.request.Request(url, data=data, method=method)
     if raw is not None:
         req.add_header("Content-Type", "image/jpeg")
+    elif body is not None:
+        req.add_header("Content-Type", "application/json")
     if token is not None:
         req.add_header("Authorization", f"Bearer {token}")
     try:

@@ -1,0 +1,119 @@
+"""The hook that puts :class:`WebPolicy` in front of viser's own server.
+
+viser (1.1.x) serves its page and its websocket from one ``websockets`` server that it
+builds inside a background thread, passing ``process_request=`` its static-file handler;
+it offers no option for a request check of ours. ``process_request`` is the websockets
+server's documented per-request hook (it runs for every HTTP request and websocket
+handshake before anything else, and may answer it), so that is where the policy goes:
+while ``viser.ViserServer`` starts, viser's module-level reference to the ``websockets``
+package is replaced by an overlay whose ``asyncio.server.serve`` wraps the
+``process_request`` viser passes. Only viser's module sees the overlay, only during its
+start (under a lock), and the start fails loudly when viser did not go through it (a
+viser whose internals changed), so the page is never served unguarded. The viser range
+this relies on is pinned in ``pyproject.toml``.
+
+The same start refuses a busy port: viser would silently try the next one.
+"""
+
+from __future__ import annotations
+
+import http
+import socket
+import threading
+from typing import Any
+
+from app.errors import ConfigError
+from app.security.launch_key import KEY_HEADER, NEEDS_KEY_PAGE
+from app.security.policy import RequestFacts, WebPolicy
+
+_START_LOCK = threading.Lock()
+
+
+class _Overlay:
+    """An object that answers ``overrides`` first and everything else from ``base``."""
+
+    def __init__(self, base: Any, **overrides: Any) -> None:
+        self._base = base
+        self.__dict__.update(overrides)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._base, name)
+
+
+def _guarded_process_request(policy: WebPolicy, inner):
+    from websockets.datastructures import Headers
+    from websockets.http11 import Response
+
+    def process_request(connection, request):
+        headers = request.headers
+        websocket = headers.get("Upgrade", "").lower() == "websocket"
+        verdict = policy.check(RequestFacts(
+            host=headers.get("Host"), origin=headers.get("Origin"),
+            cookie=headers.get("Cookie"), key_header=headers.get(KEY_HEADER),
+            path=request.path, same_origin_required=websocket))
+        if not verdict.ok:
+            if verdict.key_page and not websocket:
+                body = NEEDS_KEY_PAGE.encode()
+                return Response(http.HTTPStatus.FORBIDDEN, "Forbidden", Headers({
+                    "Content-Type": "text/html; charset=utf-8",
+                    "Content-Length": str(len(body)), "Cache-Control": "no-store"}), body)
+            return connection.respond(http.HTTPStatus.FORBIDDEN, verdict.message + "\n")
+        response = inner(connection, request) if inner is not None else None
+        if response is not None and verdict.set_cookie is not None:
+            response.headers["Set-Cookie"] = verdict.set_cookie
+        return response
+
+    return process_request
+
+
+def check_port_free(host: str, port: int, option: str) -> None:
+    """Raise ConfigError naming ``option`` when ``host:port`` cannot be bound."""
+    if port == 0:
+        return
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind((host, port))
+        except OSError as exc:
+            raise ConfigError(f"cannot serve the page on {host}:{port} ({exc.strerror}); "
+                              f"choose another port with {option}") from None
+
+
+def start_viser(policy: WebPolicy, host: str, port: int, **kwargs: Any):
+    """A started ``viser.ViserServer`` on exactly ``host:port`` whose every request and
+    websocket handshake goes through ``policy`` first.
+
+    Raises ConfigError (naming ``--port``) when the port is taken, RuntimeError when this
+    viser version could not be guarded.
+    """
+    import viser
+    import viser.infra._infra as infra
+
+    check_port_free(host, port, "--port")
+    real = infra.websockets
+    guarded: list[bool] = []
+
+    def serve(*args: Any, **kw: Any):
+        kw["process_request"] = _guarded_process_request(policy, kw.get("process_request"))
+        guarded.append(True)
+        return real.asyncio.server.serve(*args, **kw)
+
+    overlay = _Overlay(real, asyncio=_Overlay(real.asyncio,
+                                              server=_Overlay(real.asyncio.server, serve=serve)))
+    with _START_LOCK:
+        infra.websockets = overlay
+        try:
+            server = viser.ViserServer(host=host, port=port, **kwargs)
+        finally:
+            infra.websockets = real
+    if not guarded:
+        server.stop()
+        raise RuntimeError(f"viser {viser.__version__} did not start its server through "
+                           "the guarded websockets hook; this viser version is not supported "
+                           "(see pyproject.toml)")
+    if port != 0 and server.get_port() != port:
+        server.stop()
+        raise ConfigError(f"cannot serve the page on {host}:{port} (in use); choose another "
+                          "port with --port")
+    return server
