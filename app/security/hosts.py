@@ -12,6 +12,10 @@ from __future__ import annotations
 import ipaddress
 
 LOOPBACK_NAMES = frozenset({"localhost", "localhost.localdomain", "ip6-localhost"})
+KEYLESS_BINDS = frozenset({"127.0.0.1", "::1", "localhost"})
+"""The binds served without a launch key: the default loopback addresses. Any other bind
+needs the key, other 127.0.0.0/8 addresses included (one rule, and a test can exercise the
+key on 127.0.0.2 without a network)."""
 WILDCARD_BINDS = frozenset({"", "0.0.0.0", "::"})
 
 

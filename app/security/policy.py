@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from app.security.hosts import HostAllowlist, is_loopback
+from app.security.hosts import KEYLESS_BINDS, HostAllowlist
 from app.security.launch_key import LaunchKey
 from app.security.origins import OriginPolicy
 
@@ -53,9 +53,10 @@ class WebPolicy:
     @classmethod
     def for_bind(cls, bind_host: str, viewer_port: int, allow_hosts: tuple[str, ...] = (),
                  allow_origins: tuple[str, ...] = ()) -> WebPolicy:
-        """The policy of servers bound to ``bind_host``: a launch key unless loopback."""
+        """The policy of servers bound to ``bind_host``: a launch key unless it is one of
+        :data:`KEYLESS_BINDS`."""
         hosts = HostAllowlist(bind_host, allow_hosts)
-        key = None if is_loopback(bind_host) else LaunchKey(viewer_port)
+        key = None if bind_host in KEYLESS_BINDS else LaunchKey(viewer_port)
         return cls(hosts, OriginPolicy(hosts, allow_origins), key)
 
     def check(self, facts: RequestFacts) -> Verdict:

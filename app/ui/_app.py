@@ -165,7 +165,8 @@ class TeleopApp:
         api_port = cfg.api_port if cfg.api_port is not None else (
             0 if cfg.port == 0 else self.server.get_port() + 1)
         self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
-                             api_port, self.url, cfg.control_lease_s, self.policy)
+                             api_port, self.url + (f"/{self.key_query}" if self.key_query
+                                                   else ""), cfg.control_lease_s, self.policy)
         try:
             self.api.start()
             self.api_note.content = (f"Browser camera page and HTTP API: "

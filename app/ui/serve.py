@@ -59,13 +59,15 @@ def exposure_message(host: str, key_query: str) -> str:
     """Who can reach the servers, in words, for the start-up message."""
     from app.security.hosts import WILDCARD_BINDS, is_loopback
 
+    if not key_query:
+        return f"reachable from this machine only ({host}); no key needed"
     if is_loopback(host):
-        return f"reachable from this machine only ({host})"
+        return (f"reachable from this machine only ({host}), by whoever has the key in the "
+                "URLs above")
     where = "every network interface" if host in WILDCARD_BINDS else host
-    return (f"WARNING: reachable from other machines ({where}): anyone who can reach this "
-            f"address and has the key can view and, holding control, move the robot; "
-            f"open the URLs above with their {key_query.split('=')[0].lstrip('?')} "
-            "(printed only here)")
+    return (f"WARNING: reachable from other machines ({where}): anyone who can reach it and "
+            "has the key in the URLs above can view, take control and move the robot; the "
+            "key is printed only here")
 
 
 def cli(argv: list[str]) -> int:

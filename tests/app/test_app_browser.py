@@ -139,3 +139,27 @@ def test_browser_camera_page_feeds_the_tracker(playwright, chromium_path, testda
         assert state["source"]["frames"] >= 3 and state["errors"] == []
     finally:
         app.stop()
+
+
+def test_the_key_flow_on_a_second_loopback_address(browser) -> None:
+    """Bound to 127.0.0.2 the page needs its key: without it only the "needs its key"
+    page; the printed URL opens it and leaves a cookie, with which the page, its websocket
+    and the capture page work."""
+    app = make_app(host="127.0.0.2")
+    context = browser.new_context(viewport={"width": 1200, "height": 800})
+    try:
+        page = context.new_page()
+        page.goto(app.url + "/")
+        page.get_by_text("needs its key", exact=False).first.wait_for(timeout=10000)
+        page.goto(app.url + "/" + app.key_query)
+        page.get_by_text("Gesture", exact=False).first.wait_for(timeout=30000)
+        page.goto(app.url + "/")                         # the cookie is enough now
+        page.get_by_text("Gesture", exact=False).first.wait_for(timeout=30000)
+        page.get_by_role("button", name="Take control").click()
+        _wait(lambda: app.arbiter.holder is not None, what="control taken over the websocket")
+        capture = context.new_page()
+        capture.goto(app.api_url + "/")
+        assert "Start camera" in capture.content()
+    finally:
+        context.close()
+        app.stop()
