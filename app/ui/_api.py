@@ -34,6 +34,7 @@ import tornado.websocket
 
 from app.errors import InvalidInputError
 from app.pipeline import Pipeline
+from app.security.gate import ControlGate, action_of
 from app.security.image_header import ImageTooLargeError
 from app.security.json_body import parse_json_body
 from app.security.policy import WebPolicy
@@ -127,8 +128,7 @@ class _Command(_Base):
         except InvalidInputError as exc:
             self.reply(400, {"error": str(exc)})
             return
-        stop_only = isinstance(body, dict) and body == {"estop": True}
-        if not stop_only and not self.api.arbiter.check_token(self.token()):
+        if not self.api.gate.http_may(self.token(), action_of(body)):
             self.reply(403, {"error": "commands need the controller's token (POST /api/control "
                                       "to take control; send it as 'Authorization: Bearer "
                                       "TOKEN'); only a bare estop is accepted from anyone"})
@@ -247,6 +247,7 @@ class ApiServer:
                  assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float,
                  policy: WebPolicy) -> None:
         self.policy = policy
+        self.gate = ControlGate(arbiter)
         self.pipeline = pipeline
         self.controls = controls
         self.arbiter = arbiter

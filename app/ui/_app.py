@@ -23,7 +23,9 @@ from app.geometry.profile import CalibrationProfile
 from app.pipeline import Pipeline, _driving_hand
 from app.robot import RobotController, RobotModel
 from app.robot.bridges.sim import SimBridge
+from app.security.gate import ESTOP, RELEASE_CONTROL, TAKE_CONTROL, ControlGate
 from app.security.policy import WebPolicy
+from app.security.viser_gate import ViserGate
 from app.security.viser_guard import start_viser
 from app.sources import DemoSource, FrameRecorder, FrameSource, PushSource, open_source
 from app.ui._api import ApiServer
@@ -103,6 +105,8 @@ class TeleopApp:
                                   bridge=self.bridge)
         self.teleop = Teleop(self.mapper, self.gestures, self.robot)
         self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_lost)
+        self.gate = ControlGate(self.arbiter)
+        """Who may do what; the page asks ``gate.viewer_may(client_id, action)``."""
         src = source if source is not None else open_source(config.source.spec, config.source)
         self.pipeline = Pipeline(src, tracker if tracker is not None else
                                  LazyTracker(config.pipeline), self.gestures, self.mapper,
@@ -160,7 +164,13 @@ class TeleopApp:
         self.server.on_client_disconnect(
             lambda client: self.arbiter.release_viewer(
                 client.client_id, f"viewer #{client.client_id} disconnected"))
+        self.viser_gate = ViserGate(self.server, self.gate, self._refused)
+        self.viser_gate.install()                    # before any page event is handled
         self._build_page()
+        h = self.controls.handles
+        for handle, action in ((h.estop, ESTOP), (h.take, TAKE_CONTROL),
+                               (h.release, RELEASE_CONTROL)):
+            self.viser_gate.let(handle, action)
         # viser moves to the next free port when its own is taken; the API follows it
         api_port = cfg.api_port if cfg.api_port is not None else (
             0 if cfg.port == 0 else self.server.get_port() + 1)
@@ -217,6 +227,14 @@ class TeleopApp:
         controls = getattr(self, "controls", None)
         if controls is not None:
             controls.sync()
+
+    def _refused(self, client_id: int) -> None:
+        """A viewer without control pressed something: tell it how to get control."""
+        client = self.server.get_clients().get(client_id) if self.server else None
+        if client is not None:
+            client.add_notification("View only", "Press 'Take control' first; only the "
+                                    "controller can change anything.",
+                                    auto_close_seconds=4.0, color="red")
 
     def switch_source(self, spec: str) -> None:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""

@@ -1,0 +1,127 @@
+"""Control gates every effect: a viewer without control presses the page's controls and
+the calibration wizard's over viser's websocket; nothing reaches the app but the e-stop
+(real viser server, real wizard, real controller; demo source)."""
+
+from __future__ import annotations
+
+import shutil
+import time
+
+import msgspec
+import pytest
+import viser
+from apphelpers import http
+from conftest import free_port
+from websockets.sync.client import connect
+
+from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
+
+
+@pytest.fixture(scope="module")
+def app(tmp_path_factory):
+    from app.ui import TeleopApp
+
+    folder = tmp_path_factory.mktemp("profiles")
+    profile = folder / "default.yaml"
+    shutil.copy(DEFAULT_PROFILE, profile)
+    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+                              source=SourceConfig(spec="demo"), profile=profile))
+    app.start()
+    yield app
+    app.stop()
+
+
+def _handles(app, label: str) -> list:
+    return [h for h in app.server.gui._gui_input_handle_from_uuid.values()
+            if getattr(h, "label", None) == label]
+
+
+class Viewer:
+    """A page speaking viser's protocol over the websocket, with the page's own Origin."""
+
+    def __init__(self, app) -> None:
+        port = app.server.get_port()
+        self.ws = connect(f"ws://127.0.0.1:{port}", origin=f"http://127.0.0.1:{port}",
+                          subprotocols=[f"viser-v{viser.__version__}"], open_timeout=5,
+                          max_size=None)
+        self.ws.send(msgspec.msgpack.encode({
+            "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0],
+            "position": [0.0, 0.0, 2.0], "fov": 1.0, "near": 0.01, "far": 100.0,
+            "image_height": 480, "image_width": 640, "look_at": [0.0, 0.0, 0.0],
+            "up_direction": [0.0, 0.0, 1.0]}))
+        time.sleep(0.3)
+
+    def set(self, handle, value) -> None:
+        self.ws.send(msgspec.msgpack.encode({"type": "GuiUpdateMessage",
+                                             "uuid": handle._impl.uuid,
+                                             "updates": {"value": value}}))
+
+    def close(self) -> None:
+        self.ws.close()
+
+
+def test_a_viewer_without_control_changes_nothing_but_may_stop(app, tmp_path) -> None:
+    token = http("POST", app.api_url + "/api/control")[1]["token"]
+    viewer = Viewer(app)
+    try:
+        assert http("POST", app.api_url + "/api/command", {"enable": True}, token=token)[0] \
+            == 200
+        profiles_before = sorted(app.config.profile.parent.iterdir())
+        (wizard_scale,) = [h for h in _handles(app, "K_s (W per H)")
+                           if h is not app.controls.handles.scale]
+        scale_before = wizard_scale.value
+        (target,) = _handles(app, "Tool target [mm]")
+        target_before = target.value
+        (name,) = _handles(app, "Profile name")
+        viewer.set(wizard_scale, 55.0)                   # the wizard's K_s, beyond the cap
+        viewer.set(target, [0.0, 0.0, 0.0])
+        viewer.set(name, "attacker")
+        (save,) = _handles(app, "Save profile")
+        (move,) = _handles(app, "Move tool")
+        for button in (save, move, app.controls.handles.home, app.controls.handles.take):
+            viewer.set(button, True)                     # Take control: held by HTTP
+        viewer.set(app.controls.handles.enable, False)
+        viewer.set(app.controls.handles.mode, "continuous")
+        viewer.set(app.controls.handles.scale, 7.0)
+        time.sleep(1.0)
+        assert wizard_scale.value == scale_before and target.value == target_before
+        assert name.value != "attacker"
+        assert sorted(app.config.profile.parent.iterdir()) == profiles_before  # nothing saved
+        assert app.mapper.workspace_map.scale != 7.0
+        settings = app.teleop.settings()
+        assert settings["enabled"] and settings["mode"] == "discrete"  # nor paused by Move
+        assert app.arbiter.holder.kind == "http"
+        assert not app.controller.estop_latch.engaged
+        assert app.viser_gate.refused == 9                # all but Take control
+        viewer.set(app.controls.handles.estop, True)     # anyone may stop the robot
+        deadline = time.monotonic() + 5.0
+        while not app.controller.estop_latch.engaged and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert app.controller.estop_latch.engaged
+    finally:
+        viewer.close()
+        http("POST", app.api_url + "/api/command", {"reset": True}, token=token)
+        http("DELETE", app.api_url + "/api/control", token=token)
+
+
+def test_the_viewer_holding_control_may_change_settings(app) -> None:
+    viewer = Viewer(app)
+    try:
+        viewer.set(app.controls.handles.take, True)
+        deadline = time.monotonic() + 5.0
+        while app.arbiter.holder is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        viewer.set(app.controls.handles.mode, "continuous")
+        while app.teleop.settings()["mode"] != "continuous" and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert app.teleop.settings()["mode"] == "continuous"
+        viewer.set(app.controls.handles.mode, "discrete")
+    finally:
+        viewer.close()
+
+
+def test_api_commands_go_through_the_same_gate(app) -> None:
+    assert app.gate.http_may(None, "estop") and not app.gate.http_may(None, "command")
+    assert not app.gate.viewer_may(12345) and app.gate.viewer_may(12345, "take_control")
+    status, _ = http("POST", app.api_url + "/api/command", {"estop": 1})  # not a bare estop
+    assert status == 403 and not app.controller.estop_latch.engaged
