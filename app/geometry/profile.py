@@ -35,9 +35,6 @@ An existing file that does not validate is never overwritten.
 from __future__ import annotations
 
 import dataclasses
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -45,6 +42,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from app.durable import replace_durably
 from app.errors import HandsFreeError, InvalidInputError, ProfileError
 from app.geometry.camera import CameraCalibration
 from app.geometry.mapper import HandMapper
@@ -285,30 +283,16 @@ def _camera_from(v: _Validator, data: dict) -> CameraCalibration:
 
 
 def _atomic_write(path: Path, text: str, loader, title: str) -> Path:
-    """Temp file + fsync + rename; keeps ``.bak``; never replaces a file ``loader`` rejects."""
+    """Crash-safe write keeping ``.bak`` (:func:`app.durable.replace_durably`); never
+    replaces a file ``loader`` rejects."""
     if path.exists():
         try:
             loader(path)
         except ProfileError as exc:
             raise ProfileError(f"refusing to overwrite {path}: the file there does not "
                                f"load ({exc}); move it away first") from exc
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mode = path.stat().st_mode & 0o777 if path.exists() else 0o644
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.chmod(tmp, mode)  # mkstemp makes 0600; keep the old file's mode or a normal one
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(f"# {title}; lengths in m, angles in rad, image in px\n")
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        if path.exists():
-            shutil.copy2(path, path.with_name(path.name + ".bak"))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return replace_durably(path, f"# {title}; lengths in m, angles in rad, image in px\n"
+                                 + text)
 
 
 def _refit_keep(pw: np.ndarray, pr: np.ndarray, method: str, T: np.ndarray) -> RobotFit:

@@ -1,0 +1,57 @@
+"""Profiles survive ``kill -9``: a child process saving a profile in a loop is killed 20
+times at random moments; every time both the profile and its ``.bak`` load, and the next
+save leaves no temporary file behind."""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+
+from conftest import REPO_ROOT
+
+from app.config import DEFAULT_PROFILE
+from app.durable import stale_temps
+from app.geometry.profile import CalibrationProfile
+
+SAVER = """
+import sys
+from dataclasses import replace
+from app.geometry.profile import CalibrationProfile
+profile = CalibrationProfile.load(sys.argv[1])
+versions = [replace(profile, workspace=replace(profile.workspace, scale=k))
+            for k in (1.5, 2.5, 3.5)]
+print("ready", flush=True)
+i = 0
+while True:
+    versions[i % 3].save(sys.argv[2])
+    i += 1
+"""
+
+
+def test_profile_and_bak_survive_kill_9_during_saves(tmp_path) -> None:
+    path = tmp_path / "rig.yaml"
+    base = CalibrationProfile.load(DEFAULT_PROFILE)
+    base.save(path)
+    replace(base, workspace=replace(base.workspace, scale=1.0)).save(path)  # a .bak exists
+    bak = path.with_name(path.name + ".bak")
+    rng = random.Random(8)
+    left_behind = 0
+    for _ in range(20):
+        child = subprocess.Popen([sys.executable, "-c", SAVER, str(DEFAULT_PROFILE), str(path)],
+                                 cwd=REPO_ROOT, stdout=subprocess.PIPE, text=True,
+                                 env={**os.environ, "PYTHONPATH": str(REPO_ROOT)})
+        assert child.stdout.readline().strip() == "ready"
+        time.sleep(rng.uniform(0.0, 0.3))
+        child.send_signal(signal.SIGKILL)
+        child.wait(timeout=10)
+        for saved in (path, bak):                     # both whole, both valid profiles
+            assert CalibrationProfile.load(saved).workspace.scale in (1.0, 1.5, 2.0, 2.5, 3.5)
+        left_behind += bool(stale_temps(path))
+        base.save(path)                               # the next save cleans up
+        assert stale_temps(path) == []
+    print(f"{left_behind} of 20 kills left a temporary file (removed by the next save)")
