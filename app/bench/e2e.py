@@ -142,6 +142,7 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
 
     app.pipeline.add_listener(listen)
     app.start()
+    app.teleop.set_enabled(True)      # the bench is the operator: deadman held throughout
     stop_feed = threading.Event()
     feeder = None
     if photos is not None:

@@ -101,8 +101,8 @@ class TeleopApp:
         self.controller = RobotController.for_robot(robot_cfg, self.bridge)
         self.mapper = profile.mapper()
         self.gestures = make_commander(profile)
-        self.robot = RobotAdapter(self.controller, enabled=config.bridge == "sim",
-                                  bridge=self.bridge)
+        # the robot moves only while someone holds control with Enable on (the sim too)
+        self.robot = RobotAdapter(self.controller, enabled=False, bridge=self.bridge)
         self.teleop = Teleop(self.mapper, self.gestures, self.robot)
         self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_lost)
         self.gate = ControlGate(self.arbiter)

@@ -60,19 +60,30 @@ def test_server_sockets_are_on_loopback(app) -> None:
     assert app.url.startswith("http://127.0.0.1:") and app.api_url.startswith("http://127.0.0.1:")
 
 
+def test_the_robot_moves_only_while_someone_holds_control_with_enable_on(app) -> None:
+    first = http("GET", app.api_url + "/api/state")[1]
+    time.sleep(1.5)                                   # the demo operator points meanwhile
+    later = http("GET", app.api_url + "/api/state")[1]
+    assert not later["control"]["held"] and not later["robot"]["enabled"]
+    np.testing.assert_allclose(first["robot"]["q"], later["robot"]["q"], atol=1e-9)
+
+
 def test_health_and_state_show_the_demo_loop_moving_the_robot(app) -> None:
     status, health = http("GET", app.api_url + "/api/health")
     assert status == 200 and health["worker_running"] and health["demo"]
-    first = http("GET", app.api_url + "/api/state")[1]
-    state = _wait(lambda: (s := http("GET", app.api_url + "/api/state")[1])["target_R"] and s)
+    token = http("POST", app.api_url + "/api/control")[1]["token"]
+    assert http("POST", app.api_url + "/api/command", {"enable": True}, token=token)[0] == 200
+    first = http("GET", app.api_url + "/api/state", token=token)[1]
+    state = _wait(lambda: (s := http("GET", app.api_url + "/api/state",
+                                     token=token)[1])["target_R"] and s)
     assert state["hands"] and len(state["hands"][0]["keypoints_px"]) == 21
     assert state["gesture"] in ("open", "index")
     assert set(state["latencies_ms"]) >= {"capture", "perception", "gestures", "mapping", "ik"}
     assert len(state["robot"]["q"]) == 7 and state["hand_R"] is not None
     # the arm follows the demo's targets: joints change
-    later = _wait(lambda: (s := http("GET", app.api_url + "/api/state")[1])["seq"] >
-                  first["seq"] + 30 and s)
-    assert not np.allclose(first["robot"]["q"], later["robot"]["q"])
+    _wait(lambda: not np.allclose(first["robot"]["q"], http(
+        "GET", app.api_url + "/api/state", token=token)[1]["robot"]["q"]))
+    http("DELETE", app.api_url + "/api/control", token=token)
 
 
 def test_second_client_cannot_command_without_the_token(app) -> None:

@@ -59,6 +59,13 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         canvas = page.locator("canvas").first
         canvas.wait_for(timeout=30000)
         time.sleep(2.0)
+        # without control, pressing Home is refused (nobody moves the robot)
+        page.get_by_role("button", name="Home").click()
+        page.get_by_text("Press 'Take control' first", exact=False).first.wait_for(timeout=10000)
+        page.get_by_role("button", name="Take control").click()
+        _wait(lambda: demo_app.arbiter.holder is not None, what="control taken")
+        page.get_by_role("checkbox", name="Enable (deadman)").check()
+        _wait(lambda: demo_app.teleop.settings()["enabled"], what="enabled")
         first = _png(canvas.screenshot())
         assert first.std() > 10.0, "the 3-D view is blank"
         q0 = np.array(demo_app.pipeline.snapshot().robot.q)
@@ -70,11 +77,6 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         assert changed.mean() > 0.002, "the rendered robot did not move"
         Path("/tmp/handsfree_demo_page.png").write_bytes(page.screenshot())
 
-        # without control, pressing Home is refused (the robot keeps following the demo)
-        page.get_by_role("button", name="Home").click()
-        page.get_by_text("Press 'Take control' first", exact=False).first.wait_for(timeout=10000)
-        page.get_by_role("button", name="Take control").click()
-        _wait(lambda: demo_app.arbiter.holder is not None, what="control taken")
         # the controller switches the mode from the page
         page.get_by_role("combobox", name="Mode").click()
         page.get_by_role("option", name="continuous").click()
