@@ -100,8 +100,8 @@ def test_a_viewer_without_control_changes_nothing_but_may_stop(app, tmp_path) ->
         assert app.controller.estop_latch.engaged
     finally:
         viewer.close()
-        http("POST", app.api_url + "/api/command", {"reset": True}, token=token)
         http("DELETE", app.api_url + "/api/control", token=token)
+        app.teleop.reset()                               # the next test starts unlatched
 
 
 def test_the_viewer_holding_control_may_change_settings(app) -> None:
@@ -121,6 +121,7 @@ def test_the_viewer_holding_control_may_change_settings(app) -> None:
 
 
 def test_api_commands_go_through_the_same_gate(app) -> None:
+    app.teleop.reset()
     assert app.gate.http_may(None, "estop") and not app.gate.http_may(None, "command")
     assert not app.gate.viewer_may(12345) and app.gate.viewer_may(12345, "take_control")
     status, _ = http("POST", app.api_url + "/api/command", {"estop": 1})  # not a bare estop
