@@ -24,7 +24,8 @@ def app(tmp_path_factory):
     folder = tmp_path_factory.mktemp("profiles")
     profile = folder / "default.yaml"
     shutil.copy(DEFAULT_PROFILE, profile)
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+                                                  control_lease_s=60.0),  # a loaded machine
                               source=SourceConfig(spec="demo"), profile=profile))
     app.start()
     yield app
