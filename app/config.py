@@ -81,8 +81,8 @@ class SourceConfig:
     fps: float = 30.0
     width: int = 640
     height: int = 480
-    max_width: int = 1920
-    max_height: int = 1080
+    max_width: int = 3840
+    max_height: int = 2160
     reopen_min_s: float = 0.25
     reopen_max_s: float = 4.0
     loop: bool = True

@@ -51,3 +51,15 @@ def test_a_decompression_bomb_is_refused_from_its_header_in_milliseconds() -> No
 def test_malformed_headers_are_refused_with_a_reason(data) -> None:
     with pytest.raises(InvalidInputError):
         read_header(data)
+
+
+def test_pushed_frames_are_limited_to_4k_by_default() -> None:
+    from app.config import SourceConfig
+    from app.sources import PushSource
+
+    source = PushSource(SourceConfig())
+    source.start()
+    with pytest.raises(ImageTooLargeError, match="3840x2160"):
+        source.check_size(bomb_jpeg(3841, 2160))
+    source.check_size(bomb_jpeg(3840, 2160))          # at the limit: passed on to decode
+    assert source.stats.dropped == 1
