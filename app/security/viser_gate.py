@@ -50,7 +50,9 @@ class ViserGate:
         if isinstance(message, VIEW_ONLY):
             return True
         action = COMMAND
-        if isinstance(message, msg.GuiUpdateMessage):
+        if isinstance(message, msg.GuiUpdateMessage) and list(message.updates) == ["value"]:
+            # a press, nothing else: viser would set any other field named in the message
+            # on the widget's server-side state
             action = self._actions.get(message.uuid, COMMAND)
         return self.gate.viewer_may(client_id, action)
 

@@ -94,6 +94,12 @@ def test_a_viewer_without_control_changes_nothing_but_may_stop(app, tmp_path) ->
         assert app.arbiter.holder.kind == "http"
         assert not app.controller.estop_latch.engaged
         assert app.viser_gate.refused == 9                # all but Take control
+        viewer.ws.send(msgspec.msgpack.encode({             # a "press" that sets other fields
+            "type": "GuiUpdateMessage", "uuid": app.controls.handles.estop._impl.uuid,
+            "updates": {"value": True, "removed": True}}))
+        time.sleep(0.5)
+        assert app.viser_gate.refused == 10 and not app.controls.handles.estop._impl.removed
+        assert not app.controller.estop_latch.engaged
         viewer.set(app.controls.handles.estop, True)     # anyone may stop the robot
         deadline = time.monotonic() + 5.0
         while not app.controller.estop_latch.engaged and time.monotonic() < deadline:
