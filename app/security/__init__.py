@@ -1,4 +1,7 @@
-"""The web app's defences, one concept per module: which Host names and Origins are
-served (``hosts``, ``origins``), the per-launch key of a non-loopback bind (``launch_key``),
-the size check of pushed images (``image_header``), the handshake hook on viser's
-websocket server (``viser_guard``) and the one rule of who may do what (``gate``)."""
+"""The web app's defences, one concept per module (docs/architecture.md, "app.security"):
+which ``Host`` names and ``Origin`` s are served (``hosts``, ``origins``), the per-launch
+key of a bind other than 127.0.0.1 (``launch_key``), the one decision built from them
+(``policy``) and its hooks on viser's server (``viser_guard``) and the API's handlers
+(``tornado_guard``); who may do what (``gate``) and its filter on viser's messages
+(``viser_gate``); the size check of pushed images (``image_header``), strict JSON bodies
+(``json_body``) and well-formed secrets (``tokens``)."""
