@@ -33,7 +33,6 @@ import tornado.web
 import tornado.websocket
 
 from app.errors import InvalidInputError
-from app.pipeline import Pipeline
 from app.security.gate import ControlGate, action_of
 from app.security.image_header import ImageTooLargeError
 from app.security.json_body import parse_json_body
@@ -41,8 +40,9 @@ from app.security.policy import WebPolicy
 from app.security.tokens import well_formed
 from app.security.tornado_guard import enforce
 from app.sources import PushSource
-from app.ui._commands import TeleopControls, apply_command
-from app.ui._control import ControlArbiter
+from app.teleop.loop import Pipeline
+from app.ui.commands import TeleopControls, apply_command
+from app.ui.control_arbiter import ControlArbiter
 
 MAX_FRAME_BYTES = 8 * 1024 * 1024
 """Largest accepted frame upload in [bytes]."""
