@@ -61,6 +61,7 @@ class Viewer:
         self.ws.close()
 
 
+@pytest.mark.slow
 def test_a_viewer_without_control_changes_nothing_but_may_stop(app, tmp_path) -> None:
     token = http("POST", app.api_url + "/api/control")[1]["token"]
     viewer = Viewer(app)
@@ -111,6 +112,7 @@ def test_a_viewer_without_control_changes_nothing_but_may_stop(app, tmp_path) ->
         app.teleop.reset()                               # the next test starts unlatched
 
 
+@pytest.mark.slow
 def test_the_viewer_holding_control_may_change_settings(app) -> None:
     viewer = Viewer(app)
     try:

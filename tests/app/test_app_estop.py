@@ -31,6 +31,7 @@ def _q_span_over(app, token, seconds: float) -> float:
     return span
 
 
+@pytest.mark.slow
 def test_after_estop_and_reset_the_robot_holds_until_enabled_and_rearmed(app) -> None:
     api = app.api_url + "/api/command"
     token = http("POST", app.api_url + "/api/control")[1]["token"]

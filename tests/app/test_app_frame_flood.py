@@ -13,6 +13,7 @@ from urllib.parse import urlparse
 
 import cv2
 import numpy as np
+import pytest
 from apphelpers import http as request
 from apphelpers import make_app
 
@@ -32,6 +33,7 @@ def _pusher(api_url: str, body: bytes, stop: threading.Event, codes: list[int]) 
     conn.close()
 
 
+@pytest.mark.slow
 def test_bombs_get_413_fast_and_estop_is_answered_under_a_frame_flood() -> None:
     from app.config import SourceConfig
     from app.sources import PushSource

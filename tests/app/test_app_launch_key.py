@@ -64,6 +64,7 @@ def test_the_printed_url_sets_a_cookie_that_opens_both_ports(app) -> None:
         pass
 
 
+@pytest.mark.slow
 def test_the_start_up_message_says_who_can_reach_it_and_prints_the_key() -> None:
     port, api_port = free_port(), free_port()
     proc = subprocess.Popen(

@@ -12,6 +12,7 @@ import sys
 import time
 from dataclasses import replace
 
+import pytest
 from conftest import REPO_ROOT
 
 from app.config import DEFAULT_PROFILE
@@ -33,6 +34,7 @@ while True:
 """
 
 
+@pytest.mark.slow
 def test_profile_and_bak_survive_kill_9_during_saves(tmp_path) -> None:
     path = tmp_path / "rig.yaml"
     base = CalibrationProfile.load(DEFAULT_PROFILE)
