@@ -88,6 +88,8 @@ class RobotAdapter:
     def set_target(self, p_R: np.ndarray, timestamp_s: float) -> IkReport:
         state = self.controller.state
         with self._lock:
+            if self._enabled and self.controller.estop_latch.engaged:
+                self._enabled = False                # any e-stop drops the deadman
             if not self._enabled:
                 self.hold("deadman released: tick 'Enable' to move")
             else:

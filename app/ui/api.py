@@ -20,6 +20,7 @@ thread and event loop:
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import json
 import threading
 import time
@@ -32,6 +33,12 @@ import tornado.web
 import tornado.websocket
 
 from app.errors import InvalidInputError
+from app.security.gate import ControlGate, action_of
+from app.security.image_header import ImageTooLargeError
+from app.security.json_body import parse_json_body
+from app.security.policy import WebPolicy
+from app.security.tokens import well_formed
+from app.security.tornado_guard import enforce
 from app.sources import PushSource
 from app.teleop.loop import Pipeline
 from app.ui.commands import TeleopControls, apply_command
@@ -46,10 +53,20 @@ class _Base(tornado.web.RequestHandler):
         self.api = api
 
     def prepare(self) -> None:
+        if not enforce(self, self.api.policy):      # Host, key, Origin, JSON-only commands
+            return
         # any request that carries the controller's token keeps its lease alive
         token = self.token()
+        if token is not None and not well_formed(token):
+            self.reply(403, {"error": "malformed control token (expected the URL-safe token "
+                                      "that POST /api/control returned)"})
+            return
         if token is not None:
             self.api.arbiter.check_token(token)
+
+    def write_error(self, status_code: int, **kwargs: Any) -> None:
+        # tornado's own refusals (405, bad requests) answered as JSON like ours
+        self.reply(status_code, {"error": self._reason})
 
     def reply(self, status: int, body: dict[str, Any]) -> None:
         self.set_status(status)
@@ -64,10 +81,7 @@ class _Base(tornado.web.RequestHandler):
         return self.request.headers.get("X-Control-Token")
 
     def json_body(self) -> Any:
-        try:
-            return json.loads(self.request.body or b"null")
-        except json.JSONDecodeError as exc:
-            raise InvalidInputError(f"request body is not JSON: {exc}") from None
+        return parse_json_body(self.request.body)
 
 
 class _Health(_Base):
@@ -114,8 +128,7 @@ class _Command(_Base):
         except InvalidInputError as exc:
             self.reply(400, {"error": str(exc)})
             return
-        stop_only = isinstance(body, dict) and body == {"estop": True}
-        if not stop_only and not self.api.arbiter.check_token(self.token()):
+        if not self.api.gate.http_may(self.token(), action_of(body)):
             self.reply(403, {"error": "commands need the controller's token (POST /api/control "
                                       "to take control; send it as 'Authorization: Bearer "
                                       "TOKEN'); only a bare estop is accepted from anyone"})
@@ -129,7 +142,7 @@ class _Command(_Base):
 
 
 class _Frame(_Base):
-    def post(self) -> None:
+    async def post(self) -> None:
         source = self.api.push_source()
         if source is None:
             self.reply(409, {"error": "the app is not reading pushed frames; start it with "
@@ -143,7 +156,12 @@ class _Frame(_Base):
         if len(self.request.body) > MAX_FRAME_BYTES:
             self.reply(413, {"error": f"frame larger than {MAX_FRAME_BYTES} bytes"})
             return
-        accepted = source.push_jpeg(self.request.body, time.monotonic())
+        try:
+            source.check_size(self.request.body)
+        except ImageTooLargeError as exc:
+            self.reply(413, {"accepted": False, "error": str(exc)})
+            return
+        accepted = await self.api.decode(source, self.request.body, time.monotonic())
         stats = source.stats
         if accepted:
             self.reply(200, {"accepted": True, "frames": stats.frames, "dropped": stats.dropped})
@@ -163,7 +181,13 @@ class _FrameSocket(tornado.websocket.WebSocketHandler):
     def initialize(self, api: ApiServer) -> None:
         self.api = api
 
-    def on_message(self, message: str | bytes) -> None:
+    def prepare(self) -> None:
+        enforce(self, self.api.policy)              # Host, key and Origin, as on every route
+
+    def check_origin(self, origin: str) -> bool:
+        return True                                  # checked in prepare, by the policy
+
+    async def on_message(self, message: str | bytes) -> None:
         arrival = time.monotonic()
         source = self.api.push_source()
         if source is None:
@@ -174,7 +198,13 @@ class _FrameSocket(tornado.websocket.WebSocketHandler):
             self.write_message(json.dumps({"accepted": False, "error": "send JPEG frames as "
                                            "binary messages"}))
             return
-        accepted = source.push_jpeg(message, arrival)
+        try:
+            source.check_size(message)
+        except ImageTooLargeError as exc:
+            self.write_message(json.dumps({"accepted": False, "error": str(exc),
+                                           "dropped": source.stats.dropped}))
+            return
+        accepted = await self.api.decode(source, message, arrival)
         stats = source.stats
         self.write_message(json.dumps({"accepted": accepted, "dropped": stats.dropped,
                                        "error": "" if accepted else stats.last_error}))
@@ -184,8 +214,20 @@ class _Index(tornado.web.RequestHandler):
     def initialize(self, api: ApiServer) -> None:
         self.api = api
 
+    def prepare(self) -> None:
+        enforce(self, self.api.policy)
+
     def get(self) -> None:
         self.redirect("/assets/capture.html")
+
+
+class _Static(tornado.web.StaticFileHandler):
+    def initialize(self, api: ApiServer, path: str) -> None:
+        super().initialize(path)
+        self.api = api
+
+    def prepare(self) -> None:
+        enforce(self, self.api.policy)
 
 
 class ApiServer:
@@ -198,10 +240,14 @@ class ApiServer:
     host, port: bind address and port (0: the OS chooses; see :attr:`port` after start).
     viewer_url: the viser page's URL, shown by the capture page.
     lease_s: the arbiter's control lease in [s], told to a client that takes control.
+    policy: the Host / key / Origin checks every request goes through first.
     """
 
     def __init__(self, pipeline: Pipeline, controls: TeleopControls, arbiter: ControlArbiter,
-                 assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float) -> None:
+                 assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float,
+                 policy: WebPolicy) -> None:
+        self.policy = policy
+        self.gate = ControlGate(arbiter)
         self.pipeline = pipeline
         self.controls = controls
         self.arbiter = arbiter
@@ -213,6 +259,13 @@ class ApiServer:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._thread: threading.Thread | None = None
         self._server: tornado.httpserver.HTTPServer | None = None
+        self._decoder = concurrent.futures.ThreadPoolExecutor(2, "frame-decode")
+
+    async def decode(self, source: PushSource, data: bytes, arrival_s: float) -> bool:
+        """``source.push_jpeg`` on the decoder threads, never on this server's event loop
+        (an e-stop must not wait behind a decode)."""
+        loop = asyncio.get_running_loop()
+        return await loop.run_in_executor(self._decoder, source.push_jpeg, data, arrival_s)
 
     def push_source(self) -> PushSource | None:
         """The running source when it takes pushed frames, else None."""
@@ -247,7 +300,7 @@ class ApiServer:
             (r"/api/command", _Command, args),
             (r"/api/frame", _Frame, args),
             (r"/ws/frames", _FrameSocket, args),
-            (r"/assets/(.*)", tornado.web.StaticFileHandler, {"path": str(self._assets)}),
+            (r"/assets/(.*)", _Static, {"api": self, "path": str(self._assets)}),
         ], websocket_max_message_size=MAX_FRAME_BYTES)
 
         async def begin() -> None:
@@ -274,3 +327,4 @@ class ApiServer:
         loop.call_soon_threadsafe(_halt)
         if self._thread is not None:
             self._thread.join(timeout=5.0)
+        self._decoder.shutdown(wait=False, cancel_futures=True)
