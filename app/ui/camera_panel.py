@@ -38,7 +38,7 @@ def empty_state(snap: StateSnapshot, source: FrameSource, capture_url: str | Non
         return None
     stats = source.stats
     if isinstance(source, PushSource):
-        link = f"[the capture page]({capture_url}/)" if capture_url else "the capture page"
+        link = f"[the capture page]({capture_url})" if capture_url else "the capture page"
         return EmptyState("waiting for your camera",
                           f"**Waiting for your camera**: open {link} in a browser with a "
                           "camera (this computer, or a phone on the same network) and allow "

@@ -49,13 +49,15 @@ class OperatorPage:
     sources: the source dropdown's choices; on_source: switches the source;
     estop: called with who pressed E-STOP.
     camera_width_px: width of the camera view, docked left of the 3-D view [px].
+    let: ``let(handle, action)`` tells the control gate what a widget's press is (each
+        viewer's E-STOP, Space command and Take control button), or None.
     """
 
     def __init__(self, server: viser.ViserServer, scene: SceneView, mapper: HandMapper,
                  size_m: tuple[float, float], teleop: TeleopControls,
                  arbiter: ControlArbiter, sources: tuple[str, ...],
                  on_source: Callable[[str], None], estop: Callable[[str], None],
-                 camera_width_px: int = 520) -> None:
+                 camera_width_px: int = 520, let=None) -> None:
         self._scene = scene
         self._mapper = mapper
         self._size_m = size_m
@@ -81,7 +83,7 @@ class OperatorPage:
         for handle in self.overlay_toggles.values():
             handle.on_update(lambda _e: self._options_changed())
         self.viewers = Viewers(server, self.controls_folder, teleop, arbiter, sources,
-                               on_source, estop)
+                               on_source, estop, let)
         self.gripper = server.scene.add_icosphere("/gripper_state", radius=0.022,
                                                   color=(200, 200, 200), opacity=0.6)
         self.gripper_label = server.scene.add_label("/gripper_state/label", "gripper open",
@@ -95,14 +97,15 @@ class OperatorPage:
         self.camera.set_options(OverlayOptions(
             **{key: bool(h.value) for key, h in self.overlay_toggles.items()}))
 
-    def set_api(self, api_url: str, exposed_port: int | None) -> None:
-        """Link the capture page; with ``exposed_port`` (the server listens beyond this
-        machine) a QR code of its address on the local network is offered too."""
-        self.capture_url = api_url
+    def set_api(self, api_url: str, exposed_port: int | None, key_query: str = "") -> None:
+        """Link the capture page (``key_query``: ``?key=…`` when the server needs its
+        launch key); with ``exposed_port`` (the server listens beyond this machine) a QR
+        code of its address on the local network is offered too."""
+        self.capture_url = f"{api_url}/{key_query}"
         self.api_note.content = (f"Browser camera page and HTTP API: "
-                                 f"[{api_url}]({api_url}/)")
+                                 f"[{api_url}]({self.capture_url})")
         lan = lan_address() if exposed_port is not None else None
-        self.qr_url = None if lan is None else f"http://{lan}:{exposed_port}/"
+        self.qr_url = None if lan is None else f"http://{lan}:{exposed_port}/{key_query}"
 
     def set_geometry(self) -> None:
         """Redraw what depends on the calibration (after a profile switch or K_s change)."""

@@ -22,6 +22,10 @@ from app.config import FRONTEND_DIR, AppConfig
 from app.errors import ConfigError
 from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
+from app.security.gate import ControlGate
+from app.security.policy import WebPolicy
+from app.security.viser_gate import ViserGate
+from app.security.viser_guard import start_viser
 from app.sim import DemoSource
 from app.sources import FrameSource, PushSource
 from app.teleop.session import TeleopSession
@@ -71,6 +75,8 @@ class TeleopApp:
         self.teleop = session.teleop
         self.pipeline = session.pipeline
         self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_lost)
+        self.gate = ControlGate(self.arbiter)
+        """Who may do what; the page asks ``gate.viewer_may(client_id, action)``."""
         self.server: viser.ViserServer | None = None
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
@@ -97,6 +103,13 @@ class TeleopApp:
         return f"http://{_display_host(self.config.server.host)}:{self.api.port}"
 
     @property
+    def key_query(self) -> str:
+        """``?key=…`` to open the pages with when the server needs its launch key, else
+        ``""``."""
+        key = self.policy.key
+        return "" if key is None else f"?key={key.secret}"
+
+    @property
     def ui_updates(self) -> int:
         """UI refreshes pushed since start (for the benchmark)."""
         return self._ui_updates
@@ -105,21 +118,30 @@ class TeleopApp:
         """Start robot loop, pipeline, viser page, API and the UI thread."""
         cfg = self.config.server
         self.session.start()
-        self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="Hands-Free",
-                                        verbose=False)
+        self.policy = WebPolicy.for_bind(cfg.host, cfg.port, cfg.allow_hosts, cfg.allow_origins)
+        try:
+            self.server = start_viser(self.policy, cfg.host, cfg.port, label="Hands-Free",
+                                      verbose=False)
+        except ConfigError:
+            self.session.stop()
+            raise
         self.server.on_client_disconnect(
             lambda client: self.arbiter.release_viewer(
                 client.client_id, f"viewer #{client.client_id} disconnected"))
-        self._build_page()
-        # viser moves to the next free port when its own is taken; the API follows it
+        self.viser_gate = ViserGate(self.server, self.gate, self._refused)
+        self.viser_gate.install()                    # before any page event is handled
+        self._build_page()  # each viewer's E-STOP and Take control are let through the gate
+        # the API's port follows the viewer's unless given (a busy viewer port is an error)
         api_port = cfg.api_port if cfg.api_port is not None else (
             0 if cfg.port == 0 else self.server.get_port() + 1)
         self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
-                             api_port, self.url, cfg.control_lease_s)
+                             api_port, self.url + (f"/{self.key_query}" if self.key_query
+                                                   else ""), cfg.control_lease_s, self.policy)
         try:
             self.api.start()
             exposed = cfg.host not in ("127.0.0.1", "localhost", "::1")
-            self.page.set_api(self.api_url, self.api.port if exposed else None)
+            self.page.set_api(self.api_url, self.api.port if exposed else None,
+                              self.key_query)
         except OSError as exc:
             self.api = None
             self.stop()
@@ -153,6 +175,14 @@ class TeleopApp:
         if page is not None:
             page.viewers.sync()
 
+    def _refused(self, client_id: int) -> None:
+        """A viewer without control pressed something: tell it how to get control."""
+        client = self.server.get_clients().get(client_id) if self.server else None
+        if client is not None:
+            client.add_notification("View only", "Press 'Take control' first; only the "
+                                    "controller can change anything.",
+                                    auto_close_seconds=4.0, color="red")
+
     def switch_source(self, spec: str) -> None:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
         source = self.session.switch_source(spec)
@@ -182,7 +212,8 @@ class TeleopApp:
             self.page = OperatorPage(server, self.scene, self.mapper,
                                      self.robot_model.config.workspace.size_m, self.teleop,
                                      self.arbiter, sources, self.switch_source,
-                                     lambda by: self.teleop.estop(by=by))
+                                     lambda by: self.teleop.estop(by=by),
+                                     let=self.viser_gate.let)
         with calibration:
             source = self.pipeline.source
             if isinstance(source, DemoSource):

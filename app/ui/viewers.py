@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import viser
 
+from app.security.gate import ESTOP, TAKE_CONTROL
 from app.teleop.snapshot import RobotView
 from app.ui.commands import TeleopControls
 from app.ui.control_arbiter import ControlArbiter
@@ -34,11 +35,15 @@ class Viewers:
         server-side folder or tab); teleop: what commands act on; arbiter: who may command;
     sources: the source dropdown's choices; on_source: switches the source;
     estop: called with who pressed it ("viewer #3").
+    let: ``let(handle, action)`` of the control gate (``app.security.viser_gate``): the
+        presses every viewer may make (E-STOP, Space, Take control), or None.
     """
 
     def __init__(self, server: viser.ViserServer, controls_container, teleop: TeleopControls,
                  arbiter: ControlArbiter, sources: tuple[str, ...],
-                 on_source: Callable[[str], None], estop: Callable[[str], None]) -> None:
+                 on_source: Callable[[str], None], estop: Callable[[str], None],
+                 let: Callable[[object, str], None] | None = None) -> None:
+        self._let = let
         self._server = server
         self._container = controls_container
         self._teleop = teleop
@@ -57,6 +62,10 @@ class Viewers:
         if self.get(client.client_id) is not None:
             return
         bar = SafetyBar(client, self._arbiter, self._estop)
+        if self._let is not None:
+            for handle, action in ((bar.estop_button, ESTOP), (bar.hotkey, ESTOP),
+                                   (bar.take, TAKE_CONTROL)):
+                self._let(handle, action)
         with self._container:
             controls = ControlsPanel(client.gui, client.client_id, self._teleop, self._arbiter,
                                      self._sources, self._on_source)

@@ -60,6 +60,7 @@ def test_estop_is_in_view_and_never_moves(demo_app, browser, width, height) -> N
     page = _open(browser, demo_app, width, height)
     try:
         button = page.get_by_role("button", name=ESTOP)
+        demo_app.teleop.set_enabled(True)  # the demo moves the robot and the HUD changes
         _wait(lambda: "follows" in page.get_by_test_id("hf-chip-row").inner_text()
               or _chip(page) == "LIVE", what="the demo live")
         boxes = []
@@ -99,8 +100,8 @@ def test_chip_tells_each_state(demo_app, browser) -> None:
         assert "pressed by the test" in row.inner_text()
         colour = page.get_by_test_id("hf-chip").evaluate("e => getComputedStyle(e).backgroundColor")
         assert colour == "rgb(200, 30, 30)", colour
-        app.teleop.reset()
-        _wait(lambda: _chip(page) in ("LIVE", "HOLD"), what="reset")
+        app.teleop.reset()  # a reset drops the deadman: the robot waits for Enable
+        _wait(lambda: _chip(page) == "DISABLED", what="reset")
     finally:
         app.pipeline.source.show_hand = True
         app.teleop.set_mode("discrete")
