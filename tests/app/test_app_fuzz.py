@@ -34,7 +34,15 @@ def _send(app, method: str, path: str, body: bytes | None = None,
             conn.putheader("Content-Length", str(len(body)))
         conn.endheaders(body)
         response = conn.getresponse()
-        return response.status, response.read()
+        try:
+            return response.status, response.read()
+        except ConnectionResetError:
+            # Tornado refuses a malformed request head (e.g. a control byte in a header
+            # value) with a bare 400 and closes at once; the body it never read makes the
+            # kernel reset the connection, which can cut the reply after its status line.
+            if not 400 <= response.status < 500:
+                raise
+            return response.status, b""
     finally:
         conn.close()
 
