@@ -28,8 +28,10 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from app.perception.torch_build import NCHW_TO_NHWC, NHWC_TO_NCHW
+from app.perception.torch_conv import Conv2d
 from app.perception.torch_graph import TfliteModule
-from app.perception.torch_ops import NCHW_TO_NHWC, NHWC_TO_NCHW, Add, Conv2d
+from app.perception.torch_ops import Add
 
 
 def fused_cpu_available() -> bool:

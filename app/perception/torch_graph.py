@@ -20,7 +20,8 @@ from torch import nn
 
 from app.errors import ModelError
 from app.perception.tflite_reader import TfliteGraph, read_tflite
-from app.perception.torch_ops import NCHW_TO_NHWC, NHWC_TO_NCHW, BuildContext, build_op
+from app.perception.torch_build import NCHW_TO_NHWC, NHWC_TO_NCHW, BuildContext
+from app.perception.torch_ops import build_op
 
 
 class TfliteModule(nn.Module):

@@ -1,11 +1,10 @@
 """TFLite operators as torch modules, and the table that builds them from a graph.
 
-Layout rule shared with :mod:`app.perception.torch_graph`: every rank-4 activation is
-held **NCHW** (``(B, C, H, W)``, channels at dim 1) so torch's convolutions run on their
-native layout; every other tensor keeps TFLite's dimension order. Operators whose meaning
-depends on the order (RESHAPE, CONCATENATION, FULLY_CONNECTED, MEAN, PAD) convert axes or
-go through NHWC, so results equal TFLite's for any batch size ``B`` (the graphs are saved
-with batch 1; the leading dimension is always the batch here).
+The run-time layout (rank-4 activations NCHW, everything else in TFLite's order) and the
+:class:`BuildContext` are in :mod:`app.perception.torch_build`; the convolutions in
+:mod:`app.perception.torch_conv`. Operators whose meaning depends on the order (RESHAPE,
+CONCATENATION, FULLY_CONNECTED, MEAN, PAD) convert axes or go through NHWC, so results equal
+TFLite's for any batch size ``B``.
 
 Each builder takes the :class:`BuildContext` and one
 :class:`~app.perception.tflite_reader.TfliteOp` and returns a module whose ``forward``
@@ -16,184 +15,24 @@ and returns its single output.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
-import tflite
 import torch
 import torch.nn.functional as F
 from torch import nn
 
-from app.errors import ModelError, UnsupportedOpError
-from app.perception.tflite_reader import TfliteGraph, TfliteOp
-
-NHWC_TO_NCHW = (0, 3, 1, 2)
-NCHW_TO_NHWC = (0, 2, 3, 1)
-NHWC_AXIS_IN_NCHW = (0, 2, 3, 1)
-"""``NHWC_AXIS_IN_NCHW[a]``: where TFLite's axis ``a`` of a rank-4 tensor lives in NCHW."""
-
-_SAME, _VALID = tflite.Padding.SAME, tflite.Padding.VALID
-
-
-@dataclass(frozen=True)
-class BuildContext:
-    """What a builder may ask about the graph.
-
-    graph: the graph being converted.
-    """
-
-    graph: TfliteGraph
-
-    def shape(self, index: int) -> tuple[int, ...]:
-        """Static TFLite shape (NHWC for rank 4) of tensor ``index``."""
-        return self.graph.tensors[index].shape
-
-    def is_constant(self, index: int) -> bool:
-        return index >= 0 and self.graph.tensors[index].is_constant
-
-    def constant(self, index: int) -> np.ndarray:
-        return self.graph.constant(index)
-
-    def is_nchw(self, index: int) -> bool:
-        """Whether tensor ``index`` is held NCHW at run time (rank-4 activations)."""
-        return len(self.shape(index)) == 4 and not self.is_constant(index)
-
-    def unsupported(self, op: TfliteOp, detail: str) -> UnsupportedOpError:
-        """The error for an operator (or an option of one) the converter cannot run."""
-        return UnsupportedOpError(
-            f"{op.name} (operator #{op.index}) in {self.graph.path.name}: {detail}"
-        )
-
-
-def activation_module(ctx: BuildContext, op: TfliteOp) -> nn.Module:
-    """The op's fused activation (``fused_activation_function`` option) as a module.
-
-    In place where torch allows it: it always runs on the op's freshly computed result.
-    """
-    code = op.options.get("fused_activation_function", 0)
-    modules: dict[int, Callable[[], nn.Module]] = {
-        0: nn.Identity,
-        1: lambda: nn.ReLU(inplace=True),
-        2: lambda: nn.Hardtanh(-1.0, 1.0, inplace=True),
-        3: lambda: nn.ReLU6(inplace=True),
-        4: nn.Tanh,
-    }
-    if code not in modules:
-        names = {v: k for k, v in vars(tflite.ActivationFunctionType).items()
-                 if not k.startswith("_")}
-        raise ctx.unsupported(
-            op, f"fused activation {names.get(code, code)} is not supported; valid choices: "
-                + ", ".join(names[c] for c in modules)
-        )
-    return modules[code]()
-
-
-def same_padding(size: int, kernel: int, stride: int, dilation: int) -> tuple[int, int]:
-    """TFLite SAME padding of one spatial dimension: (before, after) in [px].
-
-    The extra pixel of an odd total goes after (bottom/right), as TFLite pads.
-    """
-    out = -(-size // stride)
-    effective = (kernel - 1) * dilation + 1
-    total = max((out - 1) * stride + effective - size, 0)
-    return total // 2, total - total // 2
-
-
-def spatial_padding(ctx: BuildContext, op: TfliteOp, hw: tuple[int, int],
-                    kernel: tuple[int, int], stride: tuple[int, int],
-                    dilation: tuple[int, int] = (1, 1)) -> tuple[int, int, int, int]:
-    """(top, bottom, left, right) padding in [px] for the op's ``padding`` option."""
-    padding = op.options.get("padding", _SAME)
-    if padding == _VALID:
-        return 0, 0, 0, 0
-    if padding != _SAME:
-        raise ctx.unsupported(op, f"padding {padding} is not supported; valid: SAME, VALID")
-    top, bottom = same_padding(hw[0], kernel[0], stride[0], dilation[0])
-    left, right = same_padding(hw[1], kernel[1], stride[1], dilation[1])
-    return top, bottom, left, right
-
-
-def as_layout(array: np.ndarray, nchw: bool) -> torch.Tensor:
-    """A constant operand of an elementwise op, broadcastable in the run-time layout."""
-    array = np.asarray(array, dtype=np.float32)
-    if nchw:
-        array = array.reshape((1,) * (4 - array.ndim) + array.shape).transpose(NHWC_TO_NCHW)
-    return torch.from_numpy(np.ascontiguousarray(array))
-
-
-class Conv2d(nn.Module):
-    """CONV_2D / DEPTHWISE_CONV_2D: optional asymmetric zero pad, convolution, activation.
-
-    x: (B, C_in, H, W) → (B, C_out, H_out, W_out).
-    """
-
-    def __init__(self, conv: nn.Conv2d, pad: tuple[int, int, int, int] | None,
-                 activation: nn.Module) -> None:
-        super().__init__()
-        self.pad = pad
-        self.conv = conv
-        self.activation = activation
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        if self.pad is not None:
-            x = F.pad(x, self.pad)
-        return self.activation(self.conv(x))
-
-
-def _absorb_padding(weight: np.ndarray, before: int, after: int, dilation: int,
-                    axis: int) -> tuple[np.ndarray, int] | None:
-    """Turn (before, after) zero padding of one axis into a symmetric one, if possible.
-
-    TFLite's SAME padding at stride 2 is ``after = before + 1``. Prepending one zero tap
-    to the kernel along ``axis`` (moving the other taps one dilation step later) and
-    padding ``after`` on both sides gives the same sums without a padded copy of the
-    input. Returns (new weight, symmetric padding) or None when this does not apply.
-    """
-    if before == after:
-        return weight, before
-    if after != before + dilation:
-        return None
-    pad_width = [(0, 0)] * weight.ndim
-    pad_width[axis] = (1, 0)
-    return np.pad(weight, pad_width), after
-
-
-def _conv(ctx: BuildContext, op: TfliteOp, weight: np.ndarray, groups: int) -> nn.Module:
-    """weight: torch layout (C_out, C_in / groups, kh, kw)."""
-    x_shape = ctx.shape(op.inputs[0])
-    stride = (op.options.get("stride_h", 1), op.options.get("stride_w", 1))
-    dilation = (op.options.get("dilation_h_factor", 1), op.options.get("dilation_w_factor", 1))
-    top, bottom, left, right = spatial_padding(ctx, op, x_shape[1:3], weight.shape[2:],
-                                               stride, dilation)
-    pad = None
-    rows = _absorb_padding(weight, top, bottom, dilation[0], axis=2)
-    cols = _absorb_padding(rows[0], left, right, dilation[1], axis=3) if rows else None
-    if rows and cols:
-        weight, padding = cols[0], (rows[1], cols[1])
-    else:
-        pad, padding = (left, right, top, bottom), (0, 0)
-    c_out, _, kh, kw = weight.shape
-    conv = nn.Conv2d(x_shape[3], c_out, (kh, kw), stride=stride, dilation=dilation,
-                     groups=groups, padding=padding,
-                     bias=len(op.inputs) > 2 and op.inputs[2] >= 0)
-    with torch.no_grad():
-        conv.weight.copy_(torch.from_numpy(np.ascontiguousarray(weight, dtype=np.float32)))
-        if conv.bias is not None:
-            conv.bias.copy_(torch.from_numpy(ctx.constant(op.inputs[2]).astype(np.float32)))
-    return Conv2d(conv, pad, activation_module(ctx, op))
-
-
-def build_conv_2d(ctx: BuildContext, op: TfliteOp) -> nn.Module:
-    """Filter (C_out, kh, kw, C_in) → torch (C_out, C_in, kh, kw)."""
-    weight = ctx.constant(op.inputs[1]).transpose(0, 3, 1, 2)
-    groups = ctx.shape(op.inputs[0])[3] // weight.shape[1]
-    return _conv(ctx, op, weight, groups)
-
-
-def build_depthwise_conv_2d(ctx: BuildContext, op: TfliteOp) -> nn.Module:
-    """Filter (1, kh, kw, C_in·m) → torch (C_in·m, 1, kh, kw), one group per input channel."""
-    weight = ctx.constant(op.inputs[1])[0].transpose(2, 0, 1)[:, None]
-    return _conv(ctx, op, weight, ctx.shape(op.inputs[0])[3])
+from app.errors import ModelError
+from app.perception.tflite_reader import TfliteOp
+from app.perception.torch_build import (
+    NCHW_TO_NHWC,
+    NHWC_AXIS_IN_NCHW,
+    NHWC_TO_NCHW,
+    BuildContext,
+    activation_module,
+    as_layout,
+    spatial_padding,
+)
+from app.perception.torch_conv import build_conv_2d, build_depthwise_conv_2d
 
 
 class Add(nn.Module):

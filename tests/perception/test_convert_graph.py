@@ -14,8 +14,8 @@ import torch
 from app.errors import ConfigError, InvalidInputError, ModelError, UnsupportedOpError
 from app.perception.runtime import load_runner
 from app.perception.tflite_reader import read_tflite
+from app.perception.torch_build import same_padding
 from app.perception.torch_graph import load_tflite_module
-from app.perception.torch_ops import same_padding
 
 _DEPRECATED_BUILTIN_CODE_SLOT = 4  # OperatorCode vtable slots (schema.fbs field order)
 _BUILTIN_CODE_SLOT = 10
