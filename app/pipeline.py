@@ -1,6 +1,6 @@
 """The pipeline worker: frame → hands → gesture → target in R → IK, and its snapshots.
 
-Threads (``../shared/design.md``): the source's capture thread keeps only the newest frame;
+Threads (the design's): the source's capture thread keeps only the newest frame;
 this module's single worker thread takes it and runs perception → gestures → mapping →
 IK target; the robot's own fixed-rate control loop moves the joints; the UI and the HTTP
 API read :meth:`Pipeline.snapshot`, an immutable :class:`StateSnapshot`, and never block

@@ -1,7 +1,10 @@
-"""Fixtures shared by the whole suite.
+"""Fixtures used by the whole suite.
 
-Test data lives in ``../shared/testdata`` beside the repository. When ``CI`` is set, missing
-data, weights or browser are failures, not skips: a green CI must have run everything.
+Test data ships in ``tests/data`` (see ``tests/data/NOTICE``). The original rig's chessboard
+photos carry no licence to redistribute: their tests read the folder named by
+``HANDSFREE_RIG_PHOTOS`` and skip, saying so, when it is unset; synthetic views that ship cover
+the same behaviour. When ``CI`` is set, missing data, weights or browser are failures, not
+skips: a green CI must have run everything.
 """
 
 from __future__ import annotations
@@ -25,12 +28,30 @@ def missing(reason: str) -> None:
     pytest.skip(reason)
 
 
+TESTDATA = REPO_ROOT / "tests" / "data"
+RIG_PHOTOS_ENV = "HANDSFREE_RIG_PHOTOS"
+
+
 @pytest.fixture(scope="session")
 def testdata() -> Path:
-    """The shared test-data folder ``../shared/testdata`` (hands/, calibration/)."""
-    path = (REPO_ROOT / ".." / "shared" / "testdata").resolve()
-    if not (path / "hands").is_dir() or not (path / "calibration").is_dir():
-        missing(f"test data not found at {path}")
+    """The project's test data ``tests/data`` (``hands/``: 20 photos and their reference)."""
+    if not (TESTDATA / "hands" / "mediapipe_reference.json").is_file():
+        pytest.fail(f"{TESTDATA / 'hands'} is incomplete; it is part of the repository",
+                    pytrace=False)
+    return TESTDATA
+
+
+@pytest.fixture(scope="session")
+def rig_photos_dir() -> Path:
+    """The folder of the original rig's 10 chessboard photos (9×6 inner corners, 1920×1080),
+    named by ``HANDSFREE_RIG_PHOTOS``; not redistributable, so not in the repository."""
+    value = os.environ.get(RIG_PHOTOS_ENV)
+    if not value:
+        missing(f"{RIG_PHOTOS_ENV} is not set: point it at a folder holding the original "
+                "Hands-Free rig's chessboard_9x6 photos (Image6.png …) to run this test on them")
+    path = Path(value)
+    if not sorted(path.glob("Image*.png")):
+        missing(f"{RIG_PHOTOS_ENV}={value} holds no Image*.png chessboard photos")
     return path
 
 

@@ -1,4 +1,4 @@
-"""The project's contract: the command, the model files and the shared data."""
+"""The project's contract: the command, the model files and the test data."""
 
 from __future__ import annotations
 

@@ -11,8 +11,8 @@ Runs the app (viser page, API, pipeline, PlaCo control loop) in this process and
 - resident memory growth between the end of the warm-up and the end of the run.
 
 Three inputs, one after the other in the same process: the demo operator (scripted hands,
-the tracker is skipped: the full mapping → IK → robot path with targets); the shared hand
-photos pushed at ``--fps`` through the ``browser`` source and the real HandTracker (they
+the tracker is skipped: the full mapping → IK → robot path with targets); the project's
+test hand photos pushed at ``--fps`` through the ``browser`` source and the real HandTracker (they
 show no INDEX, so this measures perception and the hold path, without targets); and the
 same photos with the gesture classification replaced by :class:`PointingCommander`, so the
 whole chain from the real tracker to robot commands is timed.
@@ -195,8 +195,7 @@ def cli(argv: list[str]) -> int:
     p.add_argument("--fps", type=float, default=30.0, help="input frame rate (30 Hz)")
     p.add_argument("--viewers", type=int, default=5, help="connected viewers (5)")
     p.add_argument("--warmup", type=float, default=3.0, help="seconds before measuring (3)")
-    p.add_argument("--photos", default=str((REPO_ROOT / ".." / "shared" / "testdata" / "hands")
-                                           .resolve()),
+    p.add_argument("--photos", default=str(REPO_ROOT / "tests" / "data" / "hands"),
                    help="folder of hand photos for the tracker run ('' to skip it)")
     args = p.parse_args(argv)
     photos = _photo_jpegs(Path(args.photos)) if args.photos else None

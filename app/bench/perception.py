@@ -32,7 +32,7 @@ FRAME_WH = (640, 480)
 """Size of the benchmark frame (width, height) in [px]."""
 
 DEFAULT_PHOTO = "four_0c960166-75b0-4c1b-a3cc-2ddbd5a21703.jpg"
-"""One-hand photo from the shared test data, used when ``--image`` is not given."""
+"""One-hand photo from the project's test data, used when ``--image`` is not given."""
 
 STAGE_LABELS = {
     "preprocess": "pre-processing",
@@ -44,8 +44,8 @@ STAGE_LABELS = {
 
 
 def default_image() -> Path:
-    """The shared test photo beside the repository (``../shared/testdata/hands``)."""
-    path = (REPO_ROOT / ".." / "shared" / "testdata" / "hands" / DEFAULT_PHOTO).resolve()
+    """The test photo in the repository (``tests/data/hands``)."""
+    path = REPO_ROOT / "tests" / "data" / "hands" / DEFAULT_PHOTO
     if not path.is_file():
         raise ConfigError(f"no default photo at {path}; pass --image PATH, a photo of a hand")
     return path
@@ -126,7 +126,7 @@ def cli(argv: list[str]) -> int:
                         help="hands tracked (the app's default is 1)")
     parser.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
     parser.add_argument("--image", type=Path, default=None,
-                        help=f"photo of a hand (default: the shared test photo {DEFAULT_PHOTO})")
+                        help=f"photo of a hand (default: the test photo {DEFAULT_PHOTO})")
     parser.add_argument("--threads", type=int, default=None,
                         help="torch intra-op threads (default: torch's own choice)")
     parser.add_argument("--no-litert", action="store_true", help="torch only")

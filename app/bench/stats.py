@@ -1,4 +1,4 @@
-"""Summary statistics shared by the benchmarks."""
+"""Summary statistics common to the benchmarks."""
 
 from __future__ import annotations
 

@@ -157,7 +157,7 @@ class Commander:
     def _step(self, raw: Gesture, fingertip_px: np.ndarray | None, timestamp_s: float,
               depth_m: float | None, handedness: str | None) -> Command:
         if fingertip_px is not None:
-            # One read-only copy, kept by the pick and shared with the Command: a buffer the
+            # One read-only copy, kept by the pick and handed to the Command: a buffer the
             # caller reuses for the next frame cannot change either.
             fingertip_px = readonly_copy(np.reshape(fingertip_px, -1))
             if fingertip_px.shape != (2,) or not np.all(np.isfinite(fingertip_px)):

@@ -1,6 +1,6 @@
 """TFLite operators as torch modules, and the table that builds them from a graph.
 
-Layout rule shared with :mod:`app.perception.torch_graph`: every rank-4 activation is
+Layout rule common to :mod:`app.perception.torch_graph`: every rank-4 activation is
 held **NCHW** (``(B, C, H, W)``, channels at dim 1) so torch's convolutions run on their
 native layout; every other tensor keeps TFLite's dimension order. Operators whose meaning
 depends on the order (RESHAPE, CONCATENATION, FULLY_CONNECTED, MEAN, PAD) convert axes or

@@ -87,7 +87,7 @@ class IKSolver:
     tool_axis_target: (3,) direction in R the tool axis should point along (for W, minus
         its normal: into the pane); None disables the axis task.
 
-    Thread-safe: every public method holds one lock, since PlaCo's robot state is shared
+    Thread-safe: every public method holds one lock, since PlaCo's robot state is used
     by all of them (the control loop and the UI may call the same solver).
     """
 

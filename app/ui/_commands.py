@@ -1,4 +1,4 @@
-"""The operator's commands, shared by the page's controls and ``POST /api/command``."""
+"""The operator's commands, common to the page's controls and ``POST /api/command``."""
 
 from __future__ import annotations
 

@@ -44,7 +44,7 @@ def letterbox(image: np.ndarray, width: int = 640, height: int = 480) -> np.ndar
 
 
 def hand_frames(testdata: Path) -> list[np.ndarray]:
-    """640x480 frames of the shared "four" photos (an open hand in each)."""
+    """640x480 frames of the test data's "four" photos (an open hand in each)."""
     paths = sorted((testdata / "hands").glob("four_*.jpg"))
     return [letterbox(cv2.imread(str(p))) for p in paths]
 

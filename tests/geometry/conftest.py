@@ -1,7 +1,10 @@
-"""Shared pieces of the geometry tests: a simulated camera over a table, and a board drawn
+"""Common pieces of the geometry tests: a simulated camera over a table, and a board drawn
 into its image by a plane homography (pinhole, no distortion), so detections have a truth."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -58,13 +61,74 @@ def render_board(board: Board, T_camera_plane: np.ndarray, K: np.ndarray = SIM_K
     return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
 
 
-@pytest.fixture(scope="session")
-def rig_images(testdata):
-    """The 10 photos of the original rig, as (file name, BGR image)."""
-    return load_images(testdata / "calibration" / "chessboard_9x6")
+@dataclass(frozen=True)
+class ChessboardViews:
+    """A set of 9×6 chessboard views (25 mm squares) and the camera that took them.
+
+    images: [(file name, BGR image)]; folder: where they lie as files.
+    K: (3, 3) the true (synthetic) or published (rig) intrinsics in [px]; rel_f: relative
+    tolerance on fx, fy; abs_c_px: tolerance on cx, cy in [px]; max_rms_px: the fit's
+    expected ceiling; tight_rms_px: a per-view threshold that must drop some views.
+    """
+
+    images: list[tuple[str, np.ndarray]]
+    folder: Path
+    K: np.ndarray
+    rel_f: float
+    abs_c_px: float
+    max_rms_px: float
+    tight_rms_px: float
+
+
+CHESSBOARD = Board.chessboard(9, 6, 0.025)
+SYNTH_POSES = [(-0.22, -0.08, 0.35, 0.0), (0.22, -0.1, -0.35, 0.1), (0.0, 0.18, 0.3, -0.1),
+               (-0.18, 0.16, -0.3, 0.2), (0.2, 0.14, 0.4, -0.2), (0.0, -0.16, -0.4, 0.15),
+               (-0.1, 0.0, 0.25, -0.15), (0.12, 0.04, -0.25, 0.05), (0.05, -0.05, 0.45, 0.3),
+               (-0.05, 0.08, -0.45, -0.3)]
+"""(dx [m], dy [m], tilt, roll) of the synthetic camera around a board 0.6 m away."""
+
+
+def synthetic_chessboard_images() -> list[tuple[str, np.ndarray]]:
+    """10 rendered 1920×1080 views of the 9×6 board by the distortion-free camera SIM_K,
+    spread over the image like a person waving a board in front of the rig."""
+    views = []
+    cx, cy = CHESSBOARD.size_m[0] / 2, CHESSBOARD.size_m[1] / 2
+    for k, (dx, dy, tilt, roll) in enumerate(SYNTH_POSES):
+        eye = [cx + dx, cy + dy, -0.6]
+        target = [cx + tilt * 0.25, cy - tilt * 0.15, 0.0]
+        image = render_board(CHESSBOARD, look_at(eye, target, up=(roll, -1.0, 0.0)),
+                             px_per_m=2400.0)
+        views.append((f"synth{k:02d}.png", image))
+    return views
 
 
 @pytest.fixture(scope="session")
-def rig_calibration(rig_images):
-    """Intrinsics of the original rig from its 10 photos (computed once per session)."""
-    return calibrate_camera(rig_images, Board.chessboard(9, 6, 0.025))
+def synthetic_views(tmp_path_factory) -> ChessboardViews:
+    """The synthetic views, also written as PNG files (for the command-line tests)."""
+    images = synthetic_chessboard_images()
+    folder = tmp_path_factory.mktemp("chessboard_9x6_synthetic")
+    for name, image in images:
+        cv2.imwrite(str(folder / name), image)
+    return ChessboardViews(images=images, folder=folder, K=SIM_K, rel_f=5e-3, abs_c_px=5.0,
+                           max_rms_px=0.2, tight_rms_px=0.07)
+
+
+@pytest.fixture(scope="session")
+def rig_views(rig_photos_dir) -> ChessboardViews:
+    """The original rig's 10 photos; K as the original published it (cy unflipped)."""
+    K = np.array([[1063.14, 0.0, 962.2], [0.0, 1064.50, 538.5], [0.0, 0.0, 1.0]])
+    return ChessboardViews(images=load_images(rig_photos_dir), folder=rig_photos_dir, K=K,
+                           rel_f=0.01, abs_c_px=10.0, max_rms_px=0.2, tight_rms_px=0.12)
+
+
+@pytest.fixture(scope="session", params=["synthetic", "rig"])
+def chessboard_views(request) -> ChessboardViews:
+    """Every chessboard test runs on the synthetic views (always) and the rig's photos
+    (where ``HANDSFREE_RIG_PHOTOS`` names them)."""
+    return request.getfixturevalue(f"{request.param}_views")
+
+
+@pytest.fixture(scope="session")
+def chessboard_calibration(chessboard_views) -> CameraCalibration:
+    """Intrinsics from all views of the set (computed once per session and set)."""
+    return calibrate_camera(chessboard_views.images, CHESSBOARD)

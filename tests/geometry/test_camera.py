@@ -1,4 +1,5 @@
-"""Camera calibration on the original rig's photos, and its rejections."""
+"""Camera calibration on chessboard views (synthetic ones that ship, and the original rig's
+photos where ``HANDSFREE_RIG_PHOTOS`` names them), and its rejections."""
 
 from __future__ import annotations
 
@@ -12,68 +13,74 @@ from app.geometry import Board, CameraCalibration, CameraCalibrationConfig, cali
 BOARD = Board.chessboard(9, 6, 0.025)
 
 
-def test_rig_photos_give_the_original_intrinsics(rig_calibration):
-    cam = rig_calibration
+def test_views_give_the_cameras_intrinsics(chessboard_views, chessboard_calibration):
+    views, cam = chessboard_views, chessboard_calibration
     assert cam.image_size == (1920, 1080)
-    assert cam.rms <= 0.2
-    assert cam.fx == pytest.approx(1063.14, rel=0.01)
-    assert cam.fy == pytest.approx(1064.50, rel=0.01)
-    # the original flipped its images vertically; unflipped cy ≈ 538.5, cx ≈ 962.2
-    assert cam.cx == pytest.approx(962.2, abs=10)
-    assert cam.cy == pytest.approx(538.5, abs=10)
+    assert cam.rms <= views.max_rms_px
+    assert cam.fx == pytest.approx(views.K[0, 0], rel=views.rel_f)
+    assert cam.fy == pytest.approx(views.K[1, 1], rel=views.rel_f)
+    # the rig: the original flipped its images vertically; unflipped cy ≈ 538.5, cx ≈ 962.2
+    assert cam.cx == pytest.approx(views.K[0, 2], abs=views.abs_c_px)
+    assert cam.cy == pytest.approx(views.K[1, 2], abs=views.abs_c_px)
     assert cam.dist.shape == (5,) and cam.K.shape == (3, 3)
-    assert len(cam.per_view) == 10 and np.all(cam.per_view < 0.2)
+    assert len(cam.per_view) == 10 and np.all(cam.per_view < views.max_rms_px)
     assert cam.rejected == ()
     assert 0.3 < cam.coverage.fraction <= 1.0
-    assert "fx, fy" in cam.summary() and "Image6.png" in cam.summary()
+    assert "fx, fy" in cam.summary() and views.images[0][0] in cam.summary()
 
 
-def test_blurred_and_empty_views_are_rejected_with_reasons(rig_images, rig_calibration):
-    name, image = rig_images[0]
+def test_blurred_and_empty_views_are_rejected_with_reasons(chessboard_views):
+    images = chessboard_views.images
+    name, image = images[0]
     extra = [("blurred.png", cv2.GaussianBlur(image, (0, 0), 3.0)),
              ("empty.png", np.full_like(image, 90)),
              ("small.png", cv2.resize(image, (960, 540)))]
-    cam = calibrate_camera(list(rig_images[:4]) + extra, BOARD)
+    cam = calibrate_camera(list(images[:4]) + extra, BOARD)
     reasons = {r.name: r.reason for r in cam.rejected}
     assert "blurry" in reasons["blurred.png"]
     assert "no chessboard" in reasons["empty.png"]
     assert "960×540" in reasons["small.png"]
-    assert cam.view_names == tuple(n for n, _ in rig_images[:4])
+    assert cam.view_names == tuple(n for n, _ in images[:4])
 
 
-def test_a_warped_view_is_dropped_alone_and_the_fit_redone(rig_images, rig_calibration):
+def test_a_warped_view_is_dropped_alone_and_the_fit_redone(chessboard_views,
+                                                           chessboard_calibration):
     """Corners found in a non-perspective (rubber-sheet) warp of a photo fit no camera."""
-    name, image = rig_images[3]
+    images = chessboard_views.images
+    name, image = images[3]
     h, w = image.shape[:2]
     yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
     warped = cv2.remap(image, xx + 4 * np.sin(2 * np.pi * yy / 120),
                        yy + 4 * np.sin(2 * np.pi * xx / 150), cv2.INTER_LINEAR)
-    views = list(rig_images[:3]) + list(rig_images[4:7]) + [("warped.png", warped)]
+    views = list(images[:3]) + list(images[4:7]) + [("warped.png", warped)]
     cam = calibrate_camera(views, BOARD)
     assert [r.name for r in cam.rejected] == ["warped.png"]
     assert "reprojection RMS" in cam.rejected[0].reason
-    assert len(cam.view_names) == 6 and cam.rms < 0.2
-    assert cam.fx == pytest.approx(rig_calibration.fx, rel=0.01)
+    assert len(cam.view_names) == 6 and cam.rms < chessboard_views.max_rms_px
+    assert cam.fx == pytest.approx(chessboard_calibration.fx, rel=0.01)
 
 
-def test_views_above_the_error_threshold_are_dropped_and_the_fit_redone(rig_images):
-    cam = calibrate_camera(rig_images, BOARD, config=CameraCalibrationConfig(max_view_rms_px=0.12))
+def test_views_above_the_error_threshold_are_dropped_and_the_fit_redone(chessboard_views):
+    tight = chessboard_views.tight_rms_px
+    cam = calibrate_camera(chessboard_views.images, BOARD,
+                           config=CameraCalibrationConfig(max_view_rms_px=tight))
     dropped = [r for r in cam.rejected if "reprojection" in r.reason]
     assert dropped, "a tight threshold must drop the worst views"
     assert len(cam.view_names) + len(dropped) == 10
-    assert np.all(cam.per_view <= 0.12)
+    assert np.all(cam.per_view <= tight)
 
 
-def test_too_few_views_is_a_clear_error(rig_images):
+def test_too_few_views_is_a_clear_error(chessboard_views):
     with pytest.raises(CalibrationError, match="usable views"):
-        calibrate_camera(rig_images[:2], BOARD)
+        calibrate_camera(chessboard_views.images[:2], BOARD)
     with pytest.raises(CalibrationError, match="no images"):
         calibrate_camera([], BOARD)
 
 
-def test_progress_is_reported_per_view(rig_images):
+def test_progress_is_reported_per_view(chessboard_views):
     seen = []
-    calibrate_camera(rig_images[:3], BOARD, progress=lambda i, n, what: seen.append((i, n)))
+    calibrate_camera(chessboard_views.images[:3], BOARD,
+                     progress=lambda i, n, what: seen.append((i, n)))
     assert seen == [(1, 3), (2, 3), (3, 3)]
 
 

@@ -23,16 +23,18 @@ from app.geometry.boards import DEFAULT_BOARD, charuco_sheet, master_sheet, rast
 from .conftest import SIM_K, SIM_SIZE, sim_camera, sim_pose
 
 
-def test_calibrate_camera_prints_figures_and_writes_intrinsics(testdata, tmp_path, capsys):
+def test_calibrate_camera_prints_figures_and_writes_intrinsics(chessboard_views, tmp_path,
+                                                               capsys):
     out = tmp_path / "camera.yaml"
-    folder = testdata / "calibration" / "chessboard_9x6"
-    assert main(["calibrate", "camera", "--images", str(folder), "--board",
+    assert main(["calibrate", "camera", "--images", str(chessboard_views.folder), "--board",
                  "chessboard:9x6:25mm", "--out", str(out)]) == 0
     captured = capsys.readouterr()
-    assert "RMS" in captured.out and "Image6.png" in captured.out and "coverage" in captured.out
+    first = chessboard_views.images[0][0]
+    assert "RMS" in captured.out and first in captured.out and "coverage" in captured.out
     assert "finding corners" in captured.err  # progress bar
     cam = load_camera(out)
-    assert cam.fx == pytest.approx(1063.14, rel=0.01) and len(cam.view_names) == 10
+    assert cam.fx == pytest.approx(chessboard_views.K[0, 0], rel=chessboard_views.rel_f)
+    assert len(cam.view_names) == 10
 
 
 def test_bad_board_spec_is_reported_by_argparse(capsys):

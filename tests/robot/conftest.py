@@ -153,7 +153,7 @@ class FakeRosbridge:
 class PacedReference:
     """A do-nothing 100 Hz loop paced like the control loop, run beside a measurement.
 
-    On this shared 2-core machine a busy neighbour can delay any thread's wake-ups; the
+    On a busy 2-core machine a busy neighbour can delay any thread's wake-ups; the
     rate this loop achieves over the same window is what "100 Hz" can mean right now.
     """
 

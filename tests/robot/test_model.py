@@ -12,7 +12,7 @@ import pytest
 from app.errors import ConfigError
 from app.robot import IKSolver, RobotConfig, RobotModel, Workspace, find_package, resolve_uri
 
-# right_j0..6 limits and speeds from ../shared/reference/sawyer.md
+# right_j0..6 limits and speeds of Rethink's sawyer_description
 REFERENCE_LIMITS = [(-3.0503, 3.0503), (-3.8183, 2.2824), (-3.0514, 3.0514), (-3.0514, 3.0514),
                     (-2.9842, 2.9842), (-2.9842, 2.9842), (-4.7104, 4.7104)]
 
