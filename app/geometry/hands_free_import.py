@@ -8,9 +8,11 @@ to the unflipped image: ``cy → (height − 1) − cy``, ``p1 → −p1``, and 
 conjugated by diag(1, −1, 1) (H's y-axis flips with it, so the H → W map gets a reflection
 that keeps every W point where the original put it).
 
-``robot_workspace_calibration.yaml``: ``Master`` (list of [x, y] in [cm] on W), ``Robot``
-(list of [x, y, z] in [m], the Sawyer's tool positions at those markers) and
-``Calibration`` (3×3, the original eq. 5 matrix).
+``robot_workspace_calibration.yaml``: written by the original, like the camera file, as a
+YAML list of one-key maps (a plain mapping is read too): ``Master`` (13 × [x, y] in [cm]
+on W, origin at the bottom-left marker; converted to [m]), ``Robot`` (13 × [x, y, z] in
+[m], the Sawyer's tool positions at those markers, robot base frame) and ``Calibration``
+(3×3, the original's own 2-D fit, eq. 5).
 """
 
 from __future__ import annotations
@@ -108,7 +110,7 @@ def import_hands_free(folder: str | Path, *, square_m: float = 0.025,
     folder = Path(folder)
     cam_data = _read_yaml(folder / CAMERA_FILE)
     robot_data = _read_yaml(folder / ROBOT_FILE)
-    entries = _one_key_maps(cam_data, folder / CAMERA_FILE)
+    entries = _one_key_maps(cam_data, folder / CAMERA_FILE, "K, D, R, t, Rd, td")
 
     K = _matrix(entries, "K", (3, 3), CAMERA_FILE)
     D = _matrix(entries, "D", None, CAMERA_FILE).ravel()
@@ -136,8 +138,7 @@ def import_hands_free(folder: str | Path, *, square_m: float = 0.025,
     workspace = WorkspaceMap() if not flipped else WorkspaceMap(
         affine=np.column_stack([reflect_h, np.zeros(2)]))
 
-    if not isinstance(robot_data, dict):
-        raise ProfileError(f"{ROBOT_FILE}: expected a mapping with Master, Robot, Calibration")
+    robot_data = _one_key_maps(robot_data, folder / ROBOT_FILE, "Master, Robot, Calibration")
     master = _array(robot_data, "Master", (None, 2), ROBOT_FILE) / 100.0
     robot = _array(robot_data, "Robot", (len(master), 3), ROBOT_FILE)
     if method not in FIT_METHODS:
@@ -184,12 +185,20 @@ def _read_yaml(path: Path) -> Any:
         raise ProfileError(f"{path} is not valid YAML: {exc}") from exc
 
 
-def _one_key_maps(data: Any, path: Path) -> dict[str, Any]:
+def _one_key_maps(data: Any, path: Path, keys: str) -> dict[str, Any]:
+    """The entries of the original's list of one-key maps (or of a plain mapping)."""
     if isinstance(data, dict):
         return data
     if not isinstance(data, list) or not all(isinstance(x, dict) and len(x) == 1 for x in data):
-        raise ProfileError(f"{path}: expected a YAML list of one-key maps (K, D, R, t, Rd, td)")
-    return {k: v for item in data for k, v in item.items()}
+        raise ProfileError(f"{path}: expected a YAML list of one-key maps ({keys}), as the "
+                           "original Hands-Free writes it, or a mapping with those keys")
+    entries: dict[str, Any] = {}
+    for item in data:
+        for key, value in item.items():
+            if key in entries:
+                raise ProfileError(f"{path}: field {key!r} appears twice")
+            entries[key] = value
+    return entries
 
 
 def _matrix(entries: dict, key: str, shape: tuple | None, source: str) -> np.ndarray:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import cv2
 import numpy as np
 import pytest
@@ -31,6 +33,7 @@ def _truth_robot() -> np.ndarray:
 
 
 def _write_original(folder, noise_m=0.3e-3):
+    """Both files of the original system, in the shapes its code writes."""
     T = _original_pose()
     entries = [{"K": K_FLIPPED.tolist()}, {"D": [D_FLIPPED.tolist()]},
                {"R": T[:3, :3].tolist()}, {"t": [[v] for v in T[:3, 3].tolist()]},
@@ -41,9 +44,10 @@ def _write_original(folder, noise_m=0.3e-3):
     robot = w @ T_rw[:3, :3].T + T_rw[:3, 3]
     robot += np.random.default_rng(5).normal(0, noise_m, robot.shape)
     M = np.array([[0.98, 0.17, 0.55], [-0.17, 0.98, -0.25], [0.0, 0.0, 1.0]])
-    (folder / "robot_workspace_calibration.yaml").write_text(yaml.safe_dump({
-        "Master": (PAPER_POINTS_M * 100).tolist(), "Robot": robot.tolist(),
-        "Calibration": M.tolist()}))
+    # exactly as the original writes it: yaml.dump of a list of one-key maps, Master in cm
+    (folder / "robot_workspace_calibration.yaml").write_text(yaml.dump([
+        {"Master": (PAPER_POINTS_M * 100).tolist()}, {"Robot": robot.tolist()},
+        {"Calibration": M.tolist()}]))
     return robot
 
 
@@ -88,6 +92,10 @@ def test_cli_import_prints_the_table_and_writes_a_profile(tmp_path, capsys):
     assert main(["calibrate", "import-hands-free", str(tmp_path), "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "W → R residuals" in text and "cy 538.54" in text and "RMS" in text
+    rows = [line.split() for line in text.splitlines() if re.match(r"\s*\d+\s+-?\d", line)]
+    assert len(rows) == 13  # one residual row per marker, the refit's residual in [mm]
+    rigid = [float(r[3]) for r in rows]
+    assert 0.0 < max(rigid) < 2.0
     assert out.exists()
     assert main(["calibrate", "show", str(out)]) == 0
     assert "affine" in capsys.readouterr().out  # the reflection that undoes the flip
@@ -102,3 +110,35 @@ def test_missing_or_malformed_files_name_the_problem(tmp_path, capsys):
         import_hands_free(tmp_path)
     assert main(["calibrate", "import-hands-free", str(tmp_path)]) == 1
     assert "'K' must have shape" in capsys.readouterr().err
+
+
+def test_the_originals_list_shape_and_a_plain_mapping_give_the_same_profile(tmp_path):
+    robot = _write_original(tmp_path)
+    text = (tmp_path / "robot_workspace_calibration.yaml").read_text()
+    assert text.startswith("- Master:\n")  # the original's own shape, not a guess
+    listed = import_hands_free(tmp_path)
+    entries = yaml.safe_load(text)
+    (tmp_path / "robot_workspace_calibration.yaml").write_text(
+        yaml.safe_dump({k: v for e in entries for k, v in e.items()}))
+    mapped = import_hands_free(tmp_path)
+    np.testing.assert_allclose(listed.profile.robot.points_w[:, :2], PAPER_POINTS_M, atol=1e-12)
+    np.testing.assert_allclose(mapped.profile.robot.workspace_to_robot(PAPER_POINTS_M),
+                               listed.profile.robot.workspace_to_robot(PAPER_POINTS_M),
+                               atol=1e-12)
+    np.testing.assert_allclose(listed.profile.robot.workspace_to_robot(PAPER_POINTS_M), robot,
+                               atol=2e-3)
+
+
+def test_a_robot_file_of_another_shape_or_a_repeated_key_is_refused(tmp_path):
+    _write_original(tmp_path)
+    path = tmp_path / "robot_workspace_calibration.yaml"
+    entries = yaml.safe_load(path.read_text())
+    path.write_text(yaml.dump(entries + [{"Master": [[0.0, 0.0]]}]))
+    with pytest.raises(ProfileError, match="'Master' appears twice"):
+        import_hands_free(tmp_path)
+    path.write_text(yaml.dump([entries[0], {"Robot": 1, "extra": 2}]))
+    with pytest.raises(ProfileError, match="list of one-key maps .Master, Robot, Calibration"):
+        import_hands_free(tmp_path)
+    path.write_text(yaml.dump(entries[1:]))
+    with pytest.raises(ProfileError, match="'Master' is missing"):
+        import_hands_free(tmp_path)
