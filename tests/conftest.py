@@ -76,6 +76,18 @@ def model_paths() -> dict[str, Path]:
 
 
 @pytest.fixture(scope="session")
+def sawyer_meshes() -> Path:
+    """The cached, verified folder of Rethink's Sawyer description, gripper and pedestal
+    meshes (no download in tests)."""
+    from app.robot.description import cached_description, how_to_fetch
+
+    folder = cached_description("sawyer")
+    if folder is None:
+        missing(f"Rethink's Sawyer meshes are not cached: {how_to_fetch('sawyer')}")
+    return folder
+
+
+@pytest.fixture(scope="session")
 def chromium_path() -> str:
     """Debian's Chromium, for Playwright's ``executable_path``."""
     path = os.environ.get("HANDSFREE_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"

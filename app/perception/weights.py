@@ -2,7 +2,8 @@
 
 The four ``.tflite`` files ship inside the ``mediapipe==0.10.21`` wheel on the package
 index. :func:`fetch_models` downloads that wheel with the ordinary pip client, reads the
-files out of it, checks their sha256 and stores them in the user cache directory. The
+files out of it, checks their sha256 and stores them in the user cache directory (the
+machinery of :mod:`app.wheels`). The
 weights are never part of this repository.
 
 Where the files come from, in order:
@@ -15,20 +16,16 @@ Where the files come from, in order:
 
 from __future__ import annotations
 
-import hashlib
 import os
-import subprocess
-import sys
 import tempfile
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from app.errors import ModelError, WeightsUnavailableError, choices_message
+from app.wheels import WheelMember, cache_root, download_wheel, extract_verified, sha256_of
 
 MEDIAPIPE_VERSION = "0.10.21"
 MODEL_DIR_ENV = "HANDSFREE_MODEL_DIR"
-CACHE_DIR_ENV = "HANDSFREE_CACHE_DIR"
 
 
 @dataclass(frozen=True)
@@ -84,23 +81,7 @@ def model_file_name(kind: str, variant: str) -> str:
 
 def cache_dir() -> Path:
     """The folder where fetched model files are kept."""
-    root = os.environ.get(CACHE_DIR_ENV)
-    if root:
-        base = Path(root)
-    else:
-        from platformdirs import user_cache_dir
-
-        base = Path(user_cache_dir("handsfree"))
-    return base / "models" / f"mediapipe-{MEDIAPIPE_VERSION}"
-
-
-def sha256_of(path: Path) -> str:
-    """Hex sha256 digest of a file."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
+    return cache_root() / "models" / f"mediapipe-{MEDIAPIPE_VERSION}"
 
 
 def _verified(path: Path, model: ModelFile) -> bool:
@@ -150,57 +131,33 @@ def model_path(name: str, download: bool = True) -> Path:
     return path
 
 
-def _download_wheel(dest: Path) -> Path:
-    cmd = [
-        sys.executable, "-m", "pip", "download", f"mediapipe=={MEDIAPIPE_VERSION}",
-        "--no-deps", "--only-binary=:all:", "--python-version", "3.11",
-        "--platform", "manylinux_2_28_x86_64", "--disable-pip-version-check", "-d", str(dest),
-    ]
-    print(f"Downloading mediapipe=={MEDIAPIPE_VERSION} (about 36 MB) for its hand models…",
-          file=sys.stderr)
-    result = subprocess.run(cmd, stdout=sys.stderr, stderr=subprocess.PIPE, text=True)
-    wheels = sorted(dest.glob("mediapipe-*.whl"))
-    if result.returncode != 0 or not wheels:
-        tail = (result.stderr or "").strip().splitlines()[-3:]
-        raise WeightsUnavailableError(
-            _unavailable_message(
-                sorted(MODEL_FILES), "The download failed: " + " | ".join(tail)
-            )
-        )
-    return wheels[0]
-
-
 def fetch_models(force: bool = False) -> dict[str, Path]:
     """Download the mediapipe wheel, extract and verify the four model files.
 
     force: download again even when every file is cached and verified.
     Returns the cached path of every file, by name.
     """
-    from tqdm import tqdm
-
     target = cache_dir()
     paths = {name: target / name for name in MODEL_FILES}
     if not force and all(_verified(paths[n], m) for n, m in MODEL_FILES.items()):
         return paths
     target.mkdir(parents=True, exist_ok=True)
+
+    def unavailable(reason: str) -> WeightsUnavailableError:
+        return WeightsUnavailableError(_unavailable_message(sorted(MODEL_FILES), reason))
+
+    def corrupt(problem: str) -> ModelError:
+        return ModelError(f"{problem}; the download may be corrupt, run "
+                          "'handsfree models fetch --force'.")
+
+    members = [WheelMember(m.wheel_path, m.sha256, m.name) for m in MODEL_FILES.values()]
     with tempfile.TemporaryDirectory(prefix="handsfree-wheel-") as tmp:
-        wheel = _download_wheel(Path(tmp))
-        with zipfile.ZipFile(wheel) as archive:
-            for model in tqdm(list(MODEL_FILES.values()), desc="extracting models",
-                              unit="file", file=sys.stderr):
-                try:
-                    data = archive.read(model.wheel_path)
-                except KeyError:
-                    raise ModelError(f"{wheel.name} has no member {model.wheel_path}") from None
-                if hashlib.sha256(data).hexdigest() != model.sha256:
-                    raise ModelError(
-                        f"{model.wheel_path} in {wheel.name} does not match the expected "
-                        f"sha256 {model.sha256}; the download may be corrupt, run "
-                        f"'handsfree models fetch --force'."
-                    )
-                partial = paths[model.name].with_suffix(".part")
-                partial.write_bytes(data)
-                os.replace(partial, paths[model.name])
+        wheel = download_wheel(
+            f"mediapipe=={MEDIAPIPE_VERSION}", Path(tmp),
+            what=f"mediapipe=={MEDIAPIPE_VERSION} (about 36 MB) for its hand models",
+            platform_args=("--python-version", "3.11", "--platform", "manylinux_2_28_x86_64"),
+            failure=unavailable)
+        extract_verified(wheel, members, target, desc="extracting models", mismatch=corrupt)
     return paths
 
 
