@@ -101,6 +101,36 @@ class MotionLimiter:
         speed = np.minimum(np.minimum(self.velocity_limits, v_brake), dist / dt)
         return np.sign(e) * speed
 
+    def _cap_tool_speed(self, v: np.ndarray) -> np.ndarray:
+        """``v`` (n,) [rad/s] scaled down so that |J(q) v| stays within the tool-speed cap."""
+        if self.tool_jacobian is None or self.tool_speed_limit is None:
+            return v
+        speed = float(np.linalg.norm(self.tool_jacobian(self._q) @ v))
+        return v * (self.tool_speed_limit / speed) if speed > self.tool_speed_limit else v
+
+    def _cap_within_acceleration(self, v: np.ndarray, lo: np.ndarray,
+                                 hi: np.ndarray) -> np.ndarray:
+        """Bring ``v`` (n,) [rad/s], already inside the acceleration box [lo, hi], under the
+        tool-speed cap without leaving the box.
+
+        The per-joint acceleration clip keeps part of the previous velocity when the goal
+        changes direction, and that mix can move the tool faster than the cap. The result
+        lies on the segment from the previous velocity (inside the box, and within the cap
+        up to the change of J over one tick) to ``v``: as close to ``v`` as the cap allows.
+        """
+        if self.tool_jacobian is None or self.tool_speed_limit is None:
+            return v
+        J, cap = self.tool_jacobian(self._q), self.tool_speed_limit
+        if float(np.linalg.norm(J @ v)) <= cap:
+            return v
+        base = np.clip(self._cap_tool_speed(self._qd), lo, hi)
+        u, w = J @ base, J @ (v - base)
+        ww, uw, uu = float(w @ w), float(u @ w), float(u @ u)
+        if uu >= cap * cap or ww <= 0.0:
+            return base
+        a = (-uw + np.sqrt(max(uw * uw - ww * (uu - cap * cap), 0.0))) / ww
+        return base + min(max(a, 0.0), 1.0) * (v - base)
+
     def step(self, goal: np.ndarray | None) -> np.ndarray:
         """Advance one period toward ``goal`` (n,) [rad], or brake to rest when None.
 
@@ -112,14 +142,13 @@ class MotionLimiter:
             goal = np.asarray(goal, dtype=np.float64)
             if goal.shape != self._q.shape or not np.all(np.isfinite(goal)):
                 raise InvalidInputError(f"goal must be finite with shape {self._q.shape}")
-            v = self._desired_velocity(np.clip(goal, self.lower, self.upper))
-            if self.tool_jacobian is not None and self.tool_speed_limit is not None:
-                speed = float(np.linalg.norm(self.tool_jacobian(self._q) @ v))
-                if speed > self.tool_speed_limit:
-                    v = v * (self.tool_speed_limit / speed)
+            v = self._cap_tool_speed(self._desired_velocity(np.clip(goal, self.lower,
+                                                                    self.upper)))
         dt, dv = self.dt_s, self._dv
         v = np.clip(v, self._qd - dv, self._qd + dv)
         v = np.clip(v, -self.velocity_limits, self.velocity_limits)
+        if goal is not None:
+            v = self._cap_within_acceleration(v, self._qd - dv, self._qd + dv)
         q_new = self._q + v * dt
         hit = (q_new < self.lower) | (q_new > self.upper)
         if np.any(hit):

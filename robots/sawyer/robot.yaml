@@ -4,10 +4,11 @@
 # y to the robot's left, z up.
 name: sawyer
 urdf: sawyer.urdf
-tool_frame: right_hand          # the flange; its +z axis points out of the tool
+tool_frame: right_gripper_tip   # between the gripper's fingertips; +z points out of the tool
 joint_names: [right_j0, right_j1, right_j2, right_j3, right_j4, right_j5, right_j6]
-# Ready pose: the tool 0.10 m in front of the centre of W, pointing into the pane.
-home_q: [-0.2812, -0.9055, -0.0668, 2.0472, -0.362, -1.1791, 3.3161]
+# Ready pose: the tool point (between the fingertips) 0.10 m in front of the centre of W,
+# pointing into the pane.
+home_q: [-0.2452, -0.9458, -0.2308, 2.2617, -0.4375, -1.3839, 3.3161]
 # The URDF's joint speed limits (sawyer_description).
 velocity_limits: [1.74, 1.328, 1.957, 1.957, 3.485, 3.485, 4.545]
 # Sawyer publishes no acceleration limits; these are conservative choices for teleoperation.

@@ -1,11 +1,14 @@
 <?xml version="1.0"?>
 <!--
   Rethink Robotics Sawyer, written for Hands-Free from the kinematic facts of the public
-  sawyer_description package (joint origins, axes, limits; see ../shared/reference/sawyer.md).
+  sawyer_description package (joint origins, axes, limits; right_hand as in Rethink's
+  sawyer_base.urdf.xacro). tests/robot/test_kinematics.py checks its flange against Rethink's
+  URDF (handsfree robots fetch sawyer) to 1e-6 m / 1e-6 rad.
   Visuals are simple shapes in Sawyer's colours; inertials are rough volume estimates, good
   enough for kinematics (they only keep pinocchio/PlaCo's model well formed).
   Frames: base (robot frame R, on top of the pedestal; x forward, z up), right_hand (tool
-  flange). Lengths in [m], angles in [rad], velocities in [rad/s], efforts in [N m].
+  flange), right_gripper_tip (the tool point, between the gripper's fingertips).
+  Lengths in [m], angles in [rad], velocities in [rad/s], efforts in [N m].
 -->
 <robot name="sawyer">
   <material name="sawyer_red"><color rgba="0.5 0.1 0.1 1"/></material>
@@ -85,7 +88,7 @@
       <material name="sawyer_red"/>
     </visual>
     <visual>
-      <origin xyz="0.081 0.055 0.237" rpy="1.5708 0 0"/>
+      <origin xyz="0.081 0.055 0.237" rpy="1.57079632679 0 0"/>
       <geometry><cylinder radius="0.075" length="0.07"/></geometry>
       <material name="sawyer_grey"/>
     </visual>
@@ -148,7 +151,7 @@
       <material name="sawyer_red"/>
     </visual>
     <visual>
-      <origin xyz="0 -0.075 0.1425" rpy="1.5708 0 0"/>
+      <origin xyz="0 -0.075 0.1425" rpy="1.57079632679 0 0"/>
       <geometry><cylinder radius="0.062" length="0.03"/></geometry>
       <material name="sawyer_grey"/>
     </visual>
@@ -165,7 +168,7 @@
   <joint name="right_j1" type="revolute">
     <parent link="right_l0"/>
     <child link="right_l1"/>
-    <origin xyz="0.081 0.05 0.237" rpy="-1.5708 1.5708 0"/>
+    <origin xyz="0.081 0.05 0.237" rpy="-1.57079632679 1.57079632679 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-3.8183" upper="2.2824" velocity="1.328" effort="80"/>
   </joint>
@@ -189,7 +192,7 @@
   <joint name="right_j2" type="revolute">
     <parent link="right_l1"/>
     <child link="right_l2"/>
-    <origin xyz="0 -0.14 0.1425" rpy="1.5708 0 0"/>
+    <origin xyz="0 -0.14 0.1425" rpy="1.57079632679 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-3.0514" upper="3.0514" velocity="1.957" effort="40"/>
   </joint>
@@ -206,7 +209,7 @@
       <material name="sawyer_red"/>
     </visual>
     <visual>
-      <origin xyz="0 0.035 0" rpy="1.5708 0 0"/>
+      <origin xyz="0 0.035 0" rpy="1.57079632679 0 0"/>
       <geometry><cylinder radius="0.058" length="0.02"/></geometry>
       <material name="sawyer_grey"/>
     </visual>
@@ -223,7 +226,7 @@
   <joint name="right_j3" type="revolute">
     <parent link="right_l2"/>
     <child link="right_l3"/>
-    <origin xyz="0 -0.042 0.26" rpy="-1.5708 0 0"/>
+    <origin xyz="0 -0.042 0.26" rpy="-1.57079632679 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-3.0514" upper="3.0514" velocity="1.957" effort="40"/>
   </joint>
@@ -247,7 +250,7 @@
   <joint name="right_j4" type="revolute">
     <parent link="right_l3"/>
     <child link="right_l4"/>
-    <origin xyz="0 -0.125 -0.1265" rpy="1.5708 0 0"/>
+    <origin xyz="0 -0.125 -0.1265" rpy="1.57079632679 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.9842" upper="2.9842" velocity="3.485" effort="9"/>
   </joint>
@@ -259,7 +262,7 @@
       <material name="sawyer_red"/>
     </visual>
     <visual>
-      <origin xyz="0 -0.04 0.1053" rpy="1.5708 0 0"/>
+      <origin xyz="0 -0.04 0.1053" rpy="1.57079632679 0 0"/>
       <geometry><cylinder radius="0.05" length="0.03"/></geometry>
       <material name="sawyer_grey"/>
     </visual>
@@ -276,7 +279,7 @@
   <joint name="right_j5" type="revolute">
     <parent link="right_l4"/>
     <child link="right_l5"/>
-    <origin xyz="0 0.031 0.275" rpy="-1.5708 0 0"/>
+    <origin xyz="0 0.031 0.275" rpy="-1.57079632679 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.9842" upper="2.9842" velocity="3.485" effort="9"/>
   </joint>
@@ -305,12 +308,12 @@
   <joint name="right_j6" type="revolute">
     <parent link="right_l5"/>
     <child link="right_l6"/>
-    <origin xyz="0 -0.11 0.1053" rpy="-1.5708 -0.17453 3.1416"/>
+    <origin xyz="0 -0.11 0.1053" rpy="-1.57079632679 -0.17453 3.1416"/>
     <axis xyz="0 0 1"/>
     <limit lower="-4.7104" upper="4.7104" velocity="4.545" effort="9"/>
   </joint>
 
-  <!-- Tool flange: the frame teleoperation moves. -->
+  <!-- Tool flange (Rethink's right_hand). -->
   <link name="right_hand">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -321,6 +324,47 @@
   <joint name="right_hand_fixed" type="fixed">
     <parent link="right_l6"/>
     <child link="right_hand"/>
-    <origin xyz="0 0 0.024" rpy="0 0 1.5708"/>
+    <origin xyz="0 0 0.0245" rpy="0 0 1.570796"/>
+  </joint>
+
+  <!-- Rethink electric gripper on the flange (placement as robosuite 1.5.2 mounts it):
+       connector plate and gripper body as simple shapes; the page adds the fingers
+       (robots/sawyer/display.yaml) and Rethink's meshes when they are fetched. -->
+  <link name="right_gripper_base">
+    <visual>
+      <origin xyz="0 0 0.0103" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.0296"/></geometry>
+      <material name="sawyer_dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0.0086 0 0.0436" rpy="0 0 0"/>
+      <geometry><box size="0.066 0.1055 0.0534"/></geometry>
+      <material name="sawyer_grey"/>
+    </visual>
+    <inertial>
+      <origin xyz="0 0 0.04" rpy="0 0 0"/>
+      <mass value="0.3"/>
+      <inertia ixx="0.0003" ixy="0" ixz="0" iyy="0.0003" iyz="0" izz="0.0003"/>
+    </inertial>
+  </link>
+  <joint name="right_gripper_base_fixed" type="fixed">
+    <parent link="right_hand"/>
+    <child link="right_gripper_base"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+  </joint>
+
+  <!-- Tool point: between the fingertips (robosuite's grip site); the frame teleoperation
+       moves, its +z pointing out of the gripper like the flange's. -->
+  <link name="right_gripper_tip">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.001"/>
+      <inertia ixx="1e-7" ixy="0" ixz="0" iyy="1e-7" iyz="0" izz="1e-7"/>
+    </inertial>
+  </link>
+  <joint name="right_gripper_tip_fixed" type="fixed">
+    <parent link="right_gripper_base"/>
+    <child link="right_gripper_tip"/>
+    <origin xyz="0 0 0.109" rpy="0 0 0"/>
   </joint>
 </robot>

@@ -17,15 +17,17 @@ REFERENCE_LIMITS = [(-3.0503, 3.0503), (-3.8183, 2.2824), (-3.0514, 3.0514), (-3
                     (-2.9842, 2.9842), (-2.9842, 2.9842), (-4.7104, 4.7104)]
 
 
+PI_2 = 1.57079632679  # as Rethink writes it
+
 # parent, child, origin xyz, origin rpy, velocity limit, effort (the same table)
 REFERENCE_CHAIN = [
     ("right_arm_base_link", "right_l0", (0, 0, 0.08), (0, 0, 0), 1.74, 80),
-    ("right_l0", "right_l1", (0.081, 0.05, 0.237), (-1.5708, 1.5708, 0), 1.328, 80),
-    ("right_l1", "right_l2", (0, -0.14, 0.1425), (1.5708, 0, 0), 1.957, 40),
-    ("right_l2", "right_l3", (0, -0.042, 0.26), (-1.5708, 0, 0), 1.957, 40),
-    ("right_l3", "right_l4", (0, -0.125, -0.1265), (1.5708, 0, 0), 3.485, 9),
-    ("right_l4", "right_l5", (0, 0.031, 0.275), (-1.5708, 0, 0), 3.485, 9),
-    ("right_l5", "right_l6", (0, -0.11, 0.1053), (-1.5708, -0.17453, 3.1416), 4.545, 9),
+    ("right_l0", "right_l1", (0.081, 0.05, 0.237), (-PI_2, PI_2, 0), 1.328, 80),
+    ("right_l1", "right_l2", (0, -0.14, 0.1425), (PI_2, 0, 0), 1.957, 40),
+    ("right_l2", "right_l3", (0, -0.042, 0.26), (-PI_2, 0, 0), 1.957, 40),
+    ("right_l3", "right_l4", (0, -0.125, -0.1265), (PI_2, 0, 0), 3.485, 9),
+    ("right_l4", "right_l5", (0, 0.031, 0.275), (-PI_2, 0, 0), 3.485, 9),
+    ("right_l5", "right_l6", (0, -0.11, 0.1053), (-PI_2, -0.17453, 3.1416), 4.545, 9),
 ]
 
 
@@ -40,14 +42,24 @@ def test_sawyer_joint_origins_match_the_reference(model):
         assert np.allclose(joint.origin[:3, :3], Rotation.from_euler("xyz", rpy).as_matrix())
         assert (joint.limit.velocity, joint.limit.effort) == (vel, effort)
     hand = model.urdf.joint_map["right_hand_fixed"]
-    assert hand.child == "right_hand" and np.allclose(hand.origin[:3, 3], [0, 0, 0.024])
-    assert np.allclose(hand.origin[:3, :3], Rotation.from_euler("z", 1.5708).as_matrix())
+    assert hand.child == "right_hand" and np.allclose(hand.origin[:3, 3], [0, 0, 0.0245])
+    assert np.allclose(hand.origin[:3, :3], Rotation.from_euler("z", 1.570796).as_matrix())
+
+
+def test_the_tool_point_sits_between_the_fingertips(model):
+    """The tool frame is 0.109 m out of the flange along its +z, its axes the flange's."""
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        q = rng.uniform(model.lower, model.upper)
+        flange, tip = model.fk(q, "right_hand"), model.fk(q)
+        np.testing.assert_allclose(tip[:3, 3], flange[:3, 3] + 0.109 * flange[:3, 2], atol=1e-12)
+        np.testing.assert_allclose(tip[:3, :3], flange[:3, :3], atol=1e-12)
 
 
 def test_sawyer_chain_matches_the_reference(model, sawyer):
     assert model.joint_names == tuple(f"right_j{i}" for i in range(7))
     assert np.allclose(np.c_[model.lower, model.upper], REFERENCE_LIMITS)
-    assert sawyer.tool_frame == "right_hand"
+    assert sawyer.tool_frame == "right_gripper_tip"
     assert model.base_frame == "base"
     urdf = model.urdf
     assert "head" in urdf.link_map and "pedestal" in urdf.link_map
