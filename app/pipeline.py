@@ -51,6 +51,7 @@ class GestureReport:
     clutch: the continuous clutch is engaged.
     hold: no live target, the robot holds.
     status: the same in words ("armed", "picking 3/7", "clutch engaged", "stop (fist)"…).
+    gripper_closed: the gripper state PINCH toggles (the page opens and closes the fingers).
     """
 
     gesture: Gesture = Gesture.NONE
@@ -61,6 +62,7 @@ class GestureReport:
     clutch: bool = False
     hold: bool = True
     status: str = "no hand"
+    gripper_closed: bool = False
 
     @classmethod
     def of(cls, command) -> GestureReport:
@@ -85,7 +87,7 @@ class GestureReport:
                    progress=(int(command.progress), int(command.frames_to_pick)),
                    armed=bool(command.armed), stop=bool(command.stop),
                    clutch=bool(command.clutch), hold=command.target_px is None or command.stop,
-                   status=status)
+                   status=status, gripper_closed=bool(command.gripper_closed))
 
 
 class GestureStage(Protocol):

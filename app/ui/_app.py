@@ -23,6 +23,7 @@ from app.geometry.profile import CalibrationProfile
 from app.pipeline import Pipeline, _driving_hand
 from app.robot import RobotController, RobotModel
 from app.robot.bridges.sim import SimBridge
+from app.robot.display import load_display_robot
 from app.sources import DemoSource, FrameRecorder, FrameSource, PushSource, open_source
 from app.ui._api import ApiServer
 from app.ui._control import ControlArbiter
@@ -219,9 +220,9 @@ class TeleopApp:
     def _build_page(self) -> None:
         server = self.server
         assert server is not None
-        urdf = self.robot_model.load_display_urdf()
-        self.scene = SceneView(server, urdf, scene_geometry(self.mapper.profile,
-                                                            self.robot_model.config.workspace.size_m))
+        display = load_display_robot(self.robot_model)
+        geometry = scene_geometry(self.mapper.profile, self.robot_model.config.workspace.size_m)
+        self.scene = SceneView(server, display, geometry)
         group = server.gui.add_tab_group()
         teleop = group.add_tab("Teleop", viser.Icon.HAND_FINGER)
         calibration = group.add_tab("Calibration", viser.Icon.RULER_MEASURE)
@@ -234,6 +235,7 @@ class TeleopApp:
                 self.controls = ControlsPanel(server, self.teleop, self.arbiter, sources,
                                               self.switch_source)
             self.api_note = server.gui.add_markdown("")
+            self.robot_note = server.gui.add_markdown(display.note)
         with calibration:
             source = self.pipeline.source
             if isinstance(source, DemoSource):

@@ -10,6 +10,7 @@ import viser
 from viser.extras import ViserUrdf
 
 from app.pipeline import StateSnapshot
+from app.robot.display import DisplayRobot
 from app.types import HAND_CONNECTIONS
 
 _EDGES = np.array(HAND_CONNECTIONS)
@@ -50,21 +51,24 @@ class SceneView:
     """Builds the scene once and updates it from snapshots.
 
     server: the viser server.
-    urdf: the robot's display URDF (``yourdfpy.URDF``).
+    robot: the robot to draw (app.robot.display: Rethink's meshes or simple shapes, and
+        the gripper's fingers).
     geometry: W and the camera in R.
     """
 
-    def __init__(self, server: viser.ViserServer, urdf, geometry: SceneGeometry) -> None:
+    def __init__(self, server: viser.ViserServer, robot: DisplayRobot,
+                 geometry: SceneGeometry) -> None:
         self._server = server
         scene = server.scene
         scene.set_up_direction("+z")
         server.initial_camera.position = (2.2, -1.6, 1.2)
         server.initial_camera.look_at = (0.5, 0.0, 0.15)
         scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.25, position=(0.0, 0.0, -0.9))
-        robot = ViserUrdf(server, urdf, root_node_name="/robot")
+        self._robot = robot
+        urdf = ViserUrdf(server, robot.urdf, root_node_name="/robot")
         dummy = np.zeros((1, 2, 3))
         self.handles = SceneHandles(
-            urdf=robot,
+            urdf=urdf,
             target=scene.add_icosphere("/target", radius=0.018, color=(230, 40, 40),
                                        visible=False),
             reached=scene.add_icosphere("/reached", radius=0.012, color=(40, 200, 60)),
@@ -79,8 +83,8 @@ class SceneView:
                                          color=(30, 90, 220)) for i in range(4)],
             frustum=None,
         )
-        self._joint_count = len(robot.get_actuated_joint_names())
-        self._q_shown: np.ndarray | None = None  # skip the URDF's FK while the arm rests
+        self._joint_count = len(robot.arm_joints)
+        self._cfg_shown: np.ndarray | None = None  # skip the URDF's FK while the arm rests
         self.set_geometry(geometry)
 
     def set_geometry(self, geometry: SceneGeometry) -> None:
@@ -103,10 +107,11 @@ class SceneView:
         """Move joints, target, reached point and the hand to ``snap``."""
         h = self.handles
         q = snap.robot.q
-        if q.size == self._joint_count and not (
-                self._q_shown is not None and np.array_equal(q, self._q_shown)):
-            h.urdf.update_cfg(q)
-            self._q_shown = np.array(q)
+        if q.size == self._joint_count:
+            cfg = self._robot.cfg(q, snap.gesture.gripper_closed)
+            if self._cfg_shown is None or not np.array_equal(cfg, self._cfg_shown):
+                h.urdf.update_cfg(cfg)
+                self._cfg_shown = cfg
         h.reached.position = snap.robot.tool_R
         target = snap.robot.target_R if snap.robot.target_R is not None else snap.target_R
         if target is not None:

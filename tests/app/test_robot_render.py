@@ -1,0 +1,108 @@
+"""The real Sawyer on the page: Rethink's meshes and gripper in headless Chromium, against
+the simple shapes drawn when they are not fetched; the fingers follow the gripper state."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import viser
+from apphelpers import make_app
+from conftest import CHROMIUM_ARGS, free_port
+
+from app.config import SourceConfig
+from app.pipeline import GestureReport, RobotView, StateSnapshot
+from app.robot import RobotConfig, RobotModel
+from app.robot.display import load_display_robot
+from app.sources import PushSource
+from app.ui._scene import SceneGeometry, SceneView
+
+FINGER_NODES = ("right_gripper_l_finger", "right_gripper_r_finger_tip", "right_gripper_base")
+
+
+def _idle_app():
+    """The app with a source that sends nothing: the robot rests at home."""
+    return make_app(source=PushSource(SourceConfig(spec="browser")))
+
+
+def _screenshot(browser, url: str) -> np.ndarray:
+    page = browser.new_page(viewport={"width": 1200, "height": 800})
+    try:
+        page.goto(url)
+        page.get_by_text("robot:", exact=False).first.wait_for(timeout=30000)
+        time.sleep(5.0)                                   # meshes streamed and drawn
+        image = cv2.imdecode(np.frombuffer(page.screenshot(), np.uint8), cv2.IMREAD_COLOR)
+        return image[:, :-420]                            # the 3-D view, not the side panel
+    finally:
+        page.close()
+
+
+def _mesh_names(app) -> list[str]:
+    return [mesh.name for mesh in app.scene.handles.urdf._meshes]
+
+
+@pytest.mark.browser
+def test_the_page_draws_rethinks_sawyer_and_gripper_not_the_simple_shapes(
+        sawyer_meshes, model_paths, chromium_path, tmp_path, monkeypatch):
+    from playwright.sync_api import sync_playwright
+
+    real = _idle_app()
+    try:
+        names = _mesh_names(real)
+        for node in FINGER_NODES + ("right_l4", "pedestal"):
+            assert any(node in name for name in names), node
+        assert real.robot_note.content.startswith("robot: Rethink's sawyer meshes")
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
+            try:
+                shot_real = _screenshot(browser, real.url)
+            finally:
+                browser.close()
+    finally:
+        real.stop()
+
+    monkeypatch.setenv("HANDSFREE_MODEL_DIR", str(next(iter(model_paths.values())).parent))
+    monkeypatch.setenv("HANDSFREE_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("ROS_PACKAGE_PATH", "")
+    simple = _idle_app()
+    try:
+        assert "handsfree robots fetch sawyer" in simple.robot_note.content
+        assert any("right_gripper_l_finger" in name for name in _mesh_names(simple))
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
+            try:
+                shot_simple = _screenshot(browser, simple.url)
+            finally:
+                browser.close()
+    finally:
+        simple.stop()
+    cv2.imwrite("/tmp/handsfree_sawyer_meshes.png", shot_real)
+    cv2.imwrite("/tmp/handsfree_sawyer_shapes.png", shot_simple)
+    assert shot_real.std() > 10 and shot_simple.std() > 10, "a 3-D view is blank"
+    differs = np.abs(shot_real.astype(int) - shot_simple.astype(int)).max(axis=2) > 30
+    assert differs.mean() > 0.01, f"only {differs.mean():.4f} of the view differs"
+
+
+def test_the_fingers_follow_the_gripper_state(sawyer_meshes):
+    model = RobotModel(RobotConfig.named("sawyer"))
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        scene = SceneView(server, load_display_robot(model),
+                          SceneGeometry(workspace_corners_R=np.zeros((4, 3))))
+        urdf = scene.handles.urdf
+        frames = dict(zip([j.child for j in urdf._joint_map_values], urdf._joint_frames))
+        snap = StateSnapshot(robot=RobotView(q=model.home_q, tool_R=np.zeros(3)))
+
+        def finger_y(closed: bool) -> float:
+            scene.update(replace(snap, gesture=GestureReport(gripper_closed=closed)))
+            return float(frames["right_gripper_l_finger"].position[1])
+
+        opened, closed, reopened = finger_y(False), finger_y(True), finger_y(False)
+        assert opened == pytest.approx(0.01 + 0.020833) and reopened == opened
+        assert closed == pytest.approx(0.01 - 0.0115)
+    finally:
+        server.stop()
