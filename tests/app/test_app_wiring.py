@@ -1,4 +1,4 @@
-"""The adapters of app.ui._wiring, with fake controllers (no robot model, no threads of
+"""The adapters of app.teleop.robot_port, with fake controllers (no robot model, no threads of
 their own)."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from app.ui._wiring import RobotAdapter
+from app.teleop.robot_port import RobotAdapter
 
 
 class _RecordingController:
@@ -25,7 +25,7 @@ class _RecordingController:
             self.during_set_target()
         self.calls.append("set_target")
 
-    def release(self) -> None:
+    def hold(self) -> None:
         self.calls.append("release")
 
 
@@ -49,7 +49,7 @@ def test_deadman_released_during_set_target_still_releases_the_target():
 
 
 def test_first_send_after_is_the_earliest_send_not_before_the_time():
-    from app.ui._wiring import TimedBridge
+    from app.teleop.robot_port import TimedBridge
 
     bridge = TimedBridge(SimpleNamespace(send=lambda q, qd: None), history=8)
     bridge._sends.extend([1.0, 2.0, 3.0, 4.0])
@@ -64,7 +64,7 @@ def test_control_is_released_once_however_many_threads_see_it_lapse():
     viewer that took control meanwhile keeps it."""
     import time
 
-    from app.ui._control import ControlArbiter
+    from app.ui.control_arbiter import ControlArbiter
 
     released = []
     arbiter = ControlArbiter(0.05, released.append)

@@ -14,11 +14,11 @@ from apphelpers import make_app
 from conftest import CHROMIUM_ARGS, free_port
 
 from app.config import SourceConfig
-from app.pipeline import GestureReport, RobotView, StateSnapshot
 from app.robot import RobotConfig, RobotModel
 from app.robot.display import load_display_robot
 from app.sources import PushSource
-from app.ui._scene import SceneGeometry, SceneView
+from app.teleop.snapshot import GestureReport, RobotView, StateSnapshot
+from app.ui.scene import SceneGeometry, SceneView
 
 FINGER_NODES = ("right_gripper_l_finger", "right_gripper_r_finger_tip", "right_gripper_base")
 
@@ -45,6 +45,7 @@ def _mesh_names(app) -> list[str]:
 
 
 @pytest.mark.browser
+@pytest.mark.slow
 def test_the_page_draws_rethinks_sawyer_and_gripper_not_the_simple_shapes(
         sawyer_meshes, model_paths, chromium_path, tmp_path, monkeypatch):
     from playwright.sync_api import sync_playwright
@@ -86,6 +87,7 @@ def test_the_page_draws_rethinks_sawyer_and_gripper_not_the_simple_shapes(
     assert differs.mean() > 0.01, f"only {differs.mean():.4f} of the view differs"
 
 
+@pytest.mark.slow
 def test_the_fingers_follow_the_gripper_state(sawyer_meshes):
     model = RobotModel(RobotConfig.named("sawyer"))
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)

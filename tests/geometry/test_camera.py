@@ -13,6 +13,7 @@ from app.geometry import Board, CameraCalibration, CameraCalibrationConfig, cali
 BOARD = Board.chessboard(9, 6, 0.025)
 
 
+@pytest.mark.slow
 def test_views_give_the_cameras_intrinsics(chessboard_views, chessboard_calibration):
     views, cam = chessboard_views, chessboard_calibration
     assert cam.image_size == (1920, 1080)
@@ -29,6 +30,7 @@ def test_views_give_the_cameras_intrinsics(chessboard_views, chessboard_calibrat
     assert "fx, fy" in cam.summary() and views.images[0][0] in cam.summary()
 
 
+@pytest.mark.slow
 def test_blurred_and_empty_views_are_rejected_with_reasons(chessboard_views):
     images = chessboard_views.images
     name, image = images[0]
@@ -60,6 +62,7 @@ def test_a_warped_view_is_dropped_alone_and_the_fit_redone(chessboard_views,
     assert cam.fx == pytest.approx(chessboard_calibration.fx, rel=0.01)
 
 
+@pytest.mark.slow
 def test_views_above_the_error_threshold_are_dropped_and_the_fit_redone(chessboard_views):
     tight = chessboard_views.tight_rms_px
     cam = calibrate_camera(chessboard_views.images, BOARD,
@@ -77,6 +80,7 @@ def test_too_few_views_is_a_clear_error(chessboard_views):
         calibrate_camera([], BOARD)
 
 
+@pytest.mark.slow
 def test_progress_is_reported_per_view(chessboard_views):
     seen = []
     calibrate_camera(chessboard_views.images[:3], BOARD,
@@ -93,6 +97,7 @@ def test_intrinsics_are_validated():
         CameraCalibration(K=np.eye(3), dist=np.zeros(5), image_size=(0, 480))
 
 
+@pytest.mark.slow
 def test_charuco_views_from_captured_frames_calibrate_to_the_true_camera():
     from app.geometry import look_at
 

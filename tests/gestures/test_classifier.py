@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from app.errors import InvalidInputError
 from app.gestures import GestureClassifier, PaperRules, hand_features
-from app.gestures.synthetic import NEGATIVE_SHAPES, make_hand, random_pose, skeleton_hand_frame
+from app.sim.synthetic_hand import NEGATIVE_SHAPES, make_hand, random_pose, skeleton_hand_frame
 from app.types import Gesture
 
 LABELS = [Gesture.OPEN, Gesture.INDEX, Gesture.FIST, Gesture.PINCH, *NEGATIVE_SHAPES]
@@ -65,6 +65,7 @@ def false_commands(confusion) -> int:
 
 @pytest.mark.parametrize("any_rotation, with_world", [(True, True), (False, False)],
                          ids=["world-landmarks-any-rotation", "image-only-facing-camera"])
+@pytest.mark.slow
 def test_robust_beats_paper_rules_on_synthetic_skeletons(any_rotation, with_world):
     data = labelled_set(seed=7, per_label=30, any_rotation=any_rotation, with_world=with_world)
     robust, robust_conf = score(GestureClassifier().classify, data)

@@ -8,6 +8,8 @@ import pytest
 
 from app.robot.display import load_display_robot
 
+pytestmark = pytest.mark.slow  # each test loads the meshes (about 1 s)
+
 FINGERS = ("right_gripper_l_finger_joint", "right_gripper_r_finger_joint")
 
 

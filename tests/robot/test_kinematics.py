@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import yourdfpy
 from scipy.spatial.transform import Rotation
 
@@ -21,6 +22,7 @@ def _rethink_right_hand() -> np.ndarray:
     return T
 
 
+@pytest.mark.slow
 def test_flange_agrees_with_rethinks_urdf_on_1000_random_joint_vectors(sawyer_meshes, model):
     rethink = sawyer_meshes / "sawyer_description" / "urdf" / "sawyer_arm.urdf"
     theirs = yourdfpy.URDF.load(str(rethink), load_meshes=False, load_collision_meshes=False,

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import logging
 import threading
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,26 +18,19 @@ import viser
 
 from app.config import FRONTEND_DIR, AppConfig
 from app.errors import ConfigError
+from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
-from app.pipeline import Pipeline, _driving_hand
-from app.robot import RobotController, RobotModel
-from app.robot.bridges.sim import SimBridge
 from app.robot.display import load_display_robot
-from app.sources import DemoSource, FrameRecorder, FrameSource, PushSource, open_source
-from app.ui._api import ApiServer
-from app.ui._control import ControlArbiter
-from app.ui._controls import ControlsPanel
-from app.ui._demo_board import DemoBoardPanel
-from app.ui._panels import CameraPanel
-from app.ui._scene import SceneGeometry, SceneView
-from app.ui._wiring import (
-    LazyTracker,
-    RobotAdapter,
-    Teleop,
-    TimedBridge,
-    make_commander,
-    robot_config_for,
-)
+from app.sim import DemoSource
+from app.sources import FrameSource, PushSource
+from app.teleop.session import TeleopSession
+from app.ui.api import ApiServer
+from app.ui.camera_panel import CameraPanel
+from app.ui.control_arbiter import ControlArbiter
+from app.ui.controls_panel import ControlsPanel
+from app.ui.demo_board_panel import DemoBoardPanel
+from app.ui.scene import SceneGeometry, SceneView
+from app.worker import Worker
 
 _log = logging.getLogger(__name__)
 
@@ -53,66 +45,39 @@ class AppTabs:
 
 def scene_geometry(profile: CalibrationProfile, size_m: tuple[float, float]) -> SceneGeometry:
     """W's corners and the camera, mapped into R through ``profile``."""
-    mapper = profile.mapper()
-    w, h = size_m
-    corners = mapper.workspace_to_robot(np.array([[0, 0], [w, 0], [w, h], [0, h]], float))
-    # The camera's centre and optical axis, lifted from H into W (scaled by K_s) and then R.
-    T_plane_camera = profile.plane.T_plane_camera
-    centre_h = profile.plane.camera_center_h
-    k = profile.workspace.scale
-    xy_w = profile.workspace.plane_to_workspace(centre_h[:2].reshape(1, 2))[0]
-    position = mapper.workspace_to_robot(np.array([[xy_w[0], xy_w[1], centre_h[2] * k]]))[0]
-    T_rw = np.asarray(profile.robot.T_robot_workspace, float)
-    R_wh = np.eye(3)
-    R_wh[:2, :2] = profile.workspace.matrix[:2, :2] / k
-    R_rc = T_rw[:3, :3] @ R_wh @ T_plane_camera[:3, :3]
-    u, _, vt = np.linalg.svd(R_rc)
-    R_rc = u @ vt
-    wxyz = viser.transforms.SO3.from_matrix(R_rc).wxyz
+    position_R, R_robot_camera = camera_pose_R(profile)
+    wxyz = viser.transforms.SO3.from_matrix(R_robot_camera).wxyz
     K = profile.camera.K
     width, height = profile.camera.image_size
     fov = 2.0 * np.arctan(height / (2.0 * K[1, 1]))
-    return SceneGeometry(corners, position, np.asarray(wxyz), float(fov), width / height)
+    return SceneGeometry(workspace_corners_R(profile, size_m), position_R, np.asarray(wxyz),
+                         float(fov), width / height)
 
 
 class TeleopApp:
-    """Everything ``handsfree serve`` runs.
-
-    config: the app's settings.
-    source: a frame source to use instead of ``config.source.spec`` (tests, benchmarks).
-    tracker: a hand tracker to use instead of the lazily built HandTracker.
-    """
+    """Everything ``handsfree serve`` runs: a :class:`TeleopSession` (built from ``config``,
+    ``source`` and ``tracker`` as documented there) with its page, API and UI thread."""
 
     def __init__(self, config: AppConfig, source: FrameSource | None = None,
                  tracker=None) -> None:
         self.config = config
-        profile = CalibrationProfile.load(config.profile)
-        robot_cfg = robot_config_for(config, profile)
-        self.robot_model = RobotModel(robot_cfg)
-        bridge = SimBridge()
-        if config.bridge == "ros":
-            from app.robot.bridges.ros import RosBridge
-
-            bridge = RosBridge(robot_cfg.joint_names, rosbridge_config(config.rosbridge_url))
-        self.bridge = TimedBridge(bridge)
-        self.controller = RobotController.for_robot(robot_cfg, self.bridge)
-        self.mapper = profile.mapper()
-        self.gestures = make_commander(profile)
-        self.robot = RobotAdapter(self.controller, enabled=config.bridge == "sim",
-                                  bridge=self.bridge)
-        self.teleop = Teleop(self.mapper, self.gestures, self.robot)
+        self.session = session = TeleopSession(config, source, tracker)
+        self.robot_model = session.robot_model
+        self.bridge = session.bridge
+        self.controller = session.controller
+        self.mapper = session.mapper
+        self.gestures = session.gestures
+        self.robot = session.robot
+        self.teleop = session.teleop
+        self.pipeline = session.pipeline
         self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_lost)
-        src = source if source is not None else open_source(config.source.spec, config.source)
-        self.pipeline = Pipeline(src, tracker if tracker is not None else
-                                 LazyTracker(config.pipeline), self.gestures, self.mapper,
-                                 self.robot, config.pipeline)
         self.server: viser.ViserServer | None = None
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
-        self.recorder: FrameRecorder | None = None
-        self._ui_thread: threading.Thread | None = None
-        self._stop = threading.Event()
+        self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
+                          on_error=self._ui_failed)
+        self._last_seq = -1
         self._ui_updates = 0
         self._last_ui_error = ""
         self._geometry_dirty = threading.Event()
@@ -139,8 +104,7 @@ class TeleopApp:
     def start(self) -> None:
         """Start robot loop, pipeline, viser page, API and the UI thread."""
         cfg = self.config.server
-        self.controller.start()
-        self.pipeline.start()
+        self.session.start()
         self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="Hands-Free",
                                         verbose=False)
         self.server.on_client_disconnect(
@@ -161,52 +125,37 @@ class TeleopApp:
             self.stop()
             raise ConfigError(f"cannot serve the HTTP API on {cfg.host}:{api_port} ({exc}); "
                               "choose another with --api-port") from None
-        self._ui_thread = threading.Thread(target=self._ui_loop, name="ui", daemon=True)
-        self._ui_thread.start()
+        self._ui.start()
         if self.config.record is not None:
-            self._start_recording(Path(self.config.record))
+            self.session.start_recording(Path(self.config.record))
 
-    def _start_recording(self, folder: Path) -> None:
-        recorder = FrameRecorder(folder)
-        last = [-1]
-
-        def record(snap) -> None:
-            if snap.frame is not None and snap.frame.index != last[0] and not snap.errors:
-                last[0] = snap.frame.index
-                recorder.add(snap.frame, snap.to_json())
-
-        self.recorder = recorder
-        self.pipeline.add_listener(record)
+    @property
+    def recorder(self):
+        """The frame recorder of ``--record``, or None."""
+        return self.session.recorder
 
     def stop(self) -> None:
         """Stop everything; the robot holds."""
-        self._stop.set()
-        if self._ui_thread is not None:
-            self._ui_thread.join(timeout=3.0)
+        self._ui.stop(timeout_s=3.0)
         if self.wizard is not None and hasattr(self.wizard, "close"):
             self.wizard.close()
-        self.pipeline.stop()
-        if self.recorder is not None:
-            self.recorder.close()
-        self.controller.stop()
+        self.session.stop()
         if self.api is not None:
             self.api.stop()
         if self.server is not None:
             self.server.stop()
 
     def _control_lost(self, reason: str) -> None:
-        """Control was released or its client went away: the deadman drops, the robot
-        holds until someone takes control and enables it again."""
-        self.robot.set_enabled(False)
-        self.robot.hold(f"{reason}; take control and tick 'Enable' to move")
+        """Control was released or its client went away: the robot holds (see
+        :meth:`TeleopSession.control_lost`) and the controls show it."""
+        self.session.control_lost(reason)
         controls = getattr(self, "controls", None)
         if controls is not None:
             controls.sync()
 
     def switch_source(self, spec: str) -> None:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
-        source = open_source(spec, self.config.source)
-        self.pipeline.switch_source(source)
+        source = self.session.switch_source(spec)
         demo_board = getattr(self, "demo_board", None)
         if demo_board is not None and isinstance(source, DemoSource):
             demo_board.attach(source)
@@ -214,7 +163,7 @@ class TeleopApp:
     def switch_profile(self, profile: CalibrationProfile) -> None:
         """The hook the calibration wizard calls after saving: new mapping from the next
         frame on, W redrawn, the robot holds; nothing restarts."""
-        self.teleop.switch_profile(profile, self.robot_model.config)
+        self.session.switch_profile(profile)
 
     # -- page ----------------------------------------------------------------------------
     def _build_page(self) -> None:
@@ -250,8 +199,9 @@ class TeleopApp:
 
     def _mount_wizard(self, server: viser.ViserServer):
         try:
+            from app.robot.tool_links import ControllerTool, JointStateTool, PausingTool
             from app.ui.wizard import CalibrationWizard
-            from app.ui.wizard_robot import ControllerTool, JointStateTool, default_markers_w
+            from app.ui.wizard_robot import default_markers_w
         except ImportError as exc:
             server.gui.add_markdown(f"The calibration wizard is not available: {exc}")
             return None
@@ -259,18 +209,13 @@ class TeleopApp:
         def latest_frame():
             return self.pipeline.source.latest()
 
-        def hand_px():
-            snap = self.pipeline.snapshot()
-            hand = _driving_hand(list(snap.hands), snap.fingertip_px)
-            return None if hand is None else hand.keypoints_px
-
         if self.config.bridge == "sim":
             tool = PausingTool(ControllerTool(self.controller), self._pause_teleop)
         else:
             tool = JointStateTool(self.robot_model, lambda: self.controller.state.measured_q)
         self.wizard_tool = tool
         ws = self.robot_model.config.workspace
-        return CalibrationWizard(server, latest_frame, tool=tool, get_hand_px=hand_px,
+        return CalibrationWizard(server, latest_frame, tool=tool, get_hand_px=self.session.hand_px,
                                  get_profile=lambda: self.mapper.profile,
                                  on_save=self.switch_profile,
                                  profile_dir=Path(self.config.profile).parent,
@@ -279,74 +224,33 @@ class TeleopApp:
                                      self.mapper.profile.robot.T_robot_workspace, float))
 
     def _pause_teleop(self) -> None:
-        """The wizard moves the arm: teleoperation lets go (deadman off) so the hand does
-        not pull the tool away from the marker being recorded."""
-        if self.robot.enabled:
-            self.robot.set_enabled(False)
+        """The wizard moves the arm: teleoperation lets go (deadman off); the controls show it."""
+        if self.session.pause_for_wizard():
             self.controls.sync()
 
-    def _ui_loop(self) -> None:
-        period = 1.0 / self.config.server.ui_rate_hz
-        last_seq = -1
-        next_t = time.monotonic()
-        while not self._stop.is_set():
-            try:
-                snap = self.pipeline.snapshot()
-                if self._geometry_dirty.is_set():
-                    self._geometry_dirty.clear()
-                    self.scene.set_geometry(scene_geometry(
-                        self.mapper.profile, self.robot_model.config.workspace.size_m))
-                    self.controls.sync()
-                assert self.server is not None
-                with self.server.atomic():
-                    self.scene.update(snap)
-                    if snap.seq != last_seq:
-                        self.camera_panel.update(snap)
-                    self.controls.refresh_controller()
-                last_seq = snap.seq
-                self._ui_updates += 1
-            except Exception as exc:  # noqa: BLE001 - the page must keep updating
-                message = f"{type(exc).__name__}: {exc}"
-                if message != self._last_ui_error:
-                    _log.exception("UI update failed")
-                    self._last_ui_error = message
-            next_t += period
-            delay = next_t - time.monotonic()
-            if delay < -period:
-                next_t = time.monotonic()
-            self._stop.wait(max(0.0, delay))
+    def _ui_step(self) -> None:
+        """One refresh of the page from the newest snapshot (the UI worker, ≤ ui_rate_hz)."""
+        snap = self.pipeline.snapshot()
+        if self._geometry_dirty.is_set():
+            self._geometry_dirty.clear()
+            self.scene.set_geometry(scene_geometry(
+                self.mapper.profile, self.robot_model.config.workspace.size_m))
+            self.controls.sync()
+        assert self.server is not None
+        with self.server.atomic():
+            self.scene.update(snap)
+            if snap.seq != self._last_seq:
+                self.camera_panel.update(snap)
+            self.controls.refresh_controller()
+        self._last_seq = snap.seq
+        self._ui_updates += 1
 
-
-class PausingTool:
-    """A wizard ``ToolLink`` that pauses teleoperation before each move it makes.
-
-    inner: the tool that moves the arm (``ControllerTool``); pause: called first.
-    """
-
-    can_move = True
-
-    def __init__(self, inner, pause) -> None:
-        self._inner = inner
-        self._pause = pause
-
-    def tool_position_R(self) -> np.ndarray:
-        return self._inner.tool_position_R()
-
-    def move_tool_to(self, p_R: np.ndarray) -> np.ndarray:
-        self._pause()
-        return self._inner.move_tool_to(p_R)
-
-
-def rosbridge_config(url: str):
-    """A :class:`RosBridgeConfig` for ``ws://HOST:PORT`` (port 9090 when absent)."""
-    from urllib.parse import urlparse
-
-    from app.robot.bridges.ros import RosBridgeConfig
-
-    parsed = urlparse(url)
-    if parsed.scheme not in ("ws", "wss") or not parsed.hostname:
-        raise ConfigError(f"rosbridge URL {url!r} must look like ws://HOST:PORT")
-    return RosBridgeConfig(host=parsed.hostname, port=parsed.port or 9090)
+    def _ui_failed(self, exc: Exception) -> None:
+        """The page must keep updating: log each new kind of failure once."""
+        message = f"{type(exc).__name__}: {exc}"
+        if message != self._last_ui_error:
+            _log.error("UI update failed", exc_info=exc)
+            self._last_ui_error = message
 
 
 def _display_host(host: str) -> str:
