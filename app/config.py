@@ -83,6 +83,11 @@ class SourceConfig:
                               f"{self.reopen_min_s} and {self.reopen_max_s}")
 
 
+TRACKER_BACKENDS = ("auto", "openvino", "torch", "litert")
+"""The HandTracker's runtimes (``app.perception.runtime.BACKENDS``, which a test keeps equal;
+config sits below perception, so it names them itself)."""
+
+
 @dataclass(frozen=True)
 class PipelineConfig:
     """The pipeline worker.
@@ -94,6 +99,8 @@ class PipelineConfig:
         (counted), so a slow stage never works on a backlog.
     model: the HandTracker model, ``full`` or ``lite``.
     device: torch device for the HandTracker (``auto``, ``cpu``, ``cuda``).
+    backend: the HandTracker's runtime (``auto``: torch on CUDA when there is a GPU,
+        else ``openvino``; or ``openvino``, ``torch``, ``litert``).
     max_hands: most hands tracked at once.
     """
 
@@ -102,11 +109,15 @@ class PipelineConfig:
     stale_frame_s: float = 0.5
     model: str = "full"
     device: str = "auto"
+    backend: str = "auto"
     max_hands: int = 1
 
     def __post_init__(self) -> None:
         if self.model not in ("full", "lite"):
             raise ConfigError(f"unknown model {self.model!r}; valid choices: full, lite")
+        if self.backend not in TRACKER_BACKENDS:
+            raise ConfigError(f"unknown backend {self.backend!r}; valid choices: "
+                              + ", ".join(TRACKER_BACKENDS))
         if self.restart_backoff_s < 0.0 or self.frame_wait_s <= 0.0 or self.stale_frame_s <= 0.0:
             raise ConfigError("pipeline times need restart_backoff_s >= 0 and frame_wait_s, "
                               f"stale_frame_s > 0 [s]; got {self.restart_backoff_s}, "
