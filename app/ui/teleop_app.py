@@ -21,6 +21,10 @@ from app.errors import ConfigError
 from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
 from app.robot.display import load_display_robot
+from app.security.gate import ESTOP, RELEASE_CONTROL, TAKE_CONTROL, ControlGate
+from app.security.policy import WebPolicy
+from app.security.viser_gate import ViserGate
+from app.security.viser_guard import start_viser
 from app.sim import DemoSource
 from app.sources import FrameSource, PushSource
 from app.teleop.session import TeleopSession
@@ -71,6 +75,8 @@ class TeleopApp:
         self.teleop = session.teleop
         self.pipeline = session.pipeline
         self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_lost)
+        self.gate = ControlGate(self.arbiter)
+        """Who may do what; the page asks ``gate.viewer_may(client_id, action)``."""
         self.server: viser.ViserServer | None = None
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
@@ -97,6 +103,13 @@ class TeleopApp:
         return f"http://{_display_host(self.config.server.host)}:{self.api.port}"
 
     @property
+    def key_query(self) -> str:
+        """``?key=…`` to open the pages with when the server needs its launch key, else
+        ``""``."""
+        key = self.policy.key
+        return "" if key is None else f"?key={key.secret}"
+
+    @property
     def ui_updates(self) -> int:
         """UI refreshes pushed since start (for the benchmark)."""
         return self._ui_updates
@@ -105,21 +118,33 @@ class TeleopApp:
         """Start robot loop, pipeline, viser page, API and the UI thread."""
         cfg = self.config.server
         self.session.start()
-        self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="Hands-Free",
-                                        verbose=False)
+        self.policy = WebPolicy.for_bind(cfg.host, cfg.port, cfg.allow_hosts, cfg.allow_origins)
+        try:
+            self.server = start_viser(self.policy, cfg.host, cfg.port, label="Hands-Free",
+                                      verbose=False)
+        except ConfigError:
+            self.session.stop()
+            raise
         self.server.on_client_disconnect(
             lambda client: self.arbiter.release_viewer(
                 client.client_id, f"viewer #{client.client_id} disconnected"))
+        self.viser_gate = ViserGate(self.server, self.gate, self._refused)
+        self.viser_gate.install()                    # before any page event is handled
         self._build_page()
-        # viser moves to the next free port when its own is taken; the API follows it
+        h = self.controls.handles
+        for handle, action in ((h.estop, ESTOP), (h.take, TAKE_CONTROL),
+                               (h.release, RELEASE_CONTROL)):
+            self.viser_gate.let(handle, action)
+        # the API's port follows the viewer's unless given (a busy viewer port is an error)
         api_port = cfg.api_port if cfg.api_port is not None else (
             0 if cfg.port == 0 else self.server.get_port() + 1)
         self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
-                             api_port, self.url, cfg.control_lease_s)
+                             api_port, self.url + (f"/{self.key_query}" if self.key_query
+                                                   else ""), cfg.control_lease_s, self.policy)
         try:
             self.api.start()
             self.api_note.content = (f"Browser camera page and HTTP API: "
-                                     f"[{self.api_url}]({self.api_url}/)")
+                                     f"[{self.api_url}]({self.api_url}/{self.key_query})")
         except OSError as exc:
             self.api = None
             self.stop()
@@ -152,6 +177,14 @@ class TeleopApp:
         controls = getattr(self, "controls", None)
         if controls is not None:
             controls.sync()
+
+    def _refused(self, client_id: int) -> None:
+        """A viewer without control pressed something: tell it how to get control."""
+        client = self.server.get_clients().get(client_id) if self.server else None
+        if client is not None:
+            client.add_notification("View only", "Press 'Take control' first; only the "
+                                    "controller can change anything.",
+                                    auto_close_seconds=4.0, color="red")
 
     def switch_source(self, spec: str) -> None:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""

@@ -59,6 +59,13 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         canvas = page.locator("canvas").first
         canvas.wait_for(timeout=30000)
         time.sleep(2.0)
+        # without control, pressing Home is refused (nobody moves the robot)
+        page.get_by_role("button", name="Home").click()
+        page.get_by_text("Press 'Take control' first", exact=False).first.wait_for(timeout=10000)
+        page.get_by_role("button", name="Take control").click()
+        _wait(lambda: demo_app.arbiter.holder is not None, what="control taken")
+        page.get_by_role("checkbox", name="Enable (deadman)").check()
+        _wait(lambda: demo_app.teleop.settings()["enabled"], what="enabled")
         first = _png(canvas.screenshot())
         assert first.std() > 10.0, "the 3-D view is blank"
         q0 = np.array(demo_app.pipeline.snapshot().robot.q)
@@ -70,11 +77,6 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         assert changed.mean() > 0.002, "the rendered robot did not move"
         Path("/tmp/handsfree_demo_page.png").write_bytes(page.screenshot())
 
-        # without control, pressing Home is refused (the robot keeps following the demo)
-        page.get_by_role("button", name="Home").click()
-        page.get_by_text("Press 'Take control' first", exact=False).first.wait_for(timeout=10000)
-        page.get_by_role("button", name="Take control").click()
-        _wait(lambda: demo_app.arbiter.holder is not None, what="control taken")
         # the controller switches the mode from the page
         page.get_by_role("combobox", name="Mode").click()
         page.get_by_role("option", name="continuous").click()
@@ -138,4 +140,28 @@ def test_browser_camera_page_feeds_the_tracker(playwright, chromium_path, testda
         assert state["source"]["name"] == "browser" and not state["source"]["demo"]
         assert state["source"]["frames"] >= 3 and state["errors"] == []
     finally:
+        app.stop()
+
+
+def test_the_key_flow_on_a_second_loopback_address(browser) -> None:
+    """Bound to 127.0.0.2 the page needs its key: without it only the "needs its key"
+    page; the printed URL opens it and leaves a cookie, with which the page, its websocket
+    and the capture page work."""
+    app = make_app(host="127.0.0.2")
+    context = browser.new_context(viewport={"width": 1200, "height": 800})
+    try:
+        page = context.new_page()
+        page.goto(app.url + "/")
+        page.get_by_text("needs its key", exact=False).first.wait_for(timeout=10000)
+        page.goto(app.url + "/" + app.key_query)
+        page.get_by_text("Gesture", exact=False).first.wait_for(timeout=30000)
+        page.goto(app.url + "/")                         # the cookie is enough now
+        page.get_by_text("Gesture", exact=False).first.wait_for(timeout=30000)
+        page.get_by_role("button", name="Take control").click()
+        _wait(lambda: app.arbiter.holder is not None, what="control taken over the websocket")
+        capture = context.new_page()
+        capture.goto(app.api_url + "/")
+        assert "Start camera" in capture.content()
+    finally:
+        context.close()
         app.stop()
