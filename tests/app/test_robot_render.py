@@ -33,9 +33,18 @@ def _screenshot(browser, url: str) -> np.ndarray:
     try:
         page.goto(url)
         page.get_by_text("robot:", exact=False).first.wait_for(timeout=30000)
-        time.sleep(5.0)                                   # meshes streamed and drawn
-        image = cv2.imdecode(np.frombuffer(page.screenshot(), np.uint8), cv2.IMREAD_COLOR)
-        return image[:, :-420]                            # the 3-D view, not the side panel
+        # the 3-D view (not the side panel), once two shots 1 s apart agree: every mesh
+        # streamed and drawn, however busy the machine
+        previous, deadline = None, time.monotonic() + 30.0
+        while True:
+            time.sleep(1.0)
+            image = cv2.imdecode(np.frombuffer(page.screenshot(), np.uint8),
+                                 cv2.IMREAD_COLOR)[:, :-420].astype(int)
+            if previous is not None:
+                moved = (np.abs(image - previous).max(axis=2) > 30).mean()
+                if moved < 0.0005 or time.monotonic() > deadline:
+                    return image
+            previous = image
     finally:
         page.close()
 
@@ -80,10 +89,10 @@ def test_the_page_draws_rethinks_sawyer_and_gripper_not_the_simple_shapes(
                 browser.close()
     finally:
         simple.stop()
-    cv2.imwrite("/tmp/handsfree_sawyer_meshes.png", shot_real)
-    cv2.imwrite("/tmp/handsfree_sawyer_shapes.png", shot_simple)
+    cv2.imwrite("/tmp/handsfree_sawyer_meshes.png", shot_real.astype(np.uint8))
+    cv2.imwrite("/tmp/handsfree_sawyer_shapes.png", shot_simple.astype(np.uint8))
     assert shot_real.std() > 10 and shot_simple.std() > 10, "a 3-D view is blank"
-    differs = np.abs(shot_real.astype(int) - shot_simple.astype(int)).max(axis=2) > 30
+    differs = np.abs(shot_real - shot_simple).max(axis=2) > 30
     assert differs.mean() > 0.01, f"only {differs.mean():.4f} of the view differs"
 
 
