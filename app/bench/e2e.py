@@ -31,10 +31,14 @@ import numpy as np
 
 from app.bench.stats import markdown_table, summarize_ms
 from app.config import REPO_ROOT, AppConfig, ServerConfig, SourceConfig
+from app.errors import ModelError
 from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
 from app.sources import PushSource
 from app.types import INDEX_TIP, Gesture
+
+MODEL_LOAD_TIMEOUT_S = 120.0
+"""How long a run waits for its first processed frame (the tracker loads on it) [s]."""
 
 
 def _rss_mb() -> float:
@@ -135,8 +139,11 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
     app.bridge.keep_history(int(200 * (duration_s + warmup_s + 5)))
     arrivals: list[tuple[float, float, bool]] = []  # (arrival, published, has target)
     recording = threading.Event()
+    first_frame = threading.Event()    # the models load on the first real frame
 
     def listen(snap) -> None:
+        if snap.frame is not None and not snap.errors:
+            first_frame.set()
         if recording.is_set() and snap.frame is not None and not snap.errors:
             live = snap.target_R is not None and not snap.gesture.hold
             arrivals.append((snap.frame.timestamp_s, time.monotonic(), live))
@@ -158,6 +165,12 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
         feeder.start()
     clients = _Viewers(f"ws://127.0.0.1:{app.server.get_port()}", viewers)
     clients.start()
+    if not first_frame.wait(timeout=MODEL_LOAD_TIMEOUT_S):
+        clients.stop()
+        stop_feed.set()
+        app.stop()
+        raise ModelError(f"{label}: no frame was processed within {MODEL_LOAD_TIMEOUT_S:.0f} s "
+                         "(models not loading?); run `handsfree models fetch` and retry")
     time.sleep(warmup_s)
     rss0, ui0, counts0 = _rss_mb(), app.ui_updates, list(clients.counts)
     frames0 = app.pipeline.source.stats.frames
