@@ -27,8 +27,8 @@ class GestureReport:
     armed: an OPEN hand armed the commander; stop: FIST stop is latched;
     clutch: the continuous clutch is engaged.
     hold: no live target, the robot holds.
-    gripper_closed: the gripper state, toggled by each PINCH.
     status: the same in words ("armed", "picking 3/7", "clutch engaged", "stop (fist)"…).
+    gripper_closed: the gripper state PINCH toggles (the page opens and closes the fingers).
     """
 
     gesture: Gesture = Gesture.NONE
@@ -38,8 +38,8 @@ class GestureReport:
     stop: bool = False
     clutch: bool = False
     hold: bool = True
-    gripper_closed: bool = False
     status: str = "no hand"
+    gripper_closed: bool = False
 
     @classmethod
     def of(cls, command) -> GestureReport:
@@ -64,7 +64,7 @@ class GestureReport:
                    progress=(int(command.progress), int(command.frames_to_pick)),
                    armed=bool(command.armed), stop=bool(command.stop),
                    clutch=bool(command.clutch), hold=command.target_px is None or command.stop,
-                   gripper_closed=bool(command.gripper_closed), status=status)
+                   status=status, gripper_closed=bool(command.gripper_closed))
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from app.config import FRONTEND_DIR, AppConfig
 from app.errors import ConfigError
 from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
+from app.robot.display import load_display_robot
 from app.security.gate import ControlGate
 from app.security.policy import WebPolicy
 from app.security.viser_gate import ViserGate
@@ -199,9 +200,9 @@ class TeleopApp:
     def _build_page(self) -> None:
         server = self.server
         assert server is not None
-        urdf = self.robot_model.load_display_urdf()
-        self.scene = SceneView(server, urdf, scene_geometry(self.mapper.profile,
-                                                            self.robot_model.config.workspace.size_m))
+        display = load_display_robot(self.robot_model)
+        geometry = scene_geometry(self.mapper.profile, self.robot_model.config.workspace.size_m)
+        self.scene = SceneView(server, display, geometry)
         group = server.gui.add_tab_group()
         teleop = group.add_tab("Teleop", viser.Icon.HAND_FINGER)
         calibration = group.add_tab("Calibration", viser.Icon.RULER_MEASURE)
@@ -214,6 +215,7 @@ class TeleopApp:
                                      self.arbiter, sources, self.switch_source,
                                      lambda by: self.teleop.estop(by=by),
                                      let=self.viser_gate.let)
+            self.robot_note = server.gui.add_markdown(display.note)
         with calibration:
             source = self.pipeline.source
             if isinstance(source, DemoSource):
