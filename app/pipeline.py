@@ -48,7 +48,7 @@ class GestureReport:
     mode: ``discrete`` or ``continuous``.
     progress: (k, N) INDEX frames collected toward a discrete pick.
     armed: an OPEN hand armed the commander; stop: FIST stop is latched;
-    clutch: the continuous clutch is engaged.
+    clutch: the continuous clutch is engaged; gripper_closed: the gripper command.
     hold: no live target, the robot holds.
     status: the same in words ("armed", "picking 3/7", "clutch engaged", "stop (fist)"…).
     """
@@ -61,6 +61,7 @@ class GestureReport:
     clutch: bool = False
     hold: bool = True
     status: str = "no hand"
+    gripper_closed: bool = False
 
     @classmethod
     def of(cls, command) -> GestureReport:
@@ -85,7 +86,7 @@ class GestureReport:
                    progress=(int(command.progress), int(command.frames_to_pick)),
                    armed=bool(command.armed), stop=bool(command.stop),
                    clutch=bool(command.clutch), hold=command.target_px is None or command.stop,
-                   status=status)
+                   status=status, gripper_closed=bool(command.gripper_closed))
 
 
 class GestureStage(Protocol):

@@ -1,0 +1,322 @@
+"""Writes episodes into a LeRobotDataset v3.0 folder (see :mod:`app.record.lerobot_layout`).
+
+An episode is built in ``DIR/.staging/`` (video encoded as frames arrive, rows kept in
+memory) and moved into the dataset only on :meth:`LeRobotWriter.save`: its data, video and
+episode-row files first, ``meta/info.json`` last. ``info.json`` is the commit: on opening, a
+folder's files of episodes past ``total_episodes`` (a save cut short) and the staging folder
+(an episode cut short) are removed. So a crash loses at most the episode in progress, and
+:meth:`LeRobotWriter.discard` leaves no trace (nothing outside the staging folder was
+touched). Not thread-safe: one thread (the recorder's writer thread) drives it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from app.errors import ConfigError, InvalidInputError
+from app.record import lerobot_layout as L
+from app.record import stats as S
+from app.record.sample import GESTURE_NAMES, RecordSample
+from app.record.video import Mp4Writer
+
+
+@dataclass(frozen=True)
+class SavedEpisode:
+    """What :meth:`LeRobotWriter.save` wrote: index, frames, duration [s], task."""
+
+    episode_index: int
+    frames: int
+    duration_s: float
+    task: str
+
+
+class _Episode:
+    """The episode in progress: rows in memory, the video in the staging folder."""
+
+    def __init__(self, staging: Path, task: str, index: int) -> None:
+        self.staging, self.task, self.index = staging, task, index
+        self.rows: list[RecordSample] = []
+        self.video: Mp4Writer | None = None
+        self.rgb_sum = np.zeros(3)
+        self.rgb_sumsq = np.zeros(3)
+        self.rgb_lo = np.ones(3)
+        self.rgb_hi = np.zeros(3)
+        self.pixels = 0
+
+
+class LeRobotWriter:
+    """One dataset folder, opened to append episodes.
+
+    root: the dataset folder (created when missing).
+    fps: the frame rate written into ``info.json`` and the videos [Hz]; an existing
+        dataset must have the same.
+    repo_id: the name the dataset will have on a hub (``--dataset-repo-id``), kept in
+        ``info.json``.
+    """
+
+    def __init__(self, root: Path, fps: int = 30, repo_id: str | None = None,
+                 robot_type: str = "sawyer") -> None:
+        self.root = Path(root)
+        self.fps = int(fps)
+        self.repo_id = repo_id
+        self.robot_type = robot_type
+        self._episode: _Episode | None = None
+        self.root.mkdir(parents=True, exist_ok=True)
+        self.info = self._load_info()
+        self._recover()
+        self._tasks = self._load_tasks()
+        stats_path = self.root / L.STATS_PATH
+        self._stats = (S.from_json(json.loads(stats_path.read_text()))
+                       if stats_path.is_file() else None)
+
+    # -- state ---------------------------------------------------------------------------
+    @property
+    def total_episodes(self) -> int:
+        return 0 if self.info is None else int(self.info["total_episodes"])
+
+    @property
+    def total_frames(self) -> int:
+        return 0 if self.info is None else int(self.info["total_frames"])
+
+    @property
+    def recording(self) -> bool:
+        return self._episode is not None
+
+    # -- episodes ------------------------------------------------------------------------
+    def begin(self, task: str) -> int:
+        """Start an episode of ``task`` (a non-empty sentence); returns its index."""
+        task = " ".join(str(task).split())
+        if not task:
+            raise InvalidInputError("an episode needs a task: say in words what is demonstrated")
+        if self._episode is not None:
+            raise InvalidInputError("an episode is already being recorded; stop or discard it")
+        staging = self.root / L.STAGING_DIR
+        shutil.rmtree(staging, ignore_errors=True)
+        staging.mkdir(parents=True)
+        self._episode = _Episode(staging, task, self.total_episodes)
+        return self._episode.index
+
+    def add(self, sample: RecordSample) -> None:
+        """Append one frame to the episode in progress."""
+        ep = self._episode
+        if ep is None:
+            raise InvalidInputError("no episode is being recorded; start one first")
+        image = sample.image_bgr
+        if ep.video is None:
+            self._check_compatible(sample)
+            h, w = image.shape[:2]
+            ep.video = Mp4Writer(ep.staging / "video.mp4", w, h, self.fps)
+        ep.video.add(image)
+        small = image[::8, ::8, ::-1].reshape(-1, 3).astype(np.float64) / 255.0
+        ep.rgb_sum += small.sum(axis=0)
+        ep.rgb_sumsq += (small**2).sum(axis=0)
+        ep.rgb_lo = np.minimum(ep.rgb_lo, small.min(axis=0))
+        ep.rgb_hi = np.maximum(ep.rgb_hi, small.max(axis=0))
+        ep.pixels += small.shape[0]
+        ep.rows.append(replace_image(sample))
+
+    def discard(self) -> None:
+        """Drop the episode in progress; the dataset is as before it began."""
+        ep, self._episode = self._episode, None
+        if ep is not None:
+            if ep.video is not None:
+                ep.video.close()
+            shutil.rmtree(ep.staging, ignore_errors=True)
+
+    def save(self) -> SavedEpisode | None:
+        """Write the episode in progress into the dataset (None when it has no frames,
+        which is then dropped)."""
+        ep = self._episode
+        if ep is None or not ep.rows:
+            self.discard()
+            return None
+        assert ep.video is not None
+        ep.video.close()
+        task_index = self._tasks.get(ep.task, len(self._tasks))
+        table, ep_stats = self._episode_table(ep, task_index)
+        paths = L.episode_paths(self.root, ep.index)
+        pq.write_table(table, ep.staging / "data.parquet")
+        n = len(ep.rows)
+        meta = self._episode_row(ep, n, ep_stats)
+        pq.write_table(meta, ep.staging / "meta.parquet")
+        for key, name in (("data", "data.parquet"), ("video", "video.mp4"),
+                          ("meta", "meta.parquet")):
+            paths[key].parent.mkdir(parents=True, exist_ok=True)
+            os.replace(ep.staging / name, paths[key])
+        tasks = dict(self._tasks)
+        tasks.setdefault(ep.task, task_index)
+        self._write_tasks(tasks)
+        stats = {k: S.merge(None if self._stats is None else self._stats.get(k), v)
+                 for k, v in ep_stats.items()}
+        _write_json_atomic(self.root / L.STATS_PATH, S.to_json(stats))
+        info = dict(self.info)
+        info["total_episodes"] = ep.index + 1
+        info["total_frames"] = self.total_frames + n
+        info["total_tasks"] = len(tasks)
+        info["splits"] = {"train": f"0:{ep.index + 1}"}
+        _write_json_atomic(self.root / L.INFO_PATH, info)  # the commit point
+        self.info, self._tasks, self._stats = info, tasks, stats
+        self._episode = None
+        shutil.rmtree(ep.staging, ignore_errors=True)
+        return SavedEpisode(ep.index, n, n / self.fps, ep.task)
+
+    # -- building tables -----------------------------------------------------------------
+    def _episode_table(self, ep: _Episode, task_index: int):
+        rows = ep.rows
+        n = len(rows)
+        t0 = rows[0].t_s
+        first_index = self.total_frames
+        cols = {
+            L.STATE_KEY: np.stack([r.state_q for r in rows]).astype(np.float32),
+            L.ACTION_KEY: np.stack([r.action_q for r in rows]).astype(np.float32),
+            L.KEYPOINTS_KEY: np.stack([r.keypoints_px for r in rows]).astype(np.float32),
+            L.GESTURE_KEY: np.array([r.gesture_id for r in rows], np.int64),
+            L.TARGET_KEY: np.stack([r.target_R for r in rows]).astype(np.float32),
+            L.LATENCY_KEY: np.array([[r.latencies_ms.get(s, np.nan) for s in L.LATENCY_NAMES]
+                                     for r in rows], np.float32),
+            L.CAPTURE_TIME_KEY: np.array([r.t_s - t0 for r in rows], np.float32),
+            "timestamp": (np.arange(n) / self.fps).astype(np.float32),
+            "frame_index": np.arange(n, dtype=np.int64),
+            "episode_index": np.full(n, ep.index, np.int64),
+            "index": np.arange(first_index, first_index + n, dtype=np.int64),
+            "task_index": np.full(n, task_index, np.int64),
+        }
+        arrays = {k: _arrow_column(v) for k, v in cols.items()}
+        ep_stats = {k: S.vector_stats(v if v.ndim > 1 else v[:, None]) for k, v in cols.items()}
+        ep_stats[L.CAMERA_KEY] = S.image_stats(ep.rgb_sum, ep.rgb_sumsq, ep.rgb_lo, ep.rgb_hi,
+                                               ep.pixels, n)
+        return pa.table(arrays), ep_stats
+
+    def _episode_row(self, ep: _Episode, n: int, ep_stats: dict) -> pa.Table:
+        c, f = L.chunk_file(ep.index)
+        video = f"videos/{L.CAMERA_KEY}"
+        row: dict[str, list] = {
+            "episode_index": [ep.index], "tasks": [[ep.task]], "length": [n],
+            "data/chunk_index": [c], "data/file_index": [f],
+            "dataset_from_index": [self.total_frames],
+            "dataset_to_index": [self.total_frames + n],
+            f"{video}/chunk_index": [c], f"{video}/file_index": [f],
+            f"{video}/from_timestamp": [0.0], f"{video}/to_timestamp": [n / self.fps],
+            "meta/episodes/chunk_index": [c], "meta/episodes/file_index": [f],
+        }
+        for key, st in ep_stats.items():
+            for name, value in st.items():
+                row[f"stats/{key}/{name}"] = [np.asarray(value).tolist()]
+        return pa.table(row)
+
+    # -- opening -------------------------------------------------------------------------
+    def _load_info(self) -> dict | None:
+        path = self.root / L.INFO_PATH
+        if not path.is_file():
+            if any(p.name != L.STAGING_DIR for p in self.root.iterdir()):
+                raise ConfigError(f"{self.root} is not empty and holds no LeRobot dataset "
+                                  f"({L.INFO_PATH} missing); choose an empty or new folder")
+            return None
+        try:
+            info = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise ConfigError(f"{path} cannot be read ({exc}); choose another folder") from None
+        if info.get("codebase_version") != L.CODEBASE_VERSION:
+            raise ConfigError(f"{self.root} is a LeRobot dataset of version "
+                              f"{info.get('codebase_version')!r}; we append to "
+                              f"{L.CODEBASE_VERSION} only (choose a new folder)")
+        if int(info.get("fps", -1)) != self.fps:
+            raise ConfigError(f"{self.root} was recorded at {info.get('fps')} fps, not "
+                              f"{self.fps}; record at that rate or choose a new folder")
+        return info
+
+    def _recover(self) -> None:
+        """Remove what a crash left: the staging folder and files of uncommitted episodes."""
+        shutil.rmtree(self.root / L.STAGING_DIR, ignore_errors=True)
+        keep = self.total_episodes
+        for pattern in ("data/chunk-*/file-*.parquet", f"videos/{L.CAMERA_KEY}/chunk-*/file-*.mp4",
+                        "meta/episodes/chunk-*/file-*.parquet"):
+            for path in self.root.glob(pattern):
+                chunk = int(path.parent.name.split("-")[1])
+                file = int(path.stem.split("-")[1])
+                if chunk * L.CHUNK_SIZE + file >= keep:
+                    path.unlink()
+
+    def _check_compatible(self, sample: RecordSample) -> None:
+        h, w = sample.image_bgr.shape[:2]
+        features = L.make_features(sample.joint_names, h, w, self.fps)
+        if self.info is None:
+            self.info = L.new_info(features, self.fps, self.robot_type, self.repo_id)
+            self.info["handsfree"]["gestures"] = list(GESTURE_NAMES)
+            return
+        have = self.info["features"]
+        for key in (L.CAMERA_KEY, L.STATE_KEY):
+            if have.get(key, {}).get("shape") != features[key]["shape"] or \
+                    have.get(key, {}).get("names") != features[key]["names"]:
+                self.discard()
+                raise ConfigError(f"{self.root} holds {key} of shape {have.get(key, {}).get('shape')}"
+                                  f" ({have.get(key, {}).get('names')}); this recording has "
+                                  f"{features[key]['shape']}: choose a new folder")
+
+    def _load_tasks(self) -> dict[str, int]:
+        path = self.root / L.TASKS_PATH
+        if not path.is_file():
+            return {}
+        table = pq.read_table(path)
+        return dict(zip(table.column("task").to_pylist(),
+                        table.column("task_index").to_pylist()))
+
+    def _write_tasks(self, tasks: dict[str, int]) -> None:
+        """``meta/tasks.parquet`` with the task text as the pandas index, as LeRobot reads it."""
+        names = sorted(tasks, key=tasks.get)
+        pandas_meta = {"index_columns": ["task"], "column_indexes": [],
+                       "columns": [{"name": "task_index", "field_name": "task_index",
+                                    "pandas_type": "int64", "numpy_type": "int64",
+                                    "metadata": None},
+                                   {"name": "task", "field_name": "task",
+                                    "pandas_type": "unicode", "numpy_type": "object",
+                                    "metadata": None}],
+                       "creator": {"library": "pyarrow", "version": pa.__version__},
+                       "pandas_version": "2.2.0"}
+        table = pa.table({"task_index": pa.array([tasks[t] for t in names], pa.int64()),
+                          "task": pa.array(names, pa.string())})
+        table = table.replace_schema_metadata({"pandas": json.dumps(pandas_meta)})
+        path = self.root / L.TASKS_PATH
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+
+
+def replace_image(sample: RecordSample) -> RecordSample:
+    """The sample without its image (kept in the video only), so rows stay small."""
+    from dataclasses import replace
+
+    return replace(sample, image_bgr=np.zeros((0, 0, 3), np.uint8), hud=None)
+
+
+def _arrow_column(values: np.ndarray) -> pa.Array:
+    """Scalars stay scalars; (N, k) become list<float>; (N, a, b) list<list<float>>."""
+    if values.ndim == 1:
+        return pa.array(values)
+    return pa.array(values.tolist(), type=_list_type(values.dtype, values.ndim - 1))
+
+
+def _list_type(dtype: np.dtype, depth: int) -> pa.DataType:
+    t = pa.from_numpy_dtype(dtype)
+    for _ in range(depth):
+        t = pa.list_(t)
+    return t
+
+
+def _write_json_atomic(path: Path, data: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    with tmp.open("w") as fh:
+        json.dump(data, fh, indent=2)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)

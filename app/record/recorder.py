@@ -1,0 +1,164 @@
+"""The recorder: the pipeline's published snapshots in, episodes and MCAP out, off the
+frame path.
+
+:meth:`Recorder.on_snapshot` is the pipeline listener: it only reads the (immutable)
+snapshot and offers it to a :class:`BoundedWorker`; building samples, encoding video and
+JPEG, writing parquet and MCAP all happen in the worker thread. When the worker falls
+behind, frames are dropped from the recording and counted (``EpisodeStatus.dropped``),
+never waited for.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.record.episode import EpisodeModel, EpisodeStatus
+from app.record.sample import sample_of
+from app.record.worker import BoundedWorker
+from app.types import Gesture
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class AutoSplit:
+    """When an episode ends by itself.
+
+    on_fist: a FIST (the stop gesture) ends and saves the episode.
+    max_length_s: an episode this long [s] is saved and the next begins with the same
+        task (None: no limit).
+    """
+
+    on_fist: bool = False
+    max_length_s: float | None = None
+
+
+class Recorder:
+    """Episodes into ``dataset`` (a :class:`LeRobotWriter`), every frame into ``mcap``.
+
+    measured_q: returns the bridge's measured joints (n,) [rad] or None; called in the
+        pipeline thread, so it must be cheap (a property read).
+    max_frames: frames waiting for the writer at most.
+    """
+
+    def __init__(self, dataset=None, mcap=None,
+                 measured_q: Callable[[], np.ndarray | None] = lambda: None,
+                 max_frames: int = 64, auto: AutoSplit | None = None) -> None:
+        self.dataset = dataset
+        self.mcap = mcap
+        self.auto = auto or AutoSplit()
+        self._measured_q = measured_q
+        self.model = EpisodeModel(0 if dataset is None else dataset.total_episodes)
+        self._last_frame: tuple[str, int] | None = None
+        self._last_gesture = Gesture.NONE
+        self._worker = BoundedWorker(self._handle, self._failed, max_frames)
+
+    @property
+    def status(self) -> EpisodeStatus:
+        return self.model.status
+
+    # -- episode commands (page, API) ----------------------------------------------------
+    def start(self, task: str) -> EpisodeStatus:
+        """Begin an episode of ``task`` (needs a dataset)."""
+        if self.dataset is None:
+            from app.errors import ConfigError
+
+            raise ConfigError("no dataset to record into: start with --dataset DIR")
+        status = self.model.start(task)
+        self._worker.control(("begin", status.task))
+        return status
+
+    def stop(self) -> EpisodeStatus:
+        """End the episode and save it."""
+        status = self.model.stop()
+        self._worker.control(("save",))
+        return status
+
+    def discard(self) -> EpisodeStatus:
+        """End the episode and remove every trace of it."""
+        status = self.model.discard()
+        self._worker.control(("discard",))
+        return status
+
+    def drain(self, timeout_s: float = 30.0) -> bool:
+        """Wait until what is queued is written (tests, shutdown)."""
+        return self._worker.drain(timeout_s)
+
+    def close(self) -> None:
+        """Save nothing more: an episode still open is discarded (it was not stopped);
+        finish the MCAP file."""
+        if self.model.status.recording:
+            self.discard()
+        self._worker.control(("close",))
+        self._worker.close()
+
+    # -- the pipeline listener -----------------------------------------------------------
+    def on_snapshot(self, snap) -> None:
+        """Called by the pipeline after each snapshot; returns at once."""
+        frame = snap.frame
+        if frame is None or snap.errors:
+            return
+        key = (frame.source, frame.index)
+        if key == self._last_frame:
+            return
+        self._last_frame = key
+        status = self.model.status
+        if status.recording:
+            self._auto_split(snap, status)
+            status = self.model.status
+        if not status.recording and self.mcap is None:
+            return
+        item = ("frame", snap, self._measured_q(), status.recording)
+        if self._worker.offer(item):
+            if status.recording:
+                self.model.count_frame()
+        elif status.recording or self.mcap is not None:
+            self.model.count_drop()
+
+    def _auto_split(self, snap, status: EpisodeStatus) -> None:
+        gesture = snap.gesture.gesture
+        fist_now = gesture is Gesture.FIST and self._last_gesture is not Gesture.FIST
+        self._last_gesture = gesture
+        if self.auto.on_fist and fist_now and status.frames > 0:
+            self.stop()
+        elif self.auto.max_length_s is not None and \
+                status.elapsed_s(snap.time_s or None) >= self.auto.max_length_s:
+            task = status.task
+            self.stop()
+            self.start(task)
+
+    # -- the worker thread ---------------------------------------------------------------
+    def _handle(self, item: tuple) -> None:
+        kind = item[0]
+        if kind == "frame":
+            _, snap, measured, to_dataset = item
+            sample = sample_of(snap, measured, snap.gesture.gripper_closed,
+                               with_hud=self.mcap is not None)
+            if sample is None:
+                return
+            if to_dataset and self.dataset is not None and self.dataset.recording:
+                self.dataset.add(sample)
+            if self.mcap is not None:
+                self.mcap.add(sample)
+        elif kind == "begin":
+            self.dataset.begin(item[1])
+        elif kind == "save":
+            saved = self.dataset.save()
+            if saved is not None:
+                _log.info("saved episode %d (%d frames, %.1f s): %s", saved.episode_index,
+                          saved.frames, saved.duration_s, saved.task)
+        elif kind == "discard":
+            self.dataset.discard()
+        elif kind == "close" and self.mcap is not None:
+            self.mcap.close()
+
+    def _failed(self, exc: Exception) -> None:
+        message = f"recording failed: {type(exc).__name__}: {exc}"
+        _log.error(message)
+        self.model.set_error(message)
+        if self.dataset is not None and self.dataset.recording:
+            self.dataset.discard()

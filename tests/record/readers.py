@@ -1,0 +1,57 @@
+"""Independent readers of what we write: Hugging Face ``datasets`` (the loader LeRobot's
+``LeRobotDataset`` reads its parquet through), pandas, PyAV; and helpers for the tests.
+
+(A plain module, not a conftest: this folder is no package.)
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import av
+import numpy as np
+
+
+def load_frames(root: Path):
+    """All frames of a dataset with ``datasets.load_dataset("parquet")``, as LeRobot does."""
+    import datasets
+
+    files = sorted(str(p) for p in (root / "data").glob("chunk-*/file-*.parquet"))
+    return datasets.load_dataset("parquet", data_files=files, split="train")
+
+
+def load_episodes(root: Path):
+    import pandas as pd
+
+    files = sorted((root / "meta" / "episodes").glob("chunk-*/file-*.parquet"))
+    return pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
+
+
+def load_tasks(root: Path):
+    import pandas as pd
+
+    return pd.read_parquet(root / "meta" / "tasks.parquet")
+
+
+def info(root: Path) -> dict:
+    return json.loads((root / "meta" / "info.json").read_text())
+
+
+def decode_at(video: Path, timestamps_s: list[float]) -> list[np.ndarray]:
+    """BGR frames of ``video`` shown at ``timestamps_s`` [s] (nearest frame, 1 ms tolerance)."""
+    with av.open(str(video)) as container:
+        stream = container.streams.video[0]
+        frames = [(float(f.pts * stream.time_base), f.to_ndarray(format="bgr24"))
+                  for f in container.decode(stream)]
+    out = []
+    for t in timestamps_s:
+        ts, image = min(frames, key=lambda f: abs(f[0] - t))
+        assert abs(ts - t) < 1e-3, f"no frame at {t} s in {video} (nearest {ts} s)"
+        out.append(image)
+    return out
+
+
+def psnr_db(a: np.ndarray, b: np.ndarray) -> float:
+    mse = np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2)
+    return float("inf") if mse == 0 else 10 * np.log10(255.0**2 / mse)
