@@ -123,6 +123,10 @@ class AppConfig:
     rosbridge_url: websocket URL of rosbridge when ``bridge == "ros"``.
     record: folder to record the processed frames and states into (``replay:DIR`` plays
         it back), or None.
+    dataset: LeRobotDataset v3 folder the page's episodes go into (``app.record``), or None;
+        dataset_repo_id: its name on a hub. mcap: MCAP file the session goes into, or None.
+    record_split_on_fist / record_max_episode_s: an episode ends on FIST / after this
+        long [s] (None: no limit).
     """
 
     server: ServerConfig = field(default_factory=ServerConfig)
@@ -133,6 +137,11 @@ class AppConfig:
     bridge: str = "sim"
     rosbridge_url: str = "ws://127.0.0.1:9090"
     record: Path | None = None
+    dataset: Path | None = None
+    dataset_repo_id: str | None = None
+    mcap: Path | None = None
+    record_split_on_fist: bool = False
+    record_max_episode_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.bridge not in ("sim", "ros"):

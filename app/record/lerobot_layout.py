@@ -40,6 +40,7 @@ GESTURE_KEY = "observation.gesture"
 TARGET_KEY = "observation.target_R"
 LATENCY_KEY = "observation.latency_ms"
 CAPTURE_TIME_KEY = "observation.capture_time_s"
+SOURCE_FRAME_KEY = "observation.source_frame_index"
 INDEX_KEYS = ("timestamp", "frame_index", "episode_index", "index", "task_index")
 
 LATENCY_NAMES = ("capture", "perception", "gestures", "mapping", "ik", "send")
@@ -78,6 +79,7 @@ def make_features(joint_names: tuple[str, ...], height: int, width: int, fps: in
         LATENCY_KEY: {"dtype": "float32", "shape": [len(LATENCY_NAMES)],
                       "names": list(LATENCY_NAMES)},
         CAPTURE_TIME_KEY: {"dtype": "float32", "shape": [1], "names": None},
+        SOURCE_FRAME_KEY: {"dtype": "int64", "shape": [1], "names": None},
         "timestamp": {"dtype": "float32", "shape": [1], "names": None},
         "frame_index": {"dtype": "int64", "shape": [1], "names": None},
         "episode_index": {"dtype": "int64", "shape": [1], "names": None},

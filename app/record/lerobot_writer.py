@@ -183,6 +183,7 @@ class LeRobotWriter:
             L.LATENCY_KEY: np.array([[r.latencies_ms.get(s, np.nan) for s in L.LATENCY_NAMES]
                                      for r in rows], np.float32),
             L.CAPTURE_TIME_KEY: np.array([r.t_s - t0 for r in rows], np.float32),
+            L.SOURCE_FRAME_KEY: np.array([r.frame_index for r in rows], np.int64),
             "timestamp": (np.arange(n) / self.fps).astype(np.float32),
             "frame_index": np.arange(n, dtype=np.int64),
             "episode_index": np.full(n, ep.index, np.int64),

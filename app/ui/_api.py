@@ -188,6 +188,12 @@ class _Index(tornado.web.RequestHandler):
         self.redirect("/assets/capture.html")
 
 
+def _record_handler():
+    from app.ui._record_api import RecordHandler  # it subclasses _Base: import late
+
+    return RecordHandler
+
+
 class ApiServer:
     """The tornado server in its own thread.
 
@@ -246,6 +252,7 @@ class ApiServer:
             (r"/api/control", _Control, args),
             (r"/api/command", _Command, args),
             (r"/api/frame", _Frame, args),
+            (r"/api/record", _record_handler(), args),
             (r"/ws/frames", _FrameSocket, args),
             (r"/assets/(.*)", tornado.web.StaticFileHandler, {"path": str(self._assets)}),
         ], websocket_max_message_size=MAX_FRAME_BYTES)

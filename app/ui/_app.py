@@ -110,6 +110,8 @@ class TeleopApp:
         self.tabs: AppTabs | None = None
         self.wizard = None
         self.recorder: FrameRecorder | None = None
+        self.episodes = None  # app.record.Recorder with --dataset / --mcap
+        self.record_panel = None
         self._ui_thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._ui_updates = 0
@@ -139,6 +141,7 @@ class TeleopApp:
         """Start robot loop, pipeline, viser page, API and the UI thread."""
         cfg = self.config.server
         self.controller.start()
+        self._start_episodes()
         self.pipeline.start()
         self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="Hands-Free",
                                         verbose=False)
@@ -160,6 +163,8 @@ class TeleopApp:
             self.stop()
             raise ConfigError(f"cannot serve the HTTP API on {cfg.host}:{api_port} ({exc}); "
                               "choose another with --api-port") from None
+        if self.api is not None:
+            self.api.recorder = self.episodes
         self._ui_thread = threading.Thread(target=self._ui_loop, name="ui", daemon=True)
         self._ui_thread.start()
         if self.config.record is not None:
@@ -177,6 +182,18 @@ class TeleopApp:
         self.recorder = recorder
         self.pipeline.add_listener(record)
 
+    def _start_episodes(self) -> None:
+        from app.record.recorder import AutoSplit
+        from app.record.setup import make_recorder
+
+        c = self.config
+        self.episodes = make_recorder(
+            c.dataset, c.dataset_repo_id, c.mcap, c.source.fps,
+            lambda: self.controller.state.measured_q,
+            AutoSplit(c.record_split_on_fist, c.record_max_episode_s))
+        if self.episodes is not None:
+            self.pipeline.add_listener(self.episodes.on_snapshot)
+
     def stop(self) -> None:
         """Stop everything; the robot holds."""
         self._stop.set()
@@ -187,6 +204,8 @@ class TeleopApp:
         self.pipeline.stop()
         if self.recorder is not None:
             self.recorder.close()
+        if self.episodes is not None:
+            self.episodes.close()
         self.controller.stop()
         if self.api is not None:
             self.api.stop()
@@ -233,6 +252,11 @@ class TeleopApp:
             with server.gui.add_folder("Controls"):
                 self.controls = ControlsPanel(server, self.teleop, self.arbiter, sources,
                                               self.switch_source)
+            if self.episodes is not None and self.episodes.dataset is not None:
+                from app.ui._record_panel import RecordPanel
+
+                with server.gui.add_folder("Record"):
+                    self.record_panel = RecordPanel(server, self.episodes, self.arbiter)
             self.api_note = server.gui.add_markdown("")
         with calibration:
             source = self.pipeline.source
@@ -301,6 +325,8 @@ class TeleopApp:
                     if snap.seq != last_seq:
                         self.camera_panel.update(snap)
                     self.controls.refresh_controller()
+                    if self.record_panel is not None:
+                        self.record_panel.refresh()
                 last_seq = snap.seq
                 self._ui_updates += 1
             except Exception as exc:  # noqa: BLE001 - the page must keep updating

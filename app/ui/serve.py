@@ -33,6 +33,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--record", type=Path, default=None, metavar="DIR",
                    help="record the processed frames and states into DIR (play back with "
                         "--source replay:DIR)")
+    p.add_argument("--dataset", type=Path, default=None, metavar="DIR",
+                   help="record episodes (page: Record / Stop & save) into a LeRobotDataset "
+                        "v3 in DIR (appends to one already there)")
+    p.add_argument("--dataset-repo-id", default=None, metavar="NAME",
+                   help="the dataset's name on a hub (e.g. me/pick_cube), kept in info.json")
+    p.add_argument("--mcap", type=Path, default=None, metavar="FILE",
+                   help="record the session into FILE.mcap (Foxglove; replay:FILE.mcap)")
+    p.add_argument("--split-on-fist", action="store_true",
+                   help="a FIST ends and saves the episode being recorded")
+    p.add_argument("--max-episode-s", type=float, default=None, metavar="S",
+                   help="save an episode after S seconds and begin the next")
     return p
 
 
@@ -44,7 +55,9 @@ def config_from_args(args: argparse.Namespace) -> AppConfig:
         source=SourceConfig(spec=args.source, fps=args.fps),
         pipeline=PipelineConfig(model=args.model),
         profile=args.profile, robot=args.robot, bridge=args.bridge,
-        rosbridge_url=args.rosbridge_url, record=args.record)
+        rosbridge_url=args.rosbridge_url, record=args.record, dataset=args.dataset,
+        dataset_repo_id=args.dataset_repo_id, mcap=args.mcap,
+        record_split_on_fist=args.split_on_fist, record_max_episode_s=args.max_episode_s)
 
 
 def cli(argv: list[str]) -> int:

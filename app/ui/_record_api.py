@@ -1,0 +1,33 @@
+"""``/api/record``: ``GET`` the recording status (anyone), ``POST`` ``{"action":
+"start"|"stop"|"discard", "task": ...}`` (the controller's token only)."""
+
+from __future__ import annotations
+
+from app.errors import HandsFreeError, InvalidInputError
+from app.record.commands import apply_record_command
+from app.ui._api import _Base
+
+
+class RecordHandler(_Base):
+    def get(self) -> None:
+        recorder = getattr(self.api, "recorder", None)
+        if recorder is None:
+            self.reply(200, {"enabled": False})
+            return
+        self.reply(200, {"enabled": True, **recorder.status.to_json()})
+
+    def post(self) -> None:
+        if not self.api.arbiter.check_token(self.token()):
+            self.reply(403, {"error": "recording needs the controller's token (POST "
+                                      "/api/control, then 'Authorization: Bearer TOKEN')"})
+            return
+        try:
+            body = self.json_body()
+            status = apply_record_command(getattr(self.api, "recorder", None), body)
+        except InvalidInputError as exc:
+            self.reply(400, {"error": str(exc)})
+            return
+        except HandsFreeError as exc:
+            self.reply(409, {"error": str(exc)})
+            return
+        self.reply(200, {"ok": True, **status})

@@ -1,0 +1,70 @@
+"""The page's recording controls: task, Record, Stop & save, Discard, and the status
+(episode counter, elapsed time, frames dropped from the recording).
+
+Everyone sees them; only the viewer holding control may use them (the control arbiter
+says who), like every other control that changes anything.
+"""
+
+from __future__ import annotations
+
+import viser
+
+from app.errors import HandsFreeError
+from app.record.commands import apply_record_command
+from app.ui._control import ControlArbiter
+
+
+class RecordPanel:
+    """Builds the controls in the current GUI container; :meth:`refresh` updates the status."""
+
+    def __init__(self, server: viser.ViserServer, recorder, arbiter: ControlArbiter) -> None:
+        self._recorder = recorder
+        self._arbiter = arbiter
+        gui = server.gui
+        self.task = gui.add_text("Task", initial_value="")
+        self.record = gui.add_button("Record", icon=viser.Icon.PLAYER_RECORD)
+        self.stop = gui.add_button("Stop & save", icon=viser.Icon.DEVICE_FLOPPY)
+        self.discard = gui.add_button("Discard", icon=viser.Icon.TRASH)
+        self.status = gui.add_markdown("")
+        self.record.on_click(lambda e: self._act(e, "start"))
+        self.stop.on_click(lambda e: self._act(e, "stop"))
+        self.discard.on_click(lambda e: self._act(e, "discard"))
+        self._shown = ""
+        self.stop.disabled = self.discard.disabled = True
+        self.refresh()
+
+    def _act(self, event: viser.GuiEvent, action: str) -> None:
+        if not self._arbiter.is_viewer_controller(event.client_id):
+            self._notify(event, "View only", "Take control to record episodes.")
+            return
+        body = {"action": action, **({"task": self.task.value} if action == "start" else {})}
+        try:
+            apply_record_command(self._recorder, body)
+        except HandsFreeError as exc:
+            self._notify(event, "Recording", str(exc))
+        self.refresh()
+
+    @staticmethod
+    def _notify(event: viser.GuiEvent, title: str, body: str) -> None:
+        if event.client is not None:
+            event.client.add_notification(title, body, auto_close_seconds=4.0, color="red")
+
+    def refresh(self) -> None:
+        """Show the recorder's status (call from the UI loop)."""
+        s = self._recorder.status
+        if s.recording:
+            text = (f"**● Recording episode {s.episode_index}** ({s.elapsed_s():.1f} s, "
+                    f"{s.frames} frames): {s.task}")
+        else:
+            text = f"Not recording. Episodes saved this session: {s.saved}"
+        if s.dropped:
+            text += (f"\n\n**{s.dropped} frames dropped from the recording** (the writer fell "
+                     "behind; the robot was not slowed)")
+        if s.last_error:
+            text += f"\n\n{s.last_error}"
+        if text != self._shown:
+            self.status.content = text
+            self._shown = text
+        if self.record.disabled != s.recording:
+            self.record.disabled = s.recording
+            self.stop.disabled = self.discard.disabled = not s.recording

@@ -1,0 +1,141 @@
+"""Episodes recorded through the real app (demo source, sim robot, HTTP API), read back
+with the independent readers; a SIGKILL mid-episode loses only that episode."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+from conftest import free_port
+from readers import decode_at, info, load_episodes, load_frames, load_tasks, psnr_db
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _http(method: str, url: str, body=None, token=None):
+    req = urllib.request.Request(url, data=None if body is None else json.dumps(body).encode(),
+                                 method=method)
+    if token:
+        req.add_header("Authorization", f"Bearer {token}")
+    try:
+        with urllib.request.urlopen(req, timeout=10) as resp:
+            return resp.status, json.loads(resp.read() or b"{}")
+    except urllib.error.HTTPError as exc:
+        return exc.code, json.loads(exc.read() or b"{}")
+
+
+def _wait(cond, timeout=20.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return
+        time.sleep(0.05)
+    raise AssertionError("timed out")
+
+
+def _episode(api, token, task, frames):
+    status, body = _http("POST", f"{api}/api/record", {"action": "start", "task": task}, token)
+    assert status == 200 and body["recording"], body
+    _wait(lambda: _http("GET", f"{api}/api/record")[1]["frames"] >= frames)
+
+
+def test_demo_episodes_through_the_app_read_back(tmp_path):
+    from app.config import AppConfig, ServerConfig, SourceConfig
+    from app.ui import TeleopApp
+
+    root = tmp_path / "ds"
+    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+                    source=SourceConfig(spec="demo"), dataset=root, dataset_repo_id="me/demo")
+    app = TeleopApp(cfg)
+    seen: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    app.pipeline.add_listener(lambda s: s.frame is not None and seen.setdefault(
+        s.frame.index, (s.frame.image_bgr, np.asarray(s.robot.q, np.float32))))
+    app.start()
+    try:
+        api = app.api_url
+        # a viewer without the token may look but not record
+        assert _http("POST", f"{api}/api/record", {"action": "start", "task": "x"})[0] == 403
+        token = _http("POST", f"{api}/api/control")[1]["token"]
+        assert _http("POST", f"{api}/api/record", {"action": "start"}, token)[0] == 400
+        assert _http("POST", f"{api}/api/record", {"action": "jump"}, token)[0] == 400
+        _episode(api, token, "follow the demo hand", 20)
+        assert _http("POST", f"{api}/api/record", {"action": "stop"}, token)[1]["saved"] == 1
+        _episode(api, token, "a take to throw away", 10)
+        assert _http("POST", f"{api}/api/record", {"action": "discard"}, token)[0] == 200
+        _episode(api, token, "follow it again", 15)
+        _http("POST", f"{api}/api/record", {"action": "stop"}, token)
+        assert app.episodes.drain(30)
+        status = _http("GET", f"{api}/api/record")[1]
+        assert status["saved"] == 2 and status["discarded"] == 1 and status["dropped"] == 0
+    finally:
+        app.stop()
+
+    meta = info(root)
+    assert meta["total_episodes"] == 2 and meta["fps"] == 30
+    assert meta["handsfree"]["repo_id"] == "me/demo"
+    assert sorted(load_tasks(root).index) == ["follow it again", "follow the demo hand"]
+    frames = load_frames(root)
+    episodes = load_episodes(root)
+    assert list(episodes["length"]) == [frames["episode_index"].count(0),
+                                        frames["episode_index"].count(1)]
+    assert all(n >= 15 for n in episodes["length"])
+    assert frames["index"] == list(range(len(frames)))
+    for ep in (0, 1):
+        rows = frames.filter(lambda r, ep=ep: r["episode_index"] == ep)
+        ts = np.array(rows["timestamp"])
+        assert np.all(np.diff(ts) > 0)
+        sources = rows["observation.source_frame_index"]
+        assert np.all(np.diff(sources) > 0)  # every frame once, in order
+        action = np.array(rows["action"], np.float32)
+        assert action.shape == (len(rows), 8)
+        np.testing.assert_allclose(action[:, :7], [seen[i][1] for i in sources], atol=1e-6)
+        assert np.ptp(action[:, :7], axis=0).max() > 1e-4  # the demo hand moved the arm
+        video = root / f"videos/observation.images.camera/chunk-000/file-{ep:03d}.mp4"
+        decoded = decode_at(video, list(ts))
+        assert min(psnr_db(d, seen[i][0]) for d, i in zip(decoded, sources)) > 30.0
+
+
+def test_sigkill_mid_episode_keeps_the_saved_episodes(tmp_path):
+    root = tmp_path / "ds"
+    port, api_port = free_port(), free_port()
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "serve", "--source", "demo", "--host", "127.0.0.1",
+         "--port", str(port), "--api-port", str(api_port), "--dataset", str(root)],
+        cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    api = f"http://127.0.0.1:{api_port}"
+    try:
+        _wait(lambda: _reachable(api), timeout=90)
+        token = _http("POST", f"{api}/api/control")[1]["token"]
+        _episode(api, token, "kept", 10)
+        _http("POST", f"{api}/api/record", {"action": "stop"}, token)
+        _wait(lambda: (root / "meta" / "info.json").is_file()
+              and info(root)["total_episodes"] == 1)
+        _episode(api, token, "killed", 20)
+        assert (root / ".staging" / "video.mp4").is_file()
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    assert info(root)["total_episodes"] == 1
+    frames = load_frames(root)
+    assert set(frames["episode_index"]) == {0} and len(frames) == info(root)["total_frames"]
+    assert list(load_tasks(root).index) == ["kept"]
+    from app.record import LeRobotWriter
+
+    writer = LeRobotWriter(root)  # the next session cleans up and appends after episode 0
+    assert not (root / ".staging").exists() and writer.total_episodes == 1
+
+
+def _reachable(api: str) -> bool:
+    try:
+        return _http("GET", f"{api}/api/health")[0] == 200
+    except OSError:
+        return False
