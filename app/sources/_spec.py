@@ -10,7 +10,7 @@ from app.errors import ConfigError, SourceError
 from app.sources._base import FrameSource
 
 VALID_FORMS = ("auto", "camera:N", "url:RTSP_OR_HTTP", "file:VIDEO", "folder:DIR",
-               "replay:DIR", "browser", "demo")
+               "replay:DIR", "replay:FILE.mcap", "browser", "demo")
 """The forms a source spec may take, as shown to users."""
 
 
@@ -78,6 +78,10 @@ def open_source(spec: SourceSpec | str, config: SourceConfig) -> FrameSource:
         return DemoSource(config)
     if spec.kind == "browser":
         return PushSource(config)
+    if spec.kind == "replay" and str(spec.target).endswith(".mcap"):
+        from app.record.mcap_replay import McapReplaySource
+
+        return McapReplaySource(Path(str(spec.target)), config)
     if spec.kind == "replay":
         return ReplaySource(Path(str(spec.target)), config)
     if spec.kind == "folder":
