@@ -17,6 +17,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("app.bench", "benchmarks: perception, ik, e2e"),
     "calibrate": ("app.geometry.cli", "calibration: camera, plane, robot, import-hands-free"),
     "board": ("app.geometry.boards", "write printable calibration boards and the workspace master"),
+    "dataset": ("app.record.cli", "look into a recorded LeRobot dataset: info, check"),
     "evaluate": ("app.geometry.evaluate", "the paper's error tables from recorded correspondences"),
 }
 

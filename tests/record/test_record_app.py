@@ -78,6 +78,9 @@ def test_demo_episodes_through_the_app_read_back(tmp_path):
     finally:
         app.stop()
 
+    from app.record.inspect import check
+
+    assert check(root) == []
     meta = info(root)
     assert meta["total_episodes"] == 2 and meta["fps"] == 30
     assert meta["handsfree"]["repo_id"] == "me/demo"
@@ -129,7 +132,9 @@ def test_sigkill_mid_episode_keeps_the_saved_episodes(tmp_path):
     assert set(frames["episode_index"]) == {0} and len(frames) == info(root)["total_frames"]
     assert list(load_tasks(root).index) == ["kept"]
     from app.record import LeRobotWriter
+    from app.record.inspect import check
 
+    assert [p for p in check(root) if "cut short" not in p] == []
     writer = LeRobotWriter(root)  # the next session cleans up and appends after episode 0
     assert not (root / ".staging").exists() and writer.total_episodes == 1
 
