@@ -198,6 +198,8 @@ def cli(argv: list[str]) -> int:
     p.add_argument("--photos", default=str((REPO_ROOT / ".." / "shared" / "testdata" / "hands")
                                            .resolve()),
                    help="folder of hand photos for the tracker run ('' to skip it)")
+    p.add_argument("--no-recording", action="store_true",
+                   help="skip the recording row (latency with an episode recorded vs not)")
     args = p.parse_args(argv)
     photos = _photo_jpegs(Path(args.photos)) if args.photos else None
     if photos is not None and not photos:
@@ -222,4 +224,9 @@ def cli(argv: list[str]) -> int:
                       f"{t['median_ms']:.1f} / {t['p95_ms']:.1f}", cmd, f"{r['ui_hz']:.1f}",
                       f"{r['viewer_hz']:.1f}", f"{r['rss_growth_mb']:+.1f}"])
     print(markdown_table(header, table))
+    if not args.no_recording:
+        from app.bench.e2e_recording import recording_table, run_recording
+
+        print()
+        print(recording_table(run_recording(args.duration, args.fps, args.warmup), args.fps))
     return 0
