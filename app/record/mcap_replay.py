@@ -14,8 +14,8 @@ from mcap.reader import make_reader
 
 from app.config import SourceConfig
 from app.errors import InvalidInputError, SourceError
-from app.sources._images import check_image
 from app.sources._base import ThreadedSource
+from app.sources._images import check_image
 
 CAMERA_TOPIC = "/camera/image"
 

@@ -14,11 +14,25 @@ import numpy as np
 
 
 def load_frames(root: Path):
-    """All frames of a dataset with ``datasets.load_dataset("parquet")``, as LeRobot does."""
+    """All frames of a dataset the way LeRobot 0.4 loads them: ``datasets.Dataset.from_parquet``
+    over ``data/*/*.parquet`` with the Hugging Face features that info.json's features map
+    to (shape (1,) → Value, (k,) → Sequence of length k, (a, b) → Array2D; videos apart),
+    so a column that does not cast to its declared feature fails here as it would there."""
     import datasets
 
-    files = sorted(str(p) for p in (root / "data").glob("chunk-*/file-*.parquet"))
-    return datasets.load_dataset("parquet", data_files=files, split="train")
+    hf = {}
+    for key, ft in info(root)["features"].items():
+        shape = tuple(ft["shape"])
+        if ft["dtype"] == "video":
+            continue
+        if shape == (1,):
+            hf[key] = datasets.Value(ft["dtype"])
+        elif len(shape) == 1:
+            hf[key] = datasets.Sequence(datasets.Value(ft["dtype"]), length=shape[0])
+        else:
+            hf[key] = datasets.Array2D(shape=shape, dtype=ft["dtype"])
+    files = sorted(str(p) for p in (root / "data").glob("*/*.parquet"))
+    return datasets.Dataset.from_parquet(files, features=datasets.Features(hf))
 
 
 def load_episodes(root: Path):
