@@ -1,0 +1,70 @@
+"""The page's Record / Stop & save / Discard in real headless Chromium: controller only."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+from conftest import CHROMIUM_ARGS, free_port
+
+pytestmark = pytest.mark.browser
+
+
+def _wait(predicate, timeout_s: float = 20.0, what: str = "condition"):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"{what} not met within {timeout_s} s")
+
+
+def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, chromium_path):
+    from playwright.sync_api import sync_playwright
+
+    from app.config import AppConfig, ServerConfig, SourceConfig
+    from app.ui import TeleopApp
+
+    root = tmp_path / "ds"
+    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+                              source=SourceConfig(spec="demo"), dataset=root))
+    app.start()
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
+            page = browser.new_page(viewport={"width": 1200, "height": 900})
+            page.goto(app.url)
+            page.get_by_text("Not recording", exact=False).first.wait_for(timeout=30000)
+            task = page.locator("label", has_text="Task").locator(  # viser's label has no for=
+                "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input")
+            task.fill("pick the red cube")
+            task.press("Enter")
+            page.get_by_role("button", name="Record", exact=True).click()
+            page.get_by_text("Take control to record", exact=False).first.wait_for(
+                timeout=10000)
+            assert not app.episodes.status.recording  # a viewer cannot record
+
+            page.get_by_role("button", name="Take control").click()
+            _wait(lambda: app.arbiter.holder is not None, what="control taken")
+            page.get_by_role("button", name="Record", exact=True).click()
+            _wait(lambda: app.episodes.status.recording, what="recording")
+            assert app.episodes.status.task == "pick the red cube"
+            page.get_by_text("Recording episode 0", exact=False).first.wait_for(timeout=10000)
+            _wait(lambda: app.episodes.status.frames >= 15, what="frames recorded")
+            page.get_by_role("button", name="Stop & save").click()
+            _wait(lambda: (root / "meta/info.json").is_file(), what="episode saved")
+            page.get_by_text("Episodes saved this session: 1", exact=False).first.wait_for(
+                timeout=10000)
+
+            page.get_by_role("button", name="Record", exact=True).click()
+            _wait(lambda: app.episodes.status.recording, what="recording again")
+            time.sleep(0.5)
+            page.get_by_role("button", name="Discard").click()
+            _wait(lambda: not app.episodes.status.recording, what="discarded")
+            assert app.episodes.drain(20)
+            browser.close()
+    finally:
+        app.stop()
+    info = json.loads((root / "meta/info.json").read_text())
+    assert info["total_episodes"] == 1 and not (root / ".staging").exists()
