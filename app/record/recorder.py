@@ -29,8 +29,8 @@ class AutoSplit:
     """When an episode ends by itself.
 
     on_fist: a FIST (the stop gesture) ends and saves the episode.
-    max_length_s: an episode this long [s] is saved and the next begins with the same
-        task (None: no limit).
+    max_length_s: an episode whose frames span this long [s] of capture time is saved and
+        the next begins with the same task (None: no limit).
     """
 
     on_fist: bool = False
@@ -55,6 +55,7 @@ class Recorder:
         self.model = EpisodeModel(0 if dataset is None else dataset.total_episodes)
         self._last_frame: tuple[str, int] | None = None
         self._last_gesture = Gesture.NONE
+        self._episode_t0_s: float | None = None  # capture time of the episode's first frame
         self._worker = BoundedWorker(self._handle, self._failed, max_frames)
 
     @property
@@ -69,6 +70,7 @@ class Recorder:
 
             raise ConfigError("no dataset to record into: start with --dataset DIR")
         status = self.model.start(task)
+        self._episode_t0_s = None
         self._worker.control(("begin", status.task))
         return status
 
@@ -120,16 +122,21 @@ class Recorder:
             self.model.count_drop()
 
     def _auto_split(self, snap, status: EpisodeStatus) -> None:
+        """FIST onset: save. Length (capture time since the episode's first frame) reached:
+        save and begin the next episode with the same task (this frame opens it)."""
         gesture = snap.gesture.gesture
         fist_now = gesture is Gesture.FIST and self._last_gesture is not Gesture.FIST
         self._last_gesture = gesture
+        t_s = snap.frame.timestamp_s
+        if self._episode_t0_s is None:
+            self._episode_t0_s = t_s
         if self.auto.on_fist and fist_now and status.frames > 0:
             self.stop()
         elif self.auto.max_length_s is not None and \
-                status.elapsed_s(snap.time_s or None) >= self.auto.max_length_s:
-            task = status.task
+                t_s - self._episode_t0_s >= self.auto.max_length_s:
             self.stop()
-            self.start(task)
+            self.start(status.task)
+            self._episode_t0_s = t_s
 
     # -- the worker thread ---------------------------------------------------------------
     def _handle(self, item: tuple) -> None:
