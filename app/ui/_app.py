@@ -140,8 +140,8 @@ class TeleopApp:
     def start(self) -> None:
         """Start robot loop, pipeline, viser page, API and the UI thread."""
         cfg = self.config.server
+        self._start_episodes()  # first: a bad --dataset/--mcap stops here, nothing started
         self.controller.start()
-        self._start_episodes()
         self.pipeline.start()
         self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="Hands-Free",
                                         verbose=False)
