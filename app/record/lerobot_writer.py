@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -294,8 +294,6 @@ class LeRobotWriter:
 
 def replace_image(sample: RecordSample) -> RecordSample:
     """The sample without its image (kept in the video only), so rows stay small."""
-    from dataclasses import replace
-
     return replace(sample, image_bgr=np.zeros((0, 0, 3), np.uint8), hud=None)
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.errors import ConfigError
 from app.record.episode import EpisodeModel, EpisodeStatus
 from app.record.sample import sample_of
 from app.record.worker import BoundedWorker
@@ -66,8 +67,6 @@ class Recorder:
     def start(self, task: str) -> EpisodeStatus:
         """Begin an episode of ``task`` (needs a dataset)."""
         if self.dataset is None:
-            from app.errors import ConfigError
-
             raise ConfigError("no dataset to record into: start with --dataset DIR")
         status = self.model.start(task)
         self._episode_t0_s = None

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.types import NUM_KEYPOINTS, Gesture
+from app.types import INDEX_TIP, NUM_KEYPOINTS, Gesture
 
 GESTURE_IDS: dict[Gesture, int] = {g: i for i, g in enumerate(Gesture)}
 """Gesture → the integer stored in ``observation.gesture`` (the enum's order)."""
@@ -71,9 +71,7 @@ def sample_of(snap, measured_q: np.ndarray | None, gripper_closed: bool,
     q_cmd = np.asarray(robot.q, dtype=np.float32)
     q_meas = q_cmd if measured_q is None else np.asarray(measured_q, dtype=np.float32)
     grip = np.float32(1.0 if gripper_closed else 0.0)
-    from app.pipeline import _driving_hand  # the pipeline module moves; import late
-
-    hand = _driving_hand(list(snap.hands), snap.fingertip_px)
+    hand = _driving_hand(snap.hands, snap.fingertip_px)
     kp = (np.full((NUM_KEYPOINTS, 2), np.nan, np.float32) if hand is None
           else np.asarray(hand.keypoints_px, np.float32)[:, :2])
     target = (np.full(3, np.nan, np.float32) if snap.target_R is None
@@ -84,3 +82,12 @@ def sample_of(snap, measured_q: np.ndarray | None, gripper_closed: bool,
         action_q=np.append(q_cmd, grip), keypoints_px=kp, gesture=snap.gesture.gesture,
         target_R=target, tool_R=np.asarray(robot.tool_R, np.float32),
         latencies_ms=dict(snap.latencies_ms), hud=snap.to_json() if with_hud else None)
+
+
+def _driving_hand(hands, fingertip_px: np.ndarray | None):
+    """The hand the commander drove with: the one whose index tip is ``fingertip_px``
+    (2,) [px] (the snapshot's own rule), or None."""
+    if fingertip_px is None:
+        return None
+    return next((h for h in hands if np.array_equal(h.keypoints_px[INDEX_TIP], fingertip_px)),
+                None)
