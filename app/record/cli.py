@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from app.record.inspect import check, summarize
+from app.record.inspect import check, staging_note, summarize
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -21,10 +21,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def cli(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
+    note = staging_note(args.dir)
     if args.what == "info":
         print(summarize(args.dir).text())
+        if note:
+            print(f"note: {note}")
         return 0
     problems = check(args.dir)
+    if note:
+        print(f"note: {note}")
     for problem in problems:
         print(f"problem: {problem}")
     print(f"{args.dir}: " + ("consistent" if not problems else f"{len(problems)} problem(s)"))

@@ -75,6 +75,15 @@ def summarize(root: Path) -> DatasetSummary:
                           (info.get("handsfree") or {}).get("repo_id"))
 
 
+def staging_note(root: Path) -> str | None:
+    """A note when ``.staging/`` holds an episode being recorded or cut short (readers
+    ignore it; opening the folder for recording removes a left-over one)."""
+    if (Path(root) / L.STAGING_DIR).exists():
+        return (f"{L.STAGING_DIR}/ holds an episode being recorded or cut short; it is not "
+                "part of the dataset")
+    return None
+
+
 def check(root: Path) -> list[str]:
     """Problems a reader would meet, in words (empty: consistent)."""
     root = Path(root)
@@ -93,9 +102,6 @@ def check(root: Path) -> list[str]:
         return problems
     features = info["features"]
     fps = float(info["fps"])
-    if (root / L.STAGING_DIR).exists():
-        problems.append(f"{L.STAGING_DIR}/ holds an episode cut short (it is not part of the "
-                        "dataset; opening the folder for recording removes it)")
     try:
         tasks = _tasks(root)
         episodes = _episode_rows(root)

@@ -150,6 +150,7 @@ class LeRobotWriter:
         for key, name in (("data", "data.parquet"), ("video", "video.mp4"),
                           ("meta", "meta.parquet")):
             paths[key].parent.mkdir(parents=True, exist_ok=True)
+            _fsync(ep.staging / name)  # on disk before info.json can name it
             os.replace(ep.staging / name, paths[key])
         tasks = dict(self._tasks)
         tasks.setdefault(ep.task, task_index)
@@ -309,6 +310,11 @@ def _list_type(dtype: np.dtype, depth: int) -> pa.DataType:
     for _ in range(depth):
         t = pa.list_(t)
     return t
+
+
+def _fsync(path: Path) -> None:
+    with path.open("rb") as fh:
+        os.fsync(fh.fileno())
 
 
 def _write_json_atomic(path: Path, data: dict) -> None:

@@ -135,9 +135,9 @@ def test_sigkill_mid_episode_keeps_the_saved_episodes(tmp_path):
     assert set(frames["episode_index"]) == {0} and len(frames) == info(root)["total_frames"]
     assert list(load_tasks(root).index) == ["kept"]
     from app.record import LeRobotWriter
-    from app.record.inspect import check
+    from app.record.inspect import check, staging_note
 
-    assert [p for p in check(root) if "cut short" not in p] == []
+    assert check(root) == [] and "cut short" in staging_note(root)
     writer = LeRobotWriter(root)  # the next session cleans up and appends after episode 0
     assert not (root / ".staging").exists() and writer.total_episodes == 1
 
