@@ -252,7 +252,7 @@ class TeleopApp:
             with server.gui.add_folder("Controls"):
                 self.controls = ControlsPanel(server, self.teleop, self.arbiter, sources,
                                               self.switch_source)
-            if self.episodes is not None and self.episodes.dataset is not None:
+            if self.episodes is not None:
                 from app.ui._record_panel import RecordPanel
 
                 with server.gui.add_folder("Record"):

@@ -21,11 +21,14 @@ class RecordPanel:
         self._recorder = recorder
         self._arbiter = arbiter
         gui = server.gui
-        self.task = gui.add_text("Task", initial_value="")
-        self.record = gui.add_button("Record", icon=viser.Icon.PLAYER_RECORD)
-        self.stop = gui.add_button("Stop & save", icon=viser.Icon.DEVICE_FLOPPY)
-        self.discard = gui.add_button("Discard", icon=viser.Icon.TRASH)
+        episodes = recorder.dataset is not None  # MCAP only: the status, no buttons
+        self.task = gui.add_text("Task", initial_value="", visible=episodes)
+        self.record = gui.add_button("Record", icon=viser.Icon.PLAYER_RECORD, visible=episodes)
+        self.stop = gui.add_button("Stop & save", icon=viser.Icon.DEVICE_FLOPPY,
+                                   visible=episodes)
+        self.discard = gui.add_button("Discard", icon=viser.Icon.TRASH, visible=episodes)
         self.status = gui.add_markdown("")
+        self._mcap = "" if recorder.mcap is None else f"Session → `{recorder.mcap.path}`. "
         self.record.on_click(lambda e: self._act(e, "start"))
         self.stop.on_click(lambda e: self._act(e, "stop"))
         self.discard.on_click(lambda e: self._act(e, "discard"))
@@ -53,8 +56,10 @@ class RecordPanel:
         """Show the recorder's status (call from the UI loop)."""
         s = self._recorder.status
         if s.recording:
-            text = (f"**● Recording episode {s.episode_index}** ({s.elapsed_s():.1f} s, "
+            text = self._mcap + (f"**● Recording episode {s.episode_index}** ({s.elapsed_s():.1f} s, "
                     f"{s.frames} frames): {s.task}")
+        elif self._recorder.dataset is None:
+            text = self._mcap
         else:
             text = f"Not recording. Episodes saved this session: {s.saved}"
         if s.dropped:

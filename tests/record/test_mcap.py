@@ -54,6 +54,8 @@ def test_demo_session_is_written_with_foxglove_schemas(tmp_path):
     app.start()
     try:
         time.sleep(1.5)
+        assert f"Session → `{path}`" in app.record_panel.status.content  # no buttons
+        assert not app.record_panel.record.visible
     finally:
         app.stop()
     messages, schemas, summary = _read(path)
