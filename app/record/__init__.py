@@ -3,7 +3,8 @@
 - ``sample.py``: :class:`RecordSample`, one frame's record, built from a snapshot;
 - ``episode.py``: :class:`EpisodeModel` / :class:`EpisodeStatus` (start, stop, discard,
   task, counter, elapsed);
-- ``worker.py``: :class:`BoundedWorker`, the writer thread behind a bounded queue;
+- ``write_queue.py``: :class:`WriteQueue`, the bounded queue handled on a
+  :class:`app.worker.Worker` thread;
 - ``recorder.py``: :class:`Recorder`, the pipeline listener tying them together;
 - ``lerobot_layout.py`` / ``lerobot_writer.py`` / ``video.py`` / ``stats.py``: the dataset;
 - ``mcap_writer.py`` / ``mcap_schemas.py`` / ``mcap_replay.py``: MCAP out and back in;

@@ -14,8 +14,8 @@ from mcap.reader import make_reader
 
 from app.config import SourceConfig
 from app.errors import InvalidInputError, SourceError
-from app.sources._base import ThreadedSource
-from app.sources._images import check_image
+from app.images import check_image
+from app.sources import ThreadedSource
 
 CAMERA_TOPIC = "/camera/image"
 
@@ -59,7 +59,8 @@ class McapReplaySource(ThreadedSource):
                     return
                 image = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
                 try:
-                    image = check_image(image, self._config.max_width, self._config.max_height)
+                    image = check_image(image, "MCAP frame", self._config.max_width,
+                                        self._config.max_height)
                 except InvalidInputError as exc:
                     self._drop(f"MCAP frame at {t_s:.3f} s: {exc}")
                     continue

@@ -2,8 +2,8 @@
 frame path.
 
 :meth:`Recorder.on_snapshot` is the pipeline listener: it only reads the (immutable)
-snapshot and offers it to a :class:`BoundedWorker`; building samples, encoding video and
-JPEG, writing parquet and MCAP all happen in the worker thread. When the worker falls
+snapshot and offers it to a :class:`WriteQueue`; building samples, encoding video and
+JPEG, writing parquet and MCAP all happen on its worker thread. When the worker falls
 behind, frames are dropped from the recording and counted (``EpisodeStatus.dropped``),
 never waited for.
 """
@@ -19,7 +19,7 @@ import numpy as np
 from app.errors import ConfigError
 from app.record.episode import EpisodeModel, EpisodeStatus
 from app.record.sample import sample_of
-from app.record.worker import BoundedWorker
+from app.record.write_queue import WriteQueue
 from app.types import Gesture
 
 _log = logging.getLogger(__name__)
@@ -57,7 +57,7 @@ class Recorder:
         self._last_frame: tuple[str, int] | None = None
         self._last_gesture = Gesture.NONE
         self._episode_t0_s: float | None = None  # capture time of the episode's first frame
-        self._worker = BoundedWorker(self._handle, self._failed, max_frames)
+        self._queue = WriteQueue(self._handle, self._failed, max_frames)
 
     @property
     def status(self) -> EpisodeStatus:
@@ -70,32 +70,32 @@ class Recorder:
             raise ConfigError("no dataset to record into: start with --dataset DIR")
         status = self.model.start(task)
         self._episode_t0_s = None
-        self._worker.control(("begin", status.task))
+        self._queue.control(("begin", status.task))
         return status
 
     def stop(self) -> EpisodeStatus:
         """End the episode and save it."""
         status = self.model.stop()
-        self._worker.control(("save",))
+        self._queue.control(("save",))
         return status
 
     def discard(self) -> EpisodeStatus:
         """End the episode and remove every trace of it."""
         status = self.model.discard()
-        self._worker.control(("discard",))
+        self._queue.control(("discard",))
         return status
 
     def drain(self, timeout_s: float = 30.0) -> bool:
         """Wait until what is queued is written (tests, shutdown)."""
-        return self._worker.drain(timeout_s)
+        return self._queue.drain(timeout_s)
 
     def close(self) -> None:
         """Save nothing more: an episode still open is discarded (it was not stopped);
         finish the MCAP file."""
         if self.model.status.recording:
             self.discard()
-        self._worker.control(("close",))
-        self._worker.close()
+        self._queue.control(("close",))
+        self._queue.close()
 
     # -- the pipeline listener -----------------------------------------------------------
     def on_snapshot(self, snap) -> None:
@@ -114,7 +114,7 @@ class Recorder:
         if not status.recording and self.mcap is None:
             return
         item = ("frame", snap, self._measured_q(), status.recording)
-        if self._worker.offer(item):
+        if self._queue.offer(item):
             if status.recording:
                 self.model.count_frame()
         elif status.recording or self.mcap is not None:

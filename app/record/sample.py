@@ -1,6 +1,6 @@
 """One recorded frame: what the camera saw and what the app did with it, immutable.
 
-Built on the pipeline's side from a published :class:`app.pipeline.StateSnapshot` (which
+Built on the pipeline's side from a published :class:`app.teleop.snapshot.StateSnapshot` (which
 is itself immutable), so building one copies nothing but a few small arrays; the image is
 shared, never written to.
 """
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.types import INDEX_TIP, NUM_KEYPOINTS, Gesture
+from app.types import NUM_KEYPOINTS, Gesture
 
 GESTURE_IDS: dict[Gesture, int] = {g: i for i, g in enumerate(Gesture)}
 """Gesture → the integer stored in ``observation.gesture`` (the enum's order)."""
@@ -29,7 +29,8 @@ class RecordSample:
     joint_names: the arm's joints, command order.
     state_q: (n + 1,) measured joint positions [rad] and the gripper (0 open, 1 closed).
     action_q: (n + 1,) the joint command sent to the bridge [rad] and the gripper command.
-    keypoints_px: (21, 2) the driving hand's keypoints [px]; NaN when no hand drives.
+    keypoints_px: (21, 2) the driving hand's keypoints [px] (``snap.driving_hand``, the
+        hand the commander selected); NaN when no hand drives.
     gesture: the debounced gesture.
     target_R: (3,) the target in the robot base frame R [m]; NaN when holding.
     tool_R: (3,) the tool position in R [m].
@@ -71,7 +72,7 @@ def sample_of(snap, measured_q: np.ndarray | None, gripper_closed: bool,
     q_cmd = np.asarray(robot.q, dtype=np.float32)
     q_meas = q_cmd if measured_q is None else np.asarray(measured_q, dtype=np.float32)
     grip = np.float32(1.0 if gripper_closed else 0.0)
-    hand = _driving_hand(snap.hands, snap.fingertip_px)
+    hand = snap.driving_hand
     kp = (np.full((NUM_KEYPOINTS, 2), np.nan, np.float32) if hand is None
           else np.asarray(hand.keypoints_px, np.float32)[:, :2])
     target = (np.full(3, np.nan, np.float32) if snap.target_R is None
@@ -82,12 +83,3 @@ def sample_of(snap, measured_q: np.ndarray | None, gripper_closed: bool,
         action_q=np.append(q_cmd, grip), keypoints_px=kp, gesture=snap.gesture.gesture,
         target_R=target, tool_R=np.asarray(robot.tool_R, np.float32),
         latencies_ms=dict(snap.latencies_ms), hud=snap.to_json() if with_hud else None)
-
-
-def _driving_hand(hands, fingertip_px: np.ndarray | None):
-    """The hand the commander drove with: the one whose index tip is ``fingertip_px``
-    (2,) [px] (the snapshot's own rule), or None."""
-    if fingertip_px is None:
-        return None
-    return next((h for h in hands if np.array_equal(h.keypoints_px[INDEX_TIP], fingertip_px)),
-                None)

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import pytest
+
 from app.cli import main
 
 
+@pytest.mark.slow
 def test_bench_recording_row(capsys):
     assert main(["bench", "e2e", "--duration", "4", "--warmup", "1", "--viewers", "0",
                  "--photos", ""]) == 0

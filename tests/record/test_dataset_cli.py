@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from test_lerobot_writer import _images, _record
 
 from app.record import LeRobotWriter
@@ -21,6 +22,7 @@ def _run(*args: str) -> subprocess.CompletedProcess:
                           text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_info_and_check_of_a_good_and_a_damaged_dataset(tmp_path, testdata):
     root = tmp_path / "ds"
     images = _images(testdata, 9)

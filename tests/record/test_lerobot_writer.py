@@ -43,6 +43,7 @@ def _record(writer: LeRobotWriter, images, task: str, t0: float = 100.0):
     return writer.save()
 
 
+@pytest.mark.slow
 def test_episodes_read_back_with_continuous_indices_and_matching_video(tmp_path, testdata):
     root = tmp_path / "ds"
     images = _images(testdata, 12)

@@ -48,6 +48,7 @@ def _read(path):
     return out, schemas, summary
 
 
+@pytest.mark.slow
 def test_demo_session_is_written_with_foxglove_schemas(tmp_path):
     path = tmp_path / "session.mcap"
     app = _app("demo", mcap=path)

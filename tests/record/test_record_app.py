@@ -14,6 +14,7 @@ import urllib.request
 from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import free_port
 from readers import decode_at, info, load_episodes, load_frames, load_tasks, psnr_db
 
@@ -47,6 +48,7 @@ def _episode(api, token, task, frames):
     _wait(lambda: _http("GET", f"{api}/api/record")[1]["frames"] >= frames)
 
 
+@pytest.mark.slow
 def test_demo_episodes_through_the_app_read_back(tmp_path):
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
@@ -109,6 +111,7 @@ def test_demo_episodes_through_the_app_read_back(tmp_path):
     assert max(moved) > 1e-4  # the demo hand moved the arm while we recorded
 
 
+@pytest.mark.slow
 def test_sigkill_mid_episode_keeps_the_saved_episodes(tmp_path):
     root = tmp_path / "ds"
     port, api_port = free_port(), free_port()

@@ -8,7 +8,7 @@ import time
 import pytest
 from conftest import CHROMIUM_ARGS, free_port
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
 def _wait(predicate, timeout_s: float = 20.0, what: str = "condition"):

@@ -10,8 +10,8 @@ import pytest
 from readers import load_episodes
 
 from app.errors import ConfigError, InvalidInputError
-from app.pipeline import GestureReport, RobotView, StateSnapshot
 from app.record import AutoSplit, LeRobotWriter, Recorder
+from app.teleop.snapshot import GestureReport, RobotView, StateSnapshot
 from app.types import Frame, Gesture
 
 JOINTS = tuple(f"right_j{i}" for i in range(7))

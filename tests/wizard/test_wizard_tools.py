@@ -12,14 +12,10 @@ import pytest
 from app.errors import CalibrationError
 from app.robot.bridges.sim import SimBridge
 from app.robot.controller import Mode, RobotController
+from app.robot.tool_links import ControllerTool, JointStateTool
+from app.sim.tool import SimTool
 from app.ui.wizard import CalibrationWizard
-from app.ui.wizard_robot import (
-    ControllerTool,
-    JointStateTool,
-    RobotStep,
-    SimTool,
-    default_markers_w,
-)
+from app.ui.wizard_robot import RobotStep, default_markers_w
 from app.ui.wizard_state import WizardDraft
 
 
@@ -41,6 +37,7 @@ def test_controller_tool_moves_the_arm_through_the_running_control_loop(sawyer):
         controller.stop()
 
 
+@pytest.mark.slow
 def test_controller_tool_is_not_fooled_by_the_arm_resting_at_an_earlier_target(sawyer):
     model, config, workspace = sawyer
     markers = [workspace.to_robot(m) for m in default_markers_w(config.workspace.size_m)]

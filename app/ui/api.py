@@ -32,10 +32,10 @@ import tornado.web
 import tornado.websocket
 
 from app.errors import InvalidInputError
-from app.pipeline import Pipeline
 from app.sources import PushSource
-from app.ui._commands import TeleopControls, apply_command
-from app.ui._control import ControlArbiter
+from app.teleop.loop import Pipeline
+from app.ui.commands import TeleopControls, apply_command
+from app.ui.control_arbiter import ControlArbiter
 
 MAX_FRAME_BYTES = 8 * 1024 * 1024
 """Largest accepted frame upload in [bytes]."""
@@ -189,7 +189,7 @@ class _Index(tornado.web.RequestHandler):
 
 
 def _record_handler():
-    from app.ui._record_api import RecordHandler  # it subclasses _Base: import late
+    from app.ui.record_api import RecordHandler  # it subclasses _Base: import late
 
     return RecordHandler
 
@@ -204,15 +204,18 @@ class ApiServer:
     host, port: bind address and port (0: the OS chooses; see :attr:`port` after start).
     viewer_url: the viser page's URL, shown by the capture page.
     lease_s: the arbiter's control lease in [s], told to a client that takes control.
+    recorder: the episode recorder ``/api/record`` drives (``app.record.Recorder``), or None.
     """
 
     def __init__(self, pipeline: Pipeline, controls: TeleopControls, arbiter: ControlArbiter,
-                 assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float) -> None:
+                 assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float,
+                 recorder=None) -> None:
         self.pipeline = pipeline
         self.controls = controls
         self.arbiter = arbiter
         self.viewer_url = viewer_url
         self.lease_s = lease_s
+        self.recorder = recorder
         self._assets = assets_dir
         self._host = host
         self._port = port

@@ -11,7 +11,7 @@ import viser
 
 from app.errors import HandsFreeError
 from app.record.commands import apply_record_command
-from app.ui._control import ControlArbiter
+from app.ui.control_arbiter import ControlArbiter
 
 
 class RecordPanel:

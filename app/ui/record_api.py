@@ -5,12 +5,12 @@ from __future__ import annotations
 
 from app.errors import HandsFreeError, InvalidInputError
 from app.record.commands import apply_record_command
-from app.ui._api import _Base
+from app.ui.api import _Base
 
 
 class RecordHandler(_Base):
     def get(self) -> None:
-        recorder = getattr(self.api, "recorder", None)
+        recorder = self.api.recorder
         if recorder is None:
             self.reply(200, {"enabled": False})
             return
@@ -23,7 +23,7 @@ class RecordHandler(_Base):
             return
         try:
             body = self.json_body()
-            status = apply_record_command(getattr(self.api, "recorder", None), body)
+            status = apply_record_command(self.api.recorder, body)
         except InvalidInputError as exc:
             self.reply(400, {"error": str(exc)})
             return
