@@ -42,6 +42,7 @@ def run_recording(duration_s: float, fps: float, warmup_s: float) -> dict:
 
         app.pipeline.add_listener(listen)
         app.start()
+        app.teleop.set_enabled(True)      # the bench is the operator: deadman held throughout
         try:
             time.sleep(warmup_s)
             phase["name"] = "off"

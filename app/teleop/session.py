@@ -49,8 +49,8 @@ class TeleopSession:
         self.controller = RobotController.for_robot(robot_cfg, self.bridge)
         self.mapper = profile.mapper()
         self.gestures = make_commander(profile)
-        self.robot = RobotAdapter(self.controller, enabled=config.bridge == "sim",
-                                  bridge=self.bridge)
+        # the robot moves only while someone holds control with Enable on (the sim too)
+        self.robot = RobotAdapter(self.controller, enabled=False, bridge=self.bridge)
         self.teleop = Teleop(self.mapper, self.gestures, self.robot)
         src = source if source is not None else open_source(config.source.spec, config.source)
         self.pipeline = Pipeline(src, tracker if tracker is not None else

@@ -1,10 +1,12 @@
 """``/api/record``: ``GET`` the recording status (anyone), ``POST`` ``{"action":
-"start"|"stop"|"discard", "task": ...}`` (the controller's token only)."""
+"start"|"stop"|"discard", "task": ...}`` as ``application/json`` (the controller's token
+only: :class:`app.security.gate.ControlGate` decides, as for ``/api/command``)."""
 
 from __future__ import annotations
 
 from app.errors import HandsFreeError, InvalidInputError
 from app.record.commands import apply_record_command
+from app.security.gate import COMMAND
 from app.ui.api import _Base
 
 
@@ -17,7 +19,7 @@ class RecordHandler(_Base):
         self.reply(200, {"enabled": True, **recorder.status.to_json()})
 
     def post(self) -> None:
-        if not self.api.arbiter.check_token(self.token()):
+        if not self.api.gate.http_may(self.token(), COMMAND):
             self.reply(403, {"error": "recording needs the controller's token (POST "
                                       "/api/control, then 'Authorization: Bearer TOKEN')"})
             return

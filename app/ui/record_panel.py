@@ -1,8 +1,10 @@
 """The page's recording controls: task, Record, Stop & save, Discard, and the status
 (episode counter, elapsed time, frames dropped from the recording).
 
-Everyone sees them; only the viewer holding control may use them (the control arbiter
-says who), like every other control that changes anything.
+Everyone sees them; only the viewer holding control may use them, like every other
+control that changes anything: :class:`app.security.viser_gate.ViserGate` refuses the
+events of anyone else before they reach a callback, and each callback asks the same
+:class:`~app.security.gate.ControlGate` again.
 """
 
 from __future__ import annotations
@@ -11,15 +13,15 @@ import viser
 
 from app.errors import HandsFreeError
 from app.record.commands import apply_record_command
-from app.ui.control_arbiter import ControlArbiter
+from app.security.gate import COMMAND, ControlGate
 
 
 class RecordPanel:
     """Builds the controls in the current GUI container; :meth:`refresh` updates the status."""
 
-    def __init__(self, server: viser.ViserServer, recorder, arbiter: ControlArbiter) -> None:
+    def __init__(self, server: viser.ViserServer, recorder, gate: ControlGate) -> None:
         self._recorder = recorder
-        self._arbiter = arbiter
+        self._gate = gate
         gui = server.gui
         episodes = recorder.dataset is not None  # MCAP only: the status, no buttons
         self.task = gui.add_text("Task", initial_value="", visible=episodes)
@@ -37,7 +39,7 @@ class RecordPanel:
         self.refresh()
 
     def _act(self, event: viser.GuiEvent, action: str) -> None:
-        if not self._arbiter.is_viewer_controller(event.client_id):
+        if not self._gate.viewer_may(event.client_id, COMMAND):
             self._notify(event, "View only", "Take control to record episodes.")
             return
         body = {"action": action, **({"task": self.task.value} if action == "start" else {})}

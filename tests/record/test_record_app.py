@@ -21,9 +21,13 @@ from readers import decode_at, info, load_episodes, load_frames, load_tasks, psn
 REPO = Path(__file__).resolve().parents[2]
 
 
-def _http(method: str, url: str, body=None, token=None):
+def _http(method: str, url: str, body=None, token=None, headers=None):
     req = urllib.request.Request(url, data=None if body is None else json.dumps(body).encode(),
                                  method=method)
+    if body is not None:
+        req.add_header("Content-Type", "application/json")
+    for name, value in (headers or {}).items():
+        req.add_header(name, value)
     if token:
         req.add_header("Authorization", f"Bearer {token}")
     try:
@@ -68,7 +72,17 @@ def test_demo_episodes_through_the_app_read_back(tmp_path):
         token = _http("POST", f"{api}/api/control")[1]["token"]
         assert _http("POST", f"{api}/api/record", {"action": "start"}, token)[0] == 400
         assert _http("POST", f"{api}/api/record", {"action": "jump"}, token)[0] == 400
-        _wait(lambda: not app.pipeline.snapshot().robot.holding)  # the demo drives the arm
+        # the control gate's rules hold here too: JSON only, same-origin, well-formed tokens
+        start = {"action": "start", "task": "x"}
+        assert _http("POST", f"{api}/api/record", start, token,
+                     {"Content-Type": "text/plain"})[0] == 415
+        assert _http("POST", f"{api}/api/record", start, token,
+                     {"Origin": "http://evil.example"})[0] == 403
+        assert _http("POST", f"{api}/api/record", start, "tok en")[0] == 403
+        assert not app.episodes.status.recording
+        # the app starts with Enable off: the controller enables, then the demo drives the arm
+        assert _http("POST", f"{api}/api/command", {"enable": True}, token)[0] == 200
+        _wait(lambda: not app.pipeline.snapshot().robot.holding)
         _episode(api, token, "follow the demo hand", 20)
         assert _http("POST", f"{api}/api/record", {"action": "stop"}, token)[1]["saved"] == 1
         _episode(api, token, "a take to throw away", 10)

@@ -38,15 +38,20 @@ def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, chrom
             page.get_by_text("Not recording", exact=False).first.wait_for(timeout=30000)
             task = page.locator("label", has_text="Task").locator(  # viser's label has no for=
                 "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input")
-            task.fill("pick the red cube")
+            # a viewer without control: the gate keeps its typing and its press from the app
+            task.fill("a viewer's task")
             task.press("Enter")
             page.get_by_role("button", name="Record", exact=True).click()
-            page.get_by_text("Take control to record", exact=False).first.wait_for(
+            page.get_by_text("Press 'Take control' first", exact=False).first.wait_for(
                 timeout=10000)
-            assert not app.episodes.status.recording  # a viewer cannot record
+            assert not app.episodes.status.recording
+            assert app.record_panel.task.value == ""
 
             page.get_by_role("button", name="Take control").click()
             _wait(lambda: app.arbiter.holder is not None, what="control taken")
+            task.fill("pick the red cube")
+            task.press("Enter")
+            _wait(lambda: app.record_panel.task.value == "pick the red cube", what="task set")
             page.get_by_role("button", name="Record", exact=True).click()
             _wait(lambda: app.episodes.status.recording, what="recording")
             assert app.episodes.status.task == "pick the red cube"
