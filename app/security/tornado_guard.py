@@ -9,7 +9,7 @@ import tornado.web
 from app.security.launch_key import KEY_HEADER, NEEDS_KEY_PAGE
 from app.security.policy import RequestFacts, WebPolicy
 
-JSON_ONLY = frozenset({"/api/control", "/api/command"})
+JSON_ONLY = frozenset({"/api/control", "/api/command", "/api/record"})
 """Paths whose POST bodies must be ``application/json``: a cross-site "simple" request
 (``text/plain``, a form) cannot carry that type without a CORS preflight, which we never
 grant."""

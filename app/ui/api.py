@@ -230,6 +230,12 @@ class _Static(tornado.web.StaticFileHandler):
         enforce(self, self.api.policy)
 
 
+def _record_handler():
+    from app.ui.record_api import RecordHandler  # it subclasses _Base: import late
+
+    return RecordHandler
+
+
 class ApiServer:
     """The tornado server in its own thread.
 
@@ -241,11 +247,12 @@ class ApiServer:
     viewer_url: the viser page's URL, shown by the capture page.
     lease_s: the arbiter's control lease in [s], told to a client that takes control.
     policy: the Host / key / Origin checks every request goes through first.
+    recorder: the episode recorder ``/api/record`` drives (``app.record.Recorder``), or None.
     """
 
     def __init__(self, pipeline: Pipeline, controls: TeleopControls, arbiter: ControlArbiter,
                  assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float,
-                 policy: WebPolicy) -> None:
+                 policy: WebPolicy, recorder=None) -> None:
         self.policy = policy
         self.gate = ControlGate(arbiter)
         self.pipeline = pipeline
@@ -253,6 +260,7 @@ class ApiServer:
         self.arbiter = arbiter
         self.viewer_url = viewer_url
         self.lease_s = lease_s
+        self.recorder = recorder
         self._assets = assets_dir
         self._host = host
         self._port = port
@@ -299,6 +307,7 @@ class ApiServer:
             (r"/api/control", _Control, args),
             (r"/api/command", _Command, args),
             (r"/api/frame", _Frame, args),
+            (r"/api/record", _record_handler(), args),
             (r"/ws/frames", _FrameSocket, args),
             (r"/assets/(.*)", _Static, {"api": self, "path": str(self._assets)}),
         ], websocket_max_message_size=MAX_FRAME_BYTES)

@@ -81,6 +81,7 @@ class TeleopApp:
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
+        self.record_panel = None
         self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
                           on_error=self._ui_failed)
         self._last_seq = -1
@@ -115,7 +116,8 @@ class TeleopApp:
         return self._ui_updates
 
     def start(self) -> None:
-        """Start robot loop, pipeline, viser page, API and the UI thread."""
+        """Start the session (episode recorder, robot loop, pipeline), viser page, API and
+        the UI thread."""
         cfg = self.config.server
         self.session.start()
         self.policy = WebPolicy.for_bind(cfg.host, cfg.port, cfg.allow_hosts, cfg.allow_origins)
@@ -140,7 +142,8 @@ class TeleopApp:
             0 if cfg.port == 0 else self.server.get_port() + 1)
         self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
                              api_port, self.url + (f"/{self.key_query}" if self.key_query
-                                                   else ""), cfg.control_lease_s, self.policy)
+                                                   else ""), cfg.control_lease_s, self.policy,
+                             recorder=self.session.episodes)
         try:
             self.api.start()
             self.api_note.content = (f"Browser camera page and HTTP API: "
@@ -158,6 +161,12 @@ class TeleopApp:
     def recorder(self):
         """The frame recorder of ``--record``, or None."""
         return self.session.recorder
+
+    @property
+    def episodes(self):
+        """The episode recorder of ``--dataset`` / ``--mcap`` (an ``app.record.Recorder``,
+        built by :meth:`start`), or None."""
+        return self.session.episodes
 
     def stop(self) -> None:
         """Stop everything; the robot holds."""
@@ -216,6 +225,11 @@ class TeleopApp:
             with server.gui.add_folder("Controls"):
                 self.controls = ControlsPanel(server, self.teleop, self.arbiter, sources,
                                               self.switch_source)
+            if self.session.episodes is not None:
+                from app.ui.record_panel import RecordPanel
+
+                with server.gui.add_folder("Record"):
+                    self.record_panel = RecordPanel(server, self.session.episodes, self.gate)
             self.api_note = server.gui.add_markdown("")
             self.robot_note = server.gui.add_markdown(display.note)
         with calibration:
@@ -275,6 +289,8 @@ class TeleopApp:
             if snap.seq != self._last_seq:
                 self.camera_panel.update(snap)
             self.controls.refresh_controller()
+            if self.record_panel is not None:
+                self.record_panel.refresh()
         self._last_seq = snap.seq
         self._ui_updates += 1
 

@@ -12,7 +12,7 @@ import pytest
 from apphelpers import make_app
 
 ENDPOINTS = ("/api/health", "/api/state", "/api/control", "/api/command", "/api/frame",
-             "/ws/frames", "/", "/assets/capture.html", "/assets/../../etc/passwd", "/nope")
+             "/api/record", "/ws/frames", "/", "/assets/capture.html", "/assets/../../etc/passwd", "/nope")
 
 
 @pytest.fixture(scope="module")
