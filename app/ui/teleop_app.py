@@ -82,6 +82,7 @@ class TeleopApp:
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
+        self.record_panel = None
         self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
                           on_error=self._ui_failed)
         self._last_seq = -1
@@ -116,7 +117,8 @@ class TeleopApp:
         return self._ui_updates
 
     def start(self) -> None:
-        """Start robot loop, pipeline, viser page, API and the UI thread."""
+        """Start the session (episode recorder, robot loop, pipeline), viser page, API and
+        the UI thread."""
         cfg = self.config.server
         self.session.start()
         self.policy = WebPolicy.for_bind(cfg.host, cfg.port, cfg.allow_hosts, cfg.allow_origins)
@@ -137,7 +139,8 @@ class TeleopApp:
             0 if cfg.port == 0 else self.server.get_port() + 1)
         self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
                              api_port, self.url + (f"/{self.key_query}" if self.key_query
-                                                   else ""), cfg.control_lease_s, self.policy)
+                                                   else ""), cfg.control_lease_s, self.policy,
+                             recorder=self.session.episodes)
         try:
             self.api.start()
             exposed = cfg.host not in ("127.0.0.1", "localhost", "::1")
@@ -156,6 +159,12 @@ class TeleopApp:
     def recorder(self):
         """The frame recorder of ``--record``, or None."""
         return self.session.recorder
+
+    @property
+    def episodes(self):
+        """The episode recorder of ``--dataset`` / ``--mcap`` (an ``app.record.Recorder``,
+        built by :meth:`start`), or None."""
+        return self.session.episodes
 
     def stop(self) -> None:
         """Stop everything; the robot holds."""
@@ -215,6 +224,11 @@ class TeleopApp:
                                      self.arbiter, sources, self.switch_source,
                                      lambda by: self.teleop.estop(by=by),
                                      let=self.viser_gate.let)
+            if self.session.episodes is not None:
+                from app.ui.record_panel import RecordPanel
+
+                with server.gui.add_folder("Record"):
+                    self.record_panel = RecordPanel(server, self.session.episodes, self.gate)
             self.robot_note = server.gui.add_markdown(display.note)
         with calibration:
             source = self.pipeline.source
@@ -274,6 +288,8 @@ class TeleopApp:
             self.scene.update(snap)
             self.page.update(snap, self.pipeline.source, self._source_spec(),
                              snap.seq != self._last_seq)
+            if self.record_panel is not None:
+                self.record_panel.refresh()
         self._last_seq = snap.seq
         self._ui_updates += 1
 
