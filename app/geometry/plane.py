@@ -16,6 +16,7 @@ from app.errors import CalibrationError, InvalidInputError
 from app.geometry.board import Board
 from app.geometry.camera import CameraCalibration
 from app.geometry.master import WorkspaceMaster
+from app.transform import Transform
 
 _MIN_POINTS = 4
 
@@ -175,7 +176,7 @@ class WorkspacePlane:
         """Points on the table (N, 2) in H [m] → pixels (N, 2) [px], with distortion."""
         xy = _as_points(xy_m, "xy_m")
         pts = np.column_stack([xy, np.zeros(len(xy))])
-        return self.camera.project(pts @ self.T_camera_plane[:3, :3].T + self.T_camera_plane[:3, 3])
+        return self.camera.project(Transform(self.T_camera_plane).apply(pts))
 
     def point_covariance(self, uv_px: np.ndarray, pixel_sigma_px: float = 0.0) -> np.ndarray:
         """Predicted covariance (N, 2, 2) in [m²] of :meth:`pixel_to_plane` at these pixels.

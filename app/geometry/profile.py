@@ -49,6 +49,7 @@ from app.geometry.mapper import HandMapper
 from app.geometry.plane import WorkspacePlane
 from app.geometry.robot_fit import FIT_METHODS, RobotFit, fit_robot_workspace
 from app.geometry.workspace_map import WorkspaceMap
+from app.transform import Transform
 
 SCHEMA = "handsfree-calibration"
 SCHEMA_VERSION = 1
@@ -298,7 +299,7 @@ def _atomic_write(path: Path, text: str, loader, title: str) -> Path:
 def _refit_keep(pw: np.ndarray, pr: np.ndarray, method: str, T: np.ndarray) -> RobotFit:
     """Quality figures recomputed from the stored pairs; the stored transform is kept."""
     fit = fit_robot_workspace(pw, pr, method)
-    residuals = np.linalg.norm(pw @ T[:3, :3].T + T[:3, 3] - pr, axis=1)
+    residuals = np.linalg.norm(Transform(T).apply(pw) - pr, axis=1)
     return RobotFit(T_robot_workspace=T, method=method, points_w=pw, points_r=pr,
                     residuals_m=residuals, loo_errors_m=fit.loo_errors_m)
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.errors import CalibrationError, InvalidInputError, choices_message
+from app.transform import Transform
 
 FIT_METHODS = ("rigid", "similarity", "paper")
 """rigid: 3-D rotation + translation (Kabsch). similarity: plus one scale (Umeyama).
@@ -96,14 +97,12 @@ class RobotFit:
     def workspace_to_robot(self, xy_w: np.ndarray) -> np.ndarray:
         """Points (N, 2) on W, or (N, 3) in W's frame, in [m] → (N, 3) in R [m]."""
         pts = _lift(np.asarray(xy_w, dtype=np.float64), "xy_w")
-        T = self.T_robot_workspace
-        return pts @ T[:3, :3].T + T[:3, 3]
+        return Transform(self.T_robot_workspace).apply(pts)
 
     def robot_to_workspace(self, p_r: np.ndarray) -> np.ndarray:
         """Points (N, 3) in R [m] → (N, 3) in W's frame [m] (z: distance off the plane)."""
         pts = np.asarray(p_r, dtype=np.float64).reshape(-1, 3)
-        T = np.linalg.inv(self.T_robot_workspace)
-        return pts @ T[:3, :3].T + T[:3, 3]
+        return Transform(self.T_robot_workspace).inverse().apply(pts)
 
     def residual_table(self) -> str:
         """Per-pair W point, robot point, residual and leave-one-out error, in [mm]."""
@@ -143,7 +142,7 @@ def fit_robot_workspace(points_w: np.ndarray, points_r: np.ndarray,
         raise InvalidInputError("point pairs contain NaN or infinite values")
     _check_spread(w)
     T = _solve(w, r, method)
-    residuals = np.linalg.norm(w @ T[:3, :3].T + T[:3, 3] - r, axis=1)
+    residuals = np.linalg.norm(Transform(T).apply(w) - r, axis=1)
     loo = np.full(len(w), np.nan)
     for i in range(len(w)):
         keep = np.arange(len(w)) != i
@@ -152,7 +151,7 @@ def fit_robot_workspace(points_w: np.ndarray, points_r: np.ndarray,
             Ti = _solve(w[keep], r[keep], method)
         except CalibrationError:
             continue
-        loo[i] = np.linalg.norm(Ti[:3, :3] @ w[i] + Ti[:3, 3] - r[i])
+        loo[i] = np.linalg.norm(Transform(Ti).apply(w[i]) - r[i])
     return RobotFit(T_robot_workspace=T, method=method, points_w=w, points_r=r,
                     residuals_m=residuals, loo_errors_m=loo)
 

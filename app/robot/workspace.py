@@ -6,6 +6,7 @@ import numpy as np
 
 from app.errors import InvalidInputError
 from app.robot.config import WorkspaceConfig
+from app.transform import Transform
 
 
 class Workspace:
@@ -64,14 +65,14 @@ class Workspace:
             p = np.concatenate([p, np.zeros(p.shape[:-1] + (1,))], axis=-1)
         if p.shape[-1] != 3:
             raise InvalidInputError(f"p_W must have shape (..., 2) or (..., 3), got {p.shape}")
-        return p @ self.T_robot_workspace[:3, :3].T + self.T_robot_workspace[:3, 3]
+        return Transform(self.T_robot_workspace).apply(p)
 
     def to_workspace(self, p_R: np.ndarray) -> np.ndarray:
         """Map points from R into W. p_R: (..., 3) in [m]. Returns (..., 3) in [m]."""
         p = np.asarray(p_R, dtype=np.float64)
         if p.shape[-1] != 3:
             raise InvalidInputError(f"p_R must have shape (..., 3), got {p.shape}")
-        return p @ self.T_workspace_robot[:3, :3].T + self.T_workspace_robot[:3, 3]
+        return Transform(self.T_workspace_robot).apply(p)
 
     def contains(self, p_R: np.ndarray) -> bool:
         """Whether a point of R (3,) in [m] lies in the allowed box."""

@@ -14,6 +14,7 @@ import numpy as np
 
 from app.errors import InvalidInputError
 from app.sim.board_render import check_camera
+from app.transform import Transform
 
 
 def _board_center(board) -> np.ndarray:
@@ -61,7 +62,7 @@ def _pattern_outline(board, samples: int = 9) -> np.ndarray:
 
 def _fully_visible(board, K, dist, image_size, T, margin_px: float) -> bool:
     pts = _pattern_outline(board)
-    pc = pts @ T[:3, :3].T + T[:3, 3]
+    pc = Transform(T).apply(pts)
     if np.any(pc[:, 2] <= 0.05):
         return False
     uv, _ = cv2.projectPoints(pts, cv2.Rodrigues(T[:3, :3])[0], T[:3, 3], K, dist)

@@ -34,6 +34,7 @@ import cv2
 import numpy as np
 
 from app.errors import InvalidInputError
+from app.transform import Transform
 
 __all__ = [
     "BoardTexture",
@@ -194,7 +195,7 @@ def board_layer(board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[int
         depth = (normal @ t) / denom  # (h·s, w·s) ray parameter; z-depth since ray z = 1
     in_front = np.isfinite(depth) & (depth > 0)
     points_c = rays * np.where(in_front, depth, 0.0)[..., None]
-    board_xy = (points_c - t) @ R  # rows · R = (Rᵀ (p − t))ᵀ, (h·s, w·s, 3)
+    board_xy = Transform(T).inverse().apply(points_c)  # (h·s, w·s, 3) in the board frame
     map_x = ((board_xy[..., 0] - tex.origin_m[0]) * tex.px_per_m - 0.5).astype(np.float32)
     map_y = ((board_xy[..., 1] - tex.origin_m[1]) * tex.px_per_m - 0.5).astype(np.float32)
     map_x[~in_front] = -1e6

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.transform import Transform
+
 _FINGERS = {
     # base (x, y) of the first joint in [m], bone lengths in [m], direction (x, y)
     "thumb": ((-0.022, 0.022), (0.034, 0.030, 0.026), (-0.75, 0.66)),
@@ -77,4 +79,4 @@ def place_hand(skeleton_hand: np.ndarray, anchor_table_m: np.ndarray, yaw_rad: f
     c, s = np.cos(yaw_rad), np.sin(yaw_rad)
     R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     offset = np.array([anchor_table_m[0], anchor_table_m[1], height_m]) - R @ _INDEX_POSE_TIP
-    return skeleton_hand @ R.T + offset
+    return Transform.from_rotation(R, offset).apply(skeleton_hand)

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from app.transform import Transform
+
 
 def _default_K() -> np.ndarray:
     return np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
@@ -64,8 +66,7 @@ class DemoRig:
     def depth(self, points_table_m: np.ndarray) -> np.ndarray:
         """(N,) distance in [m] along the optical axis of table-frame points (N, 3)."""
         pts = np.asarray(points_table_m, dtype=np.float64).reshape(-1, 3)
-        T = self.T_camera_table
-        return (pts @ T[:3, :3].T + T[:3, 3])[:, 2]
+        return Transform(self.T_camera_table).apply(pts)[:, 2]
 
     def homography_image_table(self, px_per_m: float) -> np.ndarray:
         """(3, 3) maps a top-view texture of the table (``px_per_m`` [px/m], origin at H's

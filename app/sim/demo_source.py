@@ -25,6 +25,7 @@ from app.config import SourceConfig
 from app.sim.demo_hand import hand_skeleton, place_hand
 from app.sim.demo_rig import DemoRig
 from app.sources import ThreadedSource
+from app.transform import Transform
 from app.types import HAND_CONNECTIONS, Hand, Roi
 
 Overlay = Callable[[np.ndarray, DemoRig], None]
@@ -148,8 +149,7 @@ class DemoSource(ThreadedSource):
         uv = rig.project(points_table).astype(np.float32)
         depth = rig.depth(points_table)
         z_rel = (rig.K[0, 0] * (depth - depth[0]) / (depth[0] * rig.image_size[0]))
-        T = rig.T_camera_table
-        in_camera = points_table @ T[:3, :3].T + T[:3, 3]
+        in_camera = Transform(rig.T_camera_table).apply(points_table)
         world = in_camera - in_camera[[0, 5, 9, 13, 17]].mean(axis=0)
         lo, hi = uv.min(axis=0), uv.max(axis=0)
         side = float(max(hi - lo)) * 1.6

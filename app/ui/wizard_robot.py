@@ -20,6 +20,7 @@ import viser
 from app.errors import CalibrationError, HandsFreeError
 from app.geometry.robot_fit import FIT_METHODS, RobotFit, fit_robot_workspace
 from app.robot.tool_links import ToolLink
+from app.transform import Transform
 from app.ui.wizard_state import StepMessage, WizardDraft, mm
 
 MARKER_RGB = (250, 200, 40)
@@ -308,7 +309,7 @@ class RobotStep:
             return
         T = np.asarray(self._T_shown, dtype=np.float64)
         pts = np.column_stack([self.markers_w, np.zeros(len(self.markers_w))])
-        pts_R = pts @ T[:3, :3].T + T[:3, 3]
+        pts_R = Transform(T).apply(pts)
         for i, p in enumerate(pts_R):
             self._server.scene.add_icosphere(f"{self._root}/markers/m{i + 1}", radius=0.01,
                                              color=MARKER_RGB, position=tuple(p))
