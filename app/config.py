@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from app.checks import Bound, check_ranges
 from app.errors import ConfigError
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -44,14 +45,12 @@ class ServerConfig:
     allow_origins: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        if not 0 <= self.port <= 65535:
-            raise ConfigError(f"port must be in 0..65535, got {self.port}")
-        if self.api_port is not None and not 0 <= self.api_port <= 65535:
-            raise ConfigError(f"api_port must be in 0..65535, got {self.api_port}")
-        if not 0.0 < self.ui_rate_hz <= 30.0:
-            raise ConfigError(f"ui_rate_hz must be in (0, 30] Hz, got {self.ui_rate_hz}")
-        if self.control_lease_s <= 0.0:
-            raise ConfigError(f"control_lease_s must be > 0 s, got {self.control_lease_s}")
+        check_ranges(self, {
+            "port": Bound(0, 65535, integer=True),
+            "api_port": Bound(0, 65535, integer=True, optional=True),
+            "ui_rate_hz": Bound(0.0, 30.0, low_open=True, unit="Hz"),
+            "control_lease_s": Bound(0.0, low_open=True, unit="s"),
+        })
         for origin in self.allow_origins:
             scheme, _, rest = origin.partition("://")
             if scheme not in ("http", "https") or not rest or "/" in rest.rstrip("/"):
@@ -88,11 +87,13 @@ class SourceConfig:
     loop: bool = True
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.fps <= 240.0:
-            raise ConfigError(f"fps must be in (0, 240] Hz, got {self.fps}")
-        if self.width < 32 or self.height < 32:
-            raise ConfigError(f"image size must be at least 32x32 px, got {self.width}x{self.height}")
-        if not 0.0 < self.reopen_min_s <= self.reopen_max_s:
+        check_ranges(self, {
+            "fps": Bound(0.0, 240.0, low_open=True, unit="Hz"),
+            "width": Bound(32, unit="px"),
+            "height": Bound(32, unit="px"),
+            "reopen_min_s": Bound(0.0, low_open=True, unit="s"),
+        })
+        if not self.reopen_min_s <= self.reopen_max_s:
             raise ConfigError("reopen back-off needs 0 < reopen_min_s <= reopen_max_s, got "
                               f"{self.reopen_min_s} and {self.reopen_max_s}")
 
@@ -132,10 +133,11 @@ class PipelineConfig:
         if self.backend not in TRACKER_BACKENDS:
             raise ConfigError(f"unknown backend {self.backend!r}; valid choices: "
                               + ", ".join(TRACKER_BACKENDS))
-        if self.restart_backoff_s < 0.0 or self.frame_wait_s <= 0.0 or self.stale_frame_s <= 0.0:
-            raise ConfigError("pipeline times need restart_backoff_s >= 0 and frame_wait_s, "
-                              f"stale_frame_s > 0 [s]; got {self.restart_backoff_s}, "
-                              f"{self.frame_wait_s} and {self.stale_frame_s}")
+        check_ranges(self, {
+            "restart_backoff_s": Bound(0.0, unit="s"),
+            "frame_wait_s": Bound(0.0, low_open=True, unit="s"),
+            "stale_frame_s": Bound(0.0, low_open=True, unit="s"),
+        })
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from app.checks import Bound, check_ranges
 from app.errors import ConfigError, InvalidInputError, choices_message
 
 ARUCO_DICTIONARIES: tuple[str, ...] = tuple(
@@ -69,8 +70,7 @@ class Board:
                 f"{'inner corners' if self.kind == 'chessboard' else 'squares'}, "
                 f"got {self.cols}×{self.rows}"
             )
-        if not (np.isfinite(self.square_m) and self.square_m > 0):
-            raise ConfigError(f"square size must be > 0 m, got {self.square_m!r}")
+        check_ranges(self, {"square_m": Bound(0.0, low_open=True, finite=True, unit="m")})
         if self.kind == "charuco":
             if self.dictionary not in ARUCO_DICTIONARIES:
                 raise ConfigError(choices_message("ArUco dictionary", self.dictionary,

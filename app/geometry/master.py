@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from app.checks import Bound, check_ranges
 from app.errors import ConfigError, choices_message
 from app.geometry.board import ARUCO_DICTIONARIES, to_gray
 
@@ -49,8 +50,7 @@ class WorkspaceMaster:
         if self.dictionary not in ARUCO_DICTIONARIES:
             raise ConfigError(choices_message("ArUco dictionary", self.dictionary,
                                               ARUCO_DICTIONARIES))
-        if not self.marker_m > 0:
-            raise ConfigError(f"marker size must be > 0 m, got {self.marker_m!r}")
+        check_ranges(self, {"marker_m": Bound(0.0, low_open=True, unit="m")})
         object.__setattr__(self, "points_m", pts)
         object.__setattr__(self, "ids", ids)
 

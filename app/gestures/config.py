@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from app.checks import Bound, check_ranges
 from app.errors import ConfigError, choices_message
 
 COMMANDER_MODES = ("discrete", "continuous")
@@ -48,8 +49,8 @@ class ClassifierConfig:
     pinch_min_index_reach: float = 0.4
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.min_presence <= 1.0:
-            raise ConfigError(f"min_presence must be in [0, 1], got {self.min_presence}")
+        check_ranges(self, {"min_presence": Bound(0.0, 1.0),
+                            "pinch_gap": Bound(0.0, low_open=True, unit="palm sizes")})
         if self.extended_curl_deg > self.curled_curl_deg:
             raise ConfigError("extended_curl_deg must not exceed curled_curl_deg "
                               f"({self.extended_curl_deg} > {self.curled_curl_deg})")
@@ -59,8 +60,6 @@ class ClassifierConfig:
         if self.straight_reach < self.extended_reach:
             raise ConfigError("straight_reach must not be below extended_reach "
                               f"({self.straight_reach} < {self.extended_reach})")
-        if self.pinch_gap <= 0.0:
-            raise ConfigError(f"pinch_gap must be > 0 palm sizes, got {self.pinch_gap}")
 
 
 @dataclass(frozen=True)
@@ -97,9 +96,9 @@ class OneEuroConfig:
     d_cutoff_hz: float = 1.0
 
     def __post_init__(self) -> None:
-        if self.min_cutoff_hz <= 0 or self.d_cutoff_hz <= 0 or self.beta < 0:
-            raise ConfigError("One Euro needs min_cutoff_hz > 0, d_cutoff_hz > 0, beta ≥ 0; got "
-                              f"{self.min_cutoff_hz}, {self.d_cutoff_hz}, {self.beta}")
+        check_ranges(self, {"min_cutoff_hz": Bound(0.0, low_open=True, unit="Hz"),
+                            "d_cutoff_hz": Bound(0.0, low_open=True, unit="Hz"),
+                            "beta": Bound(0.0, unit="Hz per px/s")})
 
 
 @dataclass(frozen=True)
@@ -119,9 +118,8 @@ class DepthConfig:
     deadband_m: float = 0.005
 
     def __post_init__(self) -> None:
-        if self.max_offset_m < 0 or self.deadband_m < 0:
-            raise ConfigError("max_offset_m and deadband_m must be ≥ 0 m, got "
-                              f"{self.max_offset_m} and {self.deadband_m}")
+        check_ranges(self, {"max_offset_m": Bound(0.0, unit="m"),
+                            "deadband_m": Bound(0.0, unit="m")})
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.checks import Bound, check_ranges
 from app.errors import ConfigError, choices_message
 from app.images import check_image
 from app.perception.anchors import AnchorConfig, ssd_anchors
@@ -60,13 +61,10 @@ class TrackerConfig:
     search_every_frames: int = 3
 
     def __post_init__(self) -> None:
-        for name in ("min_detection_score", "min_presence", "nms_iou", "track_iou"):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ConfigError(f"{name} must be in [0, 1], got {value}")
-        every = self.search_every_frames
-        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
-            raise ConfigError(f"search_every_frames must be an integer >= 1, got {every!r}")
+        unit = Bound(0.0, 1.0)
+        check_ranges(self, {"min_detection_score": unit, "min_presence": unit,
+                            "nms_iou": unit, "track_iou": unit,
+                            "search_every_frames": Bound(1, integer=True)})
 
 
 def _usable(roi: Roi) -> bool:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.checks import Bound, check_ranges
 from app.errors import InvalidInputError, SafetyError
 from app.robot.workspace import Workspace
 
@@ -32,10 +33,9 @@ class SafetyConfig:
     future_tolerance_s: float = 0.05
 
     def __post_init__(self) -> None:
-        for name in ("watchdog_timeout_s", "future_tolerance_s"):
-            value = getattr(self, name)
-            if not (is_finite_time(value) and value >= 0.0):
-                raise InvalidInputError(f"{name} must be a finite time >= 0 [s], got {value!r}")
+        time_s = Bound(0.0, finite=True, unit="s")
+        check_ranges(self, {"watchdog_timeout_s": time_s, "future_tolerance_s": time_s},
+                     InvalidInputError)
 
 
 def is_finite_time(t_s: object) -> bool:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import roslibpy
 
+from app.checks import Bound, check_ranges
 from app.errors import ConfigError, choices_message
 from app.robot.bridges.base import BridgeStatus
 from app.worker import Worker
@@ -72,9 +73,9 @@ class RosBridgeConfig:
     def __post_init__(self) -> None:
         if self.mode not in ROS_BRIDGE_MODES:
             raise ConfigError(choices_message("ROS bridge mode", self.mode, ROS_BRIDGE_MODES))
-        if not 0 < self.port < 65536:
-            raise ConfigError(f"rosbridge port must be in 1..65535, got {self.port}")
-        if not 0 < self.reconnect_initial_s <= self.reconnect_max_s:
+        check_ranges(self, {"port": Bound(1, 65535, integer=True),
+                            "reconnect_initial_s": Bound(0.0, low_open=True, unit="s")})
+        if not self.reconnect_initial_s <= self.reconnect_max_s:
             raise ConfigError("need 0 < reconnect_initial_s <= reconnect_max_s [s]")
 
     @classmethod
