@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from typing import overload
 
 import numpy as np
 
@@ -31,6 +32,14 @@ HAND_CONNECTIONS: tuple[tuple[int, int], ...] = (
     (13, 17), (0, 17), (17, 18), (18, 19), (19, 20),
 )
 """Skeleton edges (pairs of keypoint indices), MediaPipe's layout."""
+
+
+@overload
+def readonly_copy(a: np.ndarray) -> np.ndarray: ...
+
+
+@overload
+def readonly_copy(a: None) -> None: ...
 
 
 def readonly_copy(a: np.ndarray | None) -> np.ndarray | None:

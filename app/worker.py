@@ -53,7 +53,7 @@ class Worker:
     clock: time source for pacing and :meth:`wait` (``MonotonicClock`` by default).
     """
 
-    def __init__(self, name: str, step: Callable[[], None], *, period_s: float | None = None,
+    def __init__(self, name: str, step: Callable[[], object], *, period_s: float | None = None,
                  on_error: Callable[[Exception], None] | None = None,
                  clock: Clock | None = None) -> None:
         if period_s is not None and not period_s > 0:

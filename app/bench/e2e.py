@@ -60,8 +60,10 @@ class _Viewers:
     async def _one(self, i: int) -> None:
         import viser
         import websockets
+        from websockets.typing import Subprotocol
 
-        async with websockets.connect(self.url, subprotocols=[f"viser-v{viser.__version__}"],
+        async with websockets.connect(self.url,
+                                      subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
                                       max_size=None) as ws:
             while not self._stop.is_set():
                 try:
@@ -146,7 +148,7 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
     app.teleop.set_enabled(True)      # the bench is the operator: deadman held throughout
     stop_feed = threading.Event()
     feeder = None
-    if photos is not None:
+    if photos is not None and source is not None:
         def feed() -> None:
             period, i, next_t = 1.0 / fps, 0, time.monotonic()
             while not stop_feed.is_set():
@@ -156,6 +158,8 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
                 stop_feed.wait(max(0.0, next_t - time.monotonic()))
         feeder = threading.Thread(target=feed, daemon=True)
         feeder.start()
+    if app.server is None:
+        raise RuntimeError("the app started without its viser server")
     clients = _Viewers(f"ws://127.0.0.1:{app.server.get_port()}", viewers)
     clients.start()
     time.sleep(warmup_s)

@@ -27,7 +27,7 @@ from app.bench.stats import markdown_table, summarize_ms
 
 def _us(samples_s: list[float]) -> tuple[float, float, int]:
     s = summarize_ms(samples_s)
-    return s["median_ms"] * 1e3, s["p95_ms"] * 1e3, s["n"]
+    return s["median_ms"] * 1e3, s["p95_ms"] * 1e3, int(s["n"])
 
 
 def cli(argv: list[str]) -> int:
@@ -93,14 +93,15 @@ def cli(argv: list[str]) -> int:
     t_sim = 0.0
     for k in range(len(targets)):
         s = k / 100.0
-        target = workspace.to_robot([w * (0.5 + 0.3 * np.sin(s)), h * (0.5 + 0.3 * np.cos(s)), 0])
+        target = workspace.to_robot(np.array([w * (0.5 + 0.3 * np.sin(s)),
+                                              h * (0.5 + 0.3 * np.cos(s)), 0.0]))
         controller.set_target(target, t_sim)
         t0 = clock()
         controller.tick(t_sim)
         ticks.append(clock() - t0)
         t_sim += 0.01
 
-    errors = np.array(errors)
+    errors_m = np.array(errors)
     rows = []
     for name, samples, iters in (
         ("QP step (one PlaCo iteration)", step, None),
@@ -113,7 +114,7 @@ def cli(argv: list[str]) -> int:
         it = "" if iters is None else f"{np.median(iters):.0f} / {np.percentile(iters, 95):.0f}"
         rows.append((name, n, med, p95, it))
     print(f"IK on {config.name} ({model.n_joints} joints), {len(targets)} random targets on W; "
-          f"solved within 1 mm: {100 * np.mean(errors <= 1e-3):.1f} %, "
-          f"median error {np.median(errors) * 1e6:.1f} µm")
+          f"solved within 1 mm: {100 * np.mean(errors_m <= 1e-3):.1f} %, "
+          f"median error {np.median(errors_m) * 1e6:.1f} µm")
     print(markdown_table(["what", "n", "median µs", "p95 µs", "iterations median / p95"], rows))
     return 0

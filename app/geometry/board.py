@@ -214,10 +214,10 @@ class Board:
                                                      interpolation=cv2.INTER_AREA)
         flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
         ok, corners = cv2.findChessboardCorners(small, self.corner_grid,
-                                                flags | cv2.CALIB_CB_FAST_CHECK)
+                                                flags=flags | cv2.CALIB_CB_FAST_CHECK)
         if not ok:
             ok, corners = cv2.findChessboardCornersSB(small, self.corner_grid,
-                                                      cv2.CALIB_CB_NORMALIZE_IMAGE)
+                                                      flags=cv2.CALIB_CB_NORMALIZE_IMAGE)
             if not ok:
                 return None
         corners = corners.reshape(-1, 2).astype(np.float64) / scale

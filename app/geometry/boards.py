@@ -222,7 +222,7 @@ def _marker(dictionary, marker_id: int, x: float, y: float, side: float) -> list
 
 
 def _scale_bar(x: float, y: float) -> list:
-    shapes = [Rect(x + i * 10.0, y, 10.0, 2.0) for i in range(0, 10, 2)]
+    shapes: list[Rect | Line | Text] = [Rect(x + i * 10.0, y, 10.0, 2.0) for i in range(0, 10, 2)]
     shapes += [Line(x, y + 2, x + SCALE_BAR_MM, y + 2, 0.2), Line(x, y - 1, x, y + 3, 0.2),
                Line(x + SCALE_BAR_MM, y - 1, x + SCALE_BAR_MM, y + 3, 0.2),
                Text(x + SCALE_BAR_MM + 3, y + 2, f"{SCALE_BAR_MM:.0f} mm", 3.0)]

@@ -284,7 +284,8 @@ def _fit(detections: list[tuple[str, BoardDetection]], image_size: tuple[int, in
     obj = [d.object_m.astype(np.float32) for _, d in detections]
     img = [d.image_px.astype(np.float32).reshape(-1, 1, 2) for _, d in detections]
     try:
-        rms, K, dist, _, _, std_in, _, per_view = cv2.calibrateCameraExtended(
+        # cv2's stubs type cameraMatrix/distCoeffs as required; None asks OpenCV for new ones.
+        rms, K, dist, _, _, std_in, _, per_view = cv2.calibrateCameraExtended(  # type: ignore[call-overload]
             obj, img, image_size, None, None, flags=flags)
     except cv2.error as exc:
         raise CalibrationError(f"OpenCV could not calibrate from {len(obj)} views: {exc}") from exc

@@ -147,7 +147,7 @@ def import_hands_free(folder: str | Path, *, square_m: float = 0.025,
     if robot_data.get("Calibration") is not None:
         M = _array(robot_data, "Calibration", (3, 3), ROBOT_FILE)
         original = _explain_original(M, master, robot)
-    second = {k: entries[k] for k in ("Rd", "td") if k in entries} or None
+    second: dict[str, Any] | None = {k: entries[k] for k in ("Rd", "td") if k in entries} or None
     profile = CalibrationProfile(camera=camera, plane=plane, workspace=workspace,
                                  robot=fits[method], name=name)
     return HandsFreeImport(profile=profile, fits=fits, original=original, second_pose=second)

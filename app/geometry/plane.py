@@ -199,7 +199,7 @@ class WorkspacePlane:
 
         cov = np.zeros((len(uv), 2, 2))
         if self.pose_covariance is not None:
-            steps = np.array([1e-6] * 3 + [1e-6 * max(1.0, np.linalg.norm(tvec))] * 3)
+            steps = np.array([1e-6] * 3 + [1e-6 * max(1.0, float(np.linalg.norm(tvec)))] * 3)
             J = np.zeros((len(uv), 2, 6))
             for k in range(6):
                 d = np.zeros(6)
@@ -258,7 +258,7 @@ def invert_rigid(T: np.ndarray) -> np.ndarray:
 
 
 def look_at(eye_m: np.ndarray, target_m: np.ndarray,
-            up: np.ndarray = (0.0, 1.0, 0.0)) -> np.ndarray:
+            up: np.ndarray | tuple[float, float, float] = (0.0, 1.0, 0.0)) -> np.ndarray:
     """T_camera_plane (4, 4) of a camera at ``eye_m`` (3,) [m] in H looking at ``target_m``.
 
     up: (3,) direction in H that should point towards the top of the image (v = 0).

@@ -39,7 +39,7 @@ class Records:
 
     def has(self, name: str) -> bool:
         """Whether a column ``name`` exists in any unit."""
-        return self._column(name, tuple(LENGTH_UNITS) + ("px",), required=False) is not None
+        return self._find_column(name, tuple(LENGTH_UNITS) + ("px",)) is not None
 
     def names(self) -> list[str]:
         """(N,) the ``point`` column, or "P0", "P1", … when there is none."""
@@ -64,12 +64,16 @@ class Records:
             out.append([self._number(row, column) for row in self.rows])
         return np.array(out, dtype=np.float64).T
 
-    def _column(self, name: str, units: tuple[str, ...], required: bool = True) -> str | None:
+    def _find_column(self, name: str, units: tuple[str, ...]) -> str | None:
         for unit in units:
             if f"{name}_{unit}" in self.columns:
                 return f"{name}_{unit}"
-        if not required:
-            return None
+        return None
+
+    def _column(self, name: str, units: tuple[str, ...]) -> str:
+        column = self._find_column(name, units)
+        if column is not None:
+            return column
         raise InvalidInputError(
             f"{self.path}: column {name!r} is missing (expected "
             + " or ".join(f"{name}_{u}" for u in units) + "); columns are "

@@ -90,9 +90,9 @@ class WorkspaceMap:
         """(N,) bool: inside ``bounds_m`` (all True when no bounds are set)."""
         xy = np.asarray(xy_w, dtype=np.float64).reshape(-1, 2)
         if self.bounds_m is None:
-            return np.isfinite(xy).all(axis=1)
+            return np.asarray(np.isfinite(xy).all(axis=1))
         x0, y0, x1, y1 = self.bounds_m
-        return (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
+        return np.asarray((xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1))
 
     def replace(self, **changes) -> WorkspaceMap:
         """A copy with some fields changed (validated again)."""

@@ -56,7 +56,7 @@ class OneEuroFilter:
         x = np.asarray(x, dtype=np.float64).reshape(-1)
         if not np.all(np.isfinite(x)):
             raise InvalidInputError(f"One Euro filter got a non-finite sample {x}")
-        if self._x is None or self._t is None:
+        if self._x is None or self._dx is None or self._t is None:
             self._x, self._dx, self._t = x.copy(), np.zeros_like(x), float(timestamp_s)
             return x.copy()
         if x.shape != self._x.shape:

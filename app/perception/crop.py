@@ -90,5 +90,5 @@ def to_model_input(crops_bgr: list[np.ndarray]) -> np.ndarray:
     # view (``[..., ::-1].astype``) is several times slower, for the same values.
     batch = np.stack([cv2.cvtColor(c, cv2.COLOR_BGR2RGB) for c in crops_bgr])
     batch = batch.astype(np.float32)
-    batch *= np.float32(1.0 / 255.0)
+    np.multiply(batch, np.float32(1.0 / 255.0), out=batch)
     return batch

@@ -121,9 +121,9 @@ def store(key: IrKey, write: Callable[[Path], None], root: Path | None = None) -
     tmp = Path(tempfile.mkdtemp(prefix=f".{key.folder}.", dir=final.parent))
     try:
         write(tmp / "model.xml")
-        manifest = {"key": key.as_dict(),
-                    "sha256": {name: _digest(tmp / name) for name in FILES}}
-        if not all(manifest["sha256"].values()):
+        digests = {name: _digest(tmp / name) for name in FILES}
+        manifest = {"key": key.as_dict(), "sha256": digests}
+        if not all(digests.values()):
             raise OSError(f"the IR writer left no {' and '.join(FILES)} in {tmp}")
         (tmp / "manifest.json").write_text(json.dumps(manifest, indent=1))
         try:

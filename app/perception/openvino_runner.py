@@ -132,7 +132,7 @@ class OpenVINORunner:
         if module is not None:
             self._check_against(module)
             try:
-                self.ir_path = ir_cache.store(
+                self.ir_path: Path | None = ir_cache.store(
                     key, lambda target: ov.save_model(model, str(target),
                                                       compress_to_fp16=False), cache_root)
                 log(f"OpenVINO: {self.path.name} exported and cached in "

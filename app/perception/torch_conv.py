@@ -54,8 +54,8 @@ def _conv(ctx: BuildContext, op: TfliteOp, weight: np.ndarray, groups: int) -> n
     x_shape = ctx.shape(op.inputs[0])
     stride = (op.options.get("stride_h", 1), op.options.get("stride_w", 1))
     dilation = (op.options.get("dilation_h_factor", 1), op.options.get("dilation_w_factor", 1))
-    top, bottom, left, right = spatial_padding(ctx, op, x_shape[1:3], weight.shape[2:],
-                                               stride, dilation)
+    top, bottom, left, right = spatial_padding(ctx, op, (x_shape[1], x_shape[2]),
+                                               (weight.shape[2], weight.shape[3]), stride, dilation)
     pad = None
     rows = _absorb_padding(weight, top, bottom, dilation[0], axis=2)
     cols = _absorb_padding(rows[0], left, right, dilation[1], axis=3) if rows else None

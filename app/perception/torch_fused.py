@@ -28,6 +28,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from app.errors import ModelError
 from app.perception.torch_build import NCHW_TO_NHWC, NHWC_TO_NCHW
 from app.perception.torch_conv import Conv2d
 from app.perception.torch_graph import TfliteModule
@@ -106,8 +107,9 @@ _Planned = tuple[Callable[..., torch.Tensor], tuple[int, ...], int]
 
 
 def _residual_conv(module: TfliteModule, k: int, readers: Counter,
-                   producer: dict[int, int]) -> int | None:
-    """The step index of the convolution that step ``k`` (an ADD) can absorb, or None.
+                   producer: dict[int, int]) -> tuple[int, Conv2d, tuple[str, list[float]]] | None:
+    """(step index, convolution, the ADD's oneDNN activation) of the convolution that step
+    ``k`` (an ADD) can absorb, or None.
 
     It must be a convolution without activation whose output only this ADD reads, added
     to a tensor of the same shape (oneDNN's binary post-op does not broadcast).
@@ -115,7 +117,8 @@ def _residual_conv(module: TfliteModule, k: int, readers: Counter,
     step, inputs = module.steps[k], module.step_inputs[k]
     if not isinstance(step, Add) or len(inputs) != 2 or inputs[0] == inputs[1]:
         return None
-    if _unary_attr(step.activation) is None:
+    attr = _unary_attr(step.activation)
+    if attr is None:
         return None
     if module.shapes[inputs[0]] != module.shapes[inputs[1]]:
         return None
@@ -125,7 +128,7 @@ def _residual_conv(module: TfliteModule, k: int, readers: Counter,
             continue
         conv = module.steps[j]
         if isinstance(conv, Conv2d) and isinstance(conv.activation, nn.Identity):
-            return j
+            return j, conv, attr
     return None
 
 
@@ -137,14 +140,14 @@ def _plan(module: TfliteModule) -> list[_Planned]:
     planned: dict[int, _Planned] = {}
     for k, (step, inputs, output) in enumerate(
             zip(module.steps, module.step_inputs, module.step_outputs)):
-        j = _residual_conv(module, k, readers, producer)
-        if j is not None:
+        residual = _residual_conv(module, k, readers, producer)
+        if residual is not None:
+            j, conv, attr = residual
             other = next(i for i in inputs if i != module.step_outputs[j])
             del planned[j]
-            fn = _FusedConv(module.steps[j], _unary_attr(step.activation))
-            planned[k] = (fn, (module.step_inputs[j][0], other), output)
-        elif isinstance(step, Conv2d) and _unary_attr(step.activation) is not None:
-            planned[k] = (_FusedConv(step, _unary_attr(step.activation)), inputs, output)
+            planned[k] = (_FusedConv(conv, attr), (module.step_inputs[j][0], other), output)
+        elif isinstance(step, Conv2d) and (own := _unary_attr(step.activation)) is not None:
+            planned[k] = (_FusedConv(step, own), inputs, output)
         else:
             planned[k] = (step.forward, inputs, output)
     return [planned[k] for k in sorted(planned)]
@@ -192,7 +195,10 @@ class FusedCpuProgram:
             values[ins.output] = ins.fn(*[values[i] for i in ins.inputs])
             for i in ins.release:
                 values[i] = None
-        return tuple(
-            values[i].permute(NCHW_TO_NHWC) if nchw else values[i]
-            for i, nchw in zip(self._outputs, self._output_nchw)
-        )
+        outputs: list[torch.Tensor] = []
+        for i, nchw in zip(self._outputs, self._output_nchw):
+            value = values[i]
+            if value is None:
+                raise ModelError(f"the fused program released output tensor {i} before the end")
+            outputs.append(value.permute(NCHW_TO_NHWC) if nchw else value)
+        return tuple(outputs)

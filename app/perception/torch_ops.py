@@ -38,6 +38,8 @@ from app.perception.torch_conv import build_conv_2d, build_depthwise_conv_2d
 class Add(nn.Module):
     """ADD with NumPy broadcasting; ``constant`` (already in the run-time layout) or two inputs."""
 
+    constant: torch.Tensor | None  # a buffer (moves with .to(device))
+
     def __init__(self, constant: torch.Tensor | None, activation: nn.Module) -> None:
         super().__init__()
         self.register_buffer("constant", constant)
@@ -45,6 +47,8 @@ class Add(nn.Module):
 
     def forward(self, a: torch.Tensor, b: torch.Tensor | None = None) -> torch.Tensor:
         other = self.constant if b is None else b
+        if other is None:
+            raise ModelError("ADD has neither a constant operand nor a second input")
         return self.activation(a + other)
 
 
@@ -99,7 +103,8 @@ class MaxPool2d(nn.Module):
 def build_max_pool_2d(ctx: BuildContext, op: TfliteOp) -> nn.Module:
     kernel = (op.options["filter_height"], op.options["filter_width"])
     stride = (op.options["stride_h"], op.options["stride_w"])
-    top, bottom, left, right = spatial_padding(ctx, op, ctx.shape(op.inputs[0])[1:3],
+    x_shape = ctx.shape(op.inputs[0])
+    top, bottom, left, right = spatial_padding(ctx, op, (x_shape[1], x_shape[2]),
                                                kernel, stride)
     return MaxPool2d(kernel, stride, (left, right, top, bottom), activation_module(ctx, op))
 

@@ -60,7 +60,7 @@ class WorkspaceConfig:
     margin_m: float = 0.01
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], where: str = "workspace") -> WorkspaceConfig:
+    def from_dict(cls, data: object, where: str = "workspace") -> WorkspaceConfig:
         """Build from the ``workspace`` mapping of robot.yaml (see robots/sawyer/robot.yaml)."""
         if not isinstance(data, dict):
             raise ConfigError(f"{where}: expected a mapping, got {type(data).__name__}")

@@ -76,15 +76,15 @@ class RobotController:
         dt = 1.0 / cfg.rate_hz
         vmax = np.asarray(model.config.velocity_limits) * cfg.motion.velocity_scale
         cap = cfg.motion.tool_speed_limit or model.config.tool_speed_limit
-        self.limiter = MotionLimiter(vmax, model.config.acceleration_limits, model.lower,
+        self.limiter = MotionLimiter(vmax, np.asarray(model.config.acceleration_limits), model.lower,
                                      model.upper, self.ik.tool_jacobian, cap, dt)
         self._clock = clock
         self._lock = threading.Lock()
         self._pending: tuple[SafeTarget, float] | None = None
         self._home_requested = False
         self._mode = Mode.IDLE
-        self._target = None
-        self._requested = None
+        self._target: np.ndarray | None = None
+        self._requested: np.ndarray | None = None
         self._clipped = False
         self._ik_q: np.ndarray | None = None
         self._setpoint: np.ndarray | None = None
@@ -289,7 +289,7 @@ class RobotController:
             raise RobotError(f"no fresh joint states from the robot ({self.bridge.name} "
                              "bridge): it may have stopped or its state publisher is down; "
                              "holding until they arrive and a new target is sent")
-        if self._mode is Mode.FOLLOW:
+        if self._mode is Mode.FOLLOW and pending is not None:
             checked = pending[0]
             self._target, self._requested, self._clipped = (
                 checked.position, checked.requested, checked.clipped)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import threading
 from dataclasses import dataclass
+from typing import SupportsFloat, SupportsIndex
 
 import numpy as np
 
@@ -40,6 +41,8 @@ class SafetyConfig:
 
 def is_finite_time(t_s: object) -> bool:
     """Whether ``t_s`` is a finite number (of seconds); NaN, inf and non-numbers are not."""
+    if not isinstance(t_s, (SupportsFloat, SupportsIndex)):
+        return False
     try:
         return math.isfinite(t_s)
     except TypeError:

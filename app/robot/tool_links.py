@@ -75,7 +75,8 @@ class ControllerTool:
             return False
         if not np.allclose(state.requested_target, target, atol=1e-9):
             return False
-        return state.at_rest and np.linalg.norm(state.tool_position - state.target) < self._tolerance_m
+        return bool(state.at_rest
+                    and np.linalg.norm(state.tool_position - state.target) < self._tolerance_m)
 
 
 class JointStateTool:

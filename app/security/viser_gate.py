@@ -71,7 +71,7 @@ class ViserGate:
                 if self._on_refused is not None:
                     self._on_refused(client_id)
 
-        interface._handle_incoming_message = gated
+        interface._handle_incoming_message = gated  # type: ignore[method-assign]  # the hook into viser
 
     def _put_back(self, client_id: int, message: msg.GuiUpdateMessage) -> None:
         """Send the refused widget's values in force back to its sender."""

@@ -102,7 +102,7 @@ def start_viser(policy: WebPolicy, host: str, port: int, **kwargs: Any):
     overlay = _Overlay(real, asyncio=_Overlay(real.asyncio,
                                               server=_Overlay(real.asyncio.server, serve=serve)))
     with _START_LOCK:
-        infra.websockets = overlay
+        infra.websockets = overlay  # type: ignore[assignment]  # the hook: viser's module reference, swapped
         try:
             server = viser.ViserServer(host=host, port=port, **kwargs)
         finally:

@@ -199,9 +199,9 @@ def board_layer(board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[int
     map_x = ((board_xy[..., 0] - tex.origin_m[0]) * tex.px_per_m - 0.5).astype(np.float32)
     map_y = ((board_xy[..., 1] - tex.origin_m[1]) * tex.px_per_m - 0.5).astype(np.float32)
     map_x[~in_front] = -1e6
-    sheet = cv2.remap(tex.image, map_x, map_y, cv2.INTER_LINEAR,
+    sheet: np.ndarray = cv2.remap(tex.image, map_x, map_y, cv2.INTER_LINEAR,
                       borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32)
-    mask = cv2.remap(np.full(tex.image.shape, 255, np.uint8), map_x, map_y, cv2.INTER_LINEAR,
+    mask: np.ndarray = cv2.remap(np.full(tex.image.shape, 255, np.uint8), map_x, map_y, cv2.INTER_LINEAR,
                      borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(np.float32) / 255.0
     if rays.shape[1] != w:
         sheet = cv2.resize(sheet, (w, h), interpolation=cv2.INTER_AREA)
@@ -340,5 +340,4 @@ def board_overlay(board, T_camera_board: np.ndarray, *, dist: np.ndarray | None 
             layer = cache[key]
         image[:] = layer.composite(image, noise_std=noise_std)
 
-    overlay.T_camera_board = T
     return overlay

@@ -191,9 +191,9 @@ class DemoSource(ThreadedSource):
         pad = 0.02
         cv2.rectangle(tex, to_tex(-pad, d + pad), to_tex(w + pad, -pad), (235, 235, 235), -1)
         step = 0.05
-        for x in np.arange(0.0, w + 1e-9, step):
+        for x in np.arange(0.0, w + 1e-9, step).tolist():
             cv2.line(tex, to_tex(x, 0), to_tex(x, d), (200, 200, 200), 2)
-        for y in np.arange(0.0, d + 1e-9, step):
+        for y in np.arange(0.0, d + 1e-9, step).tolist():
             cv2.line(tex, to_tex(0, y), to_tex(w, y), (200, 200, 200), 2)
         cv2.rectangle(tex, to_tex(0, d), to_tex(w, 0), (60, 60, 60), 4)
         for x, y in ((0, 0), (w, 0), (w, d), (0, d)):

@@ -89,6 +89,8 @@ def open_source(spec: SourceSpec | str, config: SourceConfig) -> FrameSource:
         source = OpenCVSource(str(path), "file", config)
         source.open_once()
         return source
+    if spec.target is None:
+        raise SourceError(f"{spec.kind} source: no camera index or URL given")
     source = OpenCVSource(spec.target, spec.kind, config)  # camera or url
     try:
         source.open_once()

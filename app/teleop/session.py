@@ -15,6 +15,7 @@ import numpy as np
 from app.config import AppConfig
 from app.geometry.profile import CalibrationProfile
 from app.robot import RobotController, RobotModel
+from app.robot.bridges.base import RobotBridge
 from app.robot.bridges.sim import SimBridge
 from app.sources import FrameRecorder, FrameSource, open_source
 from app.teleop.loop import Pipeline
@@ -37,7 +38,7 @@ class TeleopSession:
         profile = CalibrationProfile.load(config.profile)
         robot_cfg = robot_config_for(config, profile)
         self.robot_model = RobotModel(robot_cfg)
-        bridge = SimBridge()
+        bridge: RobotBridge = SimBridge()
         if config.bridge == "ros":
             from app.robot.bridges.ros import RosBridge, RosBridgeConfig
 

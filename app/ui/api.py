@@ -222,7 +222,7 @@ class _Index(tornado.web.RequestHandler):
 
 
 class _Static(tornado.web.StaticFileHandler):
-    def initialize(self, api: ApiServer, path: str) -> None:
+    def initialize(self, api: ApiServer, path: str) -> None:  # type: ignore[override]  # tornado passes the route's kwargs
         super().initialize(path)
         self.api = api
 

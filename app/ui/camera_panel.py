@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import viser
+from viser._gui_handles import GuiProgressBarHandle  # viser does not export it
 
 from app.perception import draw_hands
 from app.sources import ScriptedFrame
@@ -22,7 +23,7 @@ class CameraPanelHandles:
 
     banner: viser.GuiMarkdownHandle
     image: viser.GuiImageHandle
-    progress: viser.GuiProgressBarHandle
+    progress: GuiProgressBarHandle
     hud: viser.GuiMarkdownHandle
     errors: viser.GuiMarkdownHandle
 
@@ -99,7 +100,7 @@ class CameraPanel:
         k, n = snap.gesture.progress
         fraction = 100.0 * k / max(n, 1)
         if h.progress.value != fraction:
-            h.progress.value = fraction
+            h.progress.value = fraction  # type: ignore[misc]  # viser's handle types hide the value setter
         h.hud.content = hud_markdown(snap)
         errors = "\n".join(f"⚠ **{e}**" for e in snap.errors)
         if snap.worker_restarts:

@@ -92,7 +92,7 @@ class ControlArbiter:
 
     def release_token(self, token: str | None) -> bool:
         """Release control held by ``token``; False when it did not hold it."""
-        if not self.check_token(token):
+        if not well_formed(token) or not self.check_token(token):
             return False
         return self._release_if(
             lambda h: h.kind == "http" and secrets.compare_digest(h.ident, token),

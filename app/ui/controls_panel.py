@@ -96,10 +96,10 @@ class ControlsPanel:
         """Put the widgets back to the settings in force."""
         s = self._controls.settings()
         h = self.handles
-        h.enable.value = bool(s["enabled"])
-        h.mode.value = s["mode"]
-        h.frames_to_pick.value = int(s["frames_to_pick"])
-        h.scale.value = float(s["scale"])
+        h.enable.value = bool(s["enabled"])  # type: ignore[misc]  # viser's handle types hide the value setter
+        h.mode.value = s["mode"]  # type: ignore[misc]  # viser's handle types hide the value setter
+        h.frames_to_pick.value = int(s["frames_to_pick"])  # type: ignore[misc]  # viser's handle types hide the value setter
+        h.scale.value = float(s["scale"])  # type: ignore[misc]  # viser's handle types hide the value setter
 
     def _notify(self, event: viser.GuiEvent, title: str, body: str, error: bool = True) -> None:
         if event.client is not None:
@@ -141,12 +141,12 @@ class ControlsPanel:
         h = self.handles
         if not self._arbiter.is_viewer_controller(event.client_id):
             self._notify(event, "View only", "Press 'Take control' first to change the source.")
-            h.source.value = self._last_source
+            h.source.value = self._last_source  # type: ignore[misc]  # viser's handle types hide the value setter
             return
         try:
             self._on_source(h.source.value)
         except HandsFreeError as exc:
             self._notify(event, "Source not available", str(exc))
-            h.source.value = self._last_source
+            h.source.value = self._last_source  # type: ignore[misc]  # viser's handle types hide the value setter
             return
         self._last_source = h.source.value

@@ -19,6 +19,7 @@ from app.geometry.board import Board
 from app.sim import DemoSource
 from app.sim.board_poses import calibration_poses
 from app.sim.board_render import board_overlay
+from app.sim.demo_source import Overlay
 
 CHOICES = ("off", "on the table", "camera views")
 DEFAULT_BOARD = "chessboard:9x6:25mm"
@@ -50,7 +51,7 @@ class DemoBoardPanel:
 
     def __init__(self, server: viser.ViserServer, source: DemoSource) -> None:
         self._source = source
-        self._overlay = None
+        self._overlay: Overlay | None = None
         self._view = 0
         gui = server.gui
         gui.add_markdown("**Demo camera**: show a calibration board in the simulated image "

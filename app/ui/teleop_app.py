@@ -230,7 +230,7 @@ class TeleopApp:
 
     def _mount_wizard(self, server: viser.ViserServer):
         try:
-            from app.robot.tool_links import ControllerTool, JointStateTool, PausingTool
+            from app.robot.tool_links import ControllerTool, JointStateTool, PausingTool, ToolLink
             from app.ui.wizard import CalibrationWizard
             from app.ui.wizard_robot import default_markers_w
         except ImportError as exc:
@@ -241,7 +241,7 @@ class TeleopApp:
             return self.pipeline.source.latest()
 
         if self.config.bridge == "sim":
-            tool = PausingTool(ControllerTool(self.controller), self._pause_teleop)
+            tool: ToolLink = PausingTool(ControllerTool(self.controller), self._pause_teleop)
         else:
             tool = JointStateTool(self.robot_model, lambda: self.controller.state.measured_q)
         self.wizard_tool = tool

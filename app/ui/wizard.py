@@ -142,7 +142,8 @@ class CalibrationWizard:
                                  on_preview, scene_root=scene_root,
                                  default_name=self.config.profile_name)
         self.gui = WizardGui(folder, steps, live)
-        self._steps = (self.camera, self.plane, self.robot, self.save)
+        self._steps: tuple[CameraStep | PlaneStep | RobotStep | SaveStep, ...] = (
+            self.camera, self.plane, self.robot, self.save)
         self.step = 0
         self._lock = threading.Lock()
         steps.on_click(lambda event: self.show_step(STEP_TITLES.index(event.target.value)))

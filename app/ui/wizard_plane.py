@@ -77,7 +77,10 @@ class PlaneStep:
             self.message = StepMessage(server)
             result = gui.add_markdown(" ")
         self.gui = PlaneStepGui(folder, camera_note, target, z_up, detect, pixel_noise, result)
-        detect.on_click(lambda _e: self.detect())
+        def on_detect(_e: object) -> None:
+            self.detect()
+
+        detect.on_click(on_detect)
         target.on_update(lambda _e: setattr(self.gui.z_up, "visible",
                                             self.gui.target.value == TARGETS[0]))
         pixel_noise.on_update(lambda _e: self._show_result())

@@ -104,10 +104,19 @@ class RobotStep:
             table = gui.add_markdown(" ")
         self.gui = RobotStepGui(folder, marker, target, move, tool_md, record, clear, method,
                                 fit, table)
-        move.on_click(lambda _e: self.move_tool(np.asarray(self.gui.target_mm.value) / 1e3))
-        record.on_click(lambda _e: self.record(self._marker_index()))
+        def on_move(_e: object) -> None:
+            self.move_tool(np.asarray(self.gui.target_mm.value) / 1e3)
+
+        def on_record(_e: object) -> None:
+            self.record(self._marker_index())
+
+        def on_fit(_e: object) -> None:
+            self.fit()
+
+        move.on_click(on_move)
+        record.on_click(on_record)
         clear.on_click(lambda _e: self.clear())
-        fit.on_click(lambda _e: self.fit())
+        fit.on_click(on_fit)
         self._gizmo = None
         if tool is not None and tool.can_move and start is not None:
             self._gizmo = server.scene.add_transform_controls(
@@ -146,16 +155,16 @@ class RobotStep:
                                      if self._tool is None else "Waiting for the joint state.")
             return
         self.gui.tool.content = f"Tool at {mm(p_R)} mm in R."
-        self._tool_node.position = tuple(float(v) for v in p_R)
+        self._tool_node.position = _xyz(p_R)
 
     def on_enter(self) -> None:
         """Show where the tool is now, and put the gizmo and the typed target there."""
         p_R = self._tool_position_or_none()
         self._show_tool(p_R)
         if p_R is not None and self._tool is not None and self._tool.can_move:
-            self.gui.target_mm.value = tuple(float(v) for v in np.round(p_R * 1e3, 1))
+            self.gui.target_mm.value = _xyz(np.round(p_R * 1e3, 1))  # type: ignore[misc]  # viser's handle types hide the value setter
             if self._gizmo is not None:
-                self._gizmo.position = tuple(float(v) for v in p_R)
+                self._gizmo.position = _xyz(p_R)
 
     def set_visible(self, visible: bool) -> None:
         """Show or hide this step's scene nodes (the gizmo only while the step is open)."""
@@ -179,7 +188,7 @@ class RobotStep:
             return None
         self._show_tool(reached)
         if self._gizmo is not None:
-            self._gizmo.position = tuple(float(v) for v in reached)
+            self._gizmo.position = _xyz(reached)
         gap = float(np.linalg.norm(reached - p_R))
         if gap > 1e-3:
             self.message.error(f"the tool stopped {gap * 1e3:.1f} mm from the target (out of "
@@ -190,7 +199,10 @@ class RobotStep:
         """Follow the gizmo while it is dragged. Drag updates that arrive during a move are
         merged into the newest one; when the drag ends the gizmo snaps to where the tool
         actually got."""
-        self._gizmo_target = np.asarray(self._gizmo.position, dtype=np.float64)
+        gizmo, tool = self._gizmo, self._tool
+        if gizmo is None or tool is None:
+            return  # the gizmo exists only with a tool that moves
+        self._gizmo_target = np.asarray(gizmo.position, dtype=np.float64)
         if getattr(event, "phase", None) == "end":
             self._snap_gizmo = True
         while self._gizmo_target is not None:
@@ -199,11 +211,11 @@ class RobotStep:
             try:
                 while self._gizmo_target is not None:
                     target, self._gizmo_target = self._gizmo_target, None
-                    reached = self._tool.move_tool_to(target)
+                    reached = tool.move_tool_to(target)
                     self._show_tool(reached)
                 if self._snap_gizmo:
                     self._snap_gizmo = False
-                    self._gizmo.position = tuple(float(v) for v in reached)
+                    gizmo.position = _xyz(reached)
             except HandsFreeError as exc:
                 self.message.error(f"{exc}. Drag the gizmo to a place the arm can reach.")
                 self._gizmo_target = None
@@ -235,7 +247,7 @@ class RobotStep:
                           f"({len(self.recorded)} of {len(self.markers_w)} markers).")
         nxt = next((i for i in range(len(self.markers_w)) if i not in self.recorded), None)
         if nxt is not None:
-            self.gui.marker.value = self.label(nxt)
+            self.gui.marker.value = self.label(nxt)  # type: ignore[misc]  # viser's handle types hide the value setter
         self._draw_recorded()
         self._update_table()
         return p_R
@@ -333,3 +345,9 @@ class RobotStep:
         self._server.scene.add_line_segments(
             f"{self._root}/residuals", segments,
             colors=np.repeat(colours[:, None, :], 2, axis=1), thickness=0.004)
+
+
+def _xyz(p: np.ndarray) -> tuple[float, float, float]:
+    """A (3,) array as the (x, y, z) float tuple viser's positions and vectors take."""
+    x, y, z = (float(v) for v in p)
+    return x, y, z

@@ -99,7 +99,7 @@ class SaveStep:
         self._hand_px: np.ndarray | None = None
         self._lock = threading.Lock()  # concurrent GUI callbacks: one edit or save at a time
         self._draw_lock = threading.Lock()
-        self._hand_handle = None
+        self._hand_handle: viser.LineSegmentsHandle | None = None
         self.mapped_hand_R: np.ndarray | None = None
         """(21, 3) the last hand drawn, mapped into R [m] through the draft chain."""
         base = self._base_map()
@@ -115,7 +115,8 @@ class SaveStep:
                                       round(float(np.degrees(base.rotation_rad)), 4),
                                       min=-180.0, max=180.0, step=0.5)
             offset = gui.add_vector2("H→W offset [mm]",
-                                     tuple(round(v * 1e3, 3) for v in base.offset_m), step=1.0)
+                                     (round(base.offset_m[0] * 1e3, 3),
+                                      round(base.offset_m[1] * 1e3, 3)), step=1.0)
             summary = gui.add_markdown(" ")
             name = gui.add_text("Profile name", default_name)
             save = gui.add_button("Save profile")
@@ -123,7 +124,10 @@ class SaveStep:
         self.gui = SaveStepGui(folder, scale, rotation, offset, summary, name, save)
         for handle in (scale, rotation, offset):
             handle.on_update(lambda _e: self._map_changed())
-        save.on_click(lambda _e: self.save())
+        def on_save_click(_e: object) -> None:
+            self.save()
+
+        save.on_click(on_save_click)
 
     def _base_map(self) -> WorkspaceMap:
         if self._draft.mapping is not None:
