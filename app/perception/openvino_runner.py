@@ -12,7 +12,7 @@ is exported (``torch.export`` with a batch-2 example and a dynamic batch dimensi
   default is bf16, which moved keypoints by up to 19 px in our trial. The compiled
   model's precision is read back and anything but f32 is refused.
 - ``PERFORMANCE_HINT=LATENCY`` (one stream), ``INFERENCE_NUM_THREADS`` and
-  ``ENABLE_CPU_PINNING`` set explicitly. On the shared 2-core machine at load 18, with the
+  ``ENABLE_CPU_PINNING`` set explicitly. On the busy 2-core machine at load 18, with the
   landmark model interleaved in one process, 2 pinned threads measured 10-24 ms median,
   2 unpinned 32-50 ms, 1 thread 46-66 ms (LiteRT 18-25 ms beside them).
 

@@ -8,7 +8,7 @@ One worker thread (``Pipeline``) runs :meth:`Pipeline._process` on every new fra
    through one profile snapshot taken once per frame;
 4. robot: ``RobotPort`` (``app.teleop.robot_port`` over ``app.robot``) follows or holds.
 
-Threads (``../shared/design.md``): the source's capture thread keeps only the newest frame;
+Threads (the design's): the source's capture thread keeps only the newest frame;
 the robot's own fixed-rate control loop moves the joints; the UI and the HTTP API read
 :meth:`Pipeline.snapshot`, an immutable :class:`StateSnapshot`, and never block the worker.
 

@@ -3,12 +3,15 @@
 :class:`TeleopSession` builds the robot bridge and controller, the calibration chain, the
 commander and the :class:`~app.teleop.loop.Pipeline`, and owns what happens to them when
 the operator switches the source or the profile, loses control, or the wizard moves the arm.
+With ``--dataset`` / ``--mcap`` it also runs the episode recorder (``app.record``), fed by the
+pipeline's snapshots off the frame path.
 The page (``app.ui.teleop_app``) draws a session's state and turns page events into calls.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,6 +25,9 @@ from app.teleop.loop import Pipeline
 from app.teleop.operator import Teleop, robot_config_for
 from app.teleop.robot_port import RobotAdapter, TimedBridge
 from app.teleop.stages import LazyTracker, make_commander
+
+if TYPE_CHECKING:
+    from app.record.recorder import Recorder
 
 
 class TeleopSession:
@@ -56,12 +62,27 @@ class TeleopSession:
                                  LazyTracker(config.pipeline), self.gestures, self.mapper,
                                  self.robot, config.pipeline)
         self.recorder: FrameRecorder | None = None
+        self.episodes: Recorder | None = None  # with --dataset / --mcap, built by start()
 
     # -- lifecycle -----------------------------------------------------------------------
     def start(self) -> None:
-        """Start the robot loop, then the pipeline (its source with it)."""
+        """Open the episode recorder (a bad ``--dataset`` / ``--mcap`` raises here, before
+        anything moves), then start the robot loop and the pipeline (its source with it)."""
+        self._start_episodes()
         self.controller.start()
         self.pipeline.start()
+
+    def _start_episodes(self) -> None:
+        from app.record.recorder import AutoSplit
+        from app.record.setup import make_recorder
+
+        c = self.config
+        self.episodes = make_recorder(
+            c.dataset, c.dataset_repo_id, c.mcap, c.source.fps,
+            lambda: self.controller.state.measured_q,
+            AutoSplit(c.record_split_on_fist, c.record_max_episode_s))
+        if self.episodes is not None:
+            self.pipeline.add_listener(self.episodes.on_snapshot)
 
     def start_recording(self, folder: Path) -> None:
         """Record every processed frame without errors and its snapshot into ``folder``."""
@@ -77,10 +98,13 @@ class TeleopSession:
         self.pipeline.add_listener(record)
 
     def stop(self) -> None:
-        """Stop the pipeline, the recorder and the robot loop; the robot holds."""
+        """Stop the pipeline, the recorders and the robot loop; the robot holds (an
+        episode still open is discarded: it was not stopped)."""
         self.pipeline.stop()
         if self.recorder is not None:
             self.recorder.close()
+        if self.episodes is not None:
+            self.episodes.close()
         self.controller.stop()
 
     # -- what the operator changes -------------------------------------------------------

@@ -12,6 +12,7 @@ import logging
 import threading
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
@@ -20,6 +21,7 @@ from app.config import FRONTEND_DIR, AppConfig
 from app.errors import ConfigError
 from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
+from app.robot.display import load_display_robot
 from app.security.gate import ESTOP, RELEASE_CONTROL, TAKE_CONTROL, ControlGate
 from app.security.policy import WebPolicy
 from app.security.viser_gate import ViserGate
@@ -34,6 +36,9 @@ from app.ui.controls_panel import ControlsPanel
 from app.ui.demo_board_panel import DemoBoardPanel
 from app.ui.scene import SceneGeometry, SceneView
 from app.worker import Worker
+
+if TYPE_CHECKING:
+    from app.ui.record_panel import RecordPanel
 
 _log = logging.getLogger(__name__)
 
@@ -80,6 +85,7 @@ class TeleopApp:
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
+        self.record_panel: RecordPanel | None = None  # with --dataset / --mcap
         self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
                           on_error=self._ui_failed)
         self._last_seq = -1
@@ -114,7 +120,8 @@ class TeleopApp:
         return self._ui_updates
 
     def start(self) -> None:
-        """Start robot loop, pipeline, viser page, API and the UI thread."""
+        """Start the session (episode recorder, robot loop, pipeline), viser page, API and
+        the UI thread."""
         cfg = self.config.server
         self.session.start()
         self.policy = WebPolicy.for_bind(cfg.host, cfg.port, cfg.allow_hosts, cfg.allow_origins)
@@ -139,7 +146,8 @@ class TeleopApp:
             0 if cfg.port == 0 else self.server.get_port() + 1)
         self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
                              api_port, self.url + (f"/{self.key_query}" if self.key_query
-                                                   else ""), cfg.control_lease_s, self.policy)
+                                                   else ""), cfg.control_lease_s, self.policy,
+                             recorder=self.session.episodes)
         try:
             self.api.start()
             self.api_note.content = (f"Browser camera page and HTTP API: "
@@ -157,6 +165,12 @@ class TeleopApp:
     def recorder(self):
         """The frame recorder of ``--record``, or None."""
         return self.session.recorder
+
+    @property
+    def episodes(self):
+        """The episode recorder of ``--dataset`` / ``--mcap`` (an ``app.record.Recorder``,
+        built by :meth:`start`), or None."""
+        return self.session.episodes
 
     def stop(self) -> None:
         """Stop everything; the robot holds."""
@@ -201,9 +215,9 @@ class TeleopApp:
     def _build_page(self) -> None:
         server = self.server
         assert server is not None
-        urdf = self.robot_model.load_display_urdf()
-        self.scene = SceneView(server, urdf, scene_geometry(self.mapper.profile,
-                                                            self.robot_model.config.workspace.size_m))
+        display = load_display_robot(self.robot_model)
+        geometry = scene_geometry(self.mapper.profile, self.robot_model.config.workspace.size_m)
+        self.scene = SceneView(server, display, geometry)
         group = server.gui.add_tab_group()
         teleop = group.add_tab("Teleop", viser.Icon.HAND_FINGER)
         calibration = group.add_tab("Calibration", viser.Icon.RULER_MEASURE)
@@ -215,7 +229,13 @@ class TeleopApp:
             with server.gui.add_folder("Controls"):
                 self.controls = ControlsPanel(server, self.teleop, self.arbiter, sources,
                                               self.switch_source)
+            if self.session.episodes is not None:
+                from app.ui.record_panel import RecordPanel
+
+                with server.gui.add_folder("Record"):
+                    self.record_panel = RecordPanel(server, self.session.episodes, self.gate)
             self.api_note = server.gui.add_markdown("")
+            self.robot_note = server.gui.add_markdown(display.note)
         with calibration:
             source = self.pipeline.source
             if isinstance(source, DemoSource):
@@ -273,6 +293,8 @@ class TeleopApp:
             if snap.seq != self._last_seq:
                 self.camera_panel.update(snap)
             self.controls.refresh_controller()
+            if self.record_panel is not None:
+                self.record_panel.refresh()
         self._last_seq = snap.seq
         self._ui_updates += 1
 

@@ -72,7 +72,7 @@ def test_bombs_get_413_fast_and_estop_is_answered_under_a_frame_flood() -> None:
               f"{max(times_ms):.1f} ms; {len(codes)} frames pushed; load average "
               f"{os.getloadavg()[0]:.2f}")
         assert 413 in codes and 200 in codes and set(codes) <= {200, 413}
-        # the median: one answer delayed by another engineer's job on a shared 2-core
+        # the median: one answer delayed by another engineer's job on a busy 2-core
         # machine is no stall; answers waiting behind decodes (seconds each) would be
         assert np.median(times_ms) < 100, times_ms
     finally:
