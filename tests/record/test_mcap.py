@@ -103,14 +103,16 @@ def test_replaying_the_mcap_through_the_pipeline_gives_the_same_gestures(
     def run(spec, mcap=None):
         gestures: dict[int, str] = {}
         hands: dict[int, np.ndarray] = {}
-        app = _app(spec, mcap=mcap, tracker=hand_tracker(1), fps=2.0, loop=False)
+        # 1 frame/s: the source keeps only the newest frame, so a worker slower than the
+        # source (a loaded machine) would skip photos and the two runs would not pair up.
+        app = _app(spec, mcap=mcap, tracker=hand_tracker(1), fps=1.0, loop=False)
         app.pipeline.add_listener(lambda s: s.frame is not None and not s.errors and
                                   (gestures.setdefault(s.frame.index, s.gesture.gesture.value),
                                    hands.setdefault(s.frame.index, np.array(
                                        [h.keypoints_px for h in s.hands]).reshape(-1, 21, 2))))
         app.start()
         try:
-            end = time.monotonic() + 30
+            end = time.monotonic() + 40
             while time.monotonic() < end and len(gestures) < len(photos):
                 time.sleep(0.1)
         finally:
