@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from app.checks import Bound, check_ranges
 from app.errors import ConfigError, InvalidInputError, choices_message
 
 ARUCO_DICTIONARIES: tuple[str, ...] = tuple(
@@ -69,8 +70,7 @@ class Board:
                 f"{'inner corners' if self.kind == 'chessboard' else 'squares'}, "
                 f"got {self.cols}×{self.rows}"
             )
-        if not (np.isfinite(self.square_m) and self.square_m > 0):
-            raise ConfigError(f"square size must be > 0 m, got {self.square_m!r}")
+        check_ranges(self, {"square_m": Bound(0.0, low_open=True, finite=True, unit="m")})
         if self.kind == "charuco":
             if self.dictionary not in ARUCO_DICTIONARIES:
                 raise ConfigError(choices_message("ArUco dictionary", self.dictionary,
@@ -214,10 +214,10 @@ class Board:
                                                      interpolation=cv2.INTER_AREA)
         flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
         ok, corners = cv2.findChessboardCorners(small, self.corner_grid,
-                                                flags | cv2.CALIB_CB_FAST_CHECK)
+                                                flags=flags | cv2.CALIB_CB_FAST_CHECK)
         if not ok:
             ok, corners = cv2.findChessboardCornersSB(small, self.corner_grid,
-                                                      cv2.CALIB_CB_NORMALIZE_IMAGE)
+                                                      flags=cv2.CALIB_CB_NORMALIZE_IMAGE)
             if not ok:
                 return None
         corners = corners.reshape(-1, 2).astype(np.float64) / scale

@@ -16,6 +16,7 @@ from app.errors import CalibrationError, InvalidInputError
 from app.geometry.board import Board
 from app.geometry.camera import CameraCalibration
 from app.geometry.master import WorkspaceMaster
+from app.transform import Transform
 
 _MIN_POINTS = 4
 
@@ -175,7 +176,7 @@ class WorkspacePlane:
         """Points on the table (N, 2) in H [m] → pixels (N, 2) [px], with distortion."""
         xy = _as_points(xy_m, "xy_m")
         pts = np.column_stack([xy, np.zeros(len(xy))])
-        return self.camera.project(pts @ self.T_camera_plane[:3, :3].T + self.T_camera_plane[:3, 3])
+        return self.camera.project(Transform(self.T_camera_plane).apply(pts))
 
     def point_covariance(self, uv_px: np.ndarray, pixel_sigma_px: float = 0.0) -> np.ndarray:
         """Predicted covariance (N, 2, 2) in [m²] of :meth:`pixel_to_plane` at these pixels.
@@ -198,7 +199,7 @@ class WorkspacePlane:
 
         cov = np.zeros((len(uv), 2, 2))
         if self.pose_covariance is not None:
-            steps = np.array([1e-6] * 3 + [1e-6 * max(1.0, np.linalg.norm(tvec))] * 3)
+            steps = np.array([1e-6] * 3 + [1e-6 * max(1.0, float(np.linalg.norm(tvec)))] * 3)
             J = np.zeros((len(uv), 2, 6))
             for k in range(6):
                 d = np.zeros(6)
@@ -257,7 +258,7 @@ def invert_rigid(T: np.ndarray) -> np.ndarray:
 
 
 def look_at(eye_m: np.ndarray, target_m: np.ndarray,
-            up: np.ndarray = (0.0, 1.0, 0.0)) -> np.ndarray:
+            up: np.ndarray | tuple[float, float, float] = (0.0, 1.0, 0.0)) -> np.ndarray:
     """T_camera_plane (4, 4) of a camera at ``eye_m`` (3,) [m] in H looking at ``target_m``.
 
     up: (3,) direction in H that should point towards the top of the image (v = 0).

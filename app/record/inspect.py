@@ -70,7 +70,7 @@ def summarize(root: Path) -> DatasetSummary:
     frames = int(info.get("total_frames", 0))
     return DatasetSummary(root, int(info.get("total_episodes", 0)), frames,
                           frames / fps if fps else 0.0, fps, features,
-                          tuple(sorted(tasks, key=tasks.get)),
+                          tuple(sorted(tasks, key=lambda name: tasks[name])),
                           tuple(int(r["length"]) for r in episodes),
                           (info.get("handsfree") or {}).get("repo_id"))
 
@@ -193,7 +193,7 @@ def _check_video(root, info, r, key, ft, n, fps, where) -> list[str]:
         with av.open(str(path)) as c:
             s = c.streams.video[0]
             size = [s.height, s.width, 3]
-            last = max((float(f.pts * s.time_base) for f in c.decode(s)), default=-1.0)
+            last = max((f.time for f in c.decode(s) if f.time is not None), default=-1.0)
     except av.FFmpegError as exc:
         return [f"{where}: video {path.relative_to(root)} cannot be decoded ({exc})"]
     out = []

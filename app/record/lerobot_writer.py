@@ -158,6 +158,9 @@ class LeRobotWriter:
         stats = {k: S.merge(None if self._stats is None else self._stats.get(k), v)
                  for k, v in ep_stats.items()}
         _write_json_atomic(self.root / L.STATS_PATH, S.to_json(stats))
+        if self.info is None:
+            raise InvalidInputError("the episode has no frames, so the dataset has no info "
+                                    "yet; record some frames first")
         info = dict(self.info)
         info["total_episodes"] = ep.index + 1
         info["total_frames"] = self.total_frames + n
@@ -175,7 +178,7 @@ class LeRobotWriter:
         n = len(rows)
         t0 = rows[0].t_s
         first_index = self.total_frames
-        cols = {
+        cols: dict[str, np.ndarray] = {
             L.STATE_KEY: np.stack([r.state_q for r in rows]).astype(np.float32),
             L.ACTION_KEY: np.stack([r.action_q for r in rows]).astype(np.float32),
             L.KEYPOINTS_KEY: np.stack([r.keypoints_px for r in rows]).astype(np.float32),
@@ -273,7 +276,7 @@ class LeRobotWriter:
 
     def _write_tasks(self, tasks: dict[str, int]) -> None:
         """``meta/tasks.parquet`` with the task text as the pandas index, as LeRobot reads it."""
-        names = sorted(tasks, key=tasks.get)
+        names = sorted(tasks, key=lambda name: tasks[name])
         pandas_meta = {"index_columns": ["task"], "column_indexes": [],
                        "columns": [{"name": "task_index", "field_name": "task_index",
                                     "pandas_type": "int64", "numpy_type": "int64",

@@ -12,9 +12,11 @@ from __future__ import annotations
 import math
 import threading
 from dataclasses import dataclass
+from typing import SupportsFloat, SupportsIndex
 
 import numpy as np
 
+from app.checks import Bound, check_ranges
 from app.errors import InvalidInputError, SafetyError
 from app.robot.workspace import Workspace
 
@@ -32,14 +34,15 @@ class SafetyConfig:
     future_tolerance_s: float = 0.05
 
     def __post_init__(self) -> None:
-        for name in ("watchdog_timeout_s", "future_tolerance_s"):
-            value = getattr(self, name)
-            if not (is_finite_time(value) and value >= 0.0):
-                raise InvalidInputError(f"{name} must be a finite time >= 0 [s], got {value!r}")
+        time_s = Bound(0.0, finite=True, unit="s")
+        check_ranges(self, {"watchdog_timeout_s": time_s, "future_tolerance_s": time_s},
+                     InvalidInputError)
 
 
 def is_finite_time(t_s: object) -> bool:
     """Whether ``t_s`` is a finite number (of seconds); NaN, inf and non-numbers are not."""
+    if not isinstance(t_s, (SupportsFloat, SupportsIndex)):
+        return False
     try:
         return math.isfinite(t_s)
     except TypeError:

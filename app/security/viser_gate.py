@@ -75,7 +75,7 @@ class ViserGate:
                 if self._on_refused is not None:
                     self._on_refused(client_id)
 
-        interface._handle_incoming_message = gated
+        interface._handle_incoming_message = gated  # type: ignore[method-assign]  # the hook into viser
 
         def gate_client(connection) -> None:
             # viser also dispatches each message to the sending client's own handlers (its

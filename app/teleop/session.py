@@ -11,18 +11,23 @@ The page (``app.ui.teleop_app``) draws a session's state and turns page events i
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from app.config import AppConfig
 from app.geometry.profile import CalibrationProfile
 from app.robot import RobotController, RobotModel
+from app.robot.bridges.base import RobotBridge
 from app.robot.bridges.sim import SimBridge
 from app.sources import FrameRecorder, FrameSource, open_source
 from app.teleop.loop import Pipeline
 from app.teleop.operator import Teleop, robot_config_for
 from app.teleop.robot_port import RobotAdapter, TimedBridge
 from app.teleop.stages import LazyTracker, make_commander
+
+if TYPE_CHECKING:
+    from app.record.recorder import Recorder
 
 
 class TeleopSession:
@@ -39,7 +44,7 @@ class TeleopSession:
         profile = CalibrationProfile.load(config.profile)
         robot_cfg = robot_config_for(config, profile)
         self.robot_model = RobotModel(robot_cfg)
-        bridge = SimBridge()
+        bridge: RobotBridge = SimBridge()
         if config.bridge == "ros":
             from app.robot.bridges.ros import RosBridge, RosBridgeConfig
 
@@ -57,7 +62,7 @@ class TeleopSession:
                                  LazyTracker(config.pipeline), self.gestures, self.mapper,
                                  self.robot, config.pipeline)
         self.recorder: FrameRecorder | None = None
-        self.episodes = None  # app.record.Recorder with --dataset / --mcap, built by start()
+        self.episodes: Recorder | None = None  # with --dataset / --mcap, built by start()
 
     # -- lifecycle -----------------------------------------------------------------------
     def start(self) -> None:

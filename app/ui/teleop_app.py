@@ -14,6 +14,7 @@ import logging
 import threading
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
@@ -36,6 +37,9 @@ from app.ui.demo_board_panel import DemoBoardPanel
 from app.ui.operator_page import OperatorPage
 from app.ui.scene import SceneGeometry, SceneView
 from app.worker import Worker
+
+if TYPE_CHECKING:
+    from app.ui.record_panel import RecordPanel
 
 _log = logging.getLogger(__name__)
 
@@ -82,7 +86,7 @@ class TeleopApp:
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
-        self.record_panel = None
+        self.record_panel: RecordPanel | None = None  # with --dataset / --mcap
         self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
                           on_error=self._ui_failed)
         self._last_seq = -1
@@ -244,7 +248,7 @@ class TeleopApp:
 
     def _mount_wizard(self, server: viser.ViserServer):
         try:
-            from app.robot.tool_links import ControllerTool, JointStateTool, PausingTool
+            from app.robot.tool_links import ControllerTool, JointStateTool, PausingTool, ToolLink
             from app.ui.wizard import CalibrationWizard
             from app.ui.wizard_robot import default_markers_w
         except ImportError as exc:
@@ -255,7 +259,7 @@ class TeleopApp:
             return self.pipeline.source.latest()
 
         if self.config.bridge == "sim":
-            tool = PausingTool(ControllerTool(self.controller), self._pause_teleop)
+            tool: ToolLink = PausingTool(ControllerTool(self.controller), self._pause_teleop)
         else:
             tool = JointStateTool(self.robot_model, lambda: self.controller.state.measured_q)
         self.wizard_tool = tool

@@ -152,7 +152,8 @@ class CalibrationWizard:
                                  else np.asarray(workspace_size_m, float) / 2,
                                  workspace_size_m=workspace_size_m)
         self.gui = WizardGui(folder, steps, live)
-        self._steps = (self.camera, self.plane, self.robot, self.save)
+        self._steps: tuple[CameraStep | PlaneStep | RobotStep | SaveStep, ...] = (
+            self.camera, self.plane, self.robot, self.save)
         self.step = 0
         self._lock = threading.Lock()
         steps.on_click(lambda event: self.show_step(STEP_TITLES.index(event.target.value)))
