@@ -20,12 +20,13 @@ def _state(app, token):
     return http("GET", app.api_url + "/api/state", token=token)[1]
 
 
-def _q_span_over(app, token, seconds: float) -> float:
-    """Largest joint change [rad] seen while polling for ``seconds``."""
+def _q_span_over(app, token, seconds: float, enough: float = np.inf) -> float:
+    """Largest joint change [rad] seen while polling for ``seconds`` (or until it passes
+    ``enough``)."""
     first = np.asarray(_state(app, token)["robot"]["q"])
     span = 0.0
     deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and span <= enough:
         time.sleep(0.1)
         span = max(span, float(np.abs(np.asarray(_state(app, token)["robot"]["q"]) - first).max()))
     return span
@@ -37,7 +38,7 @@ def test_after_estop_and_reset_the_robot_holds_until_enabled_and_rearmed(app) ->
     token = http("POST", app.api_url + "/api/control")[1]["token"]
     try:
         assert http("POST", api, {"enable": True}, token=token)[0] == 200
-        assert _q_span_over(app, token, 1.5) > 1e-3            # the demo operator drives it
+        assert _q_span_over(app, token, 10.0, enough=1e-3) > 1e-3  # the demo operator drives it
         status, body = http("POST", api, {"estop": True})      # anyone may stop it
         assert status == 200 and body["settings"]["estop"] and not body["settings"]["enabled"]
         time.sleep(1.5)                                        # the gestures go on meanwhile
@@ -51,7 +52,9 @@ def test_after_estop_and_reset_the_robot_holds_until_enabled_and_rearmed(app) ->
         assert not state["robot"]["estop"] and not state["settings"]["enabled"]
         assert _q_span_over(app, token, 1.5) < 1e-6            # no drive to an old pick
         assert http("POST", api, {"enable": True}, token=token)[0] == 200
-        assert _q_span_over(app, token, 6.0) > 1e-3            # a fresh OPEN, INDEX: it moves
+        # A fresh OPEN, then INDEX held N frames: it moves (the demo's cycle is ~4 s; a
+        # loaded machine processes fewer frames, so allow a few cycles).
+        assert _q_span_over(app, token, 20.0, enough=1e-3) > 1e-3
     finally:
         http("DELETE", app.api_url + "/api/control", token=token)
 

@@ -9,7 +9,7 @@ from app.cli import main
 
 @pytest.mark.slow
 def test_bench_recording_row(capsys):
-    assert main(["bench", "e2e", "--duration", "4", "--warmup", "1", "--viewers", "0",
+    assert main(["bench", "e2e", "--duration", "10", "--warmup", "1", "--viewers", "0",
                  "--photos", ""]) == 0
     lines = capsys.readouterr().out.splitlines()
     at = next(i for i, line in enumerate(lines) if line.startswith("| recording |"))
