@@ -135,9 +135,9 @@ class CameraPanel:
             self.empty = empty
             h.empty.content = "" if empty is None else empty.markdown
             h.empty.visible = empty is not None
-            show_qr = empty is not None and qr_url is not None and isinstance(source, PushSource)
-            h.qr.content = qr_html(qr_url) if show_qr else ""
-            h.qr.visible = show_qr
+            qr = qr_url if empty is not None and isinstance(source, PushSource) else None
+            h.qr.content = "" if qr is None else qr_html(qr)
+            h.qr.visible = qr is not None
             if empty is not None:
                 h.image.image = placeholder(empty.title)
         if empty is None:

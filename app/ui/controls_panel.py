@@ -97,7 +97,7 @@ class ControlsPanel:
             self._enabled_for = mine
         h = self.handles
         if source is not None and source != self._last_source and source in h.source.options:
-            h.source.value = source
+            h.source.value = source  # type: ignore[misc]  # viser's handle types hide the value setter
             self._last_source = source
 
     def sync(self) -> None:

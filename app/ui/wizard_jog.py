@@ -35,8 +35,15 @@ class JogControls:
             self.jog = gui.add_button_group("Jog along W", JOGS, order=base + 0.02)
             self.step_mm = gui.add_number("Jog step [mm]", 10.0, min=0.1, max=100.0,
                                           step=0.1, order=base + 0.03)
-        self.snap.on_click(lambda _e: self.snap_to_marker())
-        self.jog.on_click(lambda event: self.jog_by(JOGS.index(event.target.value)))
+
+        def snap(_event) -> None:
+            self.snap_to_marker()
+
+        def jog(event) -> None:
+            self.jog_by(JOGS.index(event.target.value))
+
+        self.snap.on_click(snap)
+        self.jog.on_click(jog)
 
     def marker_R(self, index: int) -> np.ndarray:
         """(3,) marker ``index`` (0-based) in R [m]."""

@@ -153,7 +153,11 @@ class SaveStep:
             save = gui.add_button("Save profile")
             self.message = StepMessage(server)
         self.gui = SaveStepGui(folder, scale, rotation, offset, summary, centre, name, save)
-        centre.on_click(lambda _e: self.centre(use_hand=True))
+
+        def centre_on_hand(_event) -> None:
+            self.centre(use_hand=True)
+
+        centre.on_click(centre_on_hand)
         for handle in (scale, rotation, offset):
             handle.on_update(lambda _e: self._map_changed())
         def on_save_click(_e: object) -> None:
@@ -205,7 +209,8 @@ class SaveStep:
             self.message.error(f"cannot centre: {exc}")
             return None
         # (assigning the value runs the widget's callback, which applies the map)
-        self.gui.offset_mm.value = tuple(round(v * 1e3, 3) for v in offset)
+        offset_mm = (round(float(offset[0]) * 1e3, 3), round(float(offset[1]) * 1e3, 3))
+        self.gui.offset_mm.value = offset_mm  # type: ignore[misc]  # viser's handle types hide the value setter
         self._map_changed()
         self.message.ok(f"offset set: {what} now maps to W's centre")
         return offset
