@@ -7,6 +7,7 @@ shadow the suite-wide ``conftest`` module.)
 from __future__ import annotations
 
 import json
+import time
 import urllib.error
 import urllib.request
 from pathlib import Path
@@ -16,6 +17,19 @@ import numpy as np
 from conftest import free_port  # the suite-wide tests/conftest.py
 
 from app.teleop.snapshot import IkReport, RobotView
+
+
+def wait_until(predicate, timeout_s: float = 15.0, what: str = "condition",
+               poll_s: float = 0.05):
+    """``predicate()``'s first truthy value, polled every ``poll_s`` [s]; AssertionError
+    naming ``what`` after ``timeout_s`` [s]."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(poll_s)
+    raise AssertionError(f"{what} not met within {timeout_s} s")
 
 
 def http(method: str, url: str, body: object = None, token: str | None = None,

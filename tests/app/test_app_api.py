@@ -4,10 +4,11 @@ running app (real viser, tornado, Commander, HandMapper, PlaCo controller; demo 
 from __future__ import annotations
 
 import time
+from functools import partial
 
 import numpy as np
 import pytest
-from apphelpers import http, make_app
+from apphelpers import http, make_app, wait_until
 
 from app.ui.serve import build_parser, config_from_args
 
@@ -38,14 +39,7 @@ def app():
     app.stop()
 
 
-def _wait(predicate, timeout_s: float = 10.0):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError("condition not met in time")
+_wait = partial(wait_until, timeout_s=10.0)
 
 
 def test_binds_to_localhost_unless_asked() -> None:

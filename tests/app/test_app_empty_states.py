@@ -3,19 +3,11 @@ what to do, and never shows the previous source's frame."""
 
 from __future__ import annotations
 
-import time
+from functools import partial
 
-from apphelpers import make_app
+from apphelpers import make_app, wait_until
 
-
-def _wait(predicate, timeout_s: float = 15.0, what: str = "condition"):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"{what} not met within {timeout_s} s")
+_wait = partial(wait_until, timeout_s=15.0)
 
 
 def test_switching_source_clears_the_panel_and_says_what_to_do() -> None:

@@ -5,9 +5,10 @@ the controls disabled, and Space stops the robot."""
 from __future__ import annotations
 
 import time
+from functools import partial
 
 import pytest
-from apphelpers import make_app
+from apphelpers import make_app, wait_until
 from conftest import CHROMIUM_ARGS
 
 pytestmark = pytest.mark.browser
@@ -16,14 +17,7 @@ VIEWPORTS = [(1600, 1000), (1280, 720), (390, 844)]
 ESTOP = "E-STOP (Space)"
 
 
-def _wait(predicate, timeout_s: float = 20.0, what: str = "condition"):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"{what} not met within {timeout_s} s")
+_wait = partial(wait_until, timeout_s=20.0)
 
 
 @pytest.fixture(scope="module")
