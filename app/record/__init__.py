@@ -3,9 +3,8 @@
 - ``sample.py``: :class:`RecordSample`, one frame's record, built from a snapshot;
 - ``episode.py``: :class:`EpisodeModel` / :class:`EpisodeStatus` (start, stop, discard,
   task, counter, elapsed);
-- ``write_queue.py``: :class:`WriteQueue`, the bounded queue handled on a
-  :class:`app.worker.Worker` thread;
-- ``recorder.py``: :class:`Recorder`, the pipeline listener tying them together;
+- ``recorder.py``: :class:`Recorder`, the pipeline listener tying them together (its
+  writes go through :class:`app.write_queue.WriteQueue`);
 - ``lerobot_layout.py`` / ``lerobot_writer.py`` / ``video.py`` / ``stats.py``: the dataset;
 - ``mcap_writer.py`` / ``mcap_schemas.py`` / ``mcap_replay.py``: MCAP out and back in;
 - ``inspect.py`` / ``cli.py``: ``handsfree dataset info|check DIR``.

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import base64
 import json
-import time
 from pathlib import Path
 
 import cv2
@@ -13,18 +12,21 @@ import numpy as np
 from mcap.reader import make_reader
 
 from app.config import SourceConfig
-from app.errors import InvalidInputError, SourceError
-from app.images import check_image
+from app.errors import SourceError
 from app.sources import ThreadedSource
+from app.worker import Clock
 
 CAMERA_TOPIC = "/camera/image"
 
 
 class McapReplaySource(ThreadedSource):
-    """Frames of ``path``'s ``/camera/image`` channel (foxglove.CompressedImage, JSON)."""
+    """Frames of ``path``'s ``/camera/image`` channel (foxglove.CompressedImage, JSON).
 
-    def __init__(self, path: Path, config: SourceConfig) -> None:
-        super().__init__(f"replay:{path}")
+    clock: paces the recorded gaps (the real clock by default).
+    """
+
+    def __init__(self, path: Path, config: SourceConfig, clock: Clock | None = None) -> None:
+        super().__init__(f"replay:{path}", clock)
         if not path.is_file():
             raise SourceError(f"replay source: {path} not found (record one with "
                               "'handsfree serve --mcap FILE.mcap')")
@@ -50,21 +52,11 @@ class McapReplaySource(ThreadedSource):
         return len(self._entries)
 
     def _run(self) -> None:
-        while not self._stop.is_set():
-            start = time.monotonic()
-            t_first = self._entries[0][0]
-            for t_s, jpeg in self._entries:
-                self._stop.wait(max(0.0, start + (t_s - t_first) - time.monotonic()))
-                if self._stop.is_set():
-                    return
-                image = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
-                try:
-                    image = check_image(image, "MCAP frame", self._config.max_width,
-                                        self._config.max_height)
-                except InvalidInputError as exc:
-                    self._drop(f"MCAP frame at {t_s:.3f} s: {exc}")
-                    continue
-                self._publish(self._make_frame(image))
-            if not self._config.loop:
-                self._set_status("ended")
-                return
+        self._play_at_recorded_gaps([t_s for t_s, _ in self._entries], self._publish_entry,
+                                    self._config.loop)
+
+    def _publish_entry(self, i: int) -> None:
+        t_s, jpeg = self._entries[i]
+        self._publish_checked(cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR),
+                              "MCAP frame", f"MCAP frame at {t_s:.3f} s",
+                              self._config.max_width, self._config.max_height)

@@ -19,7 +19,7 @@ import numpy as np
 from app.errors import ConfigError
 from app.record.episode import EpisodeModel, EpisodeStatus
 from app.record.sample import sample_of
-from app.record.write_queue import WriteQueue
+from app.write_queue import WriteQueue
 from app.types import Gesture
 
 _log = logging.getLogger(__name__)

@@ -2,7 +2,8 @@
 
 The simulated operator (``demo``) is :class:`app.sim.DemoSource`; ``open_source("demo")``
 imports it on demand, so this package needs only ``app.types``, ``app.errors``,
-``app.images`` and ``app.config``.
+``app.images``, ``app.config`` and the thread primitives ``app.worker`` /
+``app.write_queue``.
 
 Every source keeps only the newest frame (latest-frame-wins) and counts what it drops.
 """

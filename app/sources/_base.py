@@ -10,6 +10,7 @@ from __future__ import annotations
 import abc
 import threading
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import cv2
 from app.errors import InvalidInputError
 from app.images import check_image
 from app.types import Frame, Hand
+from app.worker import Clock, MonotonicClock
 
 
 @dataclass(frozen=True)
@@ -171,11 +173,16 @@ class FrameSource(abc.ABC):
 
 
 class ThreadedSource(FrameSource):
-    """A source whose frames come from its own capture thread, which runs :meth:`_run`."""
+    """A source whose frames come from its own capture thread, which runs :meth:`_run`.
 
-    def __init__(self, name: str) -> None:
+    clock: where recorded timing is paced (:meth:`_play_at_recorded_gaps`);
+        ``MonotonicClock`` by default, a fake one in tests.
+    """
+
+    def __init__(self, name: str, clock: Clock | None = None) -> None:
         super().__init__(name)
         self._thread: threading.Thread | None = None
+        self._clock: Clock = clock if clock is not None else MonotonicClock()
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._run, name=f"capture[{self.name}]",
@@ -191,15 +198,38 @@ class ThreadedSource(FrameSource):
     def _run(self) -> None:
         """The capture loop; returns when ``self._stop`` is set."""
 
+    def _play_at_recorded_gaps(self, times_s: Sequence[float],
+                               publish: Callable[[int], object], loop: bool) -> None:
+        """Call ``publish(i)`` for each recorded entry at ``times_s[i] - times_s[0]`` [s]
+        after the pass began (recorded capture times in [s]); again from the first entry
+        when ``loop``, else the status becomes ``ended``. Returns when the source stops."""
+        while not self._stop.is_set():
+            start_s = self._clock.now()
+            for i, t_s in enumerate(times_s):
+                if self._clock.wait(self._stop,
+                                    start_s + (t_s - times_s[0]) - self._clock.now()):
+                    return
+                publish(i)
+            if not loop:
+                self._set_status("ended")
+                return
+
     def _publish_file(self, path: Path, max_width: int, max_height: int) -> bool:
-        """Read an image file and publish it, or drop and count it when it is unreadable or
-        its size is outside 32 px … ``max_width`` × ``max_height`` [px]. Returns whether it
+        """Read an image file and publish it (:meth:`_publish_checked`); returns whether it
         was published."""
-        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        return self._publish_checked(cv2.imread(str(path), cv2.IMREAD_COLOR), "image file",
+                                     path.name, max_width, max_height)
+
+    def _publish_checked(self, image, what: str, where: str, max_width: int,
+                         max_height: int) -> bool:
+        """Publish a decoded image stamped with the clock's time, or drop and count it
+        (reason "<where>: …") when it is None or its size is outside 32 px … ``max_width``
+        × ``max_height`` [px]. what: the kind of image, for the message. Returns whether it
+        was published."""
         try:
-            image = check_image(image, "image file", max_width, max_height)
+            image = check_image(image, what, max_width, max_height)
         except InvalidInputError as exc:
-            self._drop(f"{path.name}: {exc}")
+            self._drop(f"{where}: {exc}")
             return False
-        self._publish(self._make_frame(image))
+        self._publish(self._make_frame(image, self._clock.now()))
         return True

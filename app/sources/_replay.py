@@ -10,9 +10,6 @@ can be compared with the original run.
 from __future__ import annotations
 
 import json
-import queue
-import threading
-import time
 from pathlib import Path
 
 import cv2
@@ -21,6 +18,8 @@ from app.config import SourceConfig
 from app.errors import SourceError
 from app.sources._base import ThreadedSource
 from app.types import Frame
+from app.worker import Clock
+from app.write_queue import WriteQueue
 
 INDEX_FILE = "frames.jsonl"
 STATE_FILE = "state.jsonl"
@@ -30,10 +29,11 @@ class ReplaySource(ThreadedSource):
     """Plays a recording with the recorded gaps between frames (looping when asked).
 
     folder: a folder written by :class:`FrameRecorder`.
+    clock: paces the recorded gaps (the real clock by default).
     """
 
-    def __init__(self, folder: Path, config: SourceConfig) -> None:
-        super().__init__(f"replay:{folder}")
+    def __init__(self, folder: Path, config: SourceConfig, clock: Clock | None = None) -> None:
+        super().__init__(f"replay:{folder}", clock)
         index = folder / INDEX_FILE
         if not index.is_file():
             raise SourceError(f"replay source: {index} not found (record a session with "
@@ -51,24 +51,20 @@ class ReplaySource(ThreadedSource):
         self._config = config
 
     def _run(self) -> None:
-        while not self._stop.is_set():
-            start = time.monotonic()
-            t_first = self._entries[0][1]
-            for path, t_s in self._entries:
-                self._stop.wait(max(0.0, start + (t_s - t_first) - time.monotonic()))
-                if self._stop.is_set():
-                    return
-                self._publish_file(path, self._config.max_width, self._config.max_height)
-            if not self._config.loop:
-                self._set_status("ended")
-                return
+        self._play_at_recorded_gaps(
+            [t_s for _, t_s in self._entries],
+            lambda i: self._publish_file(self._entries[i][0], self._config.max_width,
+                                         self._config.max_height),
+            self._config.loop)
 
 
 class FrameRecorder:
     """Writes the frames the pipeline processed, and its state for each, to ``folder``.
 
-    Writing happens in its own thread behind a bounded queue: when the disk is slower than
-    the camera, frames are skipped (``skipped`` counts them), never the pipeline.
+    Writing happens on a :class:`~app.write_queue.WriteQueue` worker thread: when the disk
+    is slower than the camera, frames beyond ``queue_size`` waiting are skipped
+    (``skipped`` counts them), never the pipeline. A failed write is counted in ``failed``
+    and its message kept in ``last_error``; the next frame is written as usual.
 
     folder: created if needed; must not hold a recording already.
     queue_size: frames waiting to be written at most.
@@ -81,31 +77,36 @@ class FrameRecorder:
         self.folder = folder
         self.written = 0
         self.skipped = 0
-        self._queue: queue.Queue = queue.Queue(maxsize=queue_size)
-        self._thread = threading.Thread(target=self._run, name="recorder", daemon=True)
-        self._thread.start()
+        self.failed = 0
+        self.last_error = ""
+        self._index = (folder / INDEX_FILE).open("a")
+        self._states = (folder / STATE_FILE).open("a")
+        self._queue = WriteQueue(self._write, self._failed, queue_size, name="frame-recorder")
 
     def add(self, frame: Frame, state: dict) -> None:
         """Queue ``frame`` and its state (``StateSnapshot.to_json()``) for writing."""
-        try:
-            self._queue.put_nowait((frame, state))
-        except queue.Full:
+        if not self._queue.offer((frame, state)):
             self.skipped += 1
 
     def close(self) -> None:
-        """Write what is queued and stop."""
-        self._queue.put(None)
-        self._thread.join(timeout=10.0)
+        """Write what is queued, stop the writer and close the index files."""
+        self._queue.close(timeout_s=10.0)
+        self._index.close()
+        self._states.close()
 
-    def _run(self) -> None:
-        with (self.folder / INDEX_FILE).open("a") as index, \
-                (self.folder / STATE_FILE).open("a") as states:
-            while (item := self._queue.get()) is not None:
-                frame, state = item
-                name = f"{self.written:06d}.jpg"
-                cv2.imwrite(str(self.folder / name), frame.image_bgr,
-                            [cv2.IMWRITE_JPEG_QUALITY, 92])
-                index.write(json.dumps({"file": name, "t_s": frame.timestamp_s,
-                                        "index": frame.index, "source": frame.source}) + "\n")
-                states.write(json.dumps(state) + "\n")
-                self.written += 1
+    def _write(self, item: tuple[Frame, dict]) -> None:
+        frame, state = item
+        name = f"{self.written:06d}.jpg"
+        if not cv2.imwrite(str(self.folder / name), frame.image_bgr,
+                           [cv2.IMWRITE_JPEG_QUALITY, 92]):
+            raise SourceError(f"frame recorder: could not write {self.folder / name}")
+        self._index.write(json.dumps({"file": name, "t_s": frame.timestamp_s,
+                                      "index": frame.index, "source": frame.source}) + "\n")
+        self._states.write(json.dumps(state) + "\n")
+        self._index.flush()
+        self._states.flush()
+        self.written += 1
+
+    def _failed(self, exc: Exception) -> None:
+        self.failed += 1
+        self.last_error = f"{type(exc).__name__}: {exc}"

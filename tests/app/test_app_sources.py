@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
+from apphelpers import FakeClock, wait_until
 
 from app.config import DEFAULT_PROFILE, SourceConfig
 from app.errors import ConfigError, SourceError
@@ -211,3 +213,46 @@ def test_record_then_replay_with_the_recorded_timing(tmp_path: Path) -> None:
         assert np.allclose(values, [0, 30, 60, 90, 120], atol=3)  # JPEG round trip
     finally:
         source.stop()
+
+
+def test_replay_keeps_each_recorded_gap_on_its_clock_and_loops(tmp_path: Path) -> None:
+    """On a fake clock the replay's pacing is exact: every frame is published at its
+    recorded offset, and a looping replay starts the next pass right after the last."""
+    from app.sources import FrameRecorder, ReplaySource
+
+    recorder = FrameRecorder(tmp_path / "rec")
+    for i, t_s in enumerate((50.0, 50.1, 50.35, 50.4)):
+        recorder.add(Frame(np.full((48, 64, 3), 40 * i, np.uint8), t_s, i, "camera:0"), {})
+    recorder.close()
+    published: list[Frame] = []
+
+    class Seen(ReplaySource):
+        def _publish(self, frame: Frame) -> None:
+            published.append(frame)
+            super()._publish(frame)
+
+    source = Seen(tmp_path / "rec", SourceConfig(loop=True), clock=FakeClock(t0_s=7.0))
+    source.start()
+    try:
+        wait_until(lambda: len(published) >= 8, 5.0, "two passes of the replay")
+    finally:
+        source.stop()
+    times = [f.timestamp_s for f in published[:8]]
+    assert times[0] == pytest.approx(7.0)
+    assert np.diff(times) == pytest.approx([0.1, 0.25, 0.05, 0.0, 0.1, 0.25, 0.05], abs=1e-9)
+    assert [int(f.image_bgr[0, 0, 0]) for f in published[:5]] == \
+        pytest.approx([0, 40, 80, 120, 0], abs=3)
+
+
+def test_frame_recorder_counts_a_failed_write_and_goes_on(tmp_path: Path) -> None:
+    from app.sources import FrameRecorder
+
+    recorder = FrameRecorder(tmp_path / "rec")
+    recorder.add(Frame(np.zeros((48, 64, 3), np.uint8), 1.0, 0, "camera:0"), {"seq": 0})
+    recorder.add(Frame(np.zeros((0, 0, 3), np.uint8), 1.1, 1, "camera:0"), {"seq": 1})
+    recorder.add(Frame(np.zeros((48, 64, 3), np.uint8), 1.2, 2, "camera:0"), {"seq": 2})
+    recorder.close()
+    assert (recorder.written, recorder.failed) == (2, 1)
+    assert recorder.last_error
+    lines = (tmp_path / "rec" / "frames.jsonl").read_text().splitlines()
+    assert [json.loads(line)["index"] for line in lines] == [0, 2]

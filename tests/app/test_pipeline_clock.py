@@ -6,7 +6,7 @@ import threading
 import time
 
 import numpy as np
-from apphelpers import PixelMapper, RecordingRobot
+from apphelpers import FakeClock, PixelMapper, RecordingRobot
 
 from app.config import PipelineConfig
 from app.gestures.commander import Commander
@@ -14,26 +14,6 @@ from app.gestures.config import CommanderConfig
 from app.sources import ScriptedFrame, SourceStats
 from app.teleop.loop import Pipeline
 from app.worker import Worker
-
-
-class FakeClock:
-    """Time [s] that moves only when someone waits on it (a stop still wakes a waiter)."""
-
-    def __init__(self, t0_s: float = 100.0) -> None:
-        self.t_s = t0_s
-        self._lock = threading.Lock()
-
-    def now(self) -> float:
-        with self._lock:
-            return self.t_s
-
-    def wait(self, event: threading.Event, timeout_s: float) -> bool:
-        if event.is_set():
-            return True
-        with self._lock:
-            self.t_s += max(0.0, timeout_s)
-        time.sleep(0.001)  # let the test thread run; no waiting on the clock itself
-        return event.is_set()
 
 
 class _Source:

@@ -1,5 +1,6 @@
-"""The recorder's bounded queue, handled in order on an :class:`app.worker.Worker` thread;
-feeding it never blocks.
+"""A bounded write queue, handled in order on an :class:`app.worker.Worker` thread;
+feeding it never blocks. The episode recorder (``app.record``) and the ``--record DIR``
+frame recorder (``app.sources``) write through it.
 
 Frames beyond ``max_frames`` waiting are refused (and counted by the caller); control
 items (begin, save, discard, close, a drain marker) are never refused and run in order with

@@ -6,7 +6,7 @@ from __future__ import annotations
 import threading
 import time
 
-from app.record.write_queue import WriteQueue
+from app.write_queue import WriteQueue
 
 
 def test_full_queue_refuses_frames_at_once_but_keeps_control_items_in_order():
