@@ -6,7 +6,7 @@ A config's ``__post_init__`` names each field's allowed interval once::
                         "ui_rate_hz": Bound(0.0, 30.0, low_open=True, unit="Hz")})
 
 and a value outside it (or NaN, or not a number) raises the project's error naming the
-field, the interval and the value given. Rules between fields (``min <= max``) stay in the
+field, the interval and the value given; ``check_value`` checks one value the same way. Rules between fields (``min <= max``) stay in the
 ``__post_init__`` that needs them.
 """
 
@@ -30,6 +30,7 @@ class Bound:
     finite: inf is refused too (NaN always is).
     optional: None is allowed (the field's "not set").
     unit: shown after the interval, e.g. "s", "Hz", "m".
+    symbol: the name the paper or the page uses, shown after the field's ("K_s", "N").
     """
 
     low: float | None = None
@@ -40,6 +41,7 @@ class Bound:
     finite: bool = False
     optional: bool = False
     unit: str = ""
+    symbol: str = ""
 
     def allows(self, value: object) -> bool:
         """Whether ``value`` lies in this interval (and is of the right kind)."""
@@ -75,14 +77,20 @@ class Bound:
 def check_ranges(config: object, bounds: Mapping[str, Bound],
                  error: type[HandsFreeError] = ConfigError) -> None:
     """Raise ``error`` for the first field of ``config`` named in ``bounds`` that is out of
-    its bound: "<field> must be <rule>, got <value>; set it within that range"."""
+    its bound (:func:`check_value`)."""
     for name, bound in bounds.items():
-        value = getattr(config, name)
-        if not bound.allows(value):
-            shown = value if isinstance(value, Real) and not isinstance(value, bool) \
-                else repr(value)
-            raise error(f"{name} must be {bound.describe()}, got {shown}; "
-                        "set it within that range")
+        check_value(name, getattr(config, name), bound, error)
+
+
+def check_value(name: str, value: object, bound: Bound,
+                error: type[HandsFreeError] = ConfigError) -> None:
+    """Raise ``error`` when ``value`` is out of ``bound``: "<name> [(<symbol>)] must be
+    <rule>, got <value>; set it within that range"."""
+    if bound.allows(value):
+        return
+    shown = value if isinstance(value, Real) and not isinstance(value, bool) else repr(value)
+    label = f"{name} ({bound.symbol})" if bound.symbol else name
+    raise error(f"{label} must be {bound.describe()}, got {shown}; set it within that range")
 
 
 def _num(x: float) -> str:

@@ -4,7 +4,7 @@ names the field, the rule and the value."""
 import numpy as np
 import pytest
 
-from app.checks import Bound, check_ranges
+from app.checks import Bound, check_ranges, check_value
 from app.config import PipelineConfig, ServerConfig, SourceConfig
 from app.errors import ConfigError, InvalidInputError
 from app.robot import SafetyConfig
@@ -24,6 +24,12 @@ def test_out_of_range_config_names_field_rule_and_value(make, text):
         make()
     assert str(refused.value).startswith(text)
     assert "set it within that range" in str(refused.value)
+
+
+def test_a_symbol_follows_the_field_and_one_value_is_checked_the_same_way():
+    with pytest.raises(ConfigError, match=r"^n \(N\) must be an integer >= 1, got 0; set it"):
+        check_value("n", 0, Bound(1, integer=True, symbol="N"))
+    check_value("n", 3, Bound(1, integer=True, symbol="N"))
 
 
 def test_in_range_values_of_numpy_types_and_optional_none_pass():

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.checks import Bound, check_ranges
 from app.errors import CalibrationError, InvalidInputError, choices_message
 
 MAP_METHODS = ("similarity", "affine")
@@ -35,11 +36,8 @@ class WorkspaceMap:
     bounds_m: tuple[float, float, float, float] | None = None
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.scale) and self.scale > 0):
-            raise InvalidInputError(f"workspace scale K_s must be finite and > 0, got "
-                                    f"{self.scale!r}")
-        if not np.isfinite(self.rotation_rad):
-            raise InvalidInputError(f"rotation_rad must be finite, got {self.rotation_rad!r}")
+        check_ranges(self, {"scale": Bound(0.0, low_open=True, finite=True, symbol="K_s"),
+                            "rotation_rad": Bound(finite=True)}, InvalidInputError)
         offset = tuple(float(v) for v in np.asarray(self.offset_m, dtype=np.float64).ravel())
         if len(offset) != 2 or not np.all(np.isfinite(offset)):
             raise InvalidInputError(f"offset_m must be 2 finite values in [m], got "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from app.checks import Bound, check_ranges
+from app.checks import Bound, check_ranges, check_value
 from app.errors import ConfigError, choices_message
 
 COMMANDER_MODES = ("discrete", "continuous")
@@ -75,9 +75,8 @@ class DebounceConfig:
     leave_frames: int = 3
 
     def __post_init__(self) -> None:
-        if self.enter_frames < 1 or self.leave_frames < 1:
-            raise ConfigError("enter_frames and leave_frames must be ≥ 1, got "
-                              f"{self.enter_frames} and {self.leave_frames}")
+        check_ranges(self, {"enter_frames": Bound(1, integer=True, symbol="k"),
+                            "leave_frames": Bound(1, integer=True, symbol="m")})
 
 
 @dataclass(frozen=True)
@@ -157,6 +156,5 @@ class CommanderConfig:
 
 def validate_frames_to_pick(n: int) -> int:
     """N must be an integer ≥ 1; returns it."""
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ConfigError(f"frames_to_pick (N) must be an integer ≥ 1, got {n!r}")
-    return n
+    check_value("frames_to_pick", n, Bound(1, integer=True, symbol="N"))
+    return int(n)

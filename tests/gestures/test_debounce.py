@@ -43,5 +43,9 @@ def test_one_one_passes_through():
 
 
 def test_invalid_counts_are_refused():
-    with pytest.raises(ConfigError, match="≥ 1"):
+    with pytest.raises(ConfigError, match=r"^enter_frames \(k\) must be an integer >= 1, got 0"):
         DebounceConfig(0, 1)
+    with pytest.raises(ConfigError, match=r"^leave_frames \(m\) must be an integer >= 1, got 0"):
+        DebounceConfig(1, 0)
+    with pytest.raises(ConfigError, match=r"enter_frames \(k\) must be an integer"):
+        DebounceConfig(1.5, 1)
