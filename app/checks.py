@@ -6,7 +6,8 @@ A config's ``__post_init__`` names each field's allowed interval once::
                         "ui_rate_hz": Bound(0.0, 30.0, low_open=True, unit="Hz")})
 
 and a value outside it (or NaN, or not a number) raises the project's error naming the
-field, the interval and the value given; ``check_value`` checks one value the same way. Rules between fields (``min <= max``) stay in the
+field, the interval and the value given; ``check_value`` checks one value the same way,
+and ``finite_matrix`` an array's shape and finiteness. Rules between fields (``min <= max``) stay in the
 ``__post_init__`` that needs them.
 """
 
@@ -17,7 +18,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from numbers import Integral, Real
 
-from app.errors import ConfigError, HandsFreeError
+import numpy as np
+
+from app.errors import ConfigError, HandsFreeError, InvalidInputError
 
 
 @dataclass(frozen=True)
@@ -91,6 +94,16 @@ def check_value(name: str, value: object, bound: Bound,
     shown = value if isinstance(value, Real) and not isinstance(value, bool) else repr(value)
     label = f"{name} ({bound.symbol})" if bound.symbol else name
     raise error(f"{label} must be {bound.describe()}, got {shown}; set it within that range")
+
+
+def finite_matrix(name: str, value: object, shape: tuple[int, ...],
+                  error: type[HandsFreeError] = InvalidInputError) -> np.ndarray:
+    """``value`` as a float64 array of ``shape`` with every entry finite; else ``error``:
+    "<name> must be a finite (r, c) matrix, got shape (…)"."""
+    array = np.asarray(value, dtype=np.float64)
+    if array.shape != shape or not np.all(np.isfinite(array)):
+        raise error(f"{name} must be a finite {shape} matrix, got shape {array.shape}")
+    return array
 
 
 def _num(x: float) -> str:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-from app.errors import HandsFreeError
+from app.errors import HandsFreeError, choices_message
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "serve": ("app.ui.serve", "start the web app (default when no command is given)"),
@@ -42,8 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         command = args.pop(0)
     if command not in COMMANDS:
-        print(f"handsfree: unknown command {command!r}; valid choices: {', '.join(COMMANDS)}",
-              file=sys.stderr)
+        print(f"handsfree: {choices_message('command', command, COMMANDS)}", file=sys.stderr)
         return 2
     module = importlib.import_module(COMMANDS[command][0])
     try:

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from app.checks import Bound, check_ranges
-from app.errors import ConfigError
+from app.errors import ConfigError, choices_message
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_PROFILE = REPO_ROOT / "calibration" / "default.yaml"
@@ -98,6 +98,12 @@ class SourceConfig:
                               f"{self.reopen_min_s} and {self.reopen_max_s}")
 
 
+BRIDGES = ("sim", "ros")
+"""The robot bridges: the simulated arm in the app, or a real one over rosbridge."""
+
+TRACKER_MODELS = ("full", "lite")
+"""The hand landmark model sizes (MediaPipe's full and lite)."""
+
 TRACKER_BACKENDS = ("auto", "openvino", "torch", "litert")
 """The HandTracker's runtimes (``app.perception.runtime.BACKENDS``, which a test keeps equal;
 config sits below perception, so it names them itself)."""
@@ -128,11 +134,10 @@ class PipelineConfig:
     max_hands: int = 1
 
     def __post_init__(self) -> None:
-        if self.model not in ("full", "lite"):
-            raise ConfigError(f"unknown model {self.model!r}; valid choices: full, lite")
+        if self.model not in TRACKER_MODELS:
+            raise ConfigError(choices_message("model", self.model, TRACKER_MODELS))
         if self.backend not in TRACKER_BACKENDS:
-            raise ConfigError(f"unknown backend {self.backend!r}; valid choices: "
-                              + ", ".join(TRACKER_BACKENDS))
+            raise ConfigError(choices_message("backend", self.backend, TRACKER_BACKENDS))
         check_ranges(self, {
             "restart_backoff_s": Bound(0.0, unit="s"),
             "frame_wait_s": Bound(0.0, low_open=True, unit="s"),
@@ -171,5 +176,5 @@ class AppConfig:
     record_max_episode_s: float | None = None
 
     def __post_init__(self) -> None:
-        if self.bridge not in ("sim", "ros"):
-            raise ConfigError(f"unknown bridge {self.bridge!r}; valid choices: sim, ros")
+        if self.bridge not in BRIDGES:
+            raise ConfigError(choices_message("bridge", self.bridge, BRIDGES))

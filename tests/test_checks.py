@@ -4,7 +4,7 @@ names the field, the rule and the value."""
 import numpy as np
 import pytest
 
-from app.checks import Bound, check_ranges, check_value
+from app.checks import Bound, check_ranges, check_value, finite_matrix
 from app.config import PipelineConfig, ServerConfig, SourceConfig
 from app.errors import ConfigError, InvalidInputError
 from app.robot import SafetyConfig
@@ -56,3 +56,10 @@ def test_bound_edges(bound, value, ok):
     else:
         with pytest.raises(ConfigError, match="^x must be"):
             check_ranges(Cfg(), {"x": bound})
+
+
+@pytest.mark.parametrize("value", [np.zeros((3, 2)), [[1.0, np.nan], [0.0, 1.0]], [1.0, 2.0]])
+def test_finite_matrix_refuses_other_shapes_and_non_finite_entries(value):
+    with pytest.raises(InvalidInputError, match=r"^A must be a finite \(2, 2\) matrix, got shape"):
+        finite_matrix("A", value, (2, 2))
+    assert finite_matrix("A", [[1, 2], [3, 4]], (2, 2)).dtype == np.float64

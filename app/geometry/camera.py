@@ -13,6 +13,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.checks import finite_matrix
 from app.errors import CalibrationError, InvalidInputError
 from app.geometry.board import Board, BoardDetection
 
@@ -111,10 +112,8 @@ class CameraCalibration:
     std_intrinsics: np.ndarray = field(default_factory=lambda: np.full(4, np.nan))
 
     def __post_init__(self) -> None:
-        K = np.asarray(self.K, dtype=np.float64)
+        K = finite_matrix("K", self.K, (3, 3))
         dist = np.asarray(self.dist, dtype=np.float64).ravel()
-        if K.shape != (3, 3) or not np.all(np.isfinite(K)):
-            raise InvalidInputError(f"K must be a finite (3, 3) matrix, got shape {K.shape}")
         if K[0, 0] <= 0 or K[1, 1] <= 0 or not np.allclose(K[2], [0, 0, 1]) or K[1, 0] != 0:
             raise InvalidInputError(f"K must be [[fx, s, cx], [0, fy, cy], [0, 0, 1]] with "
                                     f"fx, fy > 0, got {K.tolist()}")

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from app.checks import finite_matrix
 from app.errors import CalibrationError, InvalidInputError
 from app.geometry.board import Board
 from app.geometry.camera import CameraCalibration
@@ -44,11 +45,8 @@ class WorkspacePlane:
         check_rigid(T, "T_camera_plane")
         object.__setattr__(self, "T_camera_plane", T)
         if self.pose_covariance is not None:
-            cov = np.asarray(self.pose_covariance, dtype=np.float64)
-            if cov.shape != (6, 6) or not np.all(np.isfinite(cov)):
-                raise InvalidInputError(f"pose_covariance must be a finite (6, 6) matrix, got "
-                                        f"shape {cov.shape}")
-            object.__setattr__(self, "pose_covariance", cov)
+            object.__setattr__(self, "pose_covariance",
+                               finite_matrix("pose_covariance", self.pose_covariance, (6, 6)))
         if self.camera_center_h[2] == 0:
             raise InvalidInputError("the camera centre lies in the table plane")
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.checks import finite_matrix
 from app.errors import CalibrationError, InvalidInputError, choices_message
 from app.transform import Transform
 
@@ -48,10 +49,7 @@ class RobotFit:
     loo_errors_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self) -> None:
-        T = np.asarray(self.T_robot_workspace, dtype=np.float64)
-        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-            raise InvalidInputError(f"T_robot_workspace must be a finite (4, 4) matrix, got "
-                                    f"shape {T.shape}")
+        T = finite_matrix("T_robot_workspace", self.T_robot_workspace, (4, 4))
         if self.method not in FIT_METHODS + ("given",):
             raise InvalidInputError(choices_message("fit method", self.method,
                                                     FIT_METHODS + ("given",)))

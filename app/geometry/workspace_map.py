@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.checks import Bound, check_ranges
+from app.checks import Bound, check_ranges, finite_matrix
 from app.errors import CalibrationError, InvalidInputError, choices_message
 
 MAP_METHODS = ("similarity", "affine")
@@ -46,10 +46,7 @@ class WorkspaceMap:
         object.__setattr__(self, "rotation_rad", float(self.rotation_rad))
         object.__setattr__(self, "offset_m", offset)
         if self.affine is not None:
-            A = np.asarray(self.affine, dtype=np.float64)
-            if A.shape != (2, 3) or not np.all(np.isfinite(A)):
-                raise InvalidInputError(f"affine must be a finite (2, 3) matrix, got shape "
-                                        f"{A.shape}")
+            A = finite_matrix("affine", self.affine, (2, 3))
             if abs(np.linalg.det(A[:, :2])) < 1e-9:
                 raise InvalidInputError("affine map is singular (it squashes W onto a line)")
             object.__setattr__(self, "affine", A)

@@ -19,8 +19,8 @@ import numpy as np
 from app.errors import ConfigError
 from app.record.episode import EpisodeModel, EpisodeStatus
 from app.record.sample import sample_of
-from app.write_queue import WriteQueue
 from app.types import Gesture
+from app.write_queue import WriteQueue
 
 _log = logging.getLogger(__name__)
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.errors import InvalidInputError, choices_message
 from app.transform import Transform
 
 _FINGERS = {
@@ -47,7 +48,7 @@ def hand_skeleton(pose: str) -> np.ndarray:
     joints (keypoints 5, 9, 13, 17), MediaPipe's layout.
     """
     if pose not in ("open", "index"):
-        raise ValueError(f"unknown pose {pose!r}; valid choices: open, index")
+        raise InvalidInputError(choices_message("demo hand pose", pose, ("open", "index")))
     keypoints = [np.zeros(3)]
     for name in _ORDER:
         base, lengths, direction = _FINGERS[name]
