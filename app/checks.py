@@ -65,12 +65,12 @@ class Bound:
         """The rule in words: "in (0, 30] Hz", "an integer >= 1", "a finite number >= 0 s"."""
         kind = "an integer " if self.integer else "a finite number " if self.finite else ""
         if self.low is not None and self.high is not None:
-            rule = (f"in {'(' if self.low_open else '['}{_num(self.low)}, "
-                    f"{_num(self.high)}{')' if self.high_open else ']'}")
+            rule = (f"in {'(' if self.low_open else '['}{_as_text(self.low)}, "
+                    f"{_as_text(self.high)}{')' if self.high_open else ']'}")
         elif self.low is not None:
-            rule = f"{'>' if self.low_open else '>='} {_num(self.low)}"
+            rule = f"{'>' if self.low_open else '>='} {_as_text(self.low)}"
         elif self.high is not None:
-            rule = f"{'<' if self.high_open else '<='} {_num(self.high)}"
+            rule = f"{'<' if self.high_open else '<='} {_as_text(self.high)}"
         else:
             rule = "a number" if not kind else ""
         text = (kind + rule).strip()
@@ -106,6 +106,6 @@ def finite_matrix(name: str, value: object, shape: tuple[int, ...],
     return array
 
 
-def _num(x: float) -> str:
+def _as_text(x: float) -> str:
     """1.0 → "1", 0.5 → "0.5" (bounds read like the code that sets them)."""
     return f"{x:g}"
