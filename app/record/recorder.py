@@ -90,10 +90,11 @@ class Recorder:
         return self._queue.drain(timeout_s)
 
     def close(self) -> None:
-        """Save nothing more: an episode still open is discarded (it was not stopped);
-        finish the MCAP file."""
+        """Shut down cleanly: an episode still open is saved like a *Stop & save* (nothing
+        recorded is lost on a clean stop: Ctrl-C, SIGTERM, ``app.stop``); finish the MCAP
+        file; return once everything queued is written."""
         if self.model.status.recording:
-            self.discard()
+            self.stop()
         self._queue.control(("close",))
         self._queue.close()
 

@@ -98,8 +98,8 @@ class TeleopSession:
         self.pipeline.add_listener(record)
 
     def stop(self) -> None:
-        """Stop the pipeline, the recorders and the robot loop; the robot holds (an
-        episode still open is discarded: it was not stopped)."""
+        """Stop the pipeline, then the recorders (an episode still open is saved with
+        every frame the pipeline published), then the robot loop; the robot holds."""
         self.pipeline.stop()
         if self.recorder is not None:
             self.recorder.close()

@@ -1,5 +1,6 @@
 """Episodes recorded through the real app (demo source, sim robot, HTTP API), read back
-with the independent readers; a SIGKILL mid-episode loses only that episode."""
+with the independent readers; a SIGKILL mid-episode loses only that episode, a Ctrl-C
+saves it."""
 
 from __future__ import annotations
 
@@ -157,6 +158,39 @@ def test_sigkill_mid_episode_keeps_the_saved_episodes(tmp_path):
     assert check(root) == [] and "cut short" in staging_note(root)
     writer = LeRobotWriter(root)  # the next session cleans up and appends after episode 0
     assert not (root / ".staging").exists() and writer.total_episodes == 1
+
+
+@pytest.mark.slow
+def test_ctrl_c_mid_episode_saves_the_open_episode(tmp_path):
+    """A clean stop loses nothing: Ctrl-C while an episode is being recorded saves it."""
+    root = tmp_path / "ds"
+    port, api_port = free_port(), free_port()
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "serve", "--source", "demo", "--host", "127.0.0.1",
+         "--port", str(port), "--api-port", str(api_port), "--dataset", str(root)],
+        cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    api = f"http://127.0.0.1:{api_port}"
+    try:
+        _wait(lambda: _reachable(api), timeout=90)
+        token = _http("POST", f"{api}/api/control")[1]["token"]
+        _episode(api, token, "open at Ctrl-C", 15)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(60) == 0, proc.stderr.read().decode() if proc.stderr else ""
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+    assert info(root)["total_episodes"] == 1
+    frames = load_frames(root)
+    assert len(frames) == info(root)["total_frames"] >= 15
+    assert list(load_episodes(root)["length"]) == [len(frames)]
+    assert list(load_tasks(root).index) == ["open at Ctrl-C"]
+    video = root / "videos/observation.images.camera/chunk-000/file-000.mp4"
+    assert len(decode_at(video, list(frames["timestamp"]))) == len(frames)
+    from app.record.inspect import check
+
+    assert check(root) == [] and not (root / ".staging").exists()
 
 
 def _reachable(api: str) -> bool:

@@ -7,7 +7,7 @@ import time
 import cv2
 import numpy as np
 import pytest
-from readers import load_episodes
+from readers import decode_at, info, load_episodes, load_frames, load_tasks, psnr_db
 
 from app.errors import ConfigError, InvalidInputError
 from app.record import AutoSplit, LeRobotWriter, Recorder
@@ -92,3 +92,30 @@ def test_commands_are_refused_in_the_wrong_state_or_without_a_dataset(tmp_path):
     recorder.close()
     with pytest.raises(ConfigError, match="--dataset"):
         Recorder(None).start("x")
+
+
+def test_an_episode_open_at_shutdown_is_saved_and_reads_back(tmp_path, testdata):
+    """A clean stop (Ctrl-C, SIGTERM, app.stop) closes the recorder mid-episode: the episode
+    is saved with every frame offered, as a Stop & save would, and the readers find it."""
+    image = _image(testdata)
+    root = tmp_path / "ds"
+    recorder = Recorder(LeRobotWriter(root, fps=30))
+    recorder.start("saved at shutdown")
+    for i in range(12):
+        recorder.on_snapshot(_snap(i, image))
+    assert recorder.status.recording and recorder.status.frames == 12
+    recorder.close()  # no stop(): the app is shutting down
+    assert info(root)["total_episodes"] == 1 and info(root)["total_frames"] == 12
+    frames = load_frames(root)
+    assert list(frames["frame_index"]) == list(range(12))
+    np.testing.assert_allclose(np.asarray(frames["observation.state"])[:, 0],
+                               [0.01 * i for i in range(12)], atol=1e-6)
+    assert list(load_episodes(root)["length"]) == [12]
+    assert list(load_tasks(root).index) == ["saved at shutdown"]
+    video = root / "videos/observation.images.camera/chunk-000/file-000.mp4"
+    decoded = decode_at(video, list(frames["timestamp"]))
+    assert len(decoded) == 12 and min(psnr_db(d, image) for d in decoded) > 30.0
+    assert not (root / ".staging").exists()
+    from app.record.inspect import check
+
+    assert check(root) == []
