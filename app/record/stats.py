@@ -1,15 +1,25 @@
-"""Per-feature statistics as LeRobot keeps them: min, max, mean, std, count.
+"""Per-feature statistics as LeRobot keeps them: min, max, mean, std, count, and for the
+numeric features the quantiles q01, q10, q50, q90, q99 (LeRobot's ``DEFAULT_QUANTILES``,
+keyed ``q{percent:02d}``; its quantile normalisation reads q01 / q99).
 
 Vectors are reduced over frames (one value per element); the camera over frames and
-pixels per channel, in RGB order, scaled to [0, 1], shaped (3, 1, 1). NaN entries (no
-hand, no target) are left out of the numbers.
+pixels per channel, in RGB order, scaled to [0, 1], shaped (3, 1, 1) (no quantiles: it is
+summed as it arrives, not kept). NaN entries (no hand, no target) are left out of the
+numbers; an element that is NaN in every frame reads 0.
+
+An episode's quantiles are exact (``numpy.nanquantile``, linear interpolation). Over
+several episodes (``stats.json``) they are the count-weighted mean of the episodes'
+quantiles, LeRobot 0.4's ``aggregate_feature_stats`` rule: an approximation of the
+dataset's quantiles, which are never recomputed from all data. Where either side lacks
+them (a dataset recorded before they were written), the merged stats carry none.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-STATS = ("min", "max", "mean", "std", "count")
+QUANTILES = {"q01": 0.01, "q10": 0.10, "q50": 0.50, "q90": 0.90, "q99": 0.99}
+"""LeRobot's quantile keys and the probabilities they stand for."""
 
 
 def vector_stats(values: np.ndarray) -> dict[str, np.ndarray]:
@@ -19,6 +29,8 @@ def vector_stats(values: np.ndarray) -> dict[str, np.ndarray]:
     with np.errstate(all="ignore"), _quiet():
         out = {"min": np.nanmin(v, axis=0), "max": np.nanmax(v, axis=0),
                "mean": np.nanmean(v, axis=0), "std": np.nanstd(v, axis=0)}
+        for key, q in QUANTILES.items():
+            out[key] = np.nanquantile(v, q, axis=0)
     out = {k: np.nan_to_num(a, nan=0.0) for k, a in out.items()}
     out["count"] = np.array([int(np.max(count)) if count.size else 0])
     return out
@@ -44,8 +56,12 @@ def merge(a: dict[str, np.ndarray] | None, b: dict[str, np.ndarray]) -> dict[str
     mean = (na * ma + nb * mb) / n
     var = (na * (np.asarray(a["std"], float) ** 2 + (ma - mean) ** 2)
            + nb * (np.asarray(b["std"], float) ** 2 + (mb - mean) ** 2)) / n
-    return {"min": np.minimum(a["min"], b["min"]), "max": np.maximum(a["max"], b["max"]),
-            "mean": mean, "std": np.sqrt(var), "count": np.array([int(na + nb)])}
+    merged = {"min": np.minimum(a["min"], b["min"]), "max": np.maximum(a["max"], b["max"]),
+              "mean": mean, "std": np.sqrt(var), "count": np.array([int(na + nb)])}
+    for key in QUANTILES:
+        if key in a and key in b:
+            merged[key] = (na * np.asarray(a[key], float) + nb * np.asarray(b[key], float)) / n
+    return merged
 
 
 def to_json(stats: dict[str, dict[str, np.ndarray]]) -> dict:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import cv2
@@ -155,3 +156,62 @@ def test_bad_input_is_refused_and_never_corrupts_the_dataset(tmp_path, testdata)
     (tmp_path / "other" / "notes.txt").write_text("mine")
     with pytest.raises(ConfigError, match="not empty"):
         LeRobotWriter(tmp_path / "other")
+
+
+NUMERIC = ("observation.state", "action", "observation.hand.keypoints_px",
+           "observation.gesture", "observation.target_R", "observation.latency_ms",
+           "timestamp", "index")
+
+
+def _array(column) -> np.ndarray:
+    """A parquet list column as pandas gives it (object arrays of arrays) → (N, ...) float."""
+    def nested(v):
+        return [nested(x) for x in v] if isinstance(v, (list, np.ndarray)) and \
+            np.asarray(v).dtype == object else np.asarray(v, np.float64)
+    return np.array([nested(v) for v in column], np.float64)
+
+
+def _quantile(values: np.ndarray, q: float) -> np.ndarray:
+    """numpy's quantile over frames, NaN left out; an element NaN in every frame reads 0
+    (the stats' rule, as for min, max, mean and std)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nan_to_num(np.nanquantile(values, q, axis=0), nan=0.0)
+
+
+def test_stats_carry_lerobots_quantiles_exact_per_episode_and_count_weighted_over_them(
+        tmp_path, testdata):
+    import pandas as pd
+
+    root = tmp_path / "ds"
+    images = _images(testdata, 14)
+    _record(LeRobotWriter(root, fps=30), images[:9], "first")
+    data0 = pd.read_parquet(root / "data/chunk-000/file-000.parquet")
+    one = json.loads((root / "meta" / "stats.json").read_text())
+    for key in NUMERIC:  # one episode: the quantiles of exactly the recorded data
+        values = _array(data0[key])
+        values = values if values.ndim > 1 else values[:, None]
+        for name, q in (("q01", 0.01), ("q10", 0.10), ("q50", 0.50), ("q90", 0.90),
+                        ("q99", 0.99)):
+            np.testing.assert_allclose(one[key][name], _quantile(values, q),
+                                       rtol=1e-6, atol=1e-6, err_msg=f"{key} {name}")
+    assert "q01" not in one["observation.images.camera"]
+
+    _record(LeRobotWriter(root, fps=30), images[9:], "second", t0=300.0)  # a new session
+    data1 = pd.read_parquet(root / "data/chunk-000/file-001.parquet")
+    episodes = load_episodes(root)
+    both = json.loads((root / "meta" / "stats.json").read_text())
+    for key in NUMERIC:
+        per_episode, counts = [], []
+        for ep, data in ((0, data0), (1, data1)):
+            values = _array(data[key])
+            values = values if values.ndim > 1 else values[:, None]
+            q99 = _quantile(values, 0.99)
+            np.testing.assert_allclose(_array([episodes[f"stats/{key}/q99"][ep]])[0], q99,
+                                       rtol=1e-6, atol=1e-6, err_msg=f"episode {ep} {key}")
+            per_episode.append(q99)
+            counts.append(int(np.isfinite(values).sum(axis=0).max()))
+        weighted = (counts[0] * per_episode[0] + counts[1] * per_episode[1]) / sum(counts)
+        np.testing.assert_allclose(both[key]["q99"], weighted, rtol=1e-6, atol=1e-6,
+                                   err_msg=f"stats.json {key}")
+    assert both["observation.hand.keypoints_px"]["count"] == [8 + 4]  # frame 0 has no hand
