@@ -215,3 +215,14 @@ def test_stats_carry_lerobots_quantiles_exact_per_episode_and_count_weighted_ove
         np.testing.assert_allclose(both[key]["q99"], weighted, rtol=1e-6, atol=1e-6,
                                    err_msg=f"stats.json {key}")
     assert both["observation.hand.keypoints_px"]["count"] == [8 + 4]  # frame 0 has no hand
+
+
+def test_merging_with_stats_written_without_quantiles_claims_none():
+    from app.record import stats as S
+
+    old = {k: v for k, v in S.vector_stats(np.arange(6.0)[:, None]).items()
+           if k not in S.QUANTILES}
+    new = S.vector_stats(np.arange(4.0)[:, None])
+    merged = S.merge(old, new)
+    assert merged["count"].tolist() == [10] and not set(S.QUANTILES) & set(merged)
+    assert S.merge(new, new)["q50"].tolist() == [1.5]
