@@ -128,17 +128,8 @@ def test_demo_episodes_through_the_app_read_back(tmp_path):
 
 @pytest.mark.slow
 def test_sigkill_mid_episode_keeps_the_saved_episodes(tmp_path):
-    root = tmp_path / "ds"
-    port, api_port = free_port(), free_port()
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--source", "demo", "--host", "127.0.0.1",
-         "--port", str(port), "--api-port", str(api_port), "--dataset", str(root)],
-        cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    api = f"http://127.0.0.1:{api_port}"
+    root, proc, api, token = _serve_demo(tmp_path / "ds")
     try:
-        _wait(lambda: _reachable(api), timeout=90)
-        token = _http("POST", f"{api}/api/control")[1]["token"]
         _episode(api, token, "kept", 10)
         _http("POST", f"{api}/api/record", {"action": "stop"}, token)
         _wait(lambda: (root / "meta" / "info.json").is_file()
@@ -163,17 +154,8 @@ def test_sigkill_mid_episode_keeps_the_saved_episodes(tmp_path):
 @pytest.mark.slow
 def test_ctrl_c_mid_episode_saves_the_open_episode(tmp_path):
     """A clean stop loses nothing: Ctrl-C while an episode is being recorded saves it."""
-    root = tmp_path / "ds"
-    port, api_port = free_port(), free_port()
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--source", "demo", "--host", "127.0.0.1",
-         "--port", str(port), "--api-port", str(api_port), "--dataset", str(root)],
-        cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    api = f"http://127.0.0.1:{api_port}"
+    root, proc, api, token = _serve_demo(tmp_path / "ds")
     try:
-        _wait(lambda: _reachable(api), timeout=90)
-        token = _http("POST", f"{api}/api/control")[1]["token"]
         _episode(api, token, "open at Ctrl-C", 15)
         proc.send_signal(signal.SIGINT)
         assert proc.wait(60) == 0, proc.stderr.read().decode() if proc.stderr else ""
@@ -191,6 +173,26 @@ def test_ctrl_c_mid_episode_saves_the_open_episode(tmp_path):
     from app.record.inspect import check
 
     assert check(root) == [] and not (root / ".staging").exists()
+
+
+def _serve_demo(root: Path):
+    """``handsfree serve --source demo --dataset root`` in a child process, once its API
+    answers; returns the dataset folder, the process, the API's URL and a control token."""
+    port, api_port = free_port(), free_port()
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "serve", "--source", "demo", "--host", "127.0.0.1",
+         "--port", str(port), "--api-port", str(api_port), "--dataset", str(root)],
+        cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    api = f"http://127.0.0.1:{api_port}"
+    try:
+        _wait(lambda: _reachable(api), timeout=90)
+        token = _http("POST", f"{api}/api/control")[1]["token"]
+    except (AssertionError, OSError, KeyError):
+        proc.kill()
+        proc.wait(10)
+        raise
+    return root, proc, api, token
 
 
 def _reachable(api: str) -> bool:
