@@ -4,7 +4,7 @@ names the field, the rule and the value."""
 import numpy as np
 import pytest
 
-from app.checks import Bound, check_ranges
+from app.checks import Bound, check_ranges, check_value, finite_matrix
 from app.config import PipelineConfig, ServerConfig, SourceConfig
 from app.errors import ConfigError, InvalidInputError
 from app.robot import SafetyConfig
@@ -24,6 +24,12 @@ def test_out_of_range_config_names_field_rule_and_value(make, text):
         make()
     assert str(refused.value).startswith(text)
     assert "set it within that range" in str(refused.value)
+
+
+def test_a_symbol_follows_the_field_and_one_value_is_checked_the_same_way():
+    with pytest.raises(ConfigError, match=r"^n \(N\) must be an integer >= 1, got 0; set it"):
+        check_value("n", 0, Bound(1, integer=True, symbol="N"))
+    check_value("n", 3, Bound(1, integer=True, symbol="N"))
 
 
 def test_in_range_values_of_numpy_types_and_optional_none_pass():
@@ -50,3 +56,10 @@ def test_bound_edges(bound, value, ok):
     else:
         with pytest.raises(ConfigError, match="^x must be"):
             check_ranges(Cfg(), {"x": bound})
+
+
+@pytest.mark.parametrize("value", [np.zeros((3, 2)), [[1.0, np.nan], [0.0, 1.0]], [1.0, 2.0]])
+def test_finite_matrix_refuses_other_shapes_and_non_finite_entries(value):
+    with pytest.raises(InvalidInputError, match=r"^A must be a finite \(2, 2\) matrix, got shape"):
+        finite_matrix("A", value, (2, 2))
+    assert finite_matrix("A", [[1, 2], [3, 4]], (2, 2)).dtype == np.float64

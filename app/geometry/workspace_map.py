@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.checks import Bound, check_ranges, finite_matrix
 from app.errors import CalibrationError, InvalidInputError, choices_message
 
 MAP_METHODS = ("similarity", "affine")
@@ -35,11 +36,8 @@ class WorkspaceMap:
     bounds_m: tuple[float, float, float, float] | None = None
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.scale) and self.scale > 0):
-            raise InvalidInputError(f"workspace scale K_s must be finite and > 0, got "
-                                    f"{self.scale!r}")
-        if not np.isfinite(self.rotation_rad):
-            raise InvalidInputError(f"rotation_rad must be finite, got {self.rotation_rad!r}")
+        check_ranges(self, {"scale": Bound(0.0, low_open=True, finite=True, symbol="K_s"),
+                            "rotation_rad": Bound(finite=True)}, InvalidInputError)
         offset = tuple(float(v) for v in np.asarray(self.offset_m, dtype=np.float64).ravel())
         if len(offset) != 2 or not np.all(np.isfinite(offset)):
             raise InvalidInputError(f"offset_m must be 2 finite values in [m], got "
@@ -48,10 +46,7 @@ class WorkspaceMap:
         object.__setattr__(self, "rotation_rad", float(self.rotation_rad))
         object.__setattr__(self, "offset_m", offset)
         if self.affine is not None:
-            A = np.asarray(self.affine, dtype=np.float64)
-            if A.shape != (2, 3) or not np.all(np.isfinite(A)):
-                raise InvalidInputError(f"affine must be a finite (2, 3) matrix, got shape "
-                                        f"{A.shape}")
+            A = finite_matrix("affine", self.affine, (2, 3))
             if abs(np.linalg.det(A[:, :2])) < 1e-9:
                 raise InvalidInputError("affine map is singular (it squashes W onto a line)")
             object.__setattr__(self, "affine", A)
