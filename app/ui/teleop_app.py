@@ -33,7 +33,7 @@ from app.sources import FrameSource, PushSource
 from app.teleop.session import TeleopSession
 from app.ui.api import ApiServer
 from app.ui.control_arbiter import ControlArbiter
-from app.ui.demo_board_panel import DemoBoardPanel
+from app.ui.demo_board import DemoBoard
 from app.ui.operator_page import OperatorPage
 from app.ui.scene import SceneGeometry, SceneView
 from app.worker import Worker
@@ -237,8 +237,7 @@ class TeleopApp:
         with calibration:
             source = self.pipeline.source
             if isinstance(source, DemoSource):
-                with server.gui.add_folder("Demo board", expand_by_default=False):
-                    self.demo_board = DemoBoardPanel(server, source)
+                self.demo_board = DemoBoard(source)
             self.wizard = self._mount_wizard(server)
 
     def _source_spec(self) -> str:
@@ -271,7 +270,8 @@ class TeleopApp:
                                  markers_w=default_markers_w(ws.size_m),
                                  workspace_size_m=ws.size_m,
                                  T_robot_workspace_shown=np.asarray(
-                                     self.mapper.profile.robot.T_robot_workspace, float))
+                                     self.mapper.profile.robot.T_robot_workspace, float),
+                                 demo_board=getattr(self, "demo_board", None))
 
     def _pause_teleop(self) -> None:
         """The wizard moves the arm: teleoperation lets go (deadman off); the controls show it."""

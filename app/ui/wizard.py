@@ -35,7 +35,9 @@ from app.geometry.camera import CameraCalibrationConfig
 from app.geometry.master import WorkspaceMaster
 from app.geometry.profile import CalibrationProfile
 from app.robot.tool_links import ToolLink
+from app.ui.demo_board import DemoBoard
 from app.ui.wizard_camera import CameraStep
+from app.ui.wizard_demo import DemoBoardSwitches
 from app.ui.wizard_jog import JogControls
 from app.ui.wizard_plane import PlaneStep
 from app.ui.wizard_robot import RobotStep
@@ -103,6 +105,8 @@ class CalibrationWizard:
     master: the printed workspace master step 2 can use instead of the board (the
         paper's 13 markers by default).
     scene_root: scene node whose frame is the robot frame R.
+    demo_board: on the demo source, what draws a board into its image: steps 1 and 2 then
+        show switches that hold one up to the camera / lay one on the table.
     """
 
     def __init__(self, server: viser.ViserServer, get_frame: FrameGetter, *,
@@ -116,7 +120,8 @@ class CalibrationWizard:
                  board: Board | None = None, master: WorkspaceMaster | None = None,
                  scene_root: str = "/calibration",
                  config: WizardConfig | None = None,
-                 workspace_size_m: tuple[float, float] | None = None) -> None:
+                 workspace_size_m: tuple[float, float] | None = None,
+                 demo_board: DemoBoard | None = None) -> None:
         self.config = config or WizardConfig()
         self._server = server
         self._get_frame = get_frame
@@ -151,6 +156,8 @@ class CalibrationWizard:
                                  if workspace_size_m is None
                                  else np.asarray(workspace_size_m, float) / 2,
                                  workspace_size_m=workspace_size_m)
+            self.demo = None if demo_board is None else DemoBoardSwitches(
+                server, demo_board, self.camera, self.plane, lambda: self.draft.board)
         self.gui = WizardGui(folder, steps, live)
         self._steps: tuple[CameraStep | PlaneStep | RobotStep | SaveStep, ...] = (
             self.camera, self.plane, self.robot, self.save)
@@ -186,6 +193,8 @@ class CalibrationWizard:
         self.robot.set_visible(self.step == 2)
         self.gui.live.visible = self.step in (0, 1, 3)
         self._steps[self.step].on_enter()
+        if self.demo is not None:
+            self.demo.enter(self.step)
         if self._on_step is not None:
             self._on_step(self.step)
         self.refresh()

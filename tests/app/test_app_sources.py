@@ -146,7 +146,7 @@ def test_default_profile_is_the_demo_rig() -> None:
 def test_demo_board_on_the_table_is_detected_where_the_rig_puts_it() -> None:
     from app.geometry.board import Board
     from app.sim.board_render import board_overlay
-    from app.ui.demo_board_panel import table_board_pose
+    from app.ui.demo_board import table_board_pose
 
     source = DemoSource(SourceConfig())
     board = Board.parse("chessboard:9x6:25mm")

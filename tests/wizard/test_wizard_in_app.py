@@ -54,22 +54,67 @@ def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_
 
 def test_demo_board_follows_a_new_demo_source():
     """Switching the source away from the demo and back opens a new DemoSource; the demo
-    board panel must draw into that one, not the stopped source it was built with."""
+    board of step 1 must draw into that one, not the stopped source it was built with."""
     config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
                        source=SourceConfig(spec="demo", fps=10.0))
     app = TeleopApp(config)
     app.start()
     try:
         first = app.pipeline.source
-        app.demo_board.handles.mode.value = "camera views"
+        app.wizard.show_step(0)
+        app.wizard.demo.held.value = True
         assert not first.show_hand and first._overlays
         app.switch_source("browser")
         app.switch_source("demo")
         second = app.pipeline.source
         assert second is not first
         assert not second.show_hand and len(second._overlays) == 1
-        app.demo_board.handles.mode.value = "off"
+        app.wizard.demo.held.value = False
         assert second.show_hand and not second._overlays
+    finally:
+        app.stop()
+
+
+@pytest.mark.slow
+def test_the_demo_board_switches_live_in_the_steps_that_use_them():
+    """On the demo, step 1 holds a board up (the hand steps away), step 2 lays it on the
+    table, both of step 1's board; leaving a step takes its board away."""
+    from app.geometry.board import Board
+
+    config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
+                       source=SourceConfig(spec="demo", fps=10.0))
+    app = TeleopApp(config)
+    app.start()
+    try:
+        wizard, source = app.wizard, app.pipeline.source
+        demo = wizard.demo
+        assert demo.held._impl.parent_container_id == wizard.camera.gui.folder._impl.uuid
+        assert demo.on_table._impl.parent_container_id == wizard.plane.gui.folder._impl.uuid
+        assert demo.held.order < wizard.camera.gui.capture.order
+        assert demo.on_table.order < wizard.plane.gui.detect.order
+
+        def board_found(frames: int = 4) -> bool:
+            """The board in any of the next ``frames`` frames (the demo's moving hand
+            may cover it in one)."""
+            for _ in range(frames):
+                frame = source.wait_newer(source.latest().index + 1, 5.0)
+                if wizard.draft.board.detect(frame.image_bgr) is not None:
+                    return True
+            return False
+
+        wizard.show_step(0)
+        wizard.draft.board = Board.chessboard(9, 6, 0.025)
+        assert not board_found()
+        demo.held.value = True
+        assert not source.show_hand and board_found()
+        demo.next_view.value = True  # a press
+        assert board_found()
+        wizard.show_step(1)  # step 1's board goes away
+        assert not demo.held.value and source.show_hand and not source._overlays
+        demo.on_table.value = True
+        assert source.show_hand and board_found()
+        wizard.show_step(2)
+        assert not demo.on_table.value and not source._overlays
     finally:
         app.stop()
 

@@ -2,18 +2,15 @@
 
 So the calibration wizard can be tried without a printed board: "on the table" lays the
 board flat with its first inner corner on the far-left corner of the demo's user
-workspace (table point (0, 0.35) m); "camera views" holds it in front of the camera at one
-of a set of varied poses ("Next view" moves it), for the camera step, while the simulated
-operator steps away (no hand). The renderer is
+workspace (table point (0, 0.35) m), for the table step; "camera views" holds it in front
+of the camera at one of a set of varied poses (``next_view`` moves it), for the camera
+step, while the simulated operator steps away (no hand). The renderer is
 ``app.sim.board_render``; this module only chooses poses and adds the overlay.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-import viser
 
 from app.geometry.board import Board
 from app.sim import DemoSource
@@ -22,7 +19,6 @@ from app.sim.board_render import board_overlay
 from app.sim.demo_source import Overlay
 
 CHOICES = ("off", "on the table", "camera views")
-DEFAULT_BOARD = "chessboard:9x6:25mm"
 
 
 def table_board_pose(source: DemoSource, origin_table_m: tuple[float, float]) -> np.ndarray:
@@ -37,57 +33,46 @@ def table_board_pose(source: DemoSource, origin_table_m: tuple[float, float]) ->
     return source.rig.T_camera_table @ T_table_board
 
 
-@dataclass
-class DemoBoardHandles:
-    """GUI handles of the demo-board controls."""
+class DemoBoard:
+    """Puts a board into the demo image, or takes it away; the wizard's steps hold the
+    switches (``app.ui.wizard_demo``).
 
-    board: viser.GuiTextHandle
-    mode: viser.GuiDropdownHandle
-    next_view: viser.GuiButtonHandle
+    source: the demo source drawn into.
+    """
 
-
-class DemoBoardPanel:
-    """Controls that put a board into the demo image (in the current GUI container)."""
-
-    def __init__(self, server: viser.ViserServer, source: DemoSource) -> None:
+    def __init__(self, source: DemoSource) -> None:
         self._source = source
         self._overlay: Overlay | None = None
         self._view = 0
-        gui = server.gui
-        gui.add_markdown("**Demo camera**: show a calibration board in the simulated image "
-                         "to try the wizard without a printed one.")
-        self.handles = h = DemoBoardHandles(
-            board=gui.add_text("Demo board", initial_value=DEFAULT_BOARD),
-            mode=gui.add_dropdown("Board in image", CHOICES, initial_value="off"),
-            next_view=gui.add_button("Next view", disabled=True),
-        )
-        h.mode.on_update(lambda _e: self._apply())
-        h.board.on_update(lambda _e: self._apply())
-        h.next_view.on_click(lambda _e: self._next())
+        self.mode = "off"
+        self.board: Board | None = None
 
     def attach(self, source: DemoSource) -> None:
         """Draw into ``source`` from now on (the app switched to a new demo source); the
-        board chosen in the panel is put into it."""
+        board shown now is put into it."""
         self._source = source
         self._overlay = None  # it belonged to the previous source
-        self._apply()
+        self.show(self.mode, self.board)
 
-    def _next(self) -> None:
+    def next_view(self) -> None:
+        """Hold the board at the next of the "camera views" poses."""
         self._view += 1
-        self._apply()
+        self.show(self.mode, self.board)
 
-    def _apply(self) -> None:
-        h = self.handles
+    def show(self, mode: str, board: Board | None) -> None:
+        """Show ``board`` as ``mode`` (one of ``CHOICES``; "off" or no board: none). While
+        it is held up to the camera the simulated operator steps away."""
+        if mode not in CHOICES:
+            raise ValueError(f"demo board mode {mode!r} is not one of {CHOICES}")
+        self.mode, self.board = mode, board
         if self._overlay is not None:
             self._source.remove_overlay(self._overlay)
             self._overlay = None
-        h.next_view.disabled = h.mode.value != "camera views"
-        self._source.show_hand = h.mode.value != "camera views"
-        if h.mode.value == "off":
+        self._source.show_hand = mode != "camera views"
+        if mode == "off" or board is None:
             return
-        board = Board.parse(h.board.value)
         rig = self._source.rig
-        if h.mode.value == "on the table":
+        if mode == "on the table":
             T = table_board_pose(self._source, (0.0, rig.workspace_m[1]))
         else:
             poses = calibration_poses(board, rig.K, rig.image_size, n=12)
