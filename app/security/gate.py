@@ -1,8 +1,8 @@
 """The one rule of who may do what: only the client holding control acts.
 
 Every page event (through :mod:`app.security.viser_gate`) and every HTTP command (through
-the API's handler) asks :class:`ControlGate`. Anyone may stop the robot and ask for
-control (and give back control they hold); every other effect — robot, settings, source,
+the API's handler) asks :class:`ControlGate`. Anyone may stop the robot, ask for
+control (and give back control they hold) and change their own view; every other effect — robot, settings, source,
 calibration wizard, profiles — needs control. The page's look (issue 13) asks the same
 gate, e.g. to draw controls as disabled for a viewer.
 """
@@ -23,9 +23,11 @@ class Arbiter(Protocol):
 ESTOP = "estop"
 TAKE_CONTROL = "take_control"
 RELEASE_CONTROL = "release_control"
+VIEW = "view"
 COMMAND = "command"
-"""Actions: the e-stop, taking and giving back control, and any other command."""
-ANYONE = frozenset({ESTOP, TAKE_CONTROL, RELEASE_CONTROL})
+"""Actions: the e-stop, taking and giving back control, changing what the sender alone
+sees (its own overlay switches), and any other command."""
+ANYONE = frozenset({ESTOP, TAKE_CONTROL, RELEASE_CONTROL, VIEW})
 """What a client without control may do."""
 
 

@@ -1,5 +1,6 @@
-"""The camera panel: the large live image with its overlays, the HUD, and honest empty
-states (what the page waits for and what to do about it)."""
+"""The camera panel's content: the HUD and honest empty states (what the page waits for
+and what to do about it), shared by every viewer; each viewer's own image and overlay
+switches are ``app.ui.camera_view``."""
 
 from __future__ import annotations
 
@@ -13,8 +14,9 @@ import viser
 from app.geometry.mapper import HandMapper
 from app.sources import FrameSource, PushSource
 from app.teleop.snapshot import GestureReport, StateSnapshot
-from app.ui.camera_overlays import OverlayOptions, draw_overlays
+from app.ui.camera_view import CameraState
 from app.ui.hud import Hud
+from app.ui.overlay_frames import OverlayFrames, encode_jpeg
 
 _EMPTY_IMAGE_SIZE = (480, 360)
 
@@ -74,41 +76,24 @@ def qr_html(url: str) -> str:
             f'open the capture page</span></div>')
 
 
-@dataclass
-class CameraPanelHandles:
-    """GUI handles of the camera panel."""
-
-    banner: viser.GuiMarkdownHandle
-    image: viser.GuiImageHandle
-    empty: viser.GuiMarkdownHandle
-    qr: viser.GuiHtmlHandle
-
-
 class CameraPanel:
-    """Builds the camera view in the current GUI container (the HUD where
-    :meth:`add_hud` is called) and refreshes them.
+    """What every viewer's camera view shows (banner, empty state, QR code, the image
+    with each viewer's overlays) and the HUD, built in the current GUI container by
+    :meth:`add_hud`.
 
     mapper: the live calibration (overlays map W back into the image).
     size_m: W's width and height [m].
-    width_px: width of the image sent to the page [px].
+    width_px: width of the image in the docked panel [px].
     """
 
-    def __init__(self, server: viser.ViserServer, mapper: HandMapper,
-                 size_m: tuple[float, float], width_px: int = 640) -> None:
-        self._width = width_px
-        self._mapper = mapper
-        self._size_m = size_m
-        self.options = OverlayOptions()
+    def __init__(self, mapper: HandMapper, size_m: tuple[float, float],
+                 width_px: int = 640) -> None:
+        self.width_px = width_px
+        self.frames = OverlayFrames(mapper, size_m)
         self.hud = Hud()
         self.empty: EmptyState | None = None
-        gui = server.gui
-        self.handles = CameraPanelHandles(
-            banner=gui.add_markdown(""),
-            image=gui.add_image(placeholder("starting…"), label="camera", format="jpeg",
-                                jpeg_quality=75),
-            empty=gui.add_markdown("", visible=False),
-            qr=gui.add_html("", visible=False),
-        )
+        self.state = CameraState("", "", "")
+        self._placeholders: dict[str, bytes] = {}
         self.hud_html: viser.GuiHtmlHandle | None = None
         self.errors: viser.GuiMarkdownHandle | None = None
 
@@ -117,38 +102,30 @@ class CameraPanel:
         self.hud_html = gui.add_html("")
         self.errors = gui.add_markdown("")
 
-    def set_options(self, options: OverlayOptions) -> None:
-        """Which overlays to draw from the next frame on."""
-        self.options = options
+    def placeholder_jpeg(self, width_px: int) -> bytes | None:
+        """The empty state's placeholder image, ``width_px`` wide (None while live)."""
+        if self.empty is None:
+            return None
+        key = f"{self.empty.title}@{width_px}"
+        if key not in self._placeholders:
+            self._placeholders = {key: encode_jpeg(placeholder(self.empty.title), width_px)}
+        return self._placeholders[key]
 
     def update(self, snap: StateSnapshot, source: FrameSource, capture_url: str | None,
                qr_url: str | None, now_s: float) -> bool:
-        """Show ``snap`` of ``source``; returns True when it showed a live frame."""
-        h = self.handles
+        """Take in ``snap`` of ``source`` (``state`` and the HUD follow); returns True when
+        it has a live frame."""
         banner = ("**DEMO**: a simulated operator drives the robot; choose a camera or the "
                   "browser as the source to use your own hand." if source.is_demo else
                   f"Source: **{html.escape(source.name)}**")
-        if h.banner.content != banner:
-            h.banner.content = banner
         empty = empty_state(snap, source, capture_url)
-        if empty != self.empty:
+        qr = qr_url if empty is not None and isinstance(source, PushSource) else None
+        if empty != self.empty or banner != self.state.banner:
             self.empty = empty
-            h.empty.content = "" if empty is None else empty.markdown
-            h.empty.visible = empty is not None
-            qr = qr_url if empty is not None and isinstance(source, PushSource) else None
-            h.qr.content = "" if qr is None else qr_html(qr)
-            h.qr.visible = qr is not None
-            if empty is not None:
-                h.image.image = placeholder(empty.title)
+            self.state = CameraState(banner, "" if empty is None else empty.markdown,
+                                     "" if qr is None else qr_html(qr))
         if empty is None:
             self.hud.add(snap)
-            image = draw_overlays(snap, self._mapper, self._size_m, self.options)
-            if image is not None:
-                hh, ww = image.shape[:2]
-                if ww != self._width:
-                    image = cv2.resize(image, (self._width, int(round(hh * self._width / ww))),
-                                       interpolation=cv2.INTER_AREA)
-                h.image.image = image[:, :, ::-1]
         if self.hud_html is not None and self.errors is not None:
             shown = snap if empty is None else replace(
                 snap, hands=(), gesture=GestureReport(status="no image"), ik=None,

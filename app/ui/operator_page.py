@@ -1,6 +1,6 @@
-"""The operator's page as laid out: the safety bar on top of every viewer's panel, the
-camera view and HUD, the per-viewer controls, the overlay switches, and the live camera
-image on W in the 3-D scene.
+"""The operator's page as laid out: the safety bar on top of every viewer's panel, each
+viewer's camera view and overlay switches, the HUD, the per-viewer controls, and the live
+camera image on W in the 3-D scene.
 
 The UI thread calls :meth:`OperatorPage.update` with each snapshot; everything it draws
 comes from that snapshot, the arbiter and the live calibration.
@@ -17,17 +17,12 @@ import viser
 from app.geometry.mapper import HandMapper
 from app.sources import FrameSource
 from app.teleop.snapshot import StateSnapshot
-from app.ui.camera_overlays import OverlayOptions
 from app.ui.camera_panel import CameraPanel
 from app.ui.commands import TeleopControls
 from app.ui.control_arbiter import ControlArbiter
 from app.ui.scene import SceneView
 from app.ui.scene_image import WorkspaceImage
 from app.ui.viewers import Viewers
-
-_OVERLAYS = (("skeleton", "Hand skeleton"), ("workspace", "Workspace outline (W)"),
-             ("target", "Target"), ("tool", "Robot tool on the table"),
-             ("ring", "Pick ring (N frames)"), ("legend", "Gesture legend"))
 
 
 def lan_address() -> str | None:
@@ -62,28 +57,18 @@ class OperatorPage:
         self._mapper = mapper
         self._size_m = size_m
         gui = server.gui
-        self.camera_window = gui.add_panel()
-        with self.camera_window.add_tab("Camera", viser.Icon.CAMERA):
-            self.camera = CameraPanel(server, mapper, size_m)
-        self.camera_window.dock_left()
-        self.camera_window.set_width(camera_width_px)
+        self.camera = CameraPanel(mapper, size_m)
         self.camera.add_hud(gui)
         self.controls_folder = gui.add_folder("Controls")
-        with gui.add_folder("Show", expand_by_default=False):
-            self.scene_image_toggle = gui.add_checkbox(
-                "Camera image on W (3-D)", initial_value=True,
-                hint="The camera image warped onto the robot's workspace in the 3-D view")
-            self.overlay_toggles = {key: gui.add_checkbox(label, initial_value=True)
-                                    for key, label in _OVERLAYS}
+        self.show_folder = gui.add_folder("Show", expand_by_default=False)
         self.api_note = gui.add_markdown("")
         self.scene_image = WorkspaceImage(server)
         self.scene_image.set_geometry(mapper, size_m)
-        self.scene_image_toggle.on_update(
-            lambda _e: self.scene_image.set_visible(bool(self.scene_image_toggle.value)))
-        for handle in self.overlay_toggles.values():
-            handle.on_update(lambda _e: self._options_changed())
         self.viewers = Viewers(server, self.controls_folder, teleop, arbiter, sources,
-                               on_source, estop, let)
+                               on_source, estop, camera=self.camera,
+                               show_container=self.show_folder,
+                               camera_width_px=camera_width_px,
+                               on_scene_image=self.scene_image.set_visible, let=let)
         self.gripper = server.scene.add_icosphere("/gripper_state", radius=0.022,
                                                   color=(200, 200, 200), opacity=0.6)
         self.gripper_label = server.scene.add_label("/gripper_state/label", "gripper open",
@@ -92,10 +77,6 @@ class OperatorPage:
         self.capture_url: str | None = None
         self.qr_url: str | None = None
         self._last_frame = -1
-
-    def _options_changed(self) -> None:
-        self.camera.set_options(OverlayOptions(
-            **{key: bool(h.value) for key, h in self.overlay_toggles.items()}))
 
     def set_api(self, api_url: str, exposed_port: int | None, key_query: str = "") -> None:
         """Link the capture page (``key_query``: ``?key=…`` when the server needs its
@@ -127,6 +108,7 @@ class OperatorPage:
             self.gripper_label.text = "gripper closed" if closed else "gripper open"
         live = self.camera.update(snap, source, self.capture_url, self.qr_url,
                                   time.monotonic())
+        self.viewers.show_camera(snap, live)
         frame = snap.frame
         if live and frame is not None and frame.index != self._last_frame:
             self._last_frame = frame.index

@@ -13,7 +13,9 @@ from dataclasses import dataclass
 import viser
 
 from app.security.gate import ESTOP, TAKE_CONTROL
-from app.teleop.snapshot import RobotView
+from app.teleop.snapshot import RobotView, StateSnapshot
+from app.ui.camera_panel import CameraPanel
+from app.ui.camera_view import PHONE_WIDTH_PX, CameraView
 from app.ui.commands import TeleopControls
 from app.ui.control_arbiter import ControlArbiter
 from app.ui.controls_panel import ControlsPanel
@@ -22,10 +24,11 @@ from app.ui.safety_bar import SafetyBar
 
 @dataclass
 class Viewer:
-    """One viewer's bar and controls."""
+    """One viewer's bar, controls and camera view."""
 
     bar: SafetyBar
     controls: ControlsPanel
+    camera: CameraView
 
 
 class Viewers:
@@ -35,15 +38,26 @@ class Viewers:
         server-side folder or tab); teleop: what commands act on; arbiter: who may command;
     sources: the source dropdown's choices; on_source: switches the source;
     estop: called with who pressed it ("viewer #3").
+    camera: the shared part of the camera views; show_container: where each viewer's
+        *Show* switches go; camera_width_px: width of the docked camera panel [px];
+        on_scene_image: switches the camera image on W in the 3-D view (everyone's).
     let: ``let(handle, action)`` of the control gate (``app.security.viser_gate``): the
-        presses every viewer may make (E-STOP, Space, Take control), or None.
+        presses every viewer may make (E-STOP, Space, Take control, its own overlays), or
+        None.
     """
 
     def __init__(self, server: viser.ViserServer, controls_container, teleop: TeleopControls,
                  arbiter: ControlArbiter, sources: tuple[str, ...],
-                 on_source: Callable[[str], None], estop: Callable[[str], None],
+                 on_source: Callable[[str], None], estop: Callable[[str], None], *,
+                 camera: CameraPanel, show_container, camera_width_px: int,
+                 on_scene_image: Callable[[bool], None],
                  let: Callable[[object, str], None] | None = None) -> None:
         self._let = let
+        self._camera = camera
+        self._show_container = show_container
+        self._camera_width_px = camera_width_px
+        self._on_scene_image = on_scene_image
+        self.scene_image_on = True
         self._server = server
         self._container = controls_container
         self._teleop = teleop
@@ -69,8 +83,16 @@ class Viewers:
         with self._container:
             controls = ControlsPanel(client.gui, client.client_id, self._teleop, self._arbiter,
                                      self._sources, self._on_source)
+        camera = CameraView(client, self._show_container, self._camera_width_px,
+                            self._scene_image, self._let)
+        camera.show_scene_image(self.scene_image_on)
         with self._lock:
-            self._viewers[client.client_id] = Viewer(bar, controls)
+            self._viewers[client.client_id] = Viewer(bar, controls, camera)
+
+    def _scene_image(self, visible: bool) -> None:
+        self.scene_image_on = visible
+        self._on_scene_image(visible)
+        self._each(lambda viewer: viewer.camera.show_scene_image(visible))
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
@@ -103,6 +125,24 @@ class Viewers:
         def show(viewer: Viewer) -> None:
             viewer.bar.refresh(robot)
             viewer.controls.refresh(source)
+            viewer.camera.allow_shared(self._arbiter.is_viewer_controller(
+                viewer.bar.client_id))
+        self._each(show)
+
+    def show_camera(self, snap: StateSnapshot, live: bool) -> None:
+        """Every viewer's camera view: the shared state and ``snap``'s frame with that
+        viewer's overlays (``live``), else the empty state's placeholder."""
+        panel = self._camera
+
+        def show(viewer: Viewer) -> None:
+            if live:
+                options = viewer.camera.options
+                jpeg = panel.frames.jpeg(snap, options, panel.width_px)
+                phone = panel.frames.jpeg(snap, options, PHONE_WIDTH_PX)
+            else:
+                jpeg = panel.placeholder_jpeg(panel.width_px)
+                phone = panel.placeholder_jpeg(PHONE_WIDTH_PX)
+            viewer.camera.show(panel.state, jpeg, phone)
         self._each(show)
 
     def sync(self) -> None:
