@@ -17,33 +17,41 @@ pytestmark = pytest.mark.browser
 
 ESTOP = "E-STOP (Space)"
 PHONE_IMAGE = "[data-testid=hf-phone-camera] img"
-DOCKED_IMAGE = "img:not([data-testid=hf-phone-camera] img)"
 
 _wait = partial(wait_until, timeout_s=20.0)
 
 
 @pytest.fixture(scope="module")
 def demo_app():
-    app = make_app()
-    yield app
-    app.stop()
+    """The demo app, shared by this module's tests (the suite's shared fixture may take
+    its place)."""
+    started = make_app()
+    try:
+        yield started
+    finally:
+        started.stop()
 
 
 @pytest.fixture(scope="module")
 def browser(chromium_path):
+    """Headless Chromium for this module (the suite's shared fixture may take its place)."""
     from playwright.sync_api import sync_playwright
 
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
+    playwright = sync_playwright().start()
+    chromium = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
+    try:
+        yield chromium
+    finally:
+        chromium.close()
+        playwright.stop()
 
 
 def _open(browser, app, width: int, height: int):
+    """A new page of ``app`` at ``width`` x ``height``, once its safety bar is drawn."""
     page = browser.new_page(viewport={"width": width, "height": height})
     page.goto(app.url)
-    page.get_by_role("button", name=ESTOP).wait_for(timeout=60000)
-    page.get_by_test_id("hf-chip").wait_for(timeout=60000)
+    for ready in (page.get_by_role("button", name=ESTOP), page.get_by_test_id("hf-chip")):
+        ready.wait_for(timeout=60000)
     return page
 
 
@@ -132,13 +140,16 @@ def _legend_darkness(png: bytes) -> float:
     return float(image[int(h * 0.85):h - 6, 6:int(w * 0.15)].mean())
 
 
+def _take_control(page, app) -> None:
+    page.get_by_role("button", name="Take control").click()
+    _wait(lambda: app.arbiter.holder is not None, what="control taken")
+
+
 def test_each_viewer_switches_its_own_overlays(demo_app, browser) -> None:
     app = demo_app
-    first = _open(browser, app, 1280, 720)
-    second = _open(browser, app, 1280, 720)
+    first, second = (_open(browser, app, 1280, 720) for _ in range(2))
     try:
-        first.get_by_role("button", name="Take control").click()
-        _wait(lambda: app.arbiter.holder is not None, what="control taken")
+        _take_control(first, app)
         images = [_docked_image(p) for p in (first, second)]
         for image in images:
             _wait(lambda i=image: (i.bounding_box() or {"width": 0})["width"] >= 400,
@@ -153,7 +164,6 @@ def test_each_viewer_switches_its_own_overlays(demo_app, browser) -> None:
             assert box.is_enabled(), f"{label} is disabled for a viewer"
             box.uncheck()
         assert second.get_by_role("checkbox", name="Camera image on W (3-D)").is_disabled()
-        time.sleep(1.5)  # a few frames
         _wait(lambda: _blue_fraction(images[1].screenshot()) < 0.2 * before[1],
               what="the second viewer's outline gone")
         shots = [i.screenshot() for i in images]
@@ -194,8 +204,7 @@ def test_the_wizard_steps_that_need_the_demo_board_hold_it(demo_app, browser) ->
                 if attempt == tries - 1:
                     raise
     try:
-        page.get_by_role("button", name="Take control").click()
-        _wait(lambda: app.arbiter.holder is not None, what="control taken")
+        _take_control(page, app)
         page.get_by_role("tab", name="Calibration").click()
         held = page.get_by_role("checkbox", name="Demo: hold the board up to the camera")
         held.wait_for(timeout=20000)
