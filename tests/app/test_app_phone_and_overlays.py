@@ -4,6 +4,7 @@ each viewer's overlay switches change that viewer's image only, by pixels."""
 
 from __future__ import annotations
 
+import base64
 import time
 from functools import partial
 
@@ -126,15 +127,25 @@ def test_on_a_desktop_the_camera_is_the_large_docked_view(demo_app, browser, wid
         page.close()
 
 
+def _received(image) -> bytes:
+    """The image the page shows in ``image`` (an ``<img>`` locator) at its own resolution,
+    as PNG: the pixels this viewer received, copied out of the decoded ``<img>``."""
+    data = image.evaluate("""e => { const c = document.createElement('canvas');
+        c.width = e.naturalWidth; c.height = e.naturalHeight;
+        c.getContext('2d').drawImage(e, 0, 0);
+        return c.toDataURL('image/png').split(',')[1]; }""")
+    return base64.b64decode(data)
+
+
 def _blue_fraction(png: bytes) -> float:
-    """Share of pixels of W's outline colour (BGR ≈ (220, 90, 30)) in a screenshot."""
+    """Share of pixels of W's outline colour (BGR ≈ (220, 90, 30)) in an image."""
     image = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR).astype(int)
     b, g, r = image[..., 0], image[..., 1], image[..., 2]
     return float(np.mean((b > 160) & (b - r > 110) & (b - g > 70)))
 
 
 def _legend_darkness(png: bytes) -> float:
-    """Mean grey level of the legend's corner (bottom left) of a screenshot."""
+    """Mean grey level of the legend's corner (bottom left) of an image."""
     image = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_GRAYSCALE)
     h, w = image.shape
     return float(image[int(h * 0.85):h - 6, 6:int(w * 0.15)].mean())
@@ -154,7 +165,7 @@ def test_each_viewer_switches_its_own_overlays(demo_app, browser) -> None:
         for image in images:
             _wait(lambda i=image: (i.bounding_box() or {"width": 0})["width"] >= 400,
                   what="camera image")
-        before = [_blue_fraction(i.screenshot()) for i in images]
+        before = [_blue_fraction(_received(i)) for i in images]
         assert min(before) > 0.002, f"no W outline drawn: {before}"
         # the second viewer, who does not hold control, turns two of its overlays off
         second.get_by_text("Show", exact=True).click()
@@ -164,9 +175,9 @@ def test_each_viewer_switches_its_own_overlays(demo_app, browser) -> None:
             assert box.is_enabled(), f"{label} is disabled for a viewer"
             box.uncheck()
         assert second.get_by_role("checkbox", name="Camera image on W (3-D)").is_disabled()
-        _wait(lambda: _blue_fraction(images[1].screenshot()) < 0.2 * before[1],
+        _wait(lambda: _blue_fraction(_received(images[1])) < 0.2 * before[1],
               what="the second viewer's outline gone")
-        shots = [i.screenshot() for i in images]
+        shots = [_received(i) for i in images]
         assert _blue_fraction(shots[0]) > 0.5 * before[0], "the first viewer lost its outline"
         assert _legend_darkness(shots[0]) < _legend_darkness(shots[1]) - 15, \
             "the legend box is not only on the first viewer's image"
