@@ -4,11 +4,18 @@ from __future__ import annotations
 
 from typing import Any, Protocol
 
+from app.checks import Bound, check_value
 from app.errors import InvalidInputError, choices_message
 from app.gestures.config import COMMANDER_MODES
 
 COMMAND_KEYS = ("mode", "frames_to_pick", "scale", "enable", "estop", "reset", "home")
 """Keys a command may hold; several may be combined in one request."""
+
+COMMAND_BOUNDS = {
+    "frames_to_pick": Bound(1, 60, integer=True, symbol="N"),
+    "scale": Bound(0.05, 20.0, finite=True, symbol="K_s"),
+}
+"""The numeric commands' ranges, checked before anything is changed."""
 
 
 class TeleopControls(Protocol):
@@ -56,14 +63,9 @@ def apply_command(controls: TeleopControls, body: object) -> dict[str, Any]:
             raise InvalidInputError(choices_message("command", key, COMMAND_KEYS))
     if "mode" in body and body["mode"] not in COMMANDER_MODES:
         raise InvalidInputError(choices_message("mode", body["mode"], COMMANDER_MODES))
-    if "frames_to_pick" in body:
-        n = body["frames_to_pick"]
-        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 60:
-            raise InvalidInputError(f"frames_to_pick (N) must be an integer in 1..60, got {n!r}")
-    if "scale" in body:
-        k = body["scale"]
-        if isinstance(k, bool) or not isinstance(k, (int, float)) or not 0.05 <= k <= 20.0:
-            raise InvalidInputError(f"scale (K_s) must be a number in [0.05, 20], got {k!r}")
+    for key, bound in COMMAND_BOUNDS.items():
+        if key in body:
+            check_value(key, body[key], bound, InvalidInputError)
     flags = {key: _flag(body, key) for key in ("enable", "estop", "reset", "home") if key in body}
 
     if flags.get("estop"):

@@ -183,7 +183,7 @@ class SaveStep:
                 offset_m=tuple(float(v) / 1e3 for v in self.gui.offset_mm.value),
                 affine=None)
         except HandsFreeError as exc:
-            self.message.error(f"{exc}. K_s must be a positive number.")
+            self.message.error(str(exc))
             return
         self.draw_hand(self._hand_px)
         if self._on_preview is not None:
