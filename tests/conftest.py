@@ -13,6 +13,7 @@ import json
 import os
 import shutil
 import socket
+import time
 from pathlib import Path
 
 import pytest
@@ -127,6 +128,52 @@ CHROMIUM_ARGS = [
     "--disable-dev-shm-usage",
 ]
 """Flags for Chromium on this closed network (no background connections)."""
+
+
+@pytest.fixture(scope="session")
+def playwright():
+    """Playwright's sync API, started once per session (a second ``sync_playwright()`` on
+    this thread while it runs fails: take ``browser`` or this fixture instead)."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        yield p
+
+
+@pytest.fixture(scope="session")
+def browser(playwright, chromium_path):
+    """One headless Chromium (``CHROMIUM_ARGS``) for the whole session; each
+    ``browser.new_page()`` is a fresh context (own cookies, storage and viewport). One
+    process keeps ANGLE's compiled shaders, so only the first page pays SwiftShader's
+    compile of the page's 3-D view (tens of seconds on a busy 2-core machine)."""
+    b = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
+    yield b
+    b.close()
+
+
+@pytest.fixture(scope="module")
+def demo_app(request):
+    """The app on the demo source, one per test module: ``apphelpers.make_app(**kwargs)``
+    with the module's ``DEMO_APP_KWARGS`` (e.g. ``{"robot_shapes": True}``; none: as a
+    user runs it). Tests that change its settings (mode, Enable, e-stop) put them back."""
+    from apphelpers import make_app  # tests/app/apphelpers.py
+
+    app = make_app(**getattr(request.module, "DEMO_APP_KWARGS", {}))
+    yield app
+    app.stop()
+
+
+def wait_until(predicate, timeout_s: float = 15.0, what: str = "condition",
+               poll_s: float = 0.05):
+    """``predicate()``'s first truthy value, polled every ``poll_s`` [s]; AssertionError
+    naming ``what`` after ``timeout_s`` [s]."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(poll_s)
+    raise AssertionError(f"{what} not met within {timeout_s} s")
 
 
 def free_port() -> int:

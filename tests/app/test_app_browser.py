@@ -9,8 +9,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from apphelpers import hand_frames, http, make_app, wait_until
-from conftest import CHROMIUM_ARGS
+from apphelpers import hand_frames, http, make_app
+from conftest import CHROMIUM_ARGS, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -20,28 +20,6 @@ def _png(data: bytes) -> np.ndarray:
 
 
 _wait = partial(wait_until, timeout_s=20.0)
-
-
-@pytest.fixture(scope="module")
-def demo_app():
-    app = make_app()
-    yield app
-    app.stop()
-
-
-@pytest.fixture(scope="module")
-def playwright():
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        yield p
-
-
-@pytest.fixture(scope="module")
-def browser(playwright, chromium_path):
-    b = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
-    yield b
-    b.close()
 
 
 def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser) -> None:

@@ -4,14 +4,15 @@ the controls disabled, and Space stops the robot."""
 
 from __future__ import annotations
 
-import time
 from functools import partial
 
 import pytest
-from apphelpers import make_app, wait_until
-from conftest import CHROMIUM_ARGS
+from conftest import wait_until
 
 pytestmark = pytest.mark.browser
+
+DEMO_APP_KWARGS = {"robot_shapes": True}
+"""The panel is under test, not the robot's meshes (``apphelpers.make_app``)."""
 
 VIEWPORTS = [(1600, 1000), (1280, 720), (390, 844)]
 ESTOP = "E-STOP (Space)"
@@ -19,22 +20,19 @@ ESTOP = "E-STOP (Space)"
 
 _wait = partial(wait_until, timeout_s=20.0)
 
-
-@pytest.fixture(scope="module")
-def demo_app():
-    app = make_app()
-    yield app
-    app.stop()
-
-
-@pytest.fixture(scope="module")
-def browser(chromium_path):
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
+_BOXES_OVER_3_S = """(button) => new Promise((resolve) => {
+    const boxes = [], start = performance.now();
+    const sample = () => {
+        const r = button.getBoundingClientRect();
+        boxes.push({x: r.x, y: r.y, width: r.width, height: r.height});
+        if (performance.now() - start >= 3000 && boxes.length >= 13) resolve(boxes);
+        else setTimeout(sample, 250);
+    };
+    sample();
+})"""
+"""The E-STOP's box in the viewport [CSS px] every 0.25 s for 3 s (13 or more), taken in
+the page: one round trip, so the window is 3 s however slowly the 3-D view draws (a
+hidden or detached button has a zero box, which the size checks reject)."""
 
 
 def _open(browser, app, width: int, height: int):
@@ -57,12 +55,8 @@ def test_estop_is_in_view_and_never_moves(demo_app, browser, width, height) -> N
         demo_app.teleop.set_enabled(True)  # the demo moves the robot and the HUD changes
         _wait(lambda: "follows" in page.get_by_test_id("hf-chip-row").inner_text()
               or _chip(page) == "LIVE", what="the demo live")
-        boxes = []
-        for _ in range(13):  # 3 s while the demo moves the robot and the HUD changes
-            boxes.append(button.bounding_box())
-            time.sleep(0.25)
+        boxes = button.evaluate(_BOXES_OVER_3_S)  # while the demo moves the robot, the HUD changes
         first = boxes[0]
-        assert first is not None
         assert 0 <= first["y"] and first["y"] + first["height"] <= height, "E-STOP below the fold"
         assert 0 <= first["x"] and first["x"] + first["width"] <= width
         assert first["height"] >= 28 and first["width"] >= 200, "E-STOP is not large"

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import viser
 from apphelpers import make_app
-from conftest import CHROMIUM_ARGS, free_port
+from conftest import free_port
 
 from app.config import SourceConfig
 from app.robot import RobotConfig, RobotModel
@@ -56,21 +56,14 @@ def _mesh_names(app) -> list[str]:
 @pytest.mark.browser
 @pytest.mark.slow
 def test_the_page_draws_rethinks_sawyer_and_gripper_not_the_simple_shapes(
-        sawyer_meshes, model_paths, chromium_path, tmp_path, monkeypatch):
-    from playwright.sync_api import sync_playwright
-
+        sawyer_meshes, model_paths, browser, tmp_path, monkeypatch):
     real = _idle_app()
     try:
         names = _mesh_names(real)
         for node in FINGER_NODES + ("right_l4", "pedestal"):
             assert any(node in name for name in names), node
         assert real.robot_note.content.startswith("robot: Rethink's sawyer meshes")
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
-            try:
-                shot_real = _screenshot(browser, real.url)
-            finally:
-                browser.close()
+        shot_real = _screenshot(browser, real.url)
     finally:
         real.stop()
 
@@ -81,12 +74,7 @@ def test_the_page_draws_rethinks_sawyer_and_gripper_not_the_simple_shapes(
     try:
         assert "handsfree robots fetch sawyer" in simple.robot_note.content
         assert any("right_gripper_l_finger" in name for name in _mesh_names(simple))
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
-            try:
-                shot_simple = _screenshot(browser, simple.url)
-            finally:
-                browser.close()
+        shot_simple = _screenshot(browser, simple.url)
     finally:
         simple.stop()
     cv2.imwrite("/tmp/handsfree_sawyer_meshes.png", shot_real.astype(np.uint8))

@@ -4,25 +4,17 @@ from __future__ import annotations
 
 import json
 import time
+from functools import partial
 
 import pytest
-from conftest import CHROMIUM_ARGS, free_port
+from conftest import free_port, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
-
-def _wait(predicate, timeout_s: float = 20.0, what: str = "condition"):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return
-        time.sleep(0.1)
-    raise AssertionError(f"{what} not met within {timeout_s} s")
+_wait = partial(wait_until, timeout_s=20.0, poll_s=0.1)
 
 
-def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, chromium_path):
-    from playwright.sync_api import sync_playwright
-
+def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, browser):
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
 
@@ -31,9 +23,8 @@ def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, chrom
                               source=SourceConfig(spec="demo"), dataset=root))
     app.start()
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
-            page = browser.new_page(viewport={"width": 1200, "height": 900})
+        page = browser.new_page(viewport={"width": 1200, "height": 900})
+        try:
             page.goto(app.url)
             page.get_by_text("Not recording", exact=False).first.wait_for(timeout=30000)
             task = page.locator("label", has_text="Task").locator(  # viser's label has no for=
@@ -68,7 +59,8 @@ def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, chrom
             page.get_by_role("button", name="Discard").click()
             _wait(lambda: not app.episodes.status.recording, what="discarded")
             assert app.episodes.drain(20)
-            browser.close()
+        finally:
+            page.close()
     finally:
         app.stop()
     info = json.loads((root / "meta/info.json").read_text())

@@ -14,8 +14,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import CHROMIUM_ARGS
-from playwright.sync_api import expect, sync_playwright
+from playwright.sync_api import expect
 
 from app.config import REPO_ROOT, SourceConfig
 from app.geometry import CalibrationProfile
@@ -64,7 +63,7 @@ def demo(tmp_path):
 
 
 def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik, tmp_path,
-                                                       chromium_path):
+                                                       browser):
     model, config, workspace = sawyer
     rig = demo.rig
     active_path = tmp_path / "active.yaml"
@@ -90,9 +89,8 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
         assert active_path.read_bytes() == active_bytes and state["saved"] == []
 
     try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
-            page = browser.new_page(viewport={"width": 1280, "height": 1000})
+        page = browser.new_page(viewport={"width": 1280, "height": 1000})
+        try:
             page.goto(f"http://127.0.0.1:{server.get_port()}")
 
             def click(name: str) -> None:
@@ -230,7 +228,8 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
             click("Save profile")
             shows("Done: saved to")
             shows("Teleoperation is ready")
-            browser.close()
+        finally:
+            page.close()
     finally:
         wizard.close()
 
