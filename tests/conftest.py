@@ -11,9 +11,13 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import shutil
 import socket
+import subprocess
+import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -141,12 +145,14 @@ def playwright():
 
 
 @pytest.fixture(scope="session")
-def browser(playwright, chromium_path):
+def browser(playwright, chromium_path, tmp_path_factory):
     """One headless Chromium (``CHROMIUM_ARGS``) for the whole session; each
     ``browser.new_page()`` is a fresh context (own cookies, storage and viewport). One
     process keeps ANGLE's compiled shaders, so only the first page pays SwiftShader's
-    compile of the page's 3-D view (tens of seconds on a busy 2-core machine)."""
-    b = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
+    compile of the page's 3-D view (tens of seconds on a busy 2-core machine). It runs at
+    the tests' priority (``at_test_priority``)."""
+    executable = at_test_priority(chromium_path, tmp_path_factory.mktemp("chromium"))
+    b = playwright.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
     yield b
     b.close()
 
@@ -161,6 +167,50 @@ def demo_app(request):
     app = make_app(**getattr(request.module, "DEMO_APP_KWARGS", {}))
     yield app
     app.stop()
+
+
+def at_test_priority(chromium: str, folder: Path) -> str:
+    """An executable that runs ``chromium`` without CAP_SYS_NICE, or ``chromium`` itself
+    where that cannot be dropped (or the tests lack it anyway). Run as root, Chromium
+    raises its GPU process to nice -8; its software WebGL then takes the cores from the
+    app's server and Playwright (and, on a shared machine, from everyone's niced work)."""
+    setpriv = shutil.which("setpriv")
+    drop = ["--bounding-set", "-sys_nice", "--inh-caps", "-sys_nice"]
+    if os.geteuid() != 0 or setpriv is None:
+        return chromium
+    try:
+        subprocess.run([setpriv, *drop, "true"], check=True, capture_output=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return chromium
+    wrapper = folder / "chromium-at-test-priority"
+    wrapper.write_text(f"#!/bin/sh\nexec {shlex.join([setpriv, *drop, chromium])} \"$@\"\n")
+    wrapper.chmod(0o755)
+    return str(wrapper)
+
+
+@contextmanager
+def without_robot_meshes(active: bool = True):
+    """While active, no robot description resolves (an empty cache, no ROS packages), so an
+    app built inside draws the robot's simple shapes; the hand models stay where they are.
+    For tests of the panel: Rethink's meshes (146k triangles) cost headless Chromium's
+    software WebGL about 1 s of CPU a frame against 0.2 s for the shapes (1280x720,
+    measured), which slows every page query; ``test_robot_render.py`` tests the meshes."""
+    if not active:
+        yield
+        return
+    from app.errors import ModelError
+    from app.perception.weights import MODEL_FILES, model_path
+
+    with tempfile.TemporaryDirectory(prefix="handsfree-no-meshes-") as empty, \
+            pytest.MonkeyPatch.context() as mp:
+        try:
+            mp.setenv("HANDSFREE_MODEL_DIR",
+                      str(model_path(next(iter(MODEL_FILES)), download=False).parent))
+        except ModelError:
+            pass  # no cached models: a test that needs them says so itself
+        mp.setenv("HANDSFREE_CACHE_DIR", empty)
+        mp.setenv("ROS_PACKAGE_PATH", "")
+        yield
 
 
 def wait_until(predicate, timeout_s: float = 15.0, what: str = "condition",

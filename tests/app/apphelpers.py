@@ -7,16 +7,13 @@ shadow the suite-wide ``conftest`` module.)
 from __future__ import annotations
 
 import json
-import tempfile
 import urllib.error
 import urllib.request
-from contextlib import contextmanager
 from pathlib import Path
 
 import cv2
 import numpy as np
-import pytest
-from conftest import free_port, wait_until  # noqa: F401 (the suite-wide tests/conftest.py)
+from conftest import free_port, wait_until, without_robot_meshes  # noqa: F401 (tests/conftest.py)
 
 from app.teleop.snapshot import IkReport, RobotView
 
@@ -59,11 +56,8 @@ def hand_frames(testdata: Path) -> list[np.ndarray]:
 def make_app(source=None, tracker=None, robot_shapes: bool = False, **server):
     """A started TeleopApp on free ports (demo source unless given).
 
-    robot_shapes: draw the robot as the simple shapes (what the page shows before
-        ``handsfree robots fetch sawyer``) instead of Rethink's meshes, for tests of the
-        panel: the meshes' 146k triangles cost headless Chromium's software WebGL about
-        1 s of CPU a frame against 0.2 s (1280x720, measured), which slows every page
-        query; ``test_robot_render.py`` tests the meshes.
+    robot_shapes: draw the robot's simple shapes, not Rethink's meshes
+        (``conftest.without_robot_meshes``: for tests of the panel).
     """
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
@@ -71,28 +65,10 @@ def make_app(source=None, tracker=None, robot_shapes: bool = False, **server):
     port = free_port()
     cfg = AppConfig(server=ServerConfig(port=port, api_port=free_port(), **server),
                     source=SourceConfig(spec="demo"))
-    with _without_robot_meshes(robot_shapes):
+    with without_robot_meshes(robot_shapes):
         app = TeleopApp(cfg, source=source, tracker=tracker)
         app.start()
     return app
-
-
-@contextmanager
-def _without_robot_meshes(active: bool):
-    """While active, no robot description resolves (an empty cache, no ROS packages); the
-    hand models stay where they are."""
-    if not active:
-        yield
-        return
-    from app.perception.weights import MODEL_FILES, model_path
-
-    models = model_path(next(iter(MODEL_FILES)), download=False).parent
-    with tempfile.TemporaryDirectory(prefix="handsfree-no-meshes-") as empty, \
-            pytest.MonkeyPatch.context() as mp:
-        mp.setenv("HANDSFREE_MODEL_DIR", str(models))
-        mp.setenv("HANDSFREE_CACHE_DIR", empty)
-        mp.setenv("ROS_PACKAGE_PATH", "")
-        yield
 
 
 class PixelMapper:

@@ -7,7 +7,7 @@ import time
 from functools import partial
 
 import pytest
-from conftest import free_port, wait_until
+from conftest import free_port, wait_until, without_robot_meshes
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -19,9 +19,10 @@ def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, brows
     from app.ui import TeleopApp
 
     root = tmp_path / "ds"
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
-                              source=SourceConfig(spec="demo"), dataset=root))
-    app.start()
+    with without_robot_meshes():  # the panel is under test, not the meshes
+        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+                                  source=SourceConfig(spec="demo"), dataset=root))
+        app.start()
     try:
         page = browser.new_page(viewport={"width": 1200, "height": 900})
         try:
