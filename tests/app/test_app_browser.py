@@ -125,7 +125,7 @@ def test_the_key_flow_on_a_second_loopback_address(browser) -> None:
     """Bound to 127.0.0.2 the page needs its key: without it only the "needs its key"
     page; the printed URL opens it and leaves a cookie, with which the page, its websocket
     and the capture page work."""
-    app = make_app(host="127.0.0.2")
+    app = make_app(host="127.0.0.2", robot_shapes=True)  # the key is under test, not the meshes
     context = browser.new_context(viewport={"width": 1200, "height": 800})
     try:
         page = context.new_page()
