@@ -15,22 +15,9 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from conftest import free_port  # the suite-wide tests/conftest.py
+from conftest import free_port, wait_until, without_robot_meshes  # noqa: F401 (tests/conftest.py)
 
 from app.teleop.snapshot import IkReport, RobotView
-
-
-def wait_until(predicate, timeout_s: float = 15.0, what: str = "condition",
-               poll_s: float = 0.05):
-    """``predicate()``'s first truthy value, polled every ``poll_s`` [s]; AssertionError
-    naming ``what`` after ``timeout_s`` [s]."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(poll_s)
-    raise AssertionError(f"{what} not met within {timeout_s} s")
 
 
 def http(method: str, url: str, body: object = None, token: str | None = None,
@@ -68,16 +55,21 @@ def hand_frames(testdata: Path) -> list[np.ndarray]:
     return [letterbox(cv2.imread(str(p))) for p in paths]
 
 
-def make_app(source=None, tracker=None, **server):
-    """A started TeleopApp on free ports (demo source unless given)."""
+def make_app(source=None, tracker=None, robot_shapes: bool = False, **server):
+    """A started TeleopApp on free ports (demo source unless given).
+
+    robot_shapes: draw the robot's simple shapes, not Rethink's meshes
+        (``conftest.without_robot_meshes``: for tests of the panel).
+    """
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
 
     port = free_port()
     cfg = AppConfig(server=ServerConfig(port=port, api_port=free_port(), **server),
                     source=SourceConfig(spec="demo"))
-    app = TeleopApp(cfg, source=source, tracker=tracker)
-    app.start()
+    with without_robot_meshes(robot_shapes):
+        app = TeleopApp(cfg, source=source, tracker=tracker)
+        app.start()
     return app
 
 

@@ -11,8 +11,7 @@ from functools import partial
 import cv2
 import numpy as np
 import pytest
-from apphelpers import make_app, wait_until
-from conftest import CHROMIUM_ARGS
+from apphelpers import wait_until
 
 pytestmark = pytest.mark.browser
 
@@ -22,29 +21,7 @@ PHONE_IMAGE = "[data-testid=hf-phone-camera] img"
 _wait = partial(wait_until, timeout_s=20.0)
 
 
-@pytest.fixture(scope="module")
-def demo_app():
-    """The demo app, shared by this module's tests (the suite's shared fixture may take
-    its place)."""
-    started = make_app()
-    try:
-        yield started
-    finally:
-        started.stop()
-
-
-@pytest.fixture(scope="module")
-def browser(chromium_path):
-    """Headless Chromium for this module (the suite's shared fixture may take its place)."""
-    from playwright.sync_api import sync_playwright
-
-    playwright = sync_playwright().start()
-    chromium = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
-    try:
-        yield chromium
-    finally:
-        chromium.close()
-        playwright.stop()
+DEMO_APP_KWARGS = {"robot_shapes": True}  # the panel is under test; the meshes only cost time
 
 
 def _open(browser, app, width: int, height: int):
