@@ -14,6 +14,10 @@ from conftest import CHROMIUM_ARGS, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
+# the page and its controls are under test here; Rethink's meshes (about 1 s of software
+# WebGL a frame) are drawn and checked in test_robot_render.py
+DEMO_APP_KWARGS = {"robot_shapes": True}
+
 
 def _png(data: bytes) -> np.ndarray:
     return cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
