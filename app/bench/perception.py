@@ -5,8 +5,10 @@ Backends (``--backends``, default all three): ``openvino`` (the default CPU runt
 measurement is interleaved: each frame (or model call) goes through every backend in
 turn before the next one, so all see the same inputs under the same load.
 
-- ``models``: the models alone on fixed inputs: landmark at batch 1 (one hand) and 2 (two
-  hands; LiteRT runs them as two calls), palm at batch 1.
+- ``models``: the models alone on fixed real inputs made from the first frame (the palm
+  detector's letterboxed frame; the landmark model's crop of the hand found, and for two
+  hands the crops of two hands, or that crop and its mirror image): landmark at batch 1
+  (one hand) and 2 (two hands; LiteRT runs them as two calls), palm at batch 1.
 - ``tracking``: :meth:`HandTracker.process` on a photo of a hand fitted into a 640×480
   frame that drifts a few pixels each frame (the palm detector runs only while fewer than
   ``max_hands`` hands are tracked).
@@ -97,15 +99,39 @@ def run_mode(trackers: dict, mode: str, frames: list[np.ndarray], warmup: int) -
     return samples
 
 
-def run_models(trackers: dict, rounds: int, warmup: int) -> Samples:
-    """The palm and landmark models of every tracker on fixed inputs, interleaved."""
-    some = next(iter(trackers.values()))
-    rng = np.random.default_rng(0)
-    inputs = {
-        "landmark ×1": ("_landmark", rng.random((1, *some._landmark.input_hw, 3), np.float32)),
-        "landmark ×2": ("_landmark", rng.random((2, *some._landmark.input_hw, 3), np.float32)),
-        "palm ×1": ("_palm", rng.random((1, *some._palm.input_hw, 3), np.float32)),
+ModelInputs = dict[str, tuple[str, np.ndarray]]
+"""Per row label, the tracker's model attribute and its (B, H, W, 3) float32 input."""
+
+
+def model_inputs(tracker, frame_bgr: np.ndarray) -> ModelInputs:
+    """The models' inputs as the tracker makes them from a frame with a hand in it.
+
+    Palm: the letterboxed frame. Landmark ×1: the crop of the best hand's ROI; ×2: the
+    crops of the two best hands, or that crop and its mirror image when there is one hand.
+    Raises ConfigError when the frame has no hand.
+    """
+    from app.perception.crop import crop_for_roi, letterbox_roi, to_model_input, warp
+
+    hands = tracker.detect(frame_bgr)
+    if not hands:
+        raise ConfigError("no hand found in the first frame; pass --image with a photo "
+                          "of a hand")
+    size = tracker._landmark.input_hw[::-1]
+    crops = [warp(frame_bgr, crop_for_roi(h.roi, size), replicate_border=True)
+             for h in hands[:2]]
+    if len(crops) == 1:
+        crops.append(np.ascontiguousarray(crops[0][:, ::-1]))
+    letterbox = crop_for_roi(letterbox_roi(frame_bgr.shape[:2]), tracker._palm.input_hw[::-1])
+    return {
+        "landmark ×1": ("_landmark", to_model_input(crops[:1])),
+        "landmark ×2": ("_landmark", to_model_input(crops)),
+        "palm ×1": ("_palm", to_model_input([warp(frame_bgr, letterbox,
+                                                  replicate_border=False)])),
     }
+
+
+def run_models(trackers: dict, inputs: ModelInputs, rounds: int, warmup: int) -> Samples:
+    """The palm and landmark models of every tracker on fixed inputs, interleaved."""
     samples: Samples = {b: {} for b in trackers}
     for k in range(warmup + rounds):
         for label, (attr, x) in inputs.items():
@@ -216,11 +242,12 @@ def cli(argv: list[str]) -> int:
     hands = len(trackers[backends[0]].detect(frames[0]))
     if hands == 0:
         raise ConfigError(f"no hand found in {path}; pass --image with a photo of a hand")
+    inputs = model_inputs(trackers[backends[0]], frames[0])
     print(f"bench perception: {len(frames)} frames per mode, backends {', '.join(backends)}",
           file=sys.stderr)
     results = {}
     start = time.perf_counter()
-    results["models"] = run_models(trackers, args.frames, args.warmup)
+    results["models"] = run_models(trackers, inputs, args.frames, args.warmup)
     print(f"  models: {time.perf_counter() - start:.1f} s", file=sys.stderr)
     for mode in ("tracking", "detect"):
         start = time.perf_counter()

@@ -5,8 +5,13 @@ is exported (``torch.export`` with a batch-2 example and a dynamic batch dimensi
 ``openvino.convert_model``), and what runs on CUDA. The recipe, and why:
 
 - H and W are set back to the model's static input size after conversion
-  (``convert_model`` of an ExportedProgram leaves them dynamic); the batch stays dynamic,
-  so one compiled model serves one hand and two. A batch-1 example would fix it at 1.
+  (``convert_model`` of an ExportedProgram leaves them dynamic); the batch stays dynamic
+  in the IR (a batch-1 example would fix it at 1).
+- One compiled model per batch size, each reshaped to a static batch before compiling
+  (``batch_sizes`` at start, any other size on its first call). A dynamic-batch compiled
+  model re-plans whenever the batch size changes: fed one hand and two hands in turn, the
+  landmark model took about 3 ms more CPU time per call than static models of each size
+  (and, with one hand only, the same time).
 - The IR is saved with float32 weights (``save_model`` compresses to float16 by default).
 - Compiled with ``INFERENCE_PRECISION_HINT=f32``: on CPUs with bf16 units OpenVINO's
   default is bf16, which moved keypoints by up to 19 px in our trial. The compiled
@@ -39,6 +44,9 @@ from app.perception.runtime import check_batch
 
 MAX_BATCH = 16
 """Largest batch the exported model runs in one call (hands); larger ones run in parts."""
+
+BATCH_SIZES = (1,)
+"""Batch sizes compiled at start by default; others are compiled on their first call."""
 
 PRECISION = "f32"
 
@@ -95,40 +103,38 @@ class OpenVINORunner:
     core: an ``openvino.Core`` to compile with (default: a new one); whatever precision
         is set on it, the model is compiled in f32.
     log: where progress messages of a first start go (default: stderr).
+    batch_sizes: batch sizes to compile at start (1..:data:`MAX_BATCH`); a batch of
+        another size compiles its model on its first call (a fraction of a second).
 
     Attributes: ``input_hw`` (H, W) in [px]; ``num_threads``; ``ir_path``; ``built``
     (whether this start exported the IR rather than reading the cache); ``startup_s``
-    (seconds from the constructor's start to a compiled model). One instance is used by
-    one thread at a time (it has one inference request).
+    (seconds from the constructor's start to compiled models); ``compiled_batch_sizes``.
+    One instance is used by one thread at a time (one inference request per batch size).
     """
 
     def __init__(self, path: Path | str, num_threads: int | None = None,
                  cache_root: Path | None = None, core: Any = None,
-                 log: Callable[[str], None] = _stderr) -> None:
+                 log: Callable[[str], None] = _stderr,
+                 batch_sizes: tuple[int, ...] = BATCH_SIZES) -> None:
         start = time.perf_counter()
         ov = _import_openvino()
         self.path = Path(path)
         self.num_threads = default_threads() if num_threads is None else int(num_threads)
         if self.num_threads < 1:
             raise ConfigError(f"num_threads must be >= 1, got {num_threads}")
+        if not batch_sizes or any(not 1 <= int(b) <= MAX_BATCH for b in batch_sizes):
+            raise ConfigError(f"batch_sizes must be sizes in 1..{MAX_BATCH}, got {batch_sizes}")
         key = ir_cache.make_key(self.path, ov.__version__, version("torch"))
-        core = ov.Core() if core is None else core
-        model, module = self._read_or_export(core, key, cache_root, log)
+        self._core = ov.Core() if core is None else core
+        model, module = self._read_or_export(self._core, key, cache_root, log)
         self.built = module is not None
         shape = model.inputs[0].get_partial_shape()
         self.input_hw = (shape[1].get_length(), shape[2].get_length())
-        self._compiled = core.compile_model(model, "CPU", {
-            "INFERENCE_PRECISION_HINT": PRECISION,
-            "PERFORMANCE_HINT": "LATENCY",
-            "INFERENCE_NUM_THREADS": self.num_threads,
-            "ENABLE_CPU_PINNING": True,
-        })
-        precision = self.precision
-        if precision != PRECISION:
-            raise ModelError(f"OpenVINO compiled {self.path.name} in {precision}, not f32; "
-                             "its keypoints would move by pixels; run with --backend torch")
-        self._request = self._compiled.create_infer_request()
-        self._n_outputs = len(self._compiled.outputs)
+        self._model = model
+        self._requests: dict[int, Any] = {}
+        """Per batch size, the inference request of its static compiled model."""
+        for size in sorted(set(int(b) for b in batch_sizes)):
+            self._request_for(size)
         if module is not None:
             self._check_against(module)
             try:
@@ -168,11 +174,39 @@ class OpenVINORunner:
         module = load_tflite_module(self.path)
         return export_ir(module), module
 
+    def _request_for(self, size: int) -> Any:
+        """The inference request of the model compiled for batch ``size`` (compiled now if
+        it is the first batch of that size); a precision other than f32 is refused."""
+        request = self._requests.get(size)
+        if request is not None:
+            return request
+        import openvino as ov
+
+        model = self._model.clone()
+        h, w = self.input_hw
+        model.reshape({model.inputs[0]: ov.PartialShape([size, h, w, 3])})
+        compiled = self._core.compile_model(model, "CPU", {
+            "INFERENCE_PRECISION_HINT": PRECISION,
+            "PERFORMANCE_HINT": "LATENCY",
+            "INFERENCE_NUM_THREADS": self.num_threads,
+            "ENABLE_CPU_PINNING": True,
+        })
+        precision = _precision(compiled)
+        if precision != PRECISION:
+            raise ModelError(f"OpenVINO compiled {self.path.name} in {precision}, not f32; "
+                             "its keypoints would move by pixels; run with --backend torch")
+        self._requests[size] = request = compiled.create_infer_request()
+        return request
+
+    @property
+    def compiled_batch_sizes(self) -> tuple[int, ...]:
+        """The batch sizes that have a compiled model so far."""
+        return tuple(sorted(self._requests))
+
     @property
     def precision(self) -> str:
-        """The compiled model's inference precision (``"f32"``, ``"bf16"``, ``"f16"``)."""
-        value = self._compiled.get_property("INFERENCE_PRECISION_HINT")
-        return value.get_type_name() if hasattr(value, "get_type_name") else str(value)
+        """The compiled models' inference precision (``"f32"``; others are refused)."""
+        return _precision(next(iter(self._requests.values())).get_compiled_model())
 
     def _check_against(self, module: Any) -> None:
         """Refuse an export whose outputs differ from the torch module's on the probe."""
@@ -193,13 +227,17 @@ class OpenVINORunner:
     def __call__(self, batch_nhwc: np.ndarray) -> list[np.ndarray]:
         """batch_nhwc: (B, H, W, 3) float RGB in [0, 1], B ≥ 1 (more than :data:`MAX_BATCH`
         run in parts). Returns the outputs in TFLite order, each (B, …) float32."""
-        import openvino as ov
-
         batch = check_batch(batch_nhwc, self.input_hw, self.path.name)
         if batch.shape[0] > MAX_BATCH:
             parts = [self(batch[i:i + MAX_BATCH]) for i in range(0, len(batch), MAX_BATCH)]
             return [np.concatenate(outputs) for outputs in zip(*parts)]
-        x = np.ascontiguousarray(batch, dtype=np.float32)
-        self._request.set_input_tensor(ov.Tensor(x, shared_memory=True))
-        self._request.infer()
-        return [self._request.get_output_tensor(i).data.copy() for i in range(self._n_outputs)]
+        request = self._request_for(batch.shape[0])
+        request.infer(np.ascontiguousarray(batch, dtype=np.float32), share_inputs=True,
+                      share_outputs=True)
+        return [t.data.copy() for t in request.output_tensors]
+
+
+def _precision(compiled: Any) -> str:
+    """A compiled model's inference precision (``"f32"``, ``"bf16"``, ``"f16"``)."""
+    value = compiled.get_property("INFERENCE_PRECISION_HINT")
+    return value.get_type_name() if hasattr(value, "get_type_name") else str(value)

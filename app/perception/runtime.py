@@ -197,7 +197,8 @@ def resolve_backend(backend: str, device: str) -> str:
 
 
 def load_runner(name_or_path: Path | str, backend: str = "auto", device: str = "auto",
-                num_threads: int | None = None) -> ModelRunner:
+                num_threads: int | None = None,
+                batch_sizes: tuple[int, ...] = (1,)) -> ModelRunner:
     """A :class:`ModelRunner` for a model.
 
     name_or_path: e.g. ``"hand_landmark_full"`` or a path to a ``.tflite`` file.
@@ -205,6 +206,8 @@ def load_runner(name_or_path: Path | str, backend: str = "auto", device: str = "
     device: for torch, see :func:`resolve_device`; openvino and litert accept only "auto"
         and "cpu".
     num_threads: CPU threads (default: each runtime's default; torch's is process-wide).
+    batch_sizes: the batch sizes to be ready for at start (OpenVINO compiles one model per
+        batch size; other sizes compile on their first call; torch and LiteRT take any).
     """
     backend = resolve_backend(backend, device)
     path = resolve_model(name_or_path)
@@ -213,5 +216,5 @@ def load_runner(name_or_path: Path | str, backend: str = "auto", device: str = "
     if backend == "openvino":
         from app.perception.openvino_runner import OpenVINORunner
 
-        return OpenVINORunner(path, num_threads=num_threads)
+        return OpenVINORunner(path, num_threads=num_threads, batch_sizes=batch_sizes)
     return TorchRunner(path, device=device, num_threads=num_threads)

@@ -36,6 +36,10 @@ from app.types import Hand, Roi, StageTimes
 
 MODELS = ("full", "lite")
 
+PRELOADED_HANDS = 2
+"""The landmark model is made ready at start for batches of 1 up to this many hands (or
+``max_hands`` if fewer); a larger batch is prepared on its first frame."""
+
 STAGES = ("preprocess", "palm", "landmark", "postprocess")
 """Keys of :attr:`HandTracker.last_timings` (plus ``"total"``), in [ms]."""
 
@@ -123,8 +127,9 @@ class HandTracker:
         self.config = config
         self._palm: ModelRunner = load_runner(model_file_name("palm", model), backend, device,
                                               num_threads)
-        self._landmark: ModelRunner = load_runner(model_file_name("landmark", model),
-                                                  backend, device, num_threads)
+        self._landmark: ModelRunner = load_runner(
+            model_file_name("landmark", model), backend, device, num_threads,
+            batch_sizes=tuple(range(1, min(max_hands, PRELOADED_HANDS) + 1)))
         self.device = str(getattr(self._landmark, "device", "cpu"))
         """Where the models run ("cpu", "cuda:0"…; LiteRT always on the CPU)."""
         self._anchors = ssd_anchors(AnchorConfig(input_size_px=self._palm.input_hw[0]))

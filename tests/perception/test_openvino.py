@@ -42,6 +42,23 @@ def test_default_runtime_matches_litert_at_batch_1_and_2(name, model_paths):
         _agree(runner(x), litert(x), f"{name} batch {batch}")
 
 
+def test_each_batch_size_runs_its_own_static_model(model_paths, hand_tracker):
+    """One hand and two hands in turn must not re-plan one dynamic model on every call:
+    each batch size has its own compiled model, ready at start or made on first use."""
+    path = model_paths["hand_landmark_lite.tflite"]
+    runner = OpenVINORunner(path, batch_sizes=(1, 2))
+    assert runner.compiled_batch_sizes == (1, 2)
+    litert = LiteRTRunner(path)
+    x = np.random.default_rng(13).random((3, 224, 224, 3), dtype=np.float32)
+    for batch in (1, 2, 3, 1):
+        _agree(runner(x[:batch]), litert(x[:batch]), f"batch {batch}")
+    assert runner.compiled_batch_sizes == (1, 2, 3)
+    with pytest.raises(ConfigError, match="batch_sizes"):
+        OpenVINORunner(path, batch_sizes=(0,))
+    assert hand_tracker(max_hands=2)._landmark.compiled_batch_sizes == (1, 2)
+    assert hand_tracker(max_hands=2)._palm.compiled_batch_sizes == (1,)
+
+
 @pytest.fixture
 def fresh_cache(tmp_path):
     return tmp_path / "ir"
