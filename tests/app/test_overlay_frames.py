@@ -55,3 +55,17 @@ def test_the_phone_copy_keeps_its_size_with_or_without_an_image() -> None:
     empty, full = phone_html(None), phone_html(b"\xff\xd8jpeg")
     assert "aspect-ratio:4/3" in empty and "aspect-ratio:4/3" in full
     assert "data:image/jpeg;base64," in full and "<img" not in empty
+
+
+def test_the_empty_states_image_is_encoded_once_per_width_not_per_frame() -> None:
+    from app.ui.camera_panel import CameraPanel, EmptyState
+
+    panel = CameraPanel(HandMapper(CalibrationProfile.load(DEFAULT_PROFILE)), SIZE_M)
+    panel.empty = EmptyState("Waiting for your camera", "")
+    docked, phone = panel.placeholder_jpeg(640), panel.placeholder_jpeg(320)
+    for _ in range(3):  # every viewer asks for both widths every frame
+        assert panel.placeholder_jpeg(640) is docked  # the same bytes: nothing resent
+        assert panel.placeholder_jpeg(320) is phone
+    assert cv2.imdecode(np.frombuffer(phone, np.uint8), cv2.IMREAD_COLOR).shape[1] == 320
+    panel.empty = EmptyState("No frames from camera:0", "")
+    assert panel.placeholder_jpeg(640) != docked
