@@ -14,8 +14,11 @@ import urllib.request
 from pathlib import Path
 
 import cv2
+import msgspec
 import numpy as np
+import viser
 from conftest import free_port, wait_until, without_robot_meshes  # noqa: F401 (tests/conftest.py)
+from websockets.sync.client import connect
 
 from app.teleop.snapshot import IkReport, RobotView
 
@@ -125,3 +128,40 @@ class FakeClock:
             self.t_s += max(0.0, timeout_s)
         time.sleep(0.001)  # let the test thread run; no waiting on the clock itself
         return event.is_set()
+
+
+class RawViewer:
+    """A page speaking viser's protocol over its websocket, with ``origin`` (the page's own
+    by default). ``controls`` and ``bar`` are the widgets the app built for this viewer (one
+    set per viewer). A refused ``origin`` raises websockets' ``InvalidStatus``."""
+
+    def __init__(self, app, origin: str | None = None, timeout_s: float = 10.0) -> None:
+        port = app.server.get_port()
+        before = set(app.server.get_clients())
+        self.ws = connect(f"ws://127.0.0.1:{port}", origin=origin or f"http://127.0.0.1:{port}",
+                          subprotocols=[f"viser-v{viser.__version__}"], open_timeout=5,
+                          max_size=None)
+        self.ws.send(msgspec.msgpack.encode({  # viser counts a client connected from this one
+            "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0],
+            "position": [0.0, 0.0, 2.0], "fov": 1.0, "near": 0.01, "far": 100.0,
+            "image_height": 480, "image_width": 640, "look_at": [0.0, 0.0, 0.0],
+            "up_direction": [0.0, 0.0, 1.0]}))
+        deadline = time.monotonic() + timeout_s
+        parts = None
+        while parts is None and time.monotonic() < deadline:
+            new = set(app.server.get_clients()) - before
+            parts = app.page.viewers.get(max(new)) if new else None
+            time.sleep(0.05)
+        if parts is None:
+            self.ws.close()
+            raise AssertionError("the page built no widgets for the viewer")
+        self.controls, self.bar = parts.controls.handles, parts.bar
+
+    def set(self, handle, value) -> None:
+        """What a page sends when its user changes ``handle`` to ``value``."""
+        self.ws.send(msgspec.msgpack.encode({"type": "GuiUpdateMessage",
+                                             "uuid": handle._impl.uuid,
+                                             "updates": {"value": value}}))
+
+    def close(self) -> None:
+        self.ws.close()

@@ -9,10 +9,8 @@ import time
 
 import msgspec
 import pytest
-import viser
-from apphelpers import http
+from apphelpers import RawViewer, http
 from conftest import free_port
-from websockets.sync.client import connect
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
 
@@ -37,44 +35,16 @@ def _handles(app, label: str) -> list:
             if getattr(h, "label", None) == label]
 
 
-class Viewer:
-    """A page speaking viser's protocol over the websocket, with the page's own Origin.
-    ``controls`` and ``bar`` are the widgets the page built for it (one set per viewer)."""
-
-    def __init__(self, app) -> None:
-        port = app.server.get_port()
-        before = set(app.server.get_clients())
-        self.ws = connect(f"ws://127.0.0.1:{port}", origin=f"http://127.0.0.1:{port}",
-                          subprotocols=[f"viser-v{viser.__version__}"], open_timeout=5,
-                          max_size=None)
-        self.ws.send(msgspec.msgpack.encode({
-            "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0],
-            "position": [0.0, 0.0, 2.0], "fov": 1.0, "near": 0.01, "far": 100.0,
-            "image_height": 480, "image_width": 640, "look_at": [0.0, 0.0, 0.0],
-            "up_direction": [0.0, 0.0, 1.0]}))
-        deadline = time.monotonic() + 10.0
-        parts = None
-        while parts is None and time.monotonic() < deadline:
-            new = set(app.server.get_clients()) - before
-            parts = app.page.viewers.get(max(new)) if new else None
-            time.sleep(0.05)
-        assert parts is not None, "the page built no widgets for the viewer"
-        self.controls, self.bar = parts.controls.handles, parts.bar
-        time.sleep(0.3)
-
-    def set(self, handle, value) -> None:
-        self.ws.send(msgspec.msgpack.encode({"type": "GuiUpdateMessage",
-                                             "uuid": handle._impl.uuid,
-                                             "updates": {"value": value}}))
-
-    def close(self) -> None:
-        self.ws.close()
+def _viewer(app) -> RawViewer:
+    viewer = RawViewer(app)
+    time.sleep(0.3)  # let the app finish building the viewer's panel
+    return viewer
 
 
 @pytest.mark.slow
 def test_a_viewer_without_control_changes_nothing_but_may_stop(app, tmp_path) -> None:
     token = http("POST", app.api_url + "/api/control")[1]["token"]
-    viewer = Viewer(app)
+    viewer = _viewer(app)
     try:
         assert http("POST", app.api_url + "/api/command", {"enable": True}, token=token)[0] \
             == 200
@@ -123,7 +93,7 @@ def test_a_viewer_without_control_changes_nothing_but_may_stop(app, tmp_path) ->
 
 @pytest.mark.slow
 def test_the_viewer_holding_control_may_change_settings(app) -> None:
-    viewer = Viewer(app)
+    viewer = _viewer(app)
     try:
         viewer.set(viewer.bar.take, True)
         deadline = time.monotonic() + 5.0

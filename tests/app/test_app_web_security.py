@@ -8,10 +8,8 @@ import socket
 import time
 from urllib.parse import urlparse
 
-import msgspec
 import pytest
-import viser
-from apphelpers import make_app
+from apphelpers import RawViewer, make_app
 from conftest import free_port
 from websockets.exceptions import InvalidStatus
 from websockets.sync.client import connect
@@ -44,32 +42,19 @@ def _port(url: str) -> int:
     return urlparse(url).port
 
 
-def _press(app, ws_url: str, origin: str):
+def _press(app, origin: str):
     """Open viser's websocket with ``origin``, press that viewer's own Take control (each
     viewer has its own, ``app.page.viewers``) and return who holds control then (before
     the disconnect releases it)."""
-    camera = msgspec.msgpack.encode({   # viser counts a client as connected from this one
-        "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0], "position": [0.0, 0.0, 2.0],
-        "fov": 1.0, "near": 0.01, "far": 100.0, "image_height": 480, "image_width": 640,
-        "look_at": [0.0, 0.0, 0.0], "up_direction": [0.0, 0.0, 1.0]})
-    before = set(app.server.get_clients())
-    with connect(ws_url, origin=origin, subprotocols=[f"viser-v{viser.__version__}"],
-                 open_timeout=5, max_size=None) as ws:
-        ws.send(camera)
-        deadline = time.monotonic() + 5.0
-        viewer = None
-        while viewer is None and time.monotonic() < deadline:
-            new = set(app.server.get_clients()) - before
-            viewer = app.page.viewers.get(max(new)) if new else None
-            time.sleep(0.05)
-        assert viewer is not None, "the page built no widgets for the viewer"
-        ws.send(msgspec.msgpack.encode({"type": "GuiUpdateMessage",
-                                        "uuid": viewer.bar.take._impl.uuid,
-                                        "updates": {"value": True}}))
+    viewer = RawViewer(app, origin=origin, timeout_s=5.0)
+    try:
+        viewer.set(viewer.bar.take, True)
         deadline = time.monotonic() + 3.0
         while app.arbiter.holder is None and time.monotonic() < deadline:
             time.sleep(0.05)
         return app.arbiter.holder
+    finally:
+        viewer.close()
 
 
 def test_a_foreign_host_gets_403_on_both_ports_before_any_handler(app) -> None:
@@ -87,17 +72,16 @@ def test_a_foreign_host_gets_403_on_both_ports_before_any_handler(app) -> None:
 
 
 def test_a_foreign_origin_cannot_open_vis_websocket_nor_press_anything(app) -> None:
-    ws_url = f"ws://127.0.0.1:{_port(app.url)}"
     with pytest.raises(InvalidStatus) as refused:
-        _press(app, ws_url, EVIL)
+        _press(app, EVIL)
     assert refused.value.response.status_code == 403
     assert app.arbiter.holder is None                         # no GUI event reached the app
-    holder = _press(app, ws_url, "http://dashboard.lab:9000")          # --allow-origin
+    holder = _press(app, "http://dashboard.lab:9000")          # --allow-origin
     assert holder is not None and holder.kind == "viser"      # the same press, allowed
     deadline = time.monotonic() + 3.0                         # its disconnect releases it
     while app.arbiter.holder is not None and time.monotonic() < deadline:
         time.sleep(0.05)
-    own = _press(app, ws_url, f"http://127.0.0.1:{_port(app.url)}")
+    own = _press(app, f"http://127.0.0.1:{_port(app.url)}")
     assert own is not None and own.kind == "viser"            # the page's own origin
 
 
