@@ -103,19 +103,15 @@ ModelInputs = dict[str, tuple[str, np.ndarray]]
 """Per row label, the tracker's model attribute and its (B, H, W, 3) float32 input."""
 
 
-def model_inputs(tracker, frame_bgr: np.ndarray) -> ModelInputs:
-    """The models' inputs as the tracker makes them from a frame with a hand in it.
+def model_inputs(tracker, frame_bgr: np.ndarray, hands: list) -> ModelInputs:
+    """The models' inputs as ``tracker`` makes them from ``frame_bgr`` and the ``hands``
+    (at least one) it detected there.
 
     Palm: the letterboxed frame. Landmark ×1: the crop of the best hand's ROI; ×2: the
     crops of the two best hands, or that crop and its mirror image when there is one hand.
-    Raises ConfigError when the frame has no hand.
     """
     from app.perception.crop import crop_for_roi, letterbox_roi, to_model_input, warp
 
-    hands = tracker.detect(frame_bgr)
-    if not hands:
-        raise ConfigError("no hand found in the first frame; pass --image with a photo "
-                          "of a hand")
     size = tracker._landmark.input_hw[::-1]
     crops = [warp(frame_bgr, crop_for_roi(h.roi, size), replicate_border=True)
              for h in hands[:2]]
@@ -239,10 +235,11 @@ def cli(argv: list[str]) -> int:
                                max_hands=args.max_hands, backend=b,
                                num_threads=args.threads) for b in backends}
     frames = video_frames(photo, args.warmup + args.frames)
-    hands = len(trackers[backends[0]].detect(frames[0]))
-    if hands == 0:
+    found = trackers[backends[0]].detect(frames[0])
+    if not found:
         raise ConfigError(f"no hand found in {path}; pass --image with a photo of a hand")
-    inputs = model_inputs(trackers[backends[0]], frames[0])
+    hands = len(found)
+    inputs = model_inputs(trackers[backends[0]], frames[0], found)
     print(f"bench perception: {len(frames)} frames per mode, backends {', '.join(backends)}",
           file=sys.stderr)
     results = {}
