@@ -29,8 +29,8 @@ def vector_stats(values: np.ndarray) -> dict[str, np.ndarray]:
     with np.errstate(all="ignore"), _quiet():
         out = {"min": np.nanmin(v, axis=0), "max": np.nanmax(v, axis=0),
                "mean": np.nanmean(v, axis=0), "std": np.nanstd(v, axis=0)}
-        for key, q in QUANTILES.items():
-            out[key] = np.nanquantile(v, q, axis=0)
+        quantiles = np.nanquantile(v, list(QUANTILES.values()), axis=0)  # one sort for all
+        out.update(zip(QUANTILES, quantiles))
     out = {k: np.nan_to_num(a, nan=0.0) for k, a in out.items()}
     out["count"] = np.array([int(np.max(count)) if count.size else 0])
     return out
