@@ -2,9 +2,10 @@
 together.
 
 Page layout (viser GUI): each viewer's safety bar (``app.ui.safety_bar``) on top, then a
-tab group with **Teleop** (HUD, controls; ``app.ui.operator_page``; the camera view is a
-panel docked left of the 3-D view) and **Calibration** (the wizard of ``app.ui.wizard``,
-mounted in that tab). The scene holds the robot, W with the live camera image on it, the
+tab group with **Teleop** (HUD, controls, the Record folder; ``app.ui.operator_page``;
+the camera view is a panel docked left of the 3-D view) and **Calibration** (the wizard
+of ``app.ui.wizard``, mounted in that tab, under each viewer's view-only veil of
+``app.ui.view_only``). The scene holds the robot, W with the live camera image on it, the
 target, the reached point, the mapped hand and the camera.
 """
 
@@ -36,6 +37,7 @@ from app.ui.control_arbiter import ControlArbiter
 from app.ui.demo_board import DemoBoard
 from app.ui.operator_page import OperatorPage
 from app.ui.scene import SceneGeometry, SceneView
+from app.ui.view_only import ViewOnlyVeil
 from app.worker import Worker
 
 if TYPE_CHECKING:
@@ -231,14 +233,19 @@ class TeleopApp:
             if self.session.episodes is not None:
                 from app.ui.record_panel import RecordPanel
 
-                with server.gui.add_folder("Record"):
-                    self.record_panel = RecordPanel(server, self.session.episodes, self.gate)
+                record_panel = RecordPanel(self.session.episodes, self.gate)
+                self.page.viewers.add_part(server.gui.add_folder("Record"),
+                                           record_panel.controls)
+                self.record_panel = record_panel
             self.robot_note = server.gui.add_markdown(display.note)
         with calibration:
             source = self.pipeline.source
             if isinstance(source, DemoSource):
                 self.demo_board = DemoBoard(source)
             self.wizard = self._mount_wizard(server)
+        # the wizard is shared by every viewer: each viewer without control sees it veiled
+        self.page.viewers.add_part(calibration,
+                                   lambda client: ViewOnlyVeil(client, self.arbiter))
 
     def _source_spec(self) -> str:
         source = self.pipeline.source
@@ -288,12 +295,12 @@ class TeleopApp:
             self.page.set_geometry()
             self.page.viewers.sync()
         assert self.server is not None
+        if self.record_panel is not None:
+            self.record_panel.refresh()  # read once; each viewer's Record folder shows it
         with self.server.atomic():
             self.scene.update(snap)
             self.page.update(snap, self.pipeline.source, self._source_spec(),
                              snap.seq != self._last_seq)
-            if self.record_panel is not None:
-                self.record_panel.refresh()
         self._last_seq = snap.seq
         self._ui_updates += 1
 

@@ -1,14 +1,17 @@
 """Per-viewer parts of the page: each viser client gets its own safety bar and controls.
 
 Built when the viewer connects (inside the Teleop tab for the controls), dropped when it
-goes; the UI thread refreshes them all from the same snapshot.
+goes; the UI thread refreshes them all from the same snapshot. Other parts of the page
+add their own per-viewer widgets with :meth:`Viewers.add_part` (the Record folder's
+buttons, the Calibration tab's view-only veil).
 """
 
 from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import viser
 
@@ -22,13 +25,30 @@ from app.ui.controls_panel import ControlsPanel
 from app.ui.safety_bar import SafetyBar
 
 
+class ViewerPart(Protocol):
+    """A per-viewer part added with :meth:`Viewers.add_part`."""
+
+    def refresh(self) -> None:
+        """Follow the state in force (the UI thread, every tick); send only changes."""
+
+
+@dataclass(frozen=True)
+class PartBuilder:
+    """Builds one viewer's part (``build(client)``) inside ``container``, a server-side
+    GUI container."""
+
+    container: viser.GuiFolderHandle | viser.GuiTabHandle
+    build: Callable[[viser.ClientHandle], ViewerPart]
+
+
 @dataclass
 class Viewer:
-    """One viewer's bar, controls and camera view."""
+    """One viewer's bar, controls, camera view and the parts added later (by builder)."""
 
     bar: SafetyBar
     controls: ControlsPanel
     camera: CameraView
+    parts: dict[int, ViewerPart] = field(default_factory=dict)
 
 
 class Viewers:
@@ -67,6 +87,8 @@ class Viewers:
         self._estop = estop
         self._lock = threading.Lock()
         self._viewers: dict[int, Viewer] = {}
+        self._builders: list[PartBuilder] = []
+        self._build_lock = threading.Lock()
         server.on_client_connect(self._connect)
         server.on_client_disconnect(self._disconnect)
         for client in server.get_clients().values():
@@ -88,6 +110,37 @@ class Viewers:
         camera.show_scene_image(self.scene_image_on)
         with self._lock:
             self._viewers[client.client_id] = Viewer(bar, controls, camera)
+        self._build_parts(client)
+
+    def add_part(self, container: viser.GuiFolderHandle | viser.GuiTabHandle,
+                 build: Callable[[viser.ClientHandle], ViewerPart]) -> None:
+        """Give every viewer, connected now or later, the part ``build(client)`` built
+        inside ``container`` (a server-side folder or tab)."""
+        with self._lock:
+            self._builders.append(PartBuilder(container, build))
+        for client in self._server.get_clients().values():
+            self._build_parts(client)
+
+    def _build_parts(self, client: viser.ClientHandle) -> None:
+        """Build the parts ``client`` lacks (once each, whichever thread comes first)."""
+        with self._build_lock:
+            viewer = self.get(client.client_id)
+            if viewer is None:
+                return
+            with self._lock:
+                builders = list(enumerate(self._builders))
+            for index, builder in builders:
+                if index in viewer.parts:
+                    continue
+                try:
+                    with builder.container:
+                        part = builder.build(client)
+                except RuntimeError:
+                    if client.client_id in self._server.get_clients():
+                        raise
+                    return  # it went away meanwhile
+                # a new dict, not an insertion: the UI thread may be iterating
+                viewer.parts = {**viewer.parts, index: part}
 
     def _scene_image(self, visible: bool) -> None:
         self.scene_image_on = visible
@@ -127,6 +180,8 @@ class Viewers:
             viewer.controls.refresh(source)
             viewer.camera.allow_shared(self._arbiter.is_viewer_controller(
                 viewer.bar.client_id))
+            for part in list(viewer.parts.values()):
+                part.refresh()
         self._each(show)
 
     def show_camera(self, snap: StateSnapshot, live: bool) -> None:

@@ -120,14 +120,56 @@ def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser) -> None:
         assert second.get_by_role("button", name="Take control").is_disabled()
         # the viewer's E-STOP still works
         assert second.get_by_role("button", name=ESTOP).is_enabled()
+        _check_the_wizard_veiled(app, first, second, holder)
         first.get_by_role("button", name="Release control").click()
         _wait(lambda: app.arbiter.holder is None, what="released")
+        for page in (first, second):  # nobody in control: the wizard is veiled for both
+            _wait(lambda p=page: _veil(p) == "Take control to calibrate.", what="veil")
+        first.get_by_role("tab", name="Teleop").click()
         _wait(lambda: first.get_by_role("button", name="Home").is_disabled(), what="Home off")
         _wait(lambda: second.get_by_role("button", name="Take control").is_enabled(),
               what="control free for the second viewer")
     finally:
+        app.wizard.show_step(0)
         first.close()
         second.close()
+
+
+def _veil(page) -> str | None:
+    """The view-only line above the wizard, or None when it is not shown."""
+    veil = page.get_by_test_id("hf-view-only")
+    return veil.inner_text().strip() if veil.count() and veil.is_visible() else None
+
+
+def _check_the_wizard_veiled(app, first, second, holder: str) -> None:
+    """The shared wizard looks disabled to ``second`` and a click there sends nothing;
+    ``first`` (in control) uses it."""
+    for page in (first, second):
+        page.get_by_role("tab", name="Calibration").click()
+    _wait(lambda: _veil(second) == f"View only — {holder} has control. Take control to "
+          "calibrate.", what="the viewer's veil")
+    assert _veil(first) is None
+    plane = "2 Plane H"
+    button = second.get_by_role("button", name=plane)
+    pointer = button.evaluate("b => getComputedStyle(b).pointerEvents")
+    assert pointer == "none", f"the viewer's wizard button takes clicks ({pointer})"
+    dimmed = button.evaluate("b => { let o = 1; for (let e = b; e; e = e.parentElement) "
+                             "o *= Number(getComputedStyle(e).opacity); return o; }")
+    assert dimmed < 0.6, f"the viewer's wizard is not dimmed (opacity {dimmed})"
+    step, refused = app.wizard.step, app.viser_gate.refused
+    box = button.bounding_box()
+    assert box is not None
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    under = second.evaluate("([x, y]) => { const e = document.elementFromPoint(x, y); "
+                            "return [e.tagName, getComputedStyle(e).cursor]; }", [x, y])
+    assert under[0] != "BUTTON" and under[1] == "not-allowed", under
+    second.mouse.click(x, y)
+    second.wait_for_timeout(1000)
+    assert app.wizard.step == step == 0 and app.viser_gate.refused == refused
+    assert second.get_by_text("Press 'Take control' first", exact=False).count() == 0
+    first.get_by_role("button", name=plane).click()
+    _wait(lambda: app.wizard.step == 1, what="step 2 opened by the controller")
+    first.get_by_role("button", name="Detect board on table").wait_for(timeout=20000)
 
 
 @pytest.mark.parametrize("width,height", [(1280, 720), (390, 844)])

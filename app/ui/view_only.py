@@ -1,0 +1,81 @@
+"""The calibration wizard drawn disabled for a viewer without control.
+
+The wizard is one set of widgets on the shared GUI (``server.gui``), the same for every
+viewer, so it cannot be disabled for one viewer alone. Each viewer instead gets its own
+element placed first in the Calibration tab (viser's per-client GUI inside the server's
+tab container), shown only while that viewer does not hold control: a line saying so and
+a style that dims the tab's other widgets and makes them ignore the pointer.
+
+viser (1.1.x) renders a container's children as sibling elements, each HTML element in
+a ``<div>`` of its own, so the style selects *the siblings after the div holding our
+marked element* (``:has()`` and ``~``) and names none of viser's or Mantine's classes.
+The line is the pointer's target over the dimmed widgets (``cursor: not-allowed``);
+their contents ignore it, so a click reaches no handler and sends nothing. This is the
+look only: the keyboard can still reach a widget, and
+:class:`app.security.viser_gate.ViserGate` refuses whatever such a viewer sends.
+"""
+
+from __future__ import annotations
+
+import html
+
+import viser
+
+from app.ui.control_arbiter import ControlArbiter, Controller
+
+VEIL_TESTID = "hf-view-only"
+VEIL_ORDER = -1000.0
+"""GUI order of the element: before the wizard and anything else in the tab."""
+
+_SCOPE = f'div:has(> [data-testid="{VEIL_TESTID}"])'
+VEIL_STYLE = (
+    "<style>"
+    f"{_SCOPE} ~ * {{opacity: 0.45; cursor: not-allowed; user-select: none;}}"
+    f"{_SCOPE} ~ * * {{pointer-events: none !important;}}"
+    "</style>")
+"""Dims the widgets after the element and keeps the pointer from every one of them."""
+
+
+def veil_text(holder: Controller | None, client_id: int) -> str | None:
+    """What viewer ``client_id`` reads above the wizard while ``holder`` holds control
+    (None: nobody), or None when that viewer holds it (no veil)."""
+    if holder is not None and holder.kind == "viser" and holder.ident == str(client_id):
+        return None
+    if holder is None:
+        return "Take control to calibrate."
+    return f"View only — {holder.label} has control. Take control to calibrate."
+
+
+def veil_html(text: str) -> str:
+    """The element's content: the line, then the style that disables what follows."""
+    return (f'<div data-testid="{VEIL_TESTID}" role="status" style="padding:6px 12px;'
+            'margin:0 9px 6px;border-radius:6px;background:#5f6670;color:#ffffff;'
+            f'font-size:13px;font-weight:600;">{html.escape(text)}</div>{VEIL_STYLE}')
+
+
+class ViewOnlyVeil:
+    """One viewer's veil over the wizard, built in the current GUI container (the
+    Calibration tab).
+
+    client: the viewer; arbiter: who holds control.
+    """
+
+    def __init__(self, client: viser.ClientHandle, arbiter: ControlArbiter) -> None:
+        self.client_id = client.client_id
+        self._arbiter = arbiter
+        self._shown: str | None = None
+        text = veil_text(arbiter.holder, self.client_id)
+        self.element = client.gui.add_html(veil_html(text or ""), order=VEIL_ORDER,
+                                           visible=text is not None)
+        self._shown = text
+
+    def refresh(self) -> None:
+        """Follow the arbiter: shown with its line while this viewer lacks control
+        (sends only a change)."""
+        text = veil_text(self._arbiter.holder, self.client_id)
+        if text == self._shown:
+            return
+        if text is not None:
+            self.element.content = veil_html(text)
+        self.element.visible = text is not None
+        self._shown = text
