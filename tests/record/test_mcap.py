@@ -55,8 +55,8 @@ def test_demo_session_is_written_with_foxglove_schemas(tmp_path):
     app.start()
     try:
         time.sleep(1.5)
-        assert f"Session → `{path}`" in app.record_panel.status.content  # no buttons
-        assert not app.record_panel.record.visible
+        view = app.record_panel.view  # what every viewer's Record folder shows
+        assert f"Session → `{path}`" in view.text and not view.buttons  # no buttons
     finally:
         app.stop()
     messages, schemas, summary = _read(path)

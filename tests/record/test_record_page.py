@@ -17,6 +17,7 @@ _wait = partial(wait_until, timeout_s=20.0, poll_s=0.1)
 def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, browser):
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
+    from app.ui.record_panel import RecordControls
 
     root = tmp_path / "ds"
     with without_robot_meshes():  # the panel is under test, not the meshes
@@ -30,24 +31,27 @@ def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, brows
             page.get_by_text("Not recording", exact=False).first.wait_for(timeout=30000)
             task = page.locator("label", has_text="Task").locator(  # viser's label has no for=
                 "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input")
-            # a viewer without control: the gate keeps its typing and its press from the app
-            task.fill("a viewer's task")
-            task.press("Enter")
-            page.get_by_role("button", name="Record", exact=True).click()
-            page.get_by_text("Press 'Take control' first", exact=False).first.wait_for(
-                timeout=10000)
-            assert not app.episodes.status.recording
-            assert app.record_panel.task.value == ""
+            buttons = [page.get_by_role("button", name=name, exact=True)
+                       for name in ("Record", "Stop & save", "Discard")]
+            # a viewer without control sees the task and every button disabled
+            for widget in (task, *buttons):
+                assert widget.is_disabled()
 
             page.get_by_role("button", name="Take control").click()
             _wait(lambda: app.arbiter.holder is not None, what="control taken")
+            _wait(lambda: task.is_enabled() and buttons[0].is_enabled(), what="Record enabled")
+            assert buttons[1].is_disabled() and buttons[2].is_disabled()  # nothing to stop
+            viewer = app.page.viewers.get(int(app.arbiter.holder.ident))
+            (mine,) = [p for p in viewer.parts.values() if isinstance(p, RecordControls)]
             task.fill("pick the red cube")
             task.press("Enter")
-            _wait(lambda: app.record_panel.task.value == "pick the red cube", what="task set")
+            _wait(lambda: mine.task.value == "pick the red cube", what="task set")
             page.get_by_role("button", name="Record", exact=True).click()
             _wait(lambda: app.episodes.status.recording, what="recording")
             assert app.episodes.status.task == "pick the red cube"
             page.get_by_text("Recording episode 0", exact=False).first.wait_for(timeout=10000)
+            _wait(lambda: buttons[0].is_disabled() and buttons[1].is_enabled(),
+                  what="Stop & save enabled while recording")
             _wait(lambda: app.episodes.status.frames >= 15, what="frames recorded")
             page.get_by_role("button", name="Stop & save").click()
             _wait(lambda: (root / "meta/info.json").is_file(), what="episode saved")
