@@ -18,6 +18,10 @@ DEFAULT_PROFILE = REPO_ROOT / "calibration" / "default.yaml"
 FRONTEND_DIR = REPO_ROOT / "frontend_assets"
 
 
+SCENE_QUALITIES = ("full", "light")
+"""Lighting of the page's 3-D view (:class:`ServerConfig`'s ``scene_quality``)."""
+
+
 @dataclass(frozen=True)
 class ServerConfig:
     """Where the web app listens.
@@ -34,6 +38,10 @@ class ServerConfig:
         (``--allow-host``; see :mod:`app.security.hosts`).
     allow_origins: page origins (``scheme://host[:port]``) allowed to open the websockets
         and send commands besides the page's own (``--allow-origin``).
+    scene_quality: how the page's 3-D view is lit (``--scene-quality``, one of
+        ``SCENE_QUALITIES``): ``full``, viser's shadows and environment lighting; ``light``,
+        flat lights without either, for a browser that draws in software (no GPU, a VM, a
+        remote desktop), where it costs about a third of the CPU per frame.
     """
 
     host: str = "127.0.0.1"
@@ -43,8 +51,12 @@ class ServerConfig:
     control_lease_s: float = 5.0
     allow_hosts: tuple[str, ...] = ()
     allow_origins: tuple[str, ...] = ()
+    scene_quality: str = "full"
 
     def __post_init__(self) -> None:
+        if self.scene_quality not in SCENE_QUALITIES:
+            raise ConfigError(choices_message("--scene-quality", self.scene_quality,
+                                              SCENE_QUALITIES))
         check_ranges(self, {
             "port": Bound(0, 65535, integer=True),
             "api_port": Bound(0, 65535, integer=True, optional=True),

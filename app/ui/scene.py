@@ -16,6 +16,15 @@ from app.types import HAND_CONNECTIONS
 _EDGES = np.array(HAND_CONNECTIONS)
 
 
+def configure_lighting(scene: viser.SceneApi, quality: str) -> None:
+    """Light ``scene`` for ``quality`` (``app.config.SCENE_QUALITIES``): ``full`` keeps
+    viser's default lights with shadows and its environment map; ``light`` keeps the lights
+    and drops the shadows and the environment map."""
+    if quality == "light":
+        scene.configure_default_lights(enabled=True, cast_shadow=False)
+        scene.configure_environment_map(hdri=None)
+
+
 @dataclass(frozen=True)
 class SceneGeometry:
     """Where things are in the robot frame R.
@@ -54,13 +63,17 @@ class SceneView:
     robot: the robot to draw (app.robot.display: Rethink's meshes or simple shapes, and
         the gripper's fingers).
     geometry: W and the camera in R.
+    quality: lighting, ``full`` or ``light`` (``app.config.SCENE_QUALITIES``): light turns
+        off the shadows and the environment map, which cost a browser that draws in
+        software most of each frame.
     """
 
     def __init__(self, server: viser.ViserServer, robot: DisplayRobot,
-                 geometry: SceneGeometry) -> None:
+                 geometry: SceneGeometry, quality: str = "full") -> None:
         self._server = server
         scene = server.scene
         scene.set_up_direction("+z")
+        configure_lighting(scene, quality)
         server.initial_camera.position = (2.2, -1.6, 1.2)
         server.initial_camera.look_at = (0.5, 0.0, 0.15)
         scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.25, position=(0.0, 0.0, -0.9))

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from app.config import (
     DEFAULT_PROFILE,
+    SCENE_QUALITIES,
     TRACKER_BACKENDS,
     AppConfig,
     PipelineConfig,
@@ -33,6 +34,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-origin", action="append", default=[], metavar="ORIGIN",
                    help="let pages from ORIGIN (http://host:port) use the websockets and "
                         "commands too (repeatable); the page's own origin always may")
+    p.add_argument("--scene-quality", default="full", choices=SCENE_QUALITIES,
+                   help="3-D view lighting: full (shadows, environment light) or light (for a "
+                        "browser without a GPU: about a third of the CPU per frame)")
     p.add_argument("--source", default="auto", help="frame source: " + ", ".join(VALID_FORMS))
     p.add_argument("--profile", type=Path, default=DEFAULT_PROFILE,
                    help="calibration profile (default calibration/default.yaml, the demo rig)")
@@ -68,7 +72,8 @@ def config_from_args(args: argparse.Namespace) -> AppConfig:
     return AppConfig(
         server=ServerConfig(host=args.host, port=args.port, api_port=args.api_port,
                             allow_hosts=tuple(args.allow_host),
-                            allow_origins=tuple(args.allow_origin)),
+                            allow_origins=tuple(args.allow_origin),
+                            scene_quality=args.scene_quality),
         source=SourceConfig(spec=args.source, fps=args.fps),
         pipeline=PipelineConfig(model=args.model, backend=args.backend),
         profile=args.profile, robot=args.robot, bridge=args.bridge,

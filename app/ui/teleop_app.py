@@ -215,7 +215,8 @@ class TeleopApp:
         assert server is not None
         display = load_display_robot(self.robot_model)
         geometry = scene_geometry(self.mapper.profile, self.robot_model.config.workspace.size_m)
-        self.scene = SceneView(server, display, geometry)
+        self.scene = SceneView(server, display, geometry,
+                               quality=self.config.server.scene_quality)
         group = server.gui.add_tab_group()
         teleop = group.add_tab("Teleop", viser.Icon.HAND_FINGER)
         calibration = group.add_tab("Calibration", viser.Icon.RULER_MEASURE)

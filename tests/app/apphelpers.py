@@ -17,6 +17,7 @@ import cv2
 import msgspec
 import numpy as np
 import viser
+import zstandard
 from conftest import free_port, wait_until, without_robot_meshes  # noqa: F401 (tests/conftest.py)
 from websockets.sync.client import connect
 
@@ -162,6 +163,23 @@ class RawViewer:
         self.ws.send(msgspec.msgpack.encode({"type": "GuiUpdateMessage",
                                              "uuid": handle._impl.uuid,
                                              "updates": {"value": value}}))
+
+    def received(self, for_s: float = 1.0) -> list[dict]:
+        """The messages viser sends this page over ``for_s`` [s], decoded from its wire
+        format (two 8-byte sizes, zstd-compressed msgpack, then the binary buffers)."""
+        messages: list[dict] = []
+        deadline = time.monotonic() + for_s
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                frame = self.ws.recv(timeout=left)
+            except TimeoutError:
+                break
+            if isinstance(frame, str):
+                continue
+            size = int.from_bytes(frame[8:16], "little")
+            inner = zstandard.ZstdDecompressor().decompress(frame[16:16 + size])
+            messages.extend(msgspec.msgpack.decode(inner)["messages"])
+        return messages
 
     def close(self) -> None:
         self.ws.close()
