@@ -157,6 +157,36 @@ def browser(playwright, chromium_path, tmp_path_factory):
     b.close()
 
 
+PAGE_FRAME_HZ = 5.0
+"""Animation frames a test page draws per second at most (see :func:`new_page`)."""
+_FRAMES_AT_MOST = """(periodMs => {
+    const draw = window.requestAnimationFrame.bind(window);
+    let last = 0;
+    window.requestAnimationFrame = callback => setTimeout(
+        () => draw(t => { last = performance.now(); callback(t); }),
+        Math.max(0, last + periodMs - performance.now()));
+    window.cancelAnimationFrame = id => clearTimeout(id);
+})(%r)"""
+
+
+def new_page(browser, frame_hz: float = PAGE_FRAME_HZ, **options):
+    """A fresh page (its own context; ``options`` as Playwright's ``browser.new_page``)
+    whose animation frames, and with them the 3-D view's redraws, come at most ``frame_hz``
+    times a second: a slow display. Headless Chromium draws WebGL in software
+    (SwiftShader), and a page redrawing as fast as it can takes a core from the app under
+    test; the page's widgets, websockets and timers run as they always do."""
+    page = browser.new_page(**options)
+    page.add_init_script(_FRAMES_AT_MOST % (1000.0 / frame_hz))
+    return page
+
+
+def new_context(browser, frame_hz: float = PAGE_FRAME_HZ, **options):
+    """A browser context whose pages draw as :func:`new_page`'s do."""
+    context = browser.new_context(**options)
+    context.add_init_script(_FRAMES_AT_MOST % (1000.0 / frame_hz))
+    return context
+
+
 @pytest.fixture(scope="module")
 def demo_app(request):
     """The app on the demo source, one per test module: ``apphelpers.make_app(**kwargs)``

@@ -10,13 +10,13 @@ import cv2
 import numpy as np
 import pytest
 from apphelpers import hand_frames, http, make_app
-from conftest import CHROMIUM_ARGS, wait_until
+from conftest import CHROMIUM_ARGS, new_context, new_page, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 # the page and its controls are under test here; Rethink's meshes (about 1 s of software
 # WebGL a frame) are drawn and checked in test_robot_render.py
-DEMO_APP_KWARGS = {"robot_shapes": True}
+DEMO_APP_KWARGS = {"robot_shapes": True, "scene_quality": "light"}
 
 
 def _png(data: bytes) -> np.ndarray:
@@ -27,7 +27,7 @@ _wait = partial(wait_until, timeout_s=20.0)
 
 
 def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser) -> None:
-    page = browser.new_page(viewport={"width": 1200, "height": 800})
+    page = new_page(browser, viewport={"width": 1200, "height": 800})
     try:
         page.goto(demo_app.url)
         page.get_by_text("DEMO", exact=False).first.wait_for(timeout=30000)
@@ -69,7 +69,7 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
     # the controller went away: control released
     _wait(lambda: demo_app.arbiter.holder is None, what="control released on disconnect")
     # the capture page (at the API's root) links to this viser page
-    page = browser.new_page()
+    page = new_page(browser)
     try:
         page.goto(demo_app.api_url + "/")
         link = page.locator("#viewer-link")
@@ -98,13 +98,13 @@ def test_browser_camera_page_feeds_the_tracker(playwright, chromium_path, testda
 
     video = tmp_path / "hands.y4m"
     _write_y4m(video, hand_frames(testdata)[:4], repeats=15)
-    app = make_app(source=PushSource(SourceConfig()))
+    app = make_app(source=PushSource(SourceConfig()), scene_quality="light")
     try:
         browser = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS + [
             "--use-fake-device-for-media-stream", "--use-fake-ui-for-media-stream",
             f"--use-file-for-fake-video-capture={video}"])
         try:
-            page = browser.new_page()
+            page = new_page(browser)
             page.goto(app.api_url + "/assets/capture.html?autostart=1&viewer=about:blank")
             _wait(lambda: page.evaluate("window.handsfreeCapture.accepted") >= 3,
                   timeout_s=60, what="frames accepted by the app")
@@ -129,8 +129,8 @@ def test_the_key_flow_on_a_second_loopback_address(browser) -> None:
     """Bound to 127.0.0.2 the page needs its key: without it only the "needs its key"
     page; the printed URL opens it and leaves a cookie, with which the page, its websocket
     and the capture page work."""
-    app = make_app(host="127.0.0.2", robot_shapes=True)  # the key is under test, not the meshes
-    context = browser.new_context(viewport={"width": 1200, "height": 800})
+    app = make_app(host="127.0.0.2", robot_shapes=True, scene_quality="light")  # the key is under test, not the meshes
+    context = new_context(browser, viewport={"width": 1200, "height": 800})
     try:
         page = context.new_page()
         page.goto(app.url + "/")

@@ -7,11 +7,11 @@ from __future__ import annotations
 from functools import partial
 
 import pytest
-from conftest import wait_until
+from conftest import new_page, wait_until
 
 pytestmark = pytest.mark.browser
 
-DEMO_APP_KWARGS = {"robot_shapes": True}
+DEMO_APP_KWARGS = {"robot_shapes": True, "scene_quality": "light"}
 """The panel is under test, not the robot's meshes (``apphelpers.make_app``)."""
 
 VIEWPORTS = [(1600, 1000), (1280, 720), (390, 844)]
@@ -36,7 +36,7 @@ hidden or detached button has a zero box, which the size checks reject)."""
 
 
 def _open(browser, app, width: int, height: int):
-    page = browser.new_page(viewport={"width": width, "height": height})
+    page = new_page(browser, viewport={"width": width, "height": height})
     page.goto(app.url)
     page.get_by_role("button", name=ESTOP).wait_for(timeout=30000)
     page.get_by_test_id("hf-chip").wait_for(timeout=30000)

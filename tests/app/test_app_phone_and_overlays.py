@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 import pytest
 from apphelpers import wait_until
+from conftest import new_page
 
 pytestmark = pytest.mark.browser
 
@@ -21,12 +22,13 @@ PHONE_IMAGE = "[data-testid=hf-phone-camera] img"
 _wait = partial(wait_until, timeout_s=20.0)
 
 
-DEMO_APP_KWARGS = {"robot_shapes": True}  # the panel is under test; the meshes only cost time
+DEMO_APP_KWARGS = {"robot_shapes": True, "scene_quality": "light"}
+"""The panel is under test: the meshes, shadows and environment light only cost time."""
 
 
 def _open(browser, app, width: int, height: int):
     """A new page of ``app`` at ``width`` x ``height``, once its safety bar is drawn."""
-    page = browser.new_page(viewport={"width": width, "height": height})
+    page = new_page(browser, viewport={"width": width, "height": height})
     page.goto(app.url)
     for ready in (page.get_by_role("button", name=ESTOP), page.get_by_test_id("hf-chip")):
         ready.wait_for(timeout=60000)
@@ -206,13 +208,13 @@ def test_the_wizard_steps_that_need_the_demo_board_hold_it(demo_app, browser) ->
         on_table = page.get_by_role("checkbox", name="Demo: lay the board on the table")
         on_table.wait_for(timeout=20000)
         _wait(lambda: source.show_hand and not source._overlays, what="step 1's board away")
-        assert not held.is_visible()
+        expect(held).to_be_hidden()  # the page draws the step change on its next frame
         on_table.check()
         _wait(lambda: source._overlays, what="board on the table")
         press_until("Detect board on table", "Done: plane fitted")
         page.get_by_role("button", name="3 Robot W→R").click()
         _wait(lambda: not source._overlays, what="step 2's board away")
-        assert not on_table.is_visible()
+        expect(on_table).to_be_hidden()
     finally:
         app.wizard.show_step(0)
         if app.arbiter.holder is not None:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import viser
 from apphelpers import make_app
-from conftest import free_port
+from conftest import free_port, new_page
 
 from app.config import SourceConfig
 from app.robot import RobotConfig, RobotModel
@@ -29,7 +29,7 @@ def _idle_app():
 
 
 def _screenshot(browser, url: str) -> np.ndarray:
-    page = browser.new_page(viewport={"width": 1200, "height": 800})
+    page = new_page(browser, viewport={"width": 1200, "height": 800})
     try:
         page.goto(url)
         page.get_by_text("robot:", exact=False).first.wait_for(timeout=30000)

@@ -7,7 +7,7 @@ import time
 from functools import partial
 
 import pytest
-from conftest import free_port, wait_until, without_robot_meshes
+from conftest import free_port, new_page, wait_until, without_robot_meshes
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -20,11 +20,12 @@ def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, brows
 
     root = tmp_path / "ds"
     with without_robot_meshes():  # the panel is under test, not the meshes
-        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+                                                      scene_quality="light"),
                                   source=SourceConfig(spec="demo"), dataset=root))
         app.start()
     try:
-        page = browser.new_page(viewport={"width": 1200, "height": 900})
+        page = new_page(browser, viewport={"width": 1200, "height": 900})
         try:
             page.goto(app.url)
             page.get_by_text("Not recording", exact=False).first.wait_for(timeout=30000)

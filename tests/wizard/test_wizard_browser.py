@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import new_page
 from playwright.sync_api import expect
 
 from app.config import REPO_ROOT, SourceConfig
@@ -22,6 +23,7 @@ from app.sim import DemoSource
 from app.sim.board_poses import calibration_poses
 from app.sim.board_render import board_overlay
 from app.sim.tool import SimTool
+from app.ui.scene import configure_lighting
 from app.ui.wizard import CalibrationWizard
 from app.ui.wizard_robot import default_markers_w
 
@@ -75,6 +77,7 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
         state["saved"].append(profile)
         state["active"] = profile
 
+    configure_lighting(server.scene, "light")  # the wizard is under test, not the lighting
     wizard = CalibrationWizard(
         server, demo.latest, tool=SimTool(model, ik), get_profile=lambda: state["active"],
         on_save=on_save, profile_dir=tmp_path, markers_w=default_markers_w(config.workspace.size_m),
@@ -89,7 +92,7 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
         assert active_path.read_bytes() == active_bytes and state["saved"] == []
 
     try:
-        page = browser.new_page(viewport={"width": 1280, "height": 1000})
+        page = new_page(browser, viewport={"width": 1280, "height": 1000})
         try:
             page.goto(f"http://127.0.0.1:{server.get_port()}")
 
