@@ -193,6 +193,11 @@ def test_the_wizard_steps_that_need_the_demo_board_hold_it(demo_app, browser) ->
             except AssertionError:
                 if attempt == tries - 1:
                     raise
+
+    def next_frames() -> None:
+        """Wait for the demo to draw two new frames (the board just changed)."""
+        index = source.latest().index
+        _wait(lambda: source.latest().index >= index + 2, what="new demo frames")
     try:
         _take_control(page, app)
         page.get_by_role("tab", name="Calibration").click()
@@ -201,8 +206,10 @@ def test_the_wizard_steps_that_need_the_demo_board_hold_it(demo_app, browser) ->
         assert page.get_by_text("Demo board", exact=True).count() == 0
         held.check()
         _wait(lambda: not source.show_hand and source._overlays, what="board held up")
+        next_frames()
         press_until("Capture view", "Captured view 1")
         page.get_by_role("button", name="Demo: next board pose").click()
+        next_frames()
         press_until("Capture view", "Captured view 2")
         page.get_by_role("button", name="2 Plane H").click()
         on_table = page.get_by_role("checkbox", name="Demo: lay the board on the table")
@@ -211,6 +218,7 @@ def test_the_wizard_steps_that_need_the_demo_board_hold_it(demo_app, browser) ->
         expect(held).to_be_hidden()  # the page draws the step change on its next frame
         on_table.check()
         _wait(lambda: source._overlays, what="board on the table")
+        next_frames()
         press_until("Detect board on table", "Done: plane fitted")
         page.get_by_role("button", name="3 Robot W→R").click()
         _wait(lambda: not source._overlays, what="step 2's board away")
