@@ -74,6 +74,9 @@ class SourceConfig:
     reopen_min_s, reopen_max_s: back-off in [s] between attempts to reopen a camera that
         disappeared (doubling from min to max).
     loop: file and folder sources start again at the end.
+    every_frame: file, folder and replay sources hand over each frame only when the
+        pipeline asks for the next one: no pacing, no frame skipped, as fast as the
+        pipeline takes them (to re-run perception over a recording); live sources ignore it.
     """
 
     spec: str = "auto"
@@ -85,6 +88,7 @@ class SourceConfig:
     reopen_min_s: float = 0.25
     reopen_max_s: float = 4.0
     loop: bool = True
+    every_frame: bool = False
 
     def __post_init__(self) -> None:
         check_ranges(self, {

@@ -208,7 +208,8 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
 
 
 def cli(argv: list[str]) -> int:
-    """``handsfree bench e2e [--duration S] [--fps HZ] [--viewers N] [--photos DIR]``."""
+    """``handsfree bench e2e [--duration S] [--fps HZ] [--viewers N] [--photos DIR]
+    [--no-demo] [--no-recording]``."""
     p = argparse.ArgumentParser(prog="handsfree bench e2e", description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=float, default=30.0, help="seconds per input (30)")
     p.add_argument("--fps", type=float, default=30.0, help="input frame rate (30 Hz)")
@@ -218,14 +219,16 @@ def cli(argv: list[str]) -> int:
                    help="folder of hand photos for the tracker run ('' to skip it)")
     p.add_argument("--no-recording", action="store_true",
                    help="skip the recording row (latency with an episode recorded vs not)")
+    p.add_argument("--no-demo", action="store_true",
+                   help="skip the demo operator row (with --photos '': the recording row only)")
     args = p.parse_args(argv)
     photos = _photo_jpegs(Path(args.photos)) if args.photos else None
     if photos is not None and not photos:
         print(f"handsfree bench e2e: no .jpg photos in {args.photos}; pass --photos DIR "
               "or --photos '' to skip the tracker run")
         return 2
-    rows = [run_one("demo operator (scripted hands)", args.duration, args.fps, args.viewers,
-                    args.warmup, None)]
+    rows = [] if args.no_demo else [run_one("demo operator (scripted hands)", args.duration,
+                                            args.fps, args.viewers, args.warmup, None)]
     if photos:
         rows.append(run_one("hand photos → HandTracker", args.duration, args.fps, args.viewers,
                             args.warmup, photos))
@@ -241,10 +244,12 @@ def cli(argv: list[str]) -> int:
         table.append([r["label"], f"{r['frames_hz']:.1f} / {r['processed_hz']:.1f}",
                       f"{t['median_ms']:.1f} / {t['p95_ms']:.1f}", cmd, f"{r['ui_hz']:.1f}",
                       f"{r['viewer_hz']:.1f}", f"{r['rss_growth_mb']:+.1f}"])
-    print(markdown_table(header, table))
+    if table:
+        print(markdown_table(header, table))
     if not args.no_recording:
         from app.bench.e2e_recording import recording_table, run_recording
 
-        print()
+        if table:
+            print()
         print(recording_table(run_recording(args.duration, args.fps, args.warmup), args.fps))
     return 0

@@ -1,5 +1,6 @@
 """``replay:FILE.mcap``: the camera channel of an MCAP we wrote, played through the live
-pipeline at its recorded timing (looping when asked)."""
+pipeline at its recorded timing (looping when asked), or frame by frame as the pipeline
+asks (``SourceConfig.every_frame``)."""
 
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ class McapReplaySource(ThreadedSource):
     """
 
     def __init__(self, path: Path, config: SourceConfig, clock: Clock | None = None) -> None:
-        super().__init__(f"replay:{path}", clock)
+        super().__init__(f"replay:{path}", clock, config.every_frame)
         if not path.is_file():
             raise SourceError(f"replay source: {path} not found (record one with "
                               "'handsfree serve --mcap FILE.mcap')")

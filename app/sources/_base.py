@@ -63,6 +63,7 @@ class LatestFrameSlot:
         self._frame: Frame | None = None
         self._taken = True
         self._closed = False
+        self._waiting = 0
 
     def put(self, frame: Frame) -> bool:
         """Store ``frame``; returns True when it replaced a frame nobody had taken."""
@@ -83,13 +84,29 @@ class LatestFrameSlot:
         (not at all once the slot is closed)."""
         deadline = time.monotonic() + timeout_s
         with self._cond:
-            while self._frame is None or self._frame.index <= after_index:
-                remaining = deadline - time.monotonic()
-                if remaining <= 0.0 or self._closed:
-                    return None
-                self._cond.wait(remaining)
-            self._taken = True
-            return self._frame
+            self._waiting += 1
+            self._cond.notify_all()  # a source that publishes on demand may go
+            try:
+                while self._frame is None or self._frame.index <= after_index:
+                    remaining = deadline - time.monotonic()
+                    if remaining <= 0.0 or self._closed:
+                        return None
+                    self._cond.wait(remaining)
+                self._taken = True
+                return self._frame
+            finally:
+                self._waiting -= 1
+
+    def wait_for_reader(self) -> bool:
+        """Block until a reader waits in :meth:`wait_newer` and the last frame put was
+        taken (a source that publishes on demand then makes the next frame); False once
+        the slot is closed."""
+        with self._cond:
+            while not (self._taken and self._waiting > 0):
+                if self._closed:
+                    return False
+                self._cond.wait()
+            return not self._closed
 
     def close(self) -> None:
         """No more frames will come: wake the waiters (they get None unless a newer frame
@@ -177,12 +194,15 @@ class ThreadedSource(FrameSource):
 
     clock: where recorded timing is paced (:meth:`_play_at_recorded_gaps`);
         ``MonotonicClock`` by default, a fake one in tests.
+    every_frame: publish each frame only when a reader asks for one and took the last
+        (:meth:`_next_turn`): no pacing and none replaced (``SourceConfig.every_frame``).
     """
 
-    def __init__(self, name: str, clock: Clock | None = None) -> None:
+    def __init__(self, name: str, clock: Clock | None = None, every_frame: bool = False) -> None:
         super().__init__(name)
         self._thread: threading.Thread | None = None
         self._clock: Clock = clock if clock is not None else MonotonicClock()
+        self._every_frame = every_frame
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._run, name=f"capture[{self.name}]",
@@ -201,18 +221,26 @@ class ThreadedSource(FrameSource):
     def _play_at_recorded_gaps(self, times_s: Sequence[float],
                                publish: Callable[[int], object], loop: bool) -> None:
         """Call ``publish(i)`` for each recorded entry at ``times_s[i] - times_s[0]`` [s]
-        after the pass began (recorded capture times in [s]); again from the first entry
+        after the pass began (recorded capture times in [s]; with ``every_frame``, each
+        when a reader asks for it instead); again from the first entry
         when ``loop``, else the status becomes ``ended``. Returns when the source stops."""
         while not self._stop.is_set():
             start_s = self._clock.now()
             for i, t_s in enumerate(times_s):
-                if self._clock.wait(self._stop,
-                                    start_s + (t_s - times_s[0]) - self._clock.now()):
+                if not self._next_turn(start_s + (t_s - times_s[0]) - self._clock.now()):
                     return
                 publish(i)
             if not loop:
                 self._set_status("ended")
                 return
+
+    def _next_turn(self, delay_s: float) -> bool:
+        """Wait until the next frame may be published: ``delay_s`` [s] on the clock, or,
+        with ``every_frame``, until a reader asks for a frame. False when the source
+        stopped meanwhile."""
+        if self._every_frame:
+            return self._slot.wait_for_reader() and not self._stop.is_set()
+        return not self._clock.wait(self._stop, delay_s)
 
     def _publish_file(self, path: Path, max_width: int, max_height: int) -> bool:
         """Read an image file and publish it (:meth:`_publish_checked`); returns whether it

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 from app.config import SourceConfig
@@ -13,14 +12,14 @@ IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 
 
 class FolderSource(ThreadedSource):
-    """Plays the images of ``folder`` at ``config.fps``; unreadable files are dropped and
-    counted.
+    """Plays the images of ``folder`` at ``config.fps`` (with ``config.every_frame``, each
+    as the pipeline asks for it); unreadable files are dropped and counted.
 
     folder: a directory holding .jpg/.jpeg/.png/.bmp files.
     """
 
     def __init__(self, folder: Path, config: SourceConfig) -> None:
-        super().__init__(f"folder:{folder}")
+        super().__init__(f"folder:{folder}", every_frame=config.every_frame)
         if not folder.is_dir():
             raise SourceError(f"folder source: {folder} is not a directory")
         self._paths = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
@@ -30,14 +29,13 @@ class FolderSource(ThreadedSource):
 
     def _run(self) -> None:
         period = 1.0 / self._config.fps
-        next_t = time.monotonic()
+        next_t = self._clock.now()
         while not self._stop.is_set():
             for path in self._paths:
-                if self._stop.is_set():
+                if not self._next_turn(next_t - self._clock.now()):
                     return
                 self._publish_file(path, self._config.max_width, self._config.max_height)
                 next_t += period
-                self._stop.wait(max(0.0, next_t - time.monotonic()))
             if not self._config.loop:
                 self._set_status("ended")
                 return

@@ -2,12 +2,11 @@
 
 A camera that disappears (read fails) is closed and reopened with exponential back-off;
 meanwhile no frame arrives, so the pipeline reports the source as stalled and the robot
-holds. A video file paces itself at its own frame rate and loops when asked.
+holds. A video file paces itself at its own frame rate (or goes frame by frame as the
+pipeline asks, ``SourceConfig.every_frame``) and loops when asked.
 """
 
 from __future__ import annotations
-
-import time
 
 import cv2
 
@@ -25,7 +24,7 @@ class OpenCVSource(ThreadedSource):
     """
 
     def __init__(self, target: int | str, kind: str, config: SourceConfig) -> None:
-        super().__init__(f"{kind}:{target}")
+        super().__init__(f"{kind}:{target}", every_frame=config.every_frame and kind == "file")
         self._target = target
         self._kind = kind
         self._config = config
@@ -70,16 +69,16 @@ class OpenCVSource(ThreadedSource):
                     backoff = min(2.0 * backoff, self._config.reopen_max_s)
                     continue
             period = self._frame_period_s(cap)
-            next_t = time.monotonic()
+            next_t = self._clock.now()
             while not self._stop.is_set():
                 ok, image = cap.read()
                 if not ok or image is None:
                     break
-                self._publish(self._make_frame(image))
+                if not self._next_turn(next_t - self._clock.now()):
+                    break
+                self._publish(self._make_frame(image, self._clock.now()))
                 backoff = self._config.reopen_min_s
-                if period > 0.0:
-                    next_t += period
-                    self._stop.wait(max(0.0, next_t - time.monotonic()))
+                next_t += period
             cap.release()
             cap = None
             if self._stop.is_set():

@@ -26,14 +26,15 @@ STATE_FILE = "state.jsonl"
 
 
 class ReplaySource(ThreadedSource):
-    """Plays a recording with the recorded gaps between frames (looping when asked).
+    """Plays a recording with the recorded gaps between frames (looping when asked), or
+    with ``config.every_frame`` each frame as the pipeline asks for it.
 
     folder: a folder written by :class:`FrameRecorder`.
     clock: paces the recorded gaps (the real clock by default).
     """
 
     def __init__(self, folder: Path, config: SourceConfig, clock: Clock | None = None) -> None:
-        super().__init__(f"replay:{folder}", clock)
+        super().__init__(f"replay:{folder}", clock, config.every_frame)
         index = folder / INDEX_FILE
         if not index.is_file():
             raise SourceError(f"replay source: {index} not found (record a session with "

@@ -15,7 +15,11 @@ from app.config import (
     ServerConfig,
     SourceConfig,
 )
+from app.errors import ConfigError
 from app.sources import VALID_FORMS, parse_source_spec
+
+EVERY_FRAME_KINDS = ("file", "folder", "replay")
+"""The source kinds ``--every-frame`` applies to (recordings, not live sources)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,6 +49,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", default="auto", choices=TRACKER_BACKENDS,
                    help="hand models' runtime (auto: torch on CUDA if present, else openvino)")
     p.add_argument("--fps", type=float, default=30.0, help="rate of file/folder/demo sources")
+    p.add_argument("--every-frame", action="store_true",
+                   help="file/folder/replay sources: hand the pipeline every frame as fast as "
+                        "it takes them (no pacing, none skipped), e.g. to re-run perception "
+                        "over a recording")
     p.add_argument("--record", type=Path, default=None, metavar="DIR",
                    help="record the processed frames and states into DIR (play back with "
                         "--source replay:DIR)")
@@ -64,12 +72,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def config_from_args(args: argparse.Namespace) -> AppConfig:
     """The :class:`AppConfig` of parsed options (raises ConfigError for bad values)."""
-    parse_source_spec(args.source)
+    spec = parse_source_spec(args.source)
+    if args.every_frame and spec.kind not in EVERY_FRAME_KINDS:
+        raise ConfigError(f"--every-frame needs a file:, folder: or replay: source, got "
+                          f"{args.source!r} (a live source is never paused for the pipeline)")
     return AppConfig(
         server=ServerConfig(host=args.host, port=args.port, api_port=args.api_port,
                             allow_hosts=tuple(args.allow_host),
                             allow_origins=tuple(args.allow_origin)),
-        source=SourceConfig(spec=args.source, fps=args.fps),
+        source=SourceConfig(spec=args.source, fps=args.fps, every_frame=args.every_frame),
         pipeline=PipelineConfig(model=args.model, backend=args.backend),
         profile=args.profile, robot=args.robot, bridge=args.bridge,
         rosbridge_url=args.rosbridge_url, record=args.record, dataset=args.dataset,

@@ -9,9 +9,10 @@ from app.cli import main
 
 @pytest.mark.slow
 def test_bench_recording_row(capsys):
-    assert main(["bench", "e2e", "--duration", "10", "--warmup", "1", "--viewers", "0",
-                 "--photos", ""]) == 0
+    assert main(["bench", "e2e", "--duration", "7", "--warmup", "1", "--viewers", "0",
+                 "--photos", "", "--no-demo"]) == 0
     lines = capsys.readouterr().out.splitlines()
+    assert not any(line.startswith("| input |") for line in lines), "--no-demo: no input rows"
     at = next(i for i, line in enumerate(lines) if line.startswith("| recording |"))
     cells = [c.strip() for c in lines[at + 2].strip("|").split("|")]
     off, on = ([float(v) for v in cells[k].split(" / ")] for k in (1, 2))

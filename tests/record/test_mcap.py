@@ -17,12 +17,13 @@ from mcap.reader import make_reader
 from app.record.mcap_schemas import CHANNELS
 
 
-def _app(source_spec, mcap=None, tracker=None, fps=30.0, loop=True):
+def _app(source_spec, mcap=None, tracker=None, loop=True, every_frame=False):
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
 
     cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
-                    source=SourceConfig(spec=source_spec, fps=fps, loop=loop), mcap=mcap)
+                    source=SourceConfig(spec=source_spec, loop=loop, every_frame=every_frame),
+                    mcap=mcap)
     return TeleopApp(cfg, tracker=tracker)
 
 
@@ -103,9 +104,10 @@ def test_replaying_the_mcap_through_the_pipeline_gives_the_same_gestures(
     def run(spec, mcap=None):
         gestures: dict[int, str] = {}
         hands: dict[int, np.ndarray] = {}
-        # 1 frame/s: the source keeps only the newest frame, so a worker slower than the
-        # source (a loaded machine) would skip photos and the two runs would not pair up.
-        app = _app(spec, mcap=mcap, tracker=hand_tracker(1), fps=1.0, loop=False)
+        # every frame, as fast as the worker takes them: a paced source keeps only the
+        # newest frame, so a worker slower than it would skip photos and the two runs
+        # would not pair up.
+        app = _app(spec, mcap=mcap, tracker=hand_tracker(1), loop=False, every_frame=True)
         app.pipeline.add_listener(lambda s: s.frame is not None and not s.errors and
                                   (gestures.setdefault(s.frame.index, s.gesture.gesture.value),
                                    hands.setdefault(s.frame.index, np.array(
