@@ -41,20 +41,21 @@ def test_controller_tool_moves_the_arm_through_the_running_control_loop(sawyer):
 def test_controller_tool_is_not_fooled_by_the_arm_resting_at_an_earlier_target(sawyer):
     model, config, workspace = sawyer
     markers = [workspace.to_robot(m) for m in default_markers_w(config.workspace.size_m)]
+    # the centre M5 first (10 cm from home), then a corner M1 (35 cm away)
     controller = RobotController(model, workspace, SimBridge())
     controller.start()
     try:
         deadline = time.monotonic() + 15.0
         while time.monotonic() < deadline:
-            controller.set_target(markers[0])
+            controller.set_target(markers[4])
             state = controller.state
-            if state.at_rest and np.linalg.norm(state.tool_position - markers[0]) < 5e-4:
+            if state.at_rest and np.linalg.norm(state.tool_position - markers[4]) < 5e-4:
                 break
             time.sleep(0.02)
         else:
             pytest.fail("the arm never settled at the first marker")
-        reached = ControllerTool(controller, timeout_s=15.0).move_tool_to(markers[2])
-        assert np.linalg.norm(reached - markers[2]) < 1e-3
+        reached = ControllerTool(controller, timeout_s=15.0).move_tool_to(markers[0])
+        assert np.linalg.norm(reached - markers[0]) < 1e-3
     finally:
         controller.stop()
 
