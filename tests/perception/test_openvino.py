@@ -64,16 +64,31 @@ def fresh_cache(tmp_path):
     return tmp_path / "ir"
 
 
+@pytest.fixture
+def cache_holding(model_paths, fresh_cache):
+    """``put(name)``: a copy of model ``name``'s entry from the user's IR cache (exported
+    there once if missing) placed into ``fresh_cache``, so a test whose subject is not
+    the export starts from a good entry without exporting again."""
+
+    def put(name: str) -> None:
+        entry = OpenVINORunner(model_paths[name], log=lambda m: None).ir_path.parent
+        shutil.copytree(entry, fresh_cache / entry.name)
+
+    return put
+
+
 @pytest.mark.slow
-def test_a_bf16_default_on_the_core_is_overridden_with_f32(model_paths, fresh_cache):
+def test_a_bf16_default_on_the_core_is_overridden_with_f32(model_paths, fresh_cache,
+                                                          cache_holding):
     import openvino as ov
 
     core = ov.Core()
     core.set_property("CPU", {"INFERENCE_PRECISION_HINT": "bf16"})
     assert core.get_property("CPU", "INFERENCE_PRECISION_HINT").get_type_name() == "bf16"
     path = model_paths["hand_landmark_lite.tflite"]
+    cache_holding("hand_landmark_lite.tflite")  # compiled from the cached IR
     runner = OpenVINORunner(path, cache_root=fresh_cache, core=core, log=lambda m: None)
-    assert runner.precision == "f32"
+    assert not runner.built and runner.precision == "f32"
     x = np.random.default_rng(8).random((2, 224, 224, 3), dtype=np.float32)
     _agree(runner(x), LiteRTRunner(path)(x), "lite landmark on a bf16-preset core")
 
@@ -98,9 +113,12 @@ def test_first_start_exports_and_says_so_and_the_next_start_reads_the_cache(
 
 
 @pytest.mark.slow
-def test_the_cache_is_keyed_by_the_model_file(model_paths, fresh_cache, tmp_path):
+def test_the_cache_is_keyed_by_the_model_file(model_paths, fresh_cache, cache_holding,
+                                              tmp_path):
+    cache_holding("palm_detection_lite.tflite")
     palm = OpenVINORunner(model_paths["palm_detection_lite.tflite"], cache_root=fresh_cache,
                           log=lambda m: None)
+    assert not palm.built
     renamed = tmp_path / "palm_detection_lite.tflite"
     shutil.copy(model_paths["palm_detection_full.tflite"], renamed)
     other = OpenVINORunner(renamed, cache_root=fresh_cache, log=lambda m: None)
@@ -111,9 +129,12 @@ def test_the_cache_is_keyed_by_the_model_file(model_paths, fresh_cache, tmp_path
 
 @pytest.mark.slow
 @pytest.mark.parametrize("damage", ["truncate_bin", "drop_manifest", "garble_xml"])
-def test_a_corrupt_cache_entry_is_rebuilt_not_trusted(model_paths, fresh_cache, damage):
+def test_a_corrupt_cache_entry_is_rebuilt_not_trusted(model_paths, fresh_cache, cache_holding,
+                                                      damage):
     path = model_paths["hand_landmark_lite.tflite"]
+    cache_holding("hand_landmark_lite.tflite")
     good = OpenVINORunner(path, cache_root=fresh_cache, log=lambda m: None)
+    assert not good.built
     folder = good.ir_path.parent
     if damage == "truncate_bin":
         data = (folder / "model.bin").read_bytes()
