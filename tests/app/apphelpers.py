@@ -7,7 +7,6 @@ shadow the suite-wide ``conftest`` module.)
 from __future__ import annotations
 
 import json
-import threading
 import time
 import urllib.error
 import urllib.request
@@ -18,6 +17,7 @@ import msgspec
 import numpy as np
 import viser
 from conftest import free_port, wait_until, without_robot_meshes  # noqa: F401 (tests/conftest.py)
+from fake_clock import FakeClock  # noqa: F401 (tests/fake_clock.py)
 from websockets.sync.client import connect
 
 from app.teleop.snapshot import IkReport, RobotView
@@ -108,26 +108,6 @@ class RecordingRobot:
 
     def view(self):
         return RobotView()
-
-
-class FakeClock:
-    """Time [s] that moves only when someone waits on it (a stop still wakes a waiter)."""
-
-    def __init__(self, t0_s: float = 100.0) -> None:
-        self.t_s = t0_s
-        self._lock = threading.Lock()
-
-    def now(self) -> float:
-        with self._lock:
-            return self.t_s
-
-    def wait(self, event: threading.Event, timeout_s: float) -> bool:
-        if event.is_set():
-            return True
-        with self._lock:
-            self.t_s += max(0.0, timeout_s)
-        time.sleep(0.001)  # let the test thread run; no waiting on the clock itself
-        return event.is_set()
 
 
 class RawViewer:

@@ -189,15 +189,18 @@ def test_bad_mode_lists_the_choices():
 
 @pytest.mark.slow
 def test_reconnect_attempts_back_off(sawyer):
-    """A port that accepts and drops every connection: the attempts spread out."""
+    """A port that accepts and drops every connection: the attempts spread out, each
+    backoff twice the last up to reconnect_max_s (waited on the bridge's clock)."""
     import socket
     import threading
 
     from conftest import free_port
+    from fake_clock import FakeClock
 
     port = free_port()
     listener = socket.create_server(("127.0.0.1", port))
     listener.settimeout(0.1)
+    clock = FakeClock(t0_s=0.0)
     attempts: list[float] = []
     stop = threading.Event()
 
@@ -207,25 +210,23 @@ def test_reconnect_attempts_back_off(sawyer):
                 conn, _ = listener.accept()
             except TimeoutError:
                 continue
-            attempts.append(time.monotonic())
+            attempts.append(clock.now())
             conn.close()
 
     thread = threading.Thread(target=accept_and_drop, daemon=True)
     thread.start()
     config = RosBridgeConfig(port=port, connect_timeout_s=0.2, reconnect_initial_s=0.2,
                              reconnect_max_s=0.8)
-    bridge = RosBridge(sawyer.joint_names, config)
+    bridge = RosBridge(sawyer.joint_names, config, clock=clock)
     bridge.open()
     try:
-        time.sleep(3.3)
+        assert _wait(lambda: len(attempts) >= 6, 20.0), f"{len(attempts)} attempts"
+        assert not bridge.status().connected
     finally:
         bridge.close()
         stop.set()
         thread.join(1)
         listener.close()
-    gaps = np.diff(attempts)
-    # Each attempt waits connect_timeout_s (0.2 s), then 0.2, 0.4, 0.8, 0.8 … s of backoff.
-    assert len(attempts) >= 4
-    assert gaps[1] > gaps[0] + 0.1 and gaps[2] > gaps[1] + 0.2
-    assert np.all(gaps[2:] < 0.8 + 0.2 + 0.3)       # capped at reconnect_max_s
-    assert not bridge.status().connected
+    # Each failed attempt (connect_timeout_s of real time) is followed by 0.2, 0.4, 0.8,
+    # 0.8 … s of backoff: doubling, capped at reconnect_max_s.
+    assert np.diff(attempts[:6]) == pytest.approx([0.2, 0.4, 0.8, 0.8, 0.8], abs=1e-9)

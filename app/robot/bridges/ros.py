@@ -22,7 +22,7 @@ import roslibpy
 from app.checks import Bound, check_ranges
 from app.errors import ConfigError, choices_message
 from app.robot.bridges.base import BridgeStatus
-from app.worker import Worker
+from app.worker import Clock, Worker
 
 LOGGER = logging.getLogger(__name__)
 
@@ -111,13 +111,15 @@ class RosBridge:
     """Joint commands to a ROS robot through rosbridge.
 
     joint_names: the controlled joints, in the order of the vectors passed to ``send``.
+    clock: where the supervisor waits out its reconnect backoff (the real clock by
+        default; tests pass a fake one).
     """
 
     name = "ros"
     needs_measured_start = True
 
     def __init__(self, joint_names: tuple[str, ...] | list[str],
-                 config: RosBridgeConfig | None = None) -> None:
+                 config: RosBridgeConfig | None = None, clock: Clock | None = None) -> None:
         self.config = config or RosBridgeConfig()
         self.joint_names = tuple(joint_names)
         _quiet_roslibpy_retry()
@@ -132,7 +134,8 @@ class RosBridge:
         self._measured: np.ndarray | None = None
         self._measured_at: float | None = None
         self._connections = 0
-        self._worker = Worker("ros-bridge", self._supervise_once, on_error=self._supervisor_failed)
+        self._worker = Worker("ros-bridge", self._supervise_once, on_error=self._supervisor_failed,
+                              clock=clock)
         self._delay_s = self.config.reconnect_initial_s
         self._lost = threading.Event()
 
