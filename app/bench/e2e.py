@@ -15,7 +15,8 @@ the tracker is skipped: the full mapping → IK → robot path with targets); th
 test hand photos pushed at ``--fps`` through the ``browser`` source and the real HandTracker (they
 show no INDEX, so this measures perception and the hold path, without targets); and the
 same photos with the gesture classification replaced by :class:`PointingCommander`, so the
-whole chain from the real tracker to robot commands is timed.
+whole chain from the real tracker to robot commands is timed. The two photo runs share one
+HandTracker (reset between them), so the models load once.
 """
 
 from __future__ import annotations
@@ -30,11 +31,12 @@ import cv2
 import numpy as np
 
 from app.bench.stats import markdown_table, summarize_ms
-from app.config import REPO_ROOT, AppConfig, ServerConfig, SourceConfig
+from app.config import REPO_ROOT, AppConfig, PipelineConfig, ServerConfig, SourceConfig
 from app.errors import ModelError
 from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
 from app.sources import PushSource
+from app.teleop.stages import LazyTracker
 from app.types import INDEX_TIP, Gesture
 
 MODEL_LOAD_TIMEOUT_S = 120.0
@@ -124,18 +126,22 @@ class PointingCommander(Commander):
 
 
 def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: float,
-            photos: list[bytes] | None, pointing: bool = False) -> dict:
+            photos: list[bytes] | None, pointing: bool = False, tracker=None) -> dict:
     """Run the app on one input and return its figures.
 
     photos: JPEGs pushed in turn (1 s each) through a push source and the HandTracker, or
     None for the demo operator. pointing: replace the gesture classification by
-    :class:`PointingCommander` (photos only).
+    :class:`PointingCommander` (photos only). tracker: the hand tracker to use (reset
+    first; so that runs share loaded models), else the app's own.
     """
     from app.ui import TeleopApp
 
     source = PushSource(SourceConfig()) if photos is not None else None
+    if tracker is not None:
+        tracker.reset()
     app = TeleopApp(AppConfig(server=ServerConfig(port=0, api_port=0),
-                              source=SourceConfig(spec="demo", fps=fps)), source=source)
+                              source=SourceConfig(spec="demo", fps=fps)), source=source,
+                    tracker=tracker)
     if pointing:
         app.gestures.commander = PointingCommander(K=app.mapper.profile.camera.K)
     app.bridge.keep_history(int(200 * (duration_s + warmup_s + 5)))
@@ -230,10 +236,11 @@ def cli(argv: list[str]) -> int:
     rows = [] if args.no_demo else [run_one("demo operator (scripted hands)", args.duration,
                                             args.fps, args.viewers, args.warmup, None)]
     if photos:
+        tracker = LazyTracker(PipelineConfig())  # both photo rows: the models load once
         rows.append(run_one("hand photos → HandTracker", args.duration, args.fps, args.viewers,
-                            args.warmup, photos))
+                            args.warmup, photos, tracker=tracker))
         rows.append(run_one("hand photos → HandTracker, told to point", args.duration, args.fps,
-                            args.viewers, args.warmup, photos, pointing=True))
+                            args.viewers, args.warmup, photos, pointing=True, tracker=tracker))
     header = ["input", "frames in / processed [Hz]", "arrival→IK target median / p95 [ms]",
               "arrival→robot command median / p95 [ms]", f"UI updates [Hz] ({args.viewers} viewers)",
               "min msgs/s per viewer", f"RSS growth [MB] over {args.duration:.0f} s"]
