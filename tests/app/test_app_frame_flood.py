@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 import pytest
 from apphelpers import http as request
-from apphelpers import make_app
+from apphelpers import make_app, wait_until
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "security"))
 from test_image_header import bomb_jpeg  # noqa: E402
@@ -57,7 +57,8 @@ def test_bombs_get_413_fast_and_estop_is_answered_under_a_frame_flood() -> None:
                    for b in (bomb, bomb, frame, frame)]
         for p in pushers:
             p.start()
-        time.sleep(1.0)
+        wait_until(lambda: {200, 413} <= set(codes) and len(codes) >= 8, 20.0,
+                   "the flood under way (bombs refused, frames taken)")
         times_ms = []
         for _ in range(10):
             t0 = time.perf_counter()

@@ -11,7 +11,7 @@ import time
 
 import pytest
 from apphelpers import http
-from conftest import REPO_ROOT, free_port
+from conftest import REPO_ROOT, free_port, wait_until
 
 
 @pytest.mark.slow
@@ -34,7 +34,9 @@ def test_serve_prints_the_url_serves_and_stops_on_ctrl_c(tmp_path) -> None:
         assert f"http://127.0.0.1:{port}" in out and "demo source" in out
         status, health = http("GET", f"http://127.0.0.1:{api_port}/api/health")
         assert status == 200 and health["worker_running"]
-        time.sleep(1.0)
+        index = record / "frames.jsonl"            # recording, frame by frame, meanwhile
+        wait_until(lambda: index.is_file() and len(index.read_text().splitlines()) >= 5,
+                   20.0, "5 recorded frames")
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=20) == 0
         # the session was recorded, frame by frame, with what the app made of each
