@@ -13,7 +13,7 @@ from app.errors import ConfigError
 def test_bench_runs_the_three_runtimes_side_by_side_with_the_load(testdata, model_paths,
                                                                   capsys):
     image = testdata / "hands" / perception.DEFAULT_PHOTO
-    assert main(["bench", "perception", "--frames", "3", "--warmup", "1",
+    assert main(["bench", "perception", "--frames", "3", "--warmup", "1", "--model", "lite",
                  "--image", str(image)]) == 0
     out = capsys.readouterr().out
     assert "load average before:" in out and "load average after:" in out
