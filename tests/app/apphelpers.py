@@ -120,7 +120,9 @@ class RawViewer:
         before = set(app.server.get_clients())
         self.ws = connect(f"ws://127.0.0.1:{port}", origin=origin or f"http://127.0.0.1:{port}",
                           subprotocols=[f"viser-v{viser.__version__}"], open_timeout=5,
-                          max_size=None)
+                          max_size=None, max_queue=None)  # takes in all the app sends, as a
+        # page does: a full queue would stall the server's sends, and the closing handshake
+        # behind them would wait out the 10 s close timeout
         self.ws.send(msgspec.msgpack.encode({  # viser counts a client connected from this one
             "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0],
             "position": [0.0, 0.0, 2.0], "fov": 1.0, "near": 0.01, "far": 100.0,
