@@ -4,6 +4,7 @@ save leaves no temporary file behind."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import random
 import signal
@@ -53,6 +54,7 @@ def test_profile_and_bak_survive_kill_9_during_saves(tmp_path) -> None:
     forker = subprocess.Popen([sys.executable, "-c", SAVERS, str(DEFAULT_PROFILE), str(path)],
                               cwd=REPO_ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                               text=True, env={**os.environ, "PYTHONPATH": str(REPO_ROOT)})
+    saver = None
     try:
         for _ in range(20):
             forker.stdin.write("save\n")
@@ -61,6 +63,7 @@ def test_profile_and_bak_survive_kill_9_during_saves(tmp_path) -> None:
             time.sleep(rng.uniform(0.0, 0.3))
             os.kill(saver, signal.SIGKILL)
             assert forker.stdout.readline().strip() == "gone"
+            saver = None                                  # dead and reaped
             for saved in (path, bak):                     # both whole, both valid profiles
                 assert CalibrationProfile.load(saved).workspace.scale in (1.0, 1.5, 2.0, 2.5,
                                                                           3.5)
@@ -68,6 +71,9 @@ def test_profile_and_bak_survive_kill_9_during_saves(tmp_path) -> None:
             base.save(path)                               # the next save cleans up
             assert stale_temps(path) == []
     finally:
+        if saver is not None:              # not reaped yet: none left saving on a failure
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(saver, signal.SIGKILL)
         forker.kill()
         forker.wait(timeout=10)
     print(f"{left_behind} of 20 kills left a temporary file (removed by the next save)")
