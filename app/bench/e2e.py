@@ -15,7 +15,8 @@ the tracker is skipped: the full mapping → IK → robot path with targets); th
 test hand photos pushed at ``--fps`` through the ``browser`` source and the real HandTracker (they
 show no INDEX, so this measures perception and the hold path, without targets); and the
 same photos with the gesture classification replaced by :class:`PointingCommander`, so the
-whole chain from the real tracker to robot commands is timed.
+whole chain from the real tracker to robot commands is timed. The two photo runs share one
+HandTracker (reset between them), so the models load once.
 """
 
 from __future__ import annotations
@@ -30,11 +31,12 @@ import cv2
 import numpy as np
 
 from app.bench.stats import markdown_table, summarize_ms
-from app.config import REPO_ROOT, AppConfig, ServerConfig, SourceConfig
+from app.config import REPO_ROOT, AppConfig, PipelineConfig, ServerConfig, SourceConfig
 from app.errors import ModelError
 from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
 from app.sources import PushSource
+from app.teleop.stages import LazyTracker
 from app.types import INDEX_TIP, Gesture
 
 MODEL_LOAD_TIMEOUT_S = 120.0
@@ -124,18 +126,22 @@ class PointingCommander(Commander):
 
 
 def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: float,
-            photos: list[bytes] | None, pointing: bool = False) -> dict:
+            photos: list[bytes] | None, pointing: bool = False, tracker=None) -> dict:
     """Run the app on one input and return its figures.
 
     photos: JPEGs pushed in turn (1 s each) through a push source and the HandTracker, or
     None for the demo operator. pointing: replace the gesture classification by
-    :class:`PointingCommander` (photos only).
+    :class:`PointingCommander` (photos only). tracker: the hand tracker to use (reset
+    first; so that runs share loaded models), else the app's own.
     """
     from app.ui import TeleopApp
 
     source = PushSource(SourceConfig()) if photos is not None else None
+    if tracker is not None:
+        tracker.reset()
     app = TeleopApp(AppConfig(server=ServerConfig(port=0, api_port=0),
-                              source=SourceConfig(spec="demo", fps=fps)), source=source)
+                              source=SourceConfig(spec="demo", fps=fps)), source=source,
+                    tracker=tracker)
     if pointing:
         app.gestures.commander = PointingCommander(K=app.mapper.profile.camera.K)
     app.bridge.keep_history(int(200 * (duration_s + warmup_s + 5)))
@@ -208,7 +214,8 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
 
 
 def cli(argv: list[str]) -> int:
-    """``handsfree bench e2e [--duration S] [--fps HZ] [--viewers N] [--photos DIR]``."""
+    """``handsfree bench e2e [--duration S] [--fps HZ] [--viewers N] [--photos DIR]
+    [--no-demo] [--no-recording]``."""
     p = argparse.ArgumentParser(prog="handsfree bench e2e", description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=float, default=30.0, help="seconds per input (30)")
     p.add_argument("--fps", type=float, default=30.0, help="input frame rate (30 Hz)")
@@ -218,19 +225,22 @@ def cli(argv: list[str]) -> int:
                    help="folder of hand photos for the tracker run ('' to skip it)")
     p.add_argument("--no-recording", action="store_true",
                    help="skip the recording row (latency with an episode recorded vs not)")
+    p.add_argument("--no-demo", action="store_true",
+                   help="skip the demo operator row (with --photos '': the recording row only)")
     args = p.parse_args(argv)
     photos = _photo_jpegs(Path(args.photos)) if args.photos else None
     if photos is not None and not photos:
         print(f"handsfree bench e2e: no .jpg photos in {args.photos}; pass --photos DIR "
               "or --photos '' to skip the tracker run")
         return 2
-    rows = [run_one("demo operator (scripted hands)", args.duration, args.fps, args.viewers,
-                    args.warmup, None)]
+    rows = [] if args.no_demo else [run_one("demo operator (scripted hands)", args.duration,
+                                            args.fps, args.viewers, args.warmup, None)]
     if photos:
+        tracker = LazyTracker(PipelineConfig())  # both photo rows: the models load once
         rows.append(run_one("hand photos → HandTracker", args.duration, args.fps, args.viewers,
-                            args.warmup, photos))
+                            args.warmup, photos, tracker=tracker))
         rows.append(run_one("hand photos → HandTracker, told to point", args.duration, args.fps,
-                            args.viewers, args.warmup, photos, pointing=True))
+                            args.viewers, args.warmup, photos, pointing=True, tracker=tracker))
     header = ["input", "frames in / processed [Hz]", "arrival→IK target median / p95 [ms]",
               "arrival→robot command median / p95 [ms]", f"UI updates [Hz] ({args.viewers} viewers)",
               "min msgs/s per viewer", f"RSS growth [MB] over {args.duration:.0f} s"]
@@ -241,10 +251,12 @@ def cli(argv: list[str]) -> int:
         table.append([r["label"], f"{r['frames_hz']:.1f} / {r['processed_hz']:.1f}",
                       f"{t['median_ms']:.1f} / {t['p95_ms']:.1f}", cmd, f"{r['ui_hz']:.1f}",
                       f"{r['viewer_hz']:.1f}", f"{r['rss_growth_mb']:+.1f}"])
-    print(markdown_table(header, table))
+    if table:
+        print(markdown_table(header, table))
     if not args.no_recording:
         from app.bench.e2e_recording import recording_table, run_recording
 
-        print()
+        if table:
+            print()
         print(recording_table(run_recording(args.duration, args.fps, args.warmup), args.fps))
     return 0

@@ -7,7 +7,6 @@ shadow the suite-wide ``conftest`` module.)
 from __future__ import annotations
 
 import json
-import threading
 import time
 import urllib.error
 import urllib.request
@@ -19,6 +18,7 @@ import numpy as np
 import viser
 import zstandard
 from conftest import free_port, wait_until, without_robot_meshes  # noqa: F401 (tests/conftest.py)
+from fake_clock import FakeClock  # noqa: F401 (tests/fake_clock.py)
 from websockets.sync.client import connect
 
 from app.teleop.snapshot import IkReport, RobotView
@@ -111,26 +111,6 @@ class RecordingRobot:
         return RobotView()
 
 
-class FakeClock:
-    """Time [s] that moves only when someone waits on it (a stop still wakes a waiter)."""
-
-    def __init__(self, t0_s: float = 100.0) -> None:
-        self.t_s = t0_s
-        self._lock = threading.Lock()
-
-    def now(self) -> float:
-        with self._lock:
-            return self.t_s
-
-    def wait(self, event: threading.Event, timeout_s: float) -> bool:
-        if event.is_set():
-            return True
-        with self._lock:
-            self.t_s += max(0.0, timeout_s)
-        time.sleep(0.001)  # let the test thread run; no waiting on the clock itself
-        return event.is_set()
-
-
 class RawViewer:
     """A page speaking viser's protocol over its websocket, with ``origin`` (the page's own
     by default). ``controls`` and ``bar`` are the widgets the app built for this viewer (one
@@ -141,7 +121,9 @@ class RawViewer:
         before = set(app.server.get_clients())
         self.ws = connect(f"ws://127.0.0.1:{port}", origin=origin or f"http://127.0.0.1:{port}",
                           subprotocols=[f"viser-v{viser.__version__}"], open_timeout=5,
-                          max_size=None)
+                          max_size=None, max_queue=None)  # takes in all the app sends, as a
+        # page does: a full queue would stall the server's sends, and the closing handshake
+        # behind them would wait out the 10 s close timeout
         self.ws.send(msgspec.msgpack.encode({  # viser counts a client connected from this one
             "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0],
             "position": [0.0, 0.0, 2.0], "fov": 1.0, "near": 0.01, "far": 100.0,
