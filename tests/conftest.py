@@ -263,6 +263,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+MYPY_RUN = pytest.StashKey[subprocess.Popen]()
+"""The background type check the session started (``tests/typecheck.py``)."""
+
+
+def pytest_collection_finish(session) -> None:
+    """Start the type check now when the session will run it: it then uses the core the
+    other tests leave idle, and its test only collects the verdict."""
+    from typecheck import TEST_ID, start_mypy
+
+    if any(item.nodeid == TEST_ID for item in session.items):
+        session.config.stash[MYPY_RUN] = start_mypy(IN_CI)
+
+
 def pytest_collection_modifyitems(config, items) -> None:
     """Every browser test is also ``slow``, so ``-m "not slow"`` stays the quick loop."""
     for item in items:
