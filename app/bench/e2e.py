@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import os
 import threading
 import time
 from pathlib import Path
@@ -30,7 +31,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from app.bench.stats import markdown_table, summarize_ms
+from app.bench.stats import load_line, markdown_table, quiet_verdict, summarize_ms
 from app.config import REPO_ROOT, AppConfig, PipelineConfig, ServerConfig, SourceConfig
 from app.errors import ModelError
 from app.gestures.commander import Commander
@@ -233,6 +234,7 @@ def cli(argv: list[str]) -> int:
         print(f"handsfree bench e2e: no .jpg photos in {args.photos}; pass --photos DIR "
               "or --photos '' to skip the tracker run")
         return 2
+    load_before = os.getloadavg()
     rows = [] if args.no_demo else [run_one("demo operator (scripted hands)", args.duration,
                                             args.fps, args.viewers, args.warmup, None)]
     if photos:
@@ -252,7 +254,10 @@ def cli(argv: list[str]) -> int:
                       f"{t['median_ms']:.1f} / {t['p95_ms']:.1f}", cmd, f"{r['ui_hz']:.1f}",
                       f"{r['viewer_hz']:.1f}", f"{r['rss_growth_mb']:+.1f}"])
     if table:
+        load_after = os.getloadavg()
         print(markdown_table(header, table))
+        print(f"\n{load_line('before', load_before)}\n{load_line('after', load_after)}")
+        print(f"Run: {quiet_verdict(load_before[0], load_after[0])}.")
     if not args.no_recording:
         from app.bench.e2e_recording import recording_table, run_recording
 

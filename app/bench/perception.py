@@ -16,7 +16,7 @@ turn before the next one, so all see the same inputs under the same load.
 - start-up (:mod:`app.bench.perception_startup`), unless ``--no-startup``.
 
 Prints the load average before and after; a run is called quiet only when both are below
-:data:`QUIET_LOAD`, else it is labelled NOT QUIET and its figures are not the figures.
+:data:`app.bench.stats.QUIET_LOAD`, else it is labelled NOT QUIET and its figures are not the figures.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from app.bench.stats import markdown_table, summarize_ms
+from app.bench.stats import load_line, markdown_table, quiet_verdict, summarize_ms
 from app.config import REPO_ROOT
 from app.errors import ConfigError
 
@@ -42,9 +42,6 @@ DEFAULT_PHOTO = "four_0c960166-75b0-4c1b-a3cc-2ddbd5a21703.jpg"
 """One-hand photo from the project's test data, used when ``--image`` is not given."""
 
 BACKENDS = ("openvino", "torch", "litert")
-
-QUIET_LOAD = 1.5
-"""A run whose 1-minute load average reaches this, before or after, is not quiet."""
 
 STAGE_LABELS = {
     "preprocess": "pre-processing",
@@ -166,19 +163,6 @@ def litert_available() -> bool:
     except ImportError:
         return False
     return True
-
-
-def load_line(label: str, load: tuple[float, float, float]) -> str:
-    return f"load average {label}: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (1, 5, 15 min)"
-
-
-def quiet_verdict(before: float, after: float) -> str:
-    """The run's label from the 1-minute load average before and after it."""
-    worst = max(before, after)
-    if worst >= QUIET_LOAD:
-        return (f"NOT QUIET: load {worst:.2f} >= {QUIET_LOAD}; these are not the figures, "
-                "rerun on a quiet machine")
-    return f"quiet: load below {QUIET_LOAD} before and after"
 
 
 def _parser() -> argparse.ArgumentParser:

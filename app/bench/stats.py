@@ -32,3 +32,21 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> s
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(fmt(v) for v in row) + " |" for row in rows]
     return "\n".join(lines)
+
+
+QUIET_LOAD = 1.5
+"""A run whose 1-minute load average reaches this, before or after, is not quiet."""
+
+
+def load_line(label: str, load: tuple[float, float, float]) -> str:
+    """``load`` (``os.getloadavg()``) as one printed line, ``label`` saying when."""
+    return f"load average {label}: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (1, 5, 15 min)"
+
+
+def quiet_verdict(before: float, after: float) -> str:
+    """The run's label from the 1-minute load average before and after it."""
+    worst = max(before, after)
+    if worst >= QUIET_LOAD:
+        return (f"NOT QUIET: load {worst:.2f} >= {QUIET_LOAD}; these are not the figures, "
+                "rerun on a quiet machine")
+    return f"quiet: load below {QUIET_LOAD} before and after"

@@ -12,7 +12,8 @@ def test_bench_times_the_real_tracker_through_to_robot_commands(testdata, model_
                                                                 capsys):
     assert main(["bench", "e2e", "--duration", "1.5", "--warmup", "2", "--viewers", "2",
                  "--photos", str(testdata / "hands"), "--no-recording"]) == 0
-    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    out = capsys.readouterr().out
+    lines = [line for line in out.splitlines() if line.startswith("| ")]
     rows = {cells[0]: cells for cells in
             ([c.strip() for c in line.strip("|").split("|")] for line in lines[1:])}
     assert set(rows) == {"demo operator (scripted hands)", "hand photos → HandTracker",
@@ -23,6 +24,9 @@ def test_bench_times_the_real_tracker_through_to_robot_commands(testdata, model_
         assert 0 < median <= p95, rows[label]
     for cells in rows.values():
         assert float(cells[4]) > 0, "the page received no updates"
+    # the figures come with the load they were measured at
+    assert "load average before: " in out and "load average after: " in out
+    assert "Run: quiet" in out or "Run: NOT QUIET" in out
 
 
 def test_bench_says_so_when_the_photo_folder_is_empty(tmp_path, capsys):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from app.bench import perception
+from app.bench.stats import quiet_verdict
 from app.cli import main
 from app.errors import ConfigError
 
@@ -37,7 +38,7 @@ def test_bench_runs_the_three_runtimes_side_by_side_with_the_load(testdata, mode
 @pytest.mark.parametrize("before, after, quiet", [(0.4, 1.2, True), (0.4, 1.5, False),
                                                   (3.0, 0.9, False)])
 def test_a_run_is_called_quiet_only_below_the_load_limit(before, after, quiet):
-    verdict = perception.quiet_verdict(before, after)
+    verdict = quiet_verdict(before, after)
     assert verdict.startswith("quiet") == quiet
     assert ("NOT QUIET" in verdict) != quiet
 
