@@ -52,6 +52,12 @@ def main(out: Path) -> None:
             page.get_by_role("checkbox", name="Enable (deadman)").check()
             time.sleep(3.0)
             _save(page, out / "page_in_control.png")
+            viewer = _open(browser, app, 1280, 720)  # a second viewer, on the wizard
+            viewer.get_by_role("tab", name="Calibration").click()
+            viewer.get_by_test_id("hf-view-only").wait_for(timeout=20000)
+            time.sleep(1.0)
+            _save(viewer, out / "page_calibration_view_only.png")
+            viewer.close()
             page.get_by_test_id("hf-control").click()
             page.keyboard.press("Space")
             time.sleep(2.0)
