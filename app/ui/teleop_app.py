@@ -245,8 +245,9 @@ class TeleopApp:
                 self.demo_board = DemoBoard(source)
             self.wizard = self._mount_wizard(server)
         # the wizard is shared by every viewer: each viewer without control sees it veiled
-        self.page.viewers.add_part(calibration,
-                                   lambda client: ViewOnlyVeil(client, self.arbiter))
+        scene_controls = () if self.wizard is None else self.wizard.robot.scene_controls
+        self.page.viewers.add_part(calibration, lambda client: ViewOnlyVeil(
+            client, self.arbiter, scene_controls))
 
     def _source_spec(self) -> str:
         source = self.pipeline.source

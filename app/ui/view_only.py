@@ -10,8 +10,10 @@ viser (1.1.x) renders a container's children as sibling elements, each HTML elem
 a ``<div>`` of its own, so the style selects *the siblings after the div holding our
 marked element* (``:has()`` and ``~``) and names none of viser's or Mantine's classes.
 The line is the pointer's target over the dimmed widgets (``cursor: not-allowed``);
-their contents ignore it, so a click reaches no handler and sends nothing. This is the
-look only: the keyboard can still reach a widget, and
+their contents ignore it, so a click reaches no handler and sends nothing. The wizard's
+drag gizmo in the 3-D view is hidden from such a viewer the same way viser lets one
+viewer's scene differ: a hidden node of that viewer's own with the gizmo's name. This is
+the look only: the keyboard can still reach a widget, and
 :class:`app.security.viser_gate.ViserGate` refuses whatever such a viewer sends.
 """
 
@@ -58,16 +60,33 @@ class ViewOnlyVeil:
     Calibration tab).
 
     client: the viewer; arbiter: who holds control.
+    scene_controls: names of the wizard's scene nodes that are controls (the tool's drag
+        gizmo in step 3): while veiled, this viewer's scene holds a hidden node of the
+        same name, which viser draws for this viewer instead of the shared one.
     """
 
-    def __init__(self, client: viser.ClientHandle, arbiter: ControlArbiter) -> None:
+    def __init__(self, client: viser.ClientHandle, arbiter: ControlArbiter,
+                 scene_controls: tuple[str, ...] = ()) -> None:
         self.client_id = client.client_id
+        self._client = client
         self._arbiter = arbiter
+        self._scene_controls = scene_controls
+        self._hiding: list[viser.FrameHandle] = []
         self._shown: str | None = None
         text = veil_text(arbiter.holder, self.client_id)
         self.element = client.gui.add_html(veil_html(text or ""), order=VEIL_ORDER,
                                            visible=text is not None)
+        self._hide_scene_controls(text is not None)
         self._shown = text
+
+    def _hide_scene_controls(self, hide: bool) -> None:
+        if hide and not self._hiding:
+            self._hiding = [self._client.scene.add_frame(name, show_axes=False, visible=False)
+                            for name in self._scene_controls]
+        elif not hide:
+            for node in self._hiding:
+                node.remove()
+            self._hiding = []
 
     def refresh(self) -> None:
         """Follow the arbiter: shown with its line while this viewer lacks control
@@ -78,4 +97,5 @@ class ViewOnlyVeil:
         if text is not None:
             self.element.content = veil_html(text)
         self.element.visible = text is not None
+        self._hide_scene_controls(text is not None)
         self._shown = text

@@ -118,11 +118,14 @@ class RobotStep:
         clear.on_click(lambda _e: self.clear())
         fit.on_click(on_fit)
         self._gizmo = None
+        self.scene_controls: tuple[str, ...] = ()
+        """Names of this step's scene nodes a user drags (only the controller may)."""
         if tool is not None and tool.can_move and start is not None:
             self._gizmo = server.scene.add_transform_controls(
                 f"{self._root}/tool_target", scale=0.15, disable_rotations=True,
                 position=tuple(start), visible=False)
             self._gizmo.on_update(self._gizmo_moved)
+            self.scene_controls = (self._gizmo.name,)
         self._tool_node = server.scene.add_icosphere(
             f"{self._root}/tool", radius=0.012, color=RECORDED_RGB, visible=False,
             position=tuple(start) if start is not None else (0.0, 0.0, 0.0))

@@ -65,3 +65,28 @@ def test_a_record_press_without_control_is_refused(tmp_path) -> None:
         assert not recorder.status.recording and not panel.view.recording
     finally:
         recorder.close()
+
+
+def test_a_viewer_without_control_is_sent_no_drag_gizmo() -> None:
+    """Step 3's gizmo is shared; a viewer without control gets its own hidden node of the
+    same name (viser draws a viewer's own variant instead of the shared one), taken away
+    when that viewer takes control."""
+    from apphelpers import RawViewer, make_app
+
+    app = make_app(robot_shapes=True, scene_quality="light")
+    try:
+        (gizmo,) = app.wizard.robot.scene_controls
+        viewer = RawViewer(app)
+        try:
+            own = [m for m in viewer.received(for_s=2.0)
+                   if m.get("name") == gizmo and m.get("owner") not in ("", None)]
+            assert [m["type"] for m in own] == ["FrameMessage", "SetSceneNodeVisibilityMessage"]
+            assert own[1]["visible"] is False
+            assert app.arbiter.take_viewer(int(own[0]["owner"]))
+            lifted = [m for m in viewer.received(for_s=1.5) if m.get("name") == gizmo]
+            assert [m["type"] for m in lifted] == ["RemoveSceneNodeMessage"]
+            assert lifted[0]["owner"] == own[0]["owner"]
+        finally:
+            viewer.close()
+    finally:
+        app.stop()
