@@ -93,7 +93,7 @@ class CameraPanel:
         self.hud = Hud()
         self.empty: EmptyState | None = None
         self.state = CameraState("", "", "")
-        self._placeholders: dict[str, bytes] = {}
+        self._placeholders: dict[tuple[str, int], bytes] = {}
         self.hud_html: viser.GuiHtmlHandle | None = None
         self.errors: viser.GuiMarkdownHandle | None = None
 
@@ -106,9 +106,12 @@ class CameraPanel:
         """The empty state's placeholder image, ``width_px`` wide (None while live)."""
         if self.empty is None:
             return None
-        key = f"{self.empty.title}@{width_px}"
+        title = self.empty.title
+        key = (title, width_px)
         if key not in self._placeholders:
-            self._placeholders = {key: encode_jpeg(placeholder(self.empty.title), width_px)}
+            # one title at a time, every width kept: the same bytes each frame are not resent
+            self._placeholders = {k: v for k, v in self._placeholders.items() if k[0] == title}
+            self._placeholders[key] = encode_jpeg(placeholder(title), width_px)
         return self._placeholders[key]
 
     def update(self, snap: StateSnapshot, source: FrameSource, capture_url: str | None,

@@ -7,7 +7,9 @@ Each viewer (viser's per-client GUI, ``client.gui``) gets
   bottom sheet;
 - a phone copy of the image right under the safety bar (GUI order ``PHONE_ORDER``),
   shown only below viser's phone breakpoint (a scoped ``<style>``), so on a phone the
-  camera and E-STOP are both in view without scrolling;
+  camera and E-STOP are both in view without scrolling; each image is sent only to the
+  pages that show it, as judged from the size of the page's 3-D view
+  (:mod:`app.ui.viewer_layout`), the CSS rule staying the safety net;
 - the *Show* switches: its own overlays (skeleton, W outline, target, tool, ring,
   legend), which change nothing but this viewer's image, so every viewer may use them;
   and *Camera image on W (3-D)*, which everyone sees, so only the controller may.
@@ -28,6 +30,7 @@ import viser
 from app.security.gate import VIEW
 from app.ui.camera_overlays import OverlayOptions
 from app.ui.safety_bar import BAR_ORDER
+from app.ui.viewer_layout import PHONE_DOCKED_PERIOD_S, Layout, layout_of
 
 OVERLAYS = (("skeleton", "Hand skeleton"), ("workspace", "Workspace outline (W)"),
             ("target", "Target"), ("tool", "Robot tool on the table"),
@@ -80,6 +83,7 @@ class CameraView:
                  on_scene_image: Callable[[bool], None],
                  let: Callable[[object, str], None] | None = None) -> None:
         gui = client.gui
+        self._client = client
         self.panel = gui.add_panel()
         with self.panel.add_tab("Camera", viser.Icon.CAMERA):
             self.banner = gui.add_markdown("")
@@ -108,6 +112,29 @@ class CameraView:
         self._shown: CameraState | None = None
         self._jpeg: bytes | None = None
         self._phone_jpeg: bytes | None = None
+        self._docked_at_s = -float("inf")
+        self.sent_bytes = {"docked": 0, "phone": 0}
+        """Image bytes handed to viser for this viewer, per image [B] (a test counts them)."""
+        self.sent_images = {"docked": 0, "phone": 0}
+        """Images handed to viser for this viewer, per image (a test counts them)."""
+
+    @property
+    def layout(self) -> Layout:
+        """What this viewer's page shows now, from the size its browser last reported."""
+        camera = self._client.camera
+        return layout_of(camera.image_width, camera.image_height)
+
+    def wanted(self, now_s: float) -> tuple[bool, bool]:
+        """Whether this frame should send (the docked image, the phone copy) to this
+        viewer at monotonic time ``now_s`` [s]: only what its page shows; both until it
+        reports its size or while in doubt; the docked image behind a phone's folded bar
+        at most once per ``PHONE_DOCKED_PERIOD_S``."""
+        layout = self.layout
+        if layout is Layout.DESKTOP:
+            return True, False
+        if layout is Layout.PHONE:
+            return now_s - self._docked_at_s >= PHONE_DOCKED_PERIOD_S, True
+        return True, True
 
     def _options_changed(self) -> None:
         self.options = OverlayOptions(**{k: bool(h.value) for k, h in self.toggles.items()})
@@ -122,9 +149,12 @@ class CameraView:
         if self.scene_image.value != visible:
             self.scene_image.value = visible  # type: ignore[misc]  # viser's handle types hide the value setter
 
-    def show(self, state: CameraState, jpeg: bytes | None, phone_jpeg: bytes | None) -> None:
+    def show(self, state: CameraState, jpeg: bytes | None, phone_jpeg: bytes | None,
+             now_s: float, phone_shown: bool = True) -> None:
         """Show ``state`` and, when given, the image ``jpeg`` (the docked panel) and
-        ``phone_jpeg`` (the phone copy); sends only what changed."""
+        ``phone_jpeg`` (the phone copy) at monotonic time ``now_s`` [s]; sends only what
+        changed. ``phone_shown`` False empties the phone copy (a page that does not show
+        it keeps no stale image for the moment it does)."""
         old = self._shown
         if old is None or old.banner != state.banner:
             self.banner.content = state.banner
@@ -141,7 +171,17 @@ class CameraView:
             # encoded payload directly instead of re-encoding an array per viewer
             self.image._format = "jpeg"
             self.image._data = jpeg
-        if phone_jpeg is not None and phone_jpeg is not self._phone_jpeg:
+            self._docked_at_s = now_s
+            self.sent_bytes["docked"] += len(jpeg)
+            self.sent_images["docked"] += 1
+        if not phone_shown:
+            if self._phone_jpeg is not None:
+                self._phone_jpeg = None
+                self.phone.content = phone_html(None)
+        elif phone_jpeg is not None and phone_jpeg is not self._phone_jpeg:
             self._phone_jpeg = phone_jpeg
-            self.phone.content = phone_html(phone_jpeg)
+            html = phone_html(phone_jpeg)
+            self.phone.content = html
+            self.sent_bytes["phone"] += len(html)
+            self.sent_images["phone"] += 1
 

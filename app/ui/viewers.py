@@ -7,6 +7,7 @@ goes; the UI thread refreshes them all from the same snapshot.
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -131,18 +132,22 @@ class Viewers:
 
     def show_camera(self, snap: StateSnapshot, live: bool) -> None:
         """Every viewer's camera view: the shared state and ``snap``'s frame with that
-        viewer's overlays (``live``), else the empty state's placeholder."""
+        viewer's overlays (``live``), else the empty state's placeholder; each image
+        drawn and sent only to the viewers whose page shows it (``CameraView.wanted``)."""
         panel = self._camera
+        now_s = time.monotonic()
+
+        def image(width_px: int, options) -> bytes | None:
+            if live:
+                return panel.frames.jpeg(snap, options, width_px)
+            return panel.placeholder_jpeg(width_px)
 
         def show(viewer: Viewer) -> None:
-            if live:
-                options = viewer.camera.options
-                jpeg = panel.frames.jpeg(snap, options, panel.width_px)
-                phone = panel.frames.jpeg(snap, options, PHONE_WIDTH_PX)
-            else:
-                jpeg = panel.placeholder_jpeg(panel.width_px)
-                phone = panel.placeholder_jpeg(PHONE_WIDTH_PX)
-            viewer.camera.show(panel.state, jpeg, phone)
+            view = viewer.camera
+            docked, phone = view.wanted(now_s)
+            jpeg = image(panel.width_px, view.options) if docked else None
+            phone_jpeg = image(PHONE_WIDTH_PX, view.options) if phone else None
+            view.show(panel.state, jpeg, phone_jpeg, now_s, phone_shown=phone)
         self._each(show)
 
     def sync(self) -> None:

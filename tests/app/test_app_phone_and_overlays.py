@@ -1,6 +1,7 @@
 """The camera view in real headless Chromium: on a phone it is in view under the E-STOP
 without scrolling and the 3-D view still shows; on a desktop it is the large docked panel;
-each viewer's overlay switches change that viewer's image only, by pixels."""
+each page is sent only the image it shows (and follows when resized across the phone
+breakpoint); each viewer's overlay switches change that viewer's image only, by pixels."""
 
 from __future__ import annotations
 
@@ -33,6 +34,27 @@ def _open(browser, app, width: int, height: int):
     return page
 
 
+_FINGERPRINT = "e => e ? e.src.length + ':' + e.src.slice(-48) : ''"
+"""A short fingerprint of an ``<img>``'s ``src`` ("" for no image)."""
+
+
+def _phone_source(page) -> str:
+    return page.evaluate(f"s => ({_FINGERPRINT})(document.querySelector(s))", PHONE_IMAGE)
+
+
+def _sources(read, seconds: float = 2.5) -> list[str]:
+    """What an image shows (``read()``: its fingerprint), sampled every 0.1 s."""
+    seen = []
+    for _ in range(int(seconds / 0.1)):
+        seen.append(read())
+        time.sleep(0.1)
+    return seen
+
+
+def _changes(seen: list[str]) -> int:
+    return sum(a != b for a, b in zip(seen, seen[1:]))
+
+
 def _inside(box, width: int, height: int) -> bool:
     return (box is not None and box["x"] >= 0 and box["y"] >= 0
             and box["x"] + box["width"] <= width and box["y"] + box["height"] <= height)
@@ -56,8 +78,10 @@ def _docked_image(page):
 def test_on_a_phone_the_camera_and_estop_are_in_view_and_the_robot_shows(demo_app,
                                                                           browser) -> None:
     width, height = 390, 844
+    before = set(demo_app.server.get_clients())
     page = _open(browser, demo_app, width, height)
     try:
+        (client_id,) = set(demo_app.server.get_clients()) - before
         image = page.locator(PHONE_IMAGE)
         image.wait_for(timeout=20000)
         _wait(lambda: image.evaluate("e => e.complete && e.naturalWidth") == 320,
@@ -84,6 +108,17 @@ def test_on_a_phone_the_camera_and_estop_are_in_view_and_the_robot_shows(demo_ap
                  return n / 361; }""",
             [canvas["x"], canvas["y"], canvas["width"], canvas["height"]])
         assert visible > 0.3, f"only {visible:.0%} of the 3-D view is uncovered"
+        # the phone copy is live: a new picture several times in 2.5 s
+        sent, start_s = dict(demo_app.page.viewers.get(client_id).camera.sent_images), \
+            time.monotonic()
+        assert _changes(_sources(lambda: _phone_source(page))) >= 3, \
+            "the phone image is not refreshed"
+        # ... while the docked image behind its folded bar is sent at most once a second
+        now = demo_app.page.viewers.get(client_id).camera.sent_images
+        elapsed_s = time.monotonic() - start_s
+        assert now["docked"] - sent["docked"] <= elapsed_s + 1, \
+            f"a phone is sent the docked image every frame: {now} from {sent} in {elapsed_s} s"
+        assert now["phone"] - sent["phone"] >= 2 * (now["docked"] - sent["docked"])
     finally:
         page.close()
 
@@ -100,6 +135,21 @@ def test_on_a_desktop_the_camera_is_the_large_docked_view(demo_app, browser, wid
         assert _inside(image.bounding_box(), width, height)
         assert not page.locator(PHONE_IMAGE).is_visible(), "the phone copy shows on a desktop"
         assert _inside(page.get_by_role("button", name=ESTOP).bounding_box(), width, height)
+        # the hidden phone copy is not downloaded: no picture in it while the docked one moves
+        seen = _sources(lambda: (_phone_source(page), image.evaluate(_FINGERPRINT)))
+        assert {phone for phone, _ in seen} == {""}, "a desktop page is sent the phone copy"
+        assert _changes([docked for _, docked in seen]) >= 3, "the docked image is stale"
+        if width == 1600:
+            # turned to a phone's size, the page gets the phone copy within a moment ...
+            page.set_viewport_size({"width": 390, "height": 844})
+            _wait(lambda: page.locator(PHONE_IMAGE).is_visible(), what="the phone copy")
+            assert _changes(_sources(lambda: _phone_source(page))) >= 3, \
+                "the phone copy is stale"
+            # ... and back at a desktop's size, no more
+            page.set_viewport_size({"width": width, "height": height})
+            _wait(lambda: page.locator(PHONE_IMAGE).count() == 0, what="the phone copy gone")
+            _wait(lambda: (image.bounding_box() or {"width": 0})["width"] >= 400,
+                  what="the large docked camera image back")
     finally:
         page.close()
 
