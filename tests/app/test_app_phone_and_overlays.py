@@ -156,11 +156,19 @@ def test_on_a_desktop_the_camera_is_the_large_docked_view(demo_app, browser, wid
 
 def _received(image) -> bytes:
     """The image the page shows in ``image`` (an ``<img>`` locator) at its own resolution,
-    as PNG: the pixels this viewer received, copied out of the decoded ``<img>``."""
-    data = image.evaluate("""e => { const c = document.createElement('canvas');
-        c.width = e.naturalWidth; c.height = e.naturalHeight;
-        c.getContext('2d').drawImage(e, 0, 0);
-        return c.toDataURL('image/png').split(',')[1]; }""")
+    as PNG: the pixels this viewer received, copied out of the decoded ``<img>`` (read
+    again while it is caught between two frames, not yet decoded)."""
+    data = ""
+    for _ in range(20):
+        data = image.evaluate("""e => { if (!e.complete || !e.naturalWidth) return '';
+            const c = document.createElement('canvas');
+            c.width = e.naturalWidth; c.height = e.naturalHeight;
+            c.getContext('2d').drawImage(e, 0, 0);
+            return c.toDataURL('image/png').split(',')[1] || ''; }""")
+        if data:
+            break
+        time.sleep(0.05)
+    assert data, "the camera image never finished loading"
     return base64.b64decode(data)
 
 
