@@ -30,7 +30,7 @@ import viser
 from app.security.gate import VIEW
 from app.ui.camera_overlays import OverlayOptions
 from app.ui.safety_bar import BAR_ORDER
-from app.ui.viewer_layout import PHONE_DOCKED_PERIOD_S, Layout, layout_of
+from app.ui.viewer_layout import HIDDEN_IMAGE_PERIOD_S, Layout, layout_of
 
 OVERLAYS = (("skeleton", "Hand skeleton"), ("workspace", "Workspace outline (W)"),
             ("target", "Target"), ("tool", "Robot tool on the table"),
@@ -113,6 +113,7 @@ class CameraView:
         self._jpeg: bytes | None = None
         self._phone_jpeg: bytes | None = None
         self._docked_at_s = -float("inf")
+        self._phone_at_s = -float("inf")
         self.sent_bytes = {"docked": 0, "phone": 0}
         """Image bytes handed to viser for this viewer, per image [B] (a test counts them)."""
         self.sent_images = {"docked": 0, "phone": 0}
@@ -126,14 +127,14 @@ class CameraView:
 
     def wanted(self, now_s: float) -> tuple[bool, bool]:
         """Whether this frame should send (the docked image, the phone copy) to this
-        viewer at monotonic time ``now_s`` [s]: only what its page shows; both until it
-        reports its size or while in doubt; the docked image behind a phone's folded bar
-        at most once per ``PHONE_DOCKED_PERIOD_S``."""
+        viewer at monotonic time ``now_s`` [s]: what its page shows every frame, the other
+        at most once per ``HIDDEN_IMAGE_PERIOD_S`` (a misjudged page is slow, not blank);
+        both every frame until it reports its size or while in doubt."""
         layout = self.layout
         if layout is Layout.DESKTOP:
-            return True, False
+            return True, now_s - self._phone_at_s >= HIDDEN_IMAGE_PERIOD_S
         if layout is Layout.PHONE:
-            return now_s - self._docked_at_s >= PHONE_DOCKED_PERIOD_S, True
+            return now_s - self._docked_at_s >= HIDDEN_IMAGE_PERIOD_S, True
         return True, True
 
     def _options_changed(self) -> None:
@@ -150,11 +151,10 @@ class CameraView:
             self.scene_image.value = visible  # type: ignore[misc]  # viser's handle types hide the value setter
 
     def show(self, state: CameraState, jpeg: bytes | None, phone_jpeg: bytes | None,
-             now_s: float, phone_shown: bool = True) -> None:
+             now_s: float) -> None:
         """Show ``state`` and, when given, the image ``jpeg`` (the docked panel) and
         ``phone_jpeg`` (the phone copy) at monotonic time ``now_s`` [s]; sends only what
-        changed. ``phone_shown`` False empties the phone copy (a page that does not show
-        it keeps no stale image for the moment it does)."""
+        changed."""
         old = self._shown
         if old is None or old.banner != state.banner:
             self.banner.content = state.banner
@@ -174,12 +174,9 @@ class CameraView:
             self._docked_at_s = now_s
             self.sent_bytes["docked"] += len(jpeg)
             self.sent_images["docked"] += 1
-        if not phone_shown:
-            if self._phone_jpeg is not None:
-                self._phone_jpeg = None
-                self.phone.content = phone_html(None)
-        elif phone_jpeg is not None and phone_jpeg is not self._phone_jpeg:
+        if phone_jpeg is not None and phone_jpeg is not self._phone_jpeg:
             self._phone_jpeg = phone_jpeg
+            self._phone_at_s = now_s
             html = phone_html(phone_jpeg)
             self.phone.content = html
             self.sent_bytes["phone"] += len(html)

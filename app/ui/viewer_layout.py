@@ -9,14 +9,16 @@ the page less the docked panel and the control panel. The pixel ratio is not rep
 so only the canvas' *aspect* says something certain:
 
 - a canvas wider than ``DESKTOP_MIN_ASPECT`` of its height is a desktop page (a phone's
-  page is portrait; only a page under 576 CSS px *and* landscape, a tiny window or a
-  small phone on its side, is misjudged);
+  page is portrait; a page under 576 CSS px *and* landscape, a tiny window or a small
+  phone on its side, is misjudged);
 - a canvas narrower than ``PHONE_MAX_ASPECT`` is a phone held upright, or a desktop
-  window a little wider than a phone (the canvas then is the page less the panels), so
-  a page judged a phone still gets its docked image, only at most once per
-  ``PHONE_DOCKED_PERIOD_S``;
+  window a little wider than a phone (the canvas then is the page less the panels);
 - anything between, and a page that has not reported yet, gets both images every frame
   (the page's own CSS shows the right one).
+
+A judgement can be wrong, so the image a page is judged not to show still reaches it, at
+most once per ``HIDDEN_IMAGE_PERIOD_S``: a misjudged page shows a slow camera, never a
+blank one.
 """
 
 from __future__ import annotations
@@ -27,8 +29,8 @@ DESKTOP_MIN_ASPECT = 0.8
 """Canvas width / height [1] at and above which the page is judged a desktop."""
 PHONE_MAX_ASPECT = 0.65
 """Canvas width / height [1] at and below which the page is judged a phone held upright."""
-PHONE_DOCKED_PERIOD_S = 1.0
-"""Least time between two docked images sent to a page judged a phone [s]."""
+HIDDEN_IMAGE_PERIOD_S = 1.0
+"""Least time between two images sent for the view a page is judged not to show [s]."""
 
 
 class Layout(enum.Enum):
@@ -37,7 +39,7 @@ class Layout(enum.Enum):
     UNKNOWN = "unknown"
     """Both images (not reported yet, or in doubt)."""
     DESKTOP = "desktop"
-    """The docked image only."""
+    """The docked image; the phone copy only now and then."""
     PHONE = "phone"
     """The phone copy; the docked image behind its folded bar only now and then."""
 

@@ -202,7 +202,7 @@ class Viewers:
             docked, phone = view.wanted(now_s)
             jpeg = image(panel.width_px, view.options) if docked else None
             phone_jpeg = image(PHONE_WIDTH_PX, view.options) if phone else None
-            view.show(panel.state, jpeg, phone_jpeg, now_s, phone_shown=phone)
+            view.show(panel.state, jpeg, phone_jpeg, now_s)
         self._each(show)
 
     def sync(self) -> None:

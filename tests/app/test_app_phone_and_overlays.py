@@ -15,6 +15,8 @@ import pytest
 from apphelpers import wait_until
 from conftest import new_page
 
+from app.ui.viewer_layout import Layout
+
 pytestmark = pytest.mark.browser
 
 ESTOP = "E-STOP (Space)"
@@ -128,8 +130,10 @@ def test_on_a_phone_the_camera_and_estop_are_in_view_and_the_robot_shows(demo_ap
 @pytest.mark.parametrize("width,height", [(1600, 1000), (1280, 720)])
 def test_on_a_desktop_the_camera_is_the_large_docked_view(demo_app, browser, width,
                                                           height) -> None:
+    before = set(demo_app.server.get_clients())
     page = _open(browser, demo_app, width, height)
     try:
+        (client_id,) = set(demo_app.server.get_clients()) - before
         image = _docked_image(page)
         image.wait_for(timeout=20000)
         _wait(lambda: (image.bounding_box() or {"width": 0})["width"] >= 400,
@@ -137,19 +141,33 @@ def test_on_a_desktop_the_camera_is_the_large_docked_view(demo_app, browser, wid
         assert _inside(image.bounding_box(), width, height)
         assert not page.locator(PHONE_IMAGE).is_visible(), "the phone copy shows on a desktop"
         assert _inside(page.get_by_role("button", name=ESTOP).bounding_box(), width, height)
-        # the hidden phone copy is not downloaded: no picture in it while the docked one moves
-        seen = _sources(lambda: (_phone_source(page), image.evaluate(_FINGERPRINT)))
-        assert {phone for phone, _ in seen} == {""}, "a desktop page is sent the phone copy"
-        assert _changes([docked for _, docked in seen]) >= 3, "the docked image is stale"
+        # the hidden phone copy is sent at most once a second while the docked one moves
+        camera = demo_app.page.viewers.get(client_id).camera
+        sent, start_s = dict(camera.sent_images), time.monotonic()
+        seen = _sources(lambda: image.evaluate(_FINGERPRINT))
+        now, elapsed_s = camera.sent_images, time.monotonic() - start_s
+        assert _changes(seen) >= 3, "the docked image is stale"
+        assert now["phone"] - sent["phone"] <= elapsed_s + 1, \
+            f"a desktop is sent the phone copy every frame: {now} from {sent} in {elapsed_s} s"
+        assert now["docked"] - sent["docked"] >= 2 * (now["phone"] - sent["phone"])
         if width == 1600:
-            # turned to a phone's size, the page gets the phone copy within a moment ...
+            # turned to a phone's size, the page gets the phone copy live within a moment ...
             page.set_viewport_size({"width": 390, "height": 844})
             _wait(lambda: page.locator(PHONE_IMAGE).is_visible(), what="the phone copy")
             assert _changes(_sources(lambda: _phone_source(page))) >= 3, \
                 "the phone copy is stale"
-            # ... and back at a desktop's size, no more
+            # ... a tiny landscape window (judged a desktop, shown the phone copy by the
+            # page's CSS) still has a live picture in it, if a slow one ...
+            page.set_viewport_size({"width": 560, "height": 320})
+            _wait(lambda: page.locator(PHONE_IMAGE).is_visible(), what="the phone copy")
+            _wait(lambda: camera.layout is Layout.DESKTOP, what="the page judged a desktop")
+            time.sleep(1.0)  # the images sent before the judgement land first
+            assert _changes(_sources(lambda: _phone_source(page), seconds=3.5)) >= 1, \
+                "the phone copy of a misjudged page is frozen"
+            # ... and back at a desktop's size, the docked image again
             page.set_viewport_size({"width": width, "height": height})
-            _wait(lambda: page.locator(PHONE_IMAGE).count() == 0, what="the phone copy gone")
+            _wait(lambda: not page.locator(PHONE_IMAGE).is_visible(),
+                  what="the phone copy hidden")
             _wait(lambda: (image.bounding_box() or {"width": 0})["width"] >= 400,
                   what="the large docked camera image back")
     finally:
