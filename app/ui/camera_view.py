@@ -114,8 +114,6 @@ class CameraView:
         self._phone_jpeg: bytes | None = None
         self._docked_at_s = -float("inf")
         self._phone_at_s = -float("inf")
-        self.sent_bytes = {"docked": 0, "phone": 0}
-        """Image bytes handed to viser for this viewer, per image [B] (a test counts them)."""
         self.sent_images = {"docked": 0, "phone": 0}
         """Images handed to viser for this viewer, per image (a test counts them)."""
 
@@ -172,13 +170,10 @@ class CameraView:
             self.image._format = "jpeg"
             self.image._data = jpeg
             self._docked_at_s = now_s
-            self.sent_bytes["docked"] += len(jpeg)
             self.sent_images["docked"] += 1
         if phone_jpeg is not None and phone_jpeg is not self._phone_jpeg:
             self._phone_jpeg = phone_jpeg
             self._phone_at_s = now_s
-            html = phone_html(phone_jpeg)
-            self.phone.content = html
-            self.sent_bytes["phone"] += len(html)
+            self.phone.content = phone_html(phone_jpeg)
             self.sent_images["phone"] += 1
 

@@ -31,6 +31,10 @@ class Controller:
         """How the UI names the controller."""
         return f"viewer #{self.ident}" if self.kind == "viser" else "an HTTP client"
 
+    def is_viewer(self, client_id: int | None) -> bool:
+        """Whether this is viser viewer ``client_id`` (None: no viewer)."""
+        return client_id is not None and self.kind == "viser" and self.ident == str(client_id)
+
 
 class ControlArbiter:
     """Grants and checks control.
@@ -68,7 +72,7 @@ class ControlArbiter:
         """Give control to viser viewer ``client_id`` when free (or already theirs)."""
         self._expire()
         with self._lock:
-            if self._holder is not None and not self._is(self._holder, "viser", str(client_id)):
+            if self._holder is not None and not self._holder.is_viewer(client_id):
                 return False
             self._holder = Controller("viser", str(client_id), time.monotonic())
             return True
@@ -87,8 +91,7 @@ class ControlArbiter:
     def is_viewer_controller(self, client_id: int | None) -> bool:
         """True when viser viewer ``client_id`` holds control."""
         with self._lock:
-            return client_id is not None and self._holder is not None and self._is(
-                self._holder, "viser", str(client_id))
+            return self._holder is not None and self._holder.is_viewer(client_id)
 
     def release_token(self, token: str | None) -> bool:
         """Release control held by ``token``; False when it did not hold it."""
@@ -100,7 +103,7 @@ class ControlArbiter:
 
     def release_viewer(self, client_id: int, reason: str) -> None:
         """Release control when viewer ``client_id`` holds it (e.g. it disconnected)."""
-        self._release_if(lambda h: self._is(h, "viser", str(client_id)), reason)
+        self._release_if(lambda h: h.is_viewer(client_id), reason)
 
     def _expire(self) -> None:
         self._release_if(lambda h: h.kind == "http"
@@ -117,7 +120,3 @@ class ControlArbiter:
         if self._on_release is not None:
             self._on_release(f"control released: {reason}")
         return True
-
-    @staticmethod
-    def _is(holder: Controller, kind: str, ident: str) -> bool:
-        return holder.kind == kind and holder.ident == ident

@@ -128,11 +128,10 @@ class RecordPanel:
         if event.client is not None:
             event.client.add_notification(title, body, auto_close_seconds=4.0, color="red")
 
-    def refresh(self) -> RecordView:
+    def refresh(self) -> None:
         """Read the recorder's status into :attr:`view` (call from the UI loop, before
         the viewers' refresh)."""
         self.view = self._view()
-        return self.view
 
     def _view(self) -> RecordView:
         s = self._recorder.status

@@ -61,7 +61,7 @@ def bar_state(robot: RobotView, holder: Controller | None, client_id: int) -> Ba
         chip, detail = "HOLD", robot.reason or "holding still"
     else:
         chip, detail = "LIVE", "the robot follows the hand"
-    mine = holder is not None and holder.kind == "viser" and holder.ident == str(client_id)
+    mine = holder is not None and holder.is_viewer(client_id)
     if mine:
         control = "You are in control"
     elif holder is None:

@@ -41,7 +41,7 @@ VEIL_STYLE = (
 def veil_text(holder: Controller | None, client_id: int) -> str | None:
     """What viewer ``client_id`` reads above the wizard while ``holder`` holds control
     (None: nobody), or None when that viewer holds it (no veil)."""
-    if holder is not None and holder.kind == "viser" and holder.ident == str(client_id):
+    if holder is not None and holder.is_viewer(client_id):
         return None
     if holder is None:
         return "Take control to calibrate."
