@@ -4,15 +4,16 @@ the controls disabled, and Space stops the robot."""
 
 from __future__ import annotations
 
+import time
 from functools import partial
 
 import pytest
+from apphelpers import PANEL_APP
 from conftest import new_page, wait_until
 
 pytestmark = pytest.mark.browser
 
-DEMO_APP_KWARGS = {"robot_shapes": True, "scene_quality": "light"}
-"""The panel is under test, not the robot's meshes (``apphelpers.make_app``)."""
+DEMO_APP_KWARGS = PANEL_APP
 
 VIEWPORTS = [(1600, 1000), (1280, 720), (390, 844)]
 ESTOP = "E-STOP (Space)"
@@ -36,10 +37,21 @@ hidden or detached button has a zero box, which the size checks reject)."""
 
 
 def _open(browser, app, width: int, height: int):
+    """A page of ``app`` once it is built: viser streams the widgets in during the first
+    half second or so, and the E-STOP only takes its place when those above it are in
+    (its box then holds still for 0.5 s)."""
     page = new_page(browser, viewport={"width": width, "height": height})
     page.goto(app.url)
-    page.get_by_role("button", name=ESTOP).wait_for(timeout=30000)
+    estop = page.get_by_role("button", name=ESTOP)
+    estop.wait_for(timeout=30000)
     page.get_by_test_id("hf-chip").wait_for(timeout=30000)
+    boxes = [None]
+
+    def settled() -> bool:
+        time.sleep(0.5)
+        boxes.append(estop.bounding_box())
+        return boxes[-1] is not None and boxes[-1] == boxes[-2]
+    _wait(settled, what="the page built")
     return page
 
 
