@@ -59,6 +59,11 @@ def hand_frames(testdata: Path) -> list[np.ndarray]:
     return [letterbox(cv2.imread(str(p))) for p in paths]
 
 
+PANEL_APP = {"robot_shapes": True, "scene_quality": "light"}
+"""``make_app`` keywords for tests of the panel, not of the 3-D view's look: the robot's
+simple shapes and the light scene cost headless Chromium's software WebGL least."""
+
+
 def make_app(source=None, tracker=None, robot_shapes: bool = False, **server):
     """A started TeleopApp on free ports (demo source unless given).
 
@@ -150,6 +155,7 @@ class RawViewer:
         """The messages viser sends this page over ``for_s`` [s], decoded from its wire
         format (two 8-byte sizes, zstd-compressed msgpack, then the binary buffers)."""
         messages: list[dict] = []
+        unzip = zstandard.ZstdDecompressor()
         deadline = time.monotonic() + for_s
         while (left := deadline - time.monotonic()) > 0:
             try:
@@ -159,7 +165,7 @@ class RawViewer:
             if isinstance(frame, str):
                 continue
             size = int.from_bytes(frame[8:16], "little")
-            inner = zstandard.ZstdDecompressor().decompress(frame[16:16 + size])
+            inner = unzip.decompress(frame[16:16 + size])
             messages.extend(msgspec.msgpack.decode(inner)["messages"])
         return messages
 

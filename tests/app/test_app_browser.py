@@ -9,14 +9,14 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from apphelpers import hand_frames, http, make_app
+from apphelpers import PANEL_APP, hand_frames, http, make_app
 from conftest import CHROMIUM_ARGS, new_context, new_page, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 # the page and its controls are under test here; Rethink's meshes (about 1 s of software
 # WebGL a frame) are drawn and checked in test_robot_render.py
-DEMO_APP_KWARGS = {"robot_shapes": True, "scene_quality": "light"}
+DEMO_APP_KWARGS = PANEL_APP
 
 
 def _png(data: bytes) -> np.ndarray:
@@ -129,7 +129,7 @@ def test_the_key_flow_on_a_second_loopback_address(browser) -> None:
     """Bound to 127.0.0.2 the page needs its key: without it only the "needs its key"
     page; the printed URL opens it and leaves a cookie, with which the page, its websocket
     and the capture page work."""
-    app = make_app(host="127.0.0.2", robot_shapes=True, scene_quality="light")  # the key is under test, not the meshes
+    app = make_app(host="127.0.0.2", **PANEL_APP)  # the key is under test, not the meshes
     context = new_context(browser, viewport={"width": 1200, "height": 800})
     try:
         page = context.new_page()

@@ -12,7 +12,7 @@ from functools import partial
 import cv2
 import numpy as np
 import pytest
-from apphelpers import wait_until
+from apphelpers import PANEL_APP, wait_until
 from conftest import new_page
 
 from app.ui.viewer_layout import Layout
@@ -25,8 +25,7 @@ PHONE_IMAGE = "[data-testid=hf-phone-camera] img"
 _wait = partial(wait_until, timeout_s=20.0)
 
 
-DEMO_APP_KWARGS = {"robot_shapes": True, "scene_quality": "light"}
-"""The panel is under test: the meshes, shadows and environment light only cost time."""
+DEMO_APP_KWARGS = PANEL_APP
 
 
 def _open(browser, app, width: int, height: int):

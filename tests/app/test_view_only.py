@@ -71,9 +71,9 @@ def test_a_viewer_without_control_is_sent_no_drag_gizmo() -> None:
     """Step 3's gizmo is shared; a viewer without control gets its own hidden node of the
     same name (viser draws a viewer's own variant instead of the shared one), taken away
     when that viewer takes control."""
-    from apphelpers import RawViewer, make_app
+    from apphelpers import PANEL_APP, RawViewer, make_app
 
-    app = make_app(robot_shapes=True, scene_quality="light")
+    app = make_app(**PANEL_APP)
     try:
         (gizmo,) = app.wizard.robot.scene_controls
         viewer = RawViewer(app)
