@@ -256,6 +256,20 @@ def wait_until(predicate, timeout_s: float = 15.0, what: str = "condition",
     raise AssertionError(f"{what} not met within {timeout_s} s")
 
 
+def settled_box(measure, still_s: float = 0.5, timeout_s: float = 20.0) -> dict:
+    """The box ``measure()`` returns (e.g. a locator's ``bounding_box``; None: not there)
+    once it has held still for ``still_s`` [s]. viser streams a page's widgets in over its
+    first moments (and a phone's bottom sheet slides up), so a box measured before that is
+    of a page still being built."""
+    boxes: list = [None]
+
+    def still():
+        time.sleep(still_s)
+        boxes.append(measure())
+        return boxes[-1] if boxes[-1] is not None and boxes[-1] == boxes[-2] else None
+    return wait_until(still, timeout_s=timeout_s, what="a box that holds still")
+
+
 def free_port() -> int:
     """A TCP port on 127.0.0.1 that is free right now."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:

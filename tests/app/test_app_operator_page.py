@@ -4,12 +4,11 @@ the controls disabled, and Space stops the robot."""
 
 from __future__ import annotations
 
-import time
 from functools import partial
 
 import pytest
 from apphelpers import PANEL_APP
-from conftest import new_page, wait_until
+from conftest import new_page, settled_box, wait_until
 
 pytestmark = pytest.mark.browser
 
@@ -45,13 +44,7 @@ def _open(browser, app, width: int, height: int):
     estop = page.get_by_role("button", name=ESTOP)
     estop.wait_for(timeout=30000)
     page.get_by_test_id("hf-chip").wait_for(timeout=30000)
-    boxes = [None]
-
-    def settled() -> bool:
-        time.sleep(0.5)
-        boxes.append(estop.bounding_box())
-        return boxes[-1] is not None and boxes[-1] == boxes[-2]
-    _wait(settled, what="the page built")
+    settled_box(estop.bounding_box)
     return page
 
 

@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 import pytest
 from apphelpers import PANEL_APP, wait_until
-from conftest import new_page
+from conftest import new_page, settled_box
 
 from app.ui.viewer_layout import Layout
 
@@ -90,8 +90,8 @@ def test_on_a_phone_the_camera_and_estop_are_in_view_and_the_robot_shows(demo_ap
         _wait(lambda: image.evaluate("e => e.complete && e.naturalWidth") == 320,
               what="the phone image loaded")
         assert page.evaluate("window.scrollY") == 0
-        estop = page.get_by_role("button", name=ESTOP).bounding_box()
-        camera = _box(page, PHONE_IMAGE)
+        estop = settled_box(page.get_by_role("button", name=ESTOP).bounding_box)
+        camera = settled_box(lambda: _box(page, PHONE_IMAGE))
         assert _inside(estop, width, height), f"E-STOP not in view: {estop}"
         assert _inside(camera, width, height), f"camera not in view without scrolling: {camera}"
         assert camera["y"] > estop["y"], "the camera sits under the safety bar"
