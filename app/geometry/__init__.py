@@ -8,7 +8,7 @@ Each step is exact and reports its own error:
 - :class:`WorkspaceMap`: H → W (the paper's scale K_s, plus rotation and offset, or affine).
 - :func:`fit_robot_workspace` → :class:`RobotFit`: W → R with residuals and leave-one-out
   errors.
-- :class:`CalibrationProfile`: the chain in one validated YAML file; ``profile.mapper()``
+- :class:`CalibrationProfile`: the chain in one validated YAML file; ``HandMapper(profile)``
   gives the :class:`HandMapper` the pipeline calls.
 """
 

@@ -10,6 +10,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from app.geometry.mapper import HandMapper
+
 if TYPE_CHECKING:
     from app.geometry.profile import CalibrationProfile
 
@@ -17,7 +19,7 @@ if TYPE_CHECKING:
 def workspace_corners_R(profile: CalibrationProfile, size_m: tuple[float, float]) -> np.ndarray:
     """(4, 3) W's corners (0, 0), (w, 0), (w, h), (0, h) [m] on W, mapped into R [m]."""
     w, h = size_m
-    return profile.mapper().workspace_to_robot(
+    return HandMapper(profile).workspace_to_robot(
         np.array([[0, 0], [w, 0], [w, h], [0, h]], float))
 
 
@@ -28,7 +30,7 @@ def camera_pose_R(profile: CalibrationProfile) -> tuple[np.ndarray, np.ndarray]:
     coordinates) and then into R; the rotation chains R ← W ← H ← camera and is made
     orthonormal again (an affine H → W map need not be a rotation).
     """
-    mapper = profile.mapper()
+    mapper = HandMapper(profile)
     T_plane_camera = profile.plane.T_plane_camera
     centre_h = profile.plane.camera_center_h
     k = profile.workspace.scale

@@ -45,7 +45,6 @@ import yaml
 from app.durable import replace_durably
 from app.errors import HandsFreeError, InvalidInputError, ProfileError
 from app.geometry.camera import CameraCalibration
-from app.geometry.mapper import HandMapper
 from app.geometry.plane import WorkspacePlane
 from app.geometry.robot_fit import FIT_METHODS, RobotFit, fit_robot_workspace
 from app.geometry.workspace_map import WorkspaceMap
@@ -77,10 +76,6 @@ class CalibrationProfile:
                 and self.plane.camera.image_size == self.camera.image_size):
             raise InvalidInputError("the plane was estimated with other intrinsics than the "
                                     "profile's camera; re-estimate the plane with this camera")
-
-    def mapper(self) -> HandMapper:
-        """A :class:`HandMapper` for this profile (pixel → H → W → R)."""
-        return HandMapper(self)
 
     def replace(self, **changes) -> CalibrationProfile:
         """A copy with some fields changed (e.g. ``workspace=…``)."""

@@ -28,7 +28,6 @@ fixed input before it is cached. A warm start reads the IR and never imports tor
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from collections.abc import Callable
@@ -40,7 +39,7 @@ import numpy as np
 
 from app.errors import ConfigError, ModelError
 from app.perception import ir_cache
-from app.perception.runtime import check_batch
+from app.perception.runner_base import check_batch, default_threads
 
 MAX_BATCH = 16
 """Largest batch the exported model runs in one call (hands); larger ones run in parts."""
@@ -52,14 +51,6 @@ PRECISION = "f32"
 
 AGREEMENT = 1e-3
 """A fresh export must agree with the torch module within this × each output's magnitude."""
-
-
-def default_threads() -> int:
-    """Threads for the CPU runtimes: the cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
 
 
 def _stderr(message: str) -> None:

@@ -17,7 +17,8 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from app.errors import ConfigError, InvalidInputError, ModelError, choices_message
+from app.errors import ConfigError, ModelError, choices_message
+from app.perception.runner_base import check_batch, default_threads
 
 if TYPE_CHECKING:
     import torch
@@ -36,24 +37,6 @@ class ModelRunner(Protocol):
         ...
 
 
-def check_batch(batch_nhwc: object, input_hw: tuple[int, int], model: str) -> np.ndarray:
-    """Validate a model input batch: (B, H, W, 3) floats with B >= 1 and (H, W) = input_hw.
-
-    model: the model's name, for error messages. Returns the batch as an array.
-    """
-    batch = np.asarray(batch_nhwc)
-    h, w = input_hw
-    if batch.ndim != 4 or batch.shape[1:] != (h, w, 3) or batch.shape[0] < 1:
-        raise InvalidInputError(
-            f"{model} expects a (B, {h}, {w}, 3) batch, got shape {batch.shape}"
-        )
-    if not np.issubdtype(batch.dtype, np.floating):
-        raise InvalidInputError(
-            f"{model} expects float RGB values in [0, 1], got dtype {batch.dtype}"
-        )
-    return batch
-
-
 class LiteRTRunner:
     """The official LiteRT interpreter (``ai-edge-litert``), the reference for the port.
 
@@ -62,8 +45,6 @@ class LiteRTRunner:
     """
 
     def __init__(self, path: Path | str, num_threads: int | None = None) -> None:
-        from app.perception.openvino_runner import default_threads
-
         if num_threads is None:
             num_threads = default_threads()
         try:

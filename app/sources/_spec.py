@@ -1,8 +1,14 @@
-"""``--source`` specs: parsing and opening."""
+"""``--source`` specs: parsing and opening.
+
+The kinds this package implements open here; the others (``demo``, ``replay:FILE.mcap``)
+are :class:`SourceOpeners` the layer that assembles the app passes in
+(``app.teleop.openers``), so this package imports nothing above it.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from app.config import SourceConfig
@@ -53,18 +59,48 @@ def parse_source_spec(spec: str) -> SourceSpec:
     raise bad
 
 
-def open_source(spec: SourceSpec | str, config: SourceConfig) -> FrameSource:
+Opener = Callable[[SourceSpec, SourceConfig], FrameSource]
+"""Makes the (not started) source of one spec."""
+
+
+@dataclass(frozen=True)
+class SourceOpeners:
+    """Openers of source kinds implemented above this package, by kind (``"demo"``) or by
+    kind and file suffix (``"replay:.mcap"``, which wins over the kind alone)."""
+
+    by_kind: Mapping[str, Opener] = field(default_factory=dict)
+
+    def find(self, spec: SourceSpec) -> Opener | None:
+        """The opener registered for ``spec``, or None."""
+        if spec.target is not None:
+            suffix = Path(str(spec.target)).suffix
+            if f"{spec.kind}:{suffix}" in self.by_kind:
+                return self.by_kind[f"{spec.kind}:{suffix}"]
+        return self.by_kind.get(spec.kind)
+
+
+def _registered(spec: SourceSpec, config: SourceConfig, openers: SourceOpeners) -> FrameSource:
+    opener = openers.find(spec)
+    if opener is None:
+        raise SourceError(f"the {spec.kind} source is not available here: open it through "
+                          "app.teleop.openers.open_app_source, which registers it")
+    return opener(spec, config)
+
+
+def open_source(spec: SourceSpec | str, config: SourceConfig,
+                openers: SourceOpeners | None = None) -> FrameSource:
     """Make the source for ``spec`` (not started).
 
+    openers: the kinds registered from above this package (``demo``, ``replay:.mcap``).
     ``auto`` tries camera 0 and falls back to the demo when no camera opens. A missing file
-    or folder raises :class:`SourceError`.
+    or folder, or a kind nobody registered, raises :class:`SourceError`.
     """
-    from app.sim.demo_source import DemoSource
     from app.sources._folder import FolderSource
     from app.sources._opencv import OpenCVSource
     from app.sources._push import PushSource
     from app.sources._replay import ReplaySource
 
+    openers = SourceOpeners() if openers is None else openers
     if isinstance(spec, str):
         spec = parse_source_spec(spec)
     if spec.kind == "auto":
@@ -72,16 +108,12 @@ def open_source(spec: SourceSpec | str, config: SourceConfig) -> FrameSource:
         try:
             camera.open_once()
         except SourceError:
-            return DemoSource(config)
+            return _registered(SourceSpec("demo"), config, openers)
         return camera
-    if spec.kind == "demo":
-        return DemoSource(config)
     if spec.kind == "browser":
         return PushSource(config)
-    if spec.kind == "replay" and str(spec.target).endswith(".mcap"):
-        from app.record.mcap_replay import McapReplaySource
-
-        return McapReplaySource(Path(str(spec.target)), config)
+    if openers.find(spec) is not None or spec.kind == "demo":
+        return _registered(spec, config, openers)
     if spec.kind == "replay":
         return ReplaySource(Path(str(spec.target)), config)
     if spec.kind == "folder":

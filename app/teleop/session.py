@@ -16,12 +16,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from app.config import AppConfig
+from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 from app.robot import RobotController, RobotModel
-from app.robot.bridges.base import RobotBridge
-from app.robot.bridges.sim import SimBridge
-from app.sources import FrameRecorder, FrameSource, open_source
+from app.sim.demo_source import DemoSource
+from app.sources import FrameRecorder, FrameSource
 from app.teleop.loop import Pipeline
+from app.teleop.openers import open_app_source, open_bridge
 from app.teleop.operator import Teleop, robot_config_for
 from app.teleop.robot_port import RobotAdapter, TimedBridge
 from app.teleop.stages import LazyTracker, make_commander
@@ -44,20 +45,15 @@ class TeleopSession:
         profile = CalibrationProfile.load(config.profile)
         robot_cfg = robot_config_for(config, profile)
         self.robot_model = RobotModel(robot_cfg)
-        bridge: RobotBridge = SimBridge()
-        if config.bridge == "ros":
-            from app.robot.bridges.ros import RosBridge, RosBridgeConfig
-
-            bridge = RosBridge(robot_cfg.joint_names,
-                               RosBridgeConfig.from_url(config.rosbridge_url))
-        self.bridge = TimedBridge(bridge)
+        self.bridge = TimedBridge(open_bridge(config, robot_cfg))
         self.controller = RobotController.for_robot(robot_cfg, self.bridge)
-        self.mapper = profile.mapper()
+        self.mapper = HandMapper(profile)
         self.gestures = make_commander(profile)
         # the robot moves only while someone holds control with Enable on (the sim too)
         self.robot = RobotAdapter(self.controller, enabled=False, bridge=self.bridge)
         self.teleop = Teleop(self.mapper, self.gestures, self.robot)
-        src = source if source is not None else open_source(config.source.spec, config.source)
+        src = source if source is not None else open_app_source(config.source.spec,
+                                                                       config.source)
         self.pipeline = Pipeline(src, tracker if tracker is not None else
                                  LazyTracker(config.pipeline), self.gestures, self.mapper,
                                  self.robot, config.pipeline)
@@ -116,7 +112,7 @@ class TeleopSession:
 
     def switch_source(self, spec: str) -> FrameSource:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
-        source = open_source(spec, self.config.source)
+        source = open_app_source(spec, self.config.source)
         self.pipeline.switch_source(source)
         return source
 
@@ -132,6 +128,13 @@ class TeleopSession:
             return False
         self.robot.set_enabled(False)
         return True
+
+    @property
+    def demo_source(self) -> DemoSource | None:
+        """The running source when it is the simulated operator (the wizard draws boards
+        into its image), else None."""
+        source = self.pipeline.source
+        return source if isinstance(source, DemoSource) else None
 
     def hand_px(self) -> np.ndarray | None:
         """(21, 2) [px] keypoints of the hand the commander drives, or None."""

@@ -33,7 +33,7 @@ import tornado.web
 import tornado.websocket
 
 from app.errors import InvalidInputError
-from app.security.gate import ControlGate, action_of
+from app.security.gate import COMMAND, ControlGate, action_of
 from app.security.image_header import ImageTooLargeError
 from app.security.json_body import parse_json_body
 from app.security.policy import WebPolicy
@@ -43,6 +43,7 @@ from app.sources import PushSource
 from app.teleop.loop import Pipeline
 from app.ui.commands import TeleopControls, apply_command
 from app.ui.control_arbiter import ControlArbiter
+from app.ui.record_api import record_request, record_status
 
 MAX_FRAME_BYTES = 8 * 1024 * 1024
 """Largest accepted frame upload in [bytes]."""
@@ -230,10 +231,13 @@ class _Static(tornado.web.StaticFileHandler):
         enforce(self, self.api.policy)
 
 
-def _record_handler():
-    from app.ui.record_api import RecordHandler  # it subclasses _Base: import late
+class _Record(_Base):
+    def get(self) -> None:
+        self.reply(*record_status(self.api.recorder))
 
-    return RecordHandler
+    def post(self) -> None:
+        may = self.api.gate.http_may(self.token(), COMMAND)
+        self.reply(*record_request(self.api.recorder, may, self.json_body))
 
 
 class ApiServer:
@@ -307,7 +311,7 @@ class ApiServer:
             (r"/api/control", _Control, args),
             (r"/api/command", _Command, args),
             (r"/api/frame", _Frame, args),
-            (r"/api/record", _record_handler(), args),
+            (r"/api/record", _Record, args),
             (r"/ws/frames", _FrameSocket, args),
             (r"/assets/(.*)", _Static, {"api": self, "path": str(self._assets)}),
         ], websocket_max_message_size=MAX_FRAME_BYTES)

@@ -29,7 +29,6 @@ from app.security.gate import ControlGate
 from app.security.policy import WebPolicy
 from app.security.viser_gate import ViserGate
 from app.security.viser_guard import start_viser
-from app.sim import DemoSource
 from app.sources import FrameSource, PushSource
 from app.teleop.session import TeleopSession
 from app.ui.api import ApiServer
@@ -88,6 +87,7 @@ class TeleopApp:
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
+        self.demo_board: DemoBoard | None = None  # the demo source's boards for the wizard
         self.record_panel: RecordPanel | None = None  # with --dataset / --mcap
         self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
                           on_error=self._ui_failed)
@@ -201,10 +201,10 @@ class TeleopApp:
 
     def switch_source(self, spec: str) -> None:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
-        source = self.session.switch_source(spec)
-        demo_board = getattr(self, "demo_board", None)
-        if demo_board is not None and isinstance(source, DemoSource):
-            demo_board.attach(source)
+        self.session.switch_source(spec)
+        demo = self.session.demo_source
+        if self.demo_board is not None and demo is not None:
+            self.demo_board.attach(demo)
 
     def switch_profile(self, profile: CalibrationProfile) -> None:
         """The hook the calibration wizard calls after saving: new mapping from the next
@@ -240,9 +240,9 @@ class TeleopApp:
                 self.record_panel = record_panel
             self.robot_note = server.gui.add_markdown(display.note)
         with calibration:
-            source = self.pipeline.source
-            if isinstance(source, DemoSource):
-                self.demo_board = DemoBoard(source)
+            demo = self.session.demo_source
+            if demo is not None:
+                self.demo_board = DemoBoard(demo)
             self.wizard = self._mount_wizard(server)
         # the wizard is shared by every viewer: each viewer without control sees it veiled
         scene_controls = () if self.wizard is None else self.wizard.robot.scene_controls
@@ -280,7 +280,7 @@ class TeleopApp:
                                  workspace_size_m=ws.size_m,
                                  T_robot_workspace_shown=np.asarray(
                                      self.mapper.profile.robot.T_robot_workspace, float),
-                                 demo_board=getattr(self, "demo_board", None))
+                                 demo_board=self.demo_board)
 
     def _pause_teleop(self) -> None:
         """The wizard moves the arm: teleoperation lets go (deadman off); the controls show it."""

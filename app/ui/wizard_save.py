@@ -22,6 +22,7 @@ import numpy as np
 import viser
 
 from app.errors import CalibrationError, HandsFreeError
+from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 from app.geometry.workspace_map import WorkspaceMap
 from app.types import HAND_CONNECTIONS
@@ -289,7 +290,7 @@ class SaveStep:
             return
         self._hand_px = np.asarray(hand_px, dtype=np.float64).reshape(-1, 2)
         try:
-            mapper = assemble_profile(self._draft, self._get_active(), "preview").mapper()
+            mapper = HandMapper(assemble_profile(self._draft, self._get_active(), "preview"))
         except HandsFreeError:
             return
         pts = mapper.pixel_to_robot(self._hand_px)

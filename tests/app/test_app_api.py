@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from apphelpers import http, make_app, wait_until
 
+from app.geometry.mapper import HandMapper
 from app.ui.serve import build_parser, config_from_args
 
 
@@ -147,11 +148,11 @@ def test_switching_profile_takes_effect_without_restart(app) -> None:
     app.switch_profile(new)
     try:
         snap = _wait(lambda: (s := app.pipeline.snapshot()).seq > seq + 2 and s.hands and s)
-        expected = new.mapper().pixel_to_robot(snap.hands[0].keypoints_px)
+        expected = HandMapper(new).pixel_to_robot(snap.hands[0].keypoints_px)
         np.testing.assert_allclose(snap.hand_R, expected, atol=1e-9)
         # the safety stage clips to the new W too
         np.testing.assert_allclose(app.controller.workspace.center_R[2] -
-                                   0.05, old.mapper().workspace_to_robot(
+                                   0.05, HandMapper(old).workspace_to_robot(
                                        np.array([[0.225, 0.35]]))[0][2], atol=1e-9)
     finally:
         app.switch_profile(old)

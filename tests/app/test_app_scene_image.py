@@ -10,6 +10,7 @@ import numpy as np
 from apphelpers import make_app
 
 from app.config import DEFAULT_PROFILE
+from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 
 
@@ -77,7 +78,7 @@ def test_a_texture_follows_its_profile() -> None:
     """Texels map through the profile: the pixel each looks up projects back to its point."""
     from app.ui.scene_image import WorkspaceTexture
 
-    mapper = CalibrationProfile.load(DEFAULT_PROFILE).mapper()
+    mapper = HandMapper(CalibrationProfile.load(DEFAULT_PROFILE))
     tex = WorkspaceTexture.build(mapper, (0.45, 0.70), width_px=64)
     rows, cols = tex.map_u.shape
     assert cols == 64 and abs(rows - round(64 * 0.70 / 0.45)) <= 1

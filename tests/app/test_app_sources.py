@@ -13,6 +13,7 @@ from apphelpers import FakeClock, wait_until
 
 from app.config import DEFAULT_PROFILE, SourceConfig
 from app.errors import ConfigError, SourceError
+from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 from app.gestures.classifier import GestureClassifier
 from app.sim import DemoSource
@@ -140,8 +141,8 @@ def test_default_profile_is_the_demo_rig() -> None:
     saved = CalibrationProfile.load(DEFAULT_PROFILE)
     built = demo_profile()
     uv = np.array([[320.0, 240.0], [100.0, 400.0]])
-    np.testing.assert_allclose(saved.mapper().pixel_to_robot(uv),
-                               built.mapper().pixel_to_robot(uv), atol=1e-9)
+    np.testing.assert_allclose(HandMapper(saved).pixel_to_robot(uv),
+                               HandMapper(built).pixel_to_robot(uv), atol=1e-9)
 
 
 @pytest.mark.slow

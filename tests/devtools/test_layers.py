@@ -112,3 +112,8 @@ def test_the_command_line_exits_1_on_a_problem_and_names_it(tmp_path):
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 1
     assert "app.sources.spec imports app.ui.page, up a layer" in run.stdout
+
+
+def test_app_keeps_every_rule():
+    problems = layers.check(REPO / "app")
+    assert not problems, "\n".join(str(p) for p in problems)

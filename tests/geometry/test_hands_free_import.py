@@ -13,6 +13,7 @@ from app.cli import main
 from app.errors import ProfileError
 from app.geometry import PAPER_POINTS_M, look_at
 from app.geometry.hands_free_import import import_hands_free
+from app.geometry.mapper import HandMapper
 
 SQUARE_M = 0.025
 HEIGHT = 1080
@@ -69,7 +70,7 @@ def test_import_unflips_and_keeps_every_table_point_where_the_original_put_it(tm
     uv_flipped = _original_pixel(xy_squares)
     uv = np.column_stack([uv_flipped[:, 0], (HEIGHT - 1) - uv_flipped[:, 1]])
     # the original: P_W = K_s · P_H with K_s = 1, P_H in squares → metres
-    np.testing.assert_allclose(profile.mapper().pixel_to_workspace(uv), xy_squares * SQUARE_M,
+    np.testing.assert_allclose(HandMapper(profile).pixel_to_workspace(uv), xy_squares * SQUARE_M,
                                atol=1e-7)
     assert result.second_pose is not None and set(result.second_pose) == {"Rd", "td"}
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.geometry import CalibrationProfile, WorkspaceMap, look_at
+from app.geometry.mapper import HandMapper
 
 from .conftest import SIM_DIST, SIM_K, SIM_SIZE
 
@@ -20,7 +21,7 @@ def _profile() -> CalibrationProfile:
 
 
 def test_pixel_to_robot_is_the_composition_of_its_steps():
-    mapper = _profile().mapper()
+    mapper = HandMapper(_profile())
     uv = np.array([[300.0, 200.0], [960.0, 540.0], [1700.0, 900.0]])
     xy_h = mapper.pixel_to_plane(uv)
     xy_w = mapper.pixel_to_workspace(uv)
@@ -34,7 +35,7 @@ def test_pixel_to_robot_is_the_composition_of_its_steps():
 
 
 def test_editing_the_workspace_map_moves_the_target_and_notifies():
-    mapper = _profile().mapper()
+    mapper = HandMapper(_profile())
     seen = []
     mapper.on_update(lambda m: seen.append(m.workspace_map.scale))
     uv = np.array([[960.0, 540.0]])
@@ -49,7 +50,7 @@ def test_editing_the_workspace_map_moves_the_target_and_notifies():
 
 
 def test_predicted_std_grows_with_pixel_noise_and_scale():
-    mapper = _profile().mapper()
+    mapper = HandMapper(_profile())
     uv = np.array([[960.0, 540.0]])
     one = mapper.workspace_std_m(uv, pixel_sigma_px=1.0)[0]
     # near the optical axis, 1 px is distance / f on H per axis; K_s = 0.5 halves it on W

@@ -9,6 +9,7 @@ import yaml
 from app.errors import InvalidInputError, ProfileError
 from app.geometry import (
     CalibrationProfile,
+    HandMapper,
     WorkspaceMap,
     WorkspacePlane,
     fit_robot_workspace,
@@ -47,8 +48,8 @@ def test_save_load_round_trip_keeps_every_number(tmp_path):
     np.testing.assert_allclose(loaded.robot.residuals_m, profile.robot.residuals_m)
     assert loaded.name == "bench"
     uv = np.array([[900.0, 500.0], [1200.0, 300.0]])
-    np.testing.assert_array_equal(loaded.mapper().pixel_to_robot(uv),
-                                  profile.mapper().pixel_to_robot(uv))
+    np.testing.assert_array_equal(HandMapper(loaded).pixel_to_robot(uv),
+                                  HandMapper(profile).pixel_to_robot(uv))
     text = path.read_text()
     assert "version: 1" in text and "length: m" in text
 
@@ -130,7 +131,7 @@ def test_synthetic_profile_maps_the_image_centre_below_the_camera():
         K=np.array([[1000.0, 0.0, 960.0], [0.0, 1000.0, 540.0], [0.0, 0.0, 1.0]]),
         image_size=SIM_SIZE, T_camera_plane=T_camera_plane,
         T_robot_workspace=T_robot_workspace, workspace=WorkspaceMap(scale=0.5))
-    p = profile.mapper().pixel_to_robot(np.array([[960.0, 540.0]]))
+    p = HandMapper(profile).pixel_to_robot(np.array([[960.0, 540.0]]))
     np.testing.assert_allclose(p, [[0.5 + 0.1, -0.2 + 0.15, 0.0]], atol=1e-12)
     assert profile.robot.method == "given"
 

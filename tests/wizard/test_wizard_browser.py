@@ -19,6 +19,7 @@ from playwright.sync_api import expect
 
 from app.config import REPO_ROOT, SourceConfig
 from app.geometry import CalibrationProfile
+from app.geometry.mapper import HandMapper
 from app.sim import DemoSource
 from app.sim.board_poses import calibration_poses
 from app.sim.board_render import board_overlay
@@ -260,13 +261,13 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
     w, h = rig.image_size
     uv = np.array([[u, v] for u in np.linspace(0.3 * w, 0.7 * w, 5)
                    for v in np.linspace(0.3 * h, 0.7 * h, 5)])
-    reference = CalibrationProfile.load(REPO_ROOT / "calibration" / "default.yaml").mapper()
-    error_R = np.linalg.norm(profile.mapper().pixel_to_robot(uv) - reference.pixel_to_robot(uv),
+    reference = HandMapper(CalibrationProfile.load(REPO_ROOT / "calibration" / "default.yaml"))
+    error_R = np.linalg.norm(HandMapper(profile).pixel_to_robot(uv) - reference.pixel_to_robot(uv),
                              axis=1)
     assert error_R.max() < 0.003, f"pixel → R differs by up to {error_R.max() * 1e3:.1f} mm"
     # and so the demo operator's hand, anywhere on the table's workspace, lands inside W
     size_w, size_h = config.workspace.size_m
     grid_w = np.array([[x, y] for x in np.linspace(0.02, size_w - 0.02, 5)
                        for y in np.linspace(0.02, size_h - 0.02, 5)])
-    xy_w = profile.mapper().pixel_to_workspace(reference.workspace_to_pixel(grid_w))
+    xy_w = HandMapper(profile).pixel_to_workspace(reference.workspace_to_pixel(grid_w))
     assert np.all((xy_w >= 0) & (xy_w <= [size_w, size_h])), "the hand maps outside W"

@@ -11,6 +11,7 @@ from conftest import free_port
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
 from app.geometry import CalibrationProfile
+from app.geometry.mapper import HandMapper
 from app.ui import TeleopApp
 
 
@@ -37,7 +38,7 @@ def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_
         now = app.mapper.profile
         assert now.name == "retuned" and now.workspace.offset_m == (0.01, -0.005)
         uv = np.array([[300.0, 260.0]])
-        shift = now.mapper().pixel_to_workspace(uv) - previous.mapper().pixel_to_workspace(uv)
+        shift = HandMapper(now).pixel_to_workspace(uv) - HandMapper(previous).pixel_to_workspace(uv)
         np.testing.assert_allclose(shift, [[0.01, -0.005]], atol=1e-9)
         assert CalibrationProfile.load(path).workspace == now.workspace
         assert active.read_bytes() == before_bytes, "the profile the app started with changed"
