@@ -54,6 +54,10 @@ class SourceError(HandsFreeError):
     """A frame source could not be opened or stopped delivering frames."""
 
 
+class NotInControlError(HandsFreeError, PermissionError):
+    """A command that needs control came from a viewer or client that does not hold it."""
+
+
 def choices_message(what: str, value: object, valid: Iterable[object]) -> str:
     """Format "unknown <what> 'value'; valid choices: a, b, c"."""
     listed = ", ".join(repr(v) if not isinstance(v, str) else v for v in valid)

@@ -36,6 +36,7 @@ from app.config import REPO_ROOT, AppConfig, PipelineConfig, ServerConfig, Sourc
 from app.errors import ModelError
 from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
+from app.seam.snapshot import StateSnapshot
 from app.sources import PushSource
 from app.teleop.stages import LazyTracker
 from app.types import INDEX_TIP, Gesture
@@ -150,7 +151,7 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
     recording = threading.Event()
     first_frame = threading.Event()    # the models load on the first real frame
 
-    def listen(snap) -> None:
+    def listen(snap: StateSnapshot) -> None:
         if snap.frame is not None and not snap.errors:
             first_frame.set()
         if recording.is_set() and snap.frame is not None and not snap.errors:

@@ -18,6 +18,7 @@ import numpy as np
 
 from app.bench.stats import summarize_ms
 from app.config import AppConfig, ServerConfig, SourceConfig
+from app.seam.snapshot import StateSnapshot
 
 
 def run_recording(duration_s: float, fps: float, warmup_s: float) -> dict:
@@ -33,7 +34,7 @@ def run_recording(duration_s: float, fps: float, warmup_s: float) -> dict:
         arrivals: dict[str, list[tuple[float, float]]] = {"off": [], "on": []}
         lock = threading.Lock()
 
-        def listen(snap) -> None:
+        def listen(snap: StateSnapshot) -> None:
             name = phase["name"]
             if name and snap.frame is not None and not snap.errors and \
                     snap.target_R is not None and not snap.gesture.hold:

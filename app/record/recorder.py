@@ -19,6 +19,7 @@ import numpy as np
 from app.errors import ConfigError
 from app.record.episode import EpisodeModel, EpisodeStatus
 from app.record.sample import sample_of
+from app.seam.snapshot import StateSnapshot
 from app.types import Gesture
 from app.write_queue import WriteQueue
 
@@ -99,7 +100,7 @@ class Recorder:
         self._queue.close()
 
     # -- the pipeline listener -----------------------------------------------------------
-    def on_snapshot(self, snap) -> None:
+    def on_snapshot(self, snap: StateSnapshot) -> None:
         """Called by the pipeline after each snapshot; returns at once."""
         frame = snap.frame
         if frame is None or snap.errors:
@@ -121,9 +122,11 @@ class Recorder:
         elif status.recording or self.mcap is not None:
             self.model.count_drop()
 
-    def _auto_split(self, snap, status: EpisodeStatus) -> None:
+    def _auto_split(self, snap: StateSnapshot, status: EpisodeStatus) -> None:
         """FIST onset: save. Length (capture time since the episode's first frame) reached:
         save and begin the next episode with the same task (this frame opens it)."""
+        if snap.frame is None:
+            return
         gesture = snap.gesture.gesture
         fist_now = gesture is Gesture.FIST and self._last_gesture is not Gesture.FIST
         self._last_gesture = gesture

@@ -1,6 +1,6 @@
 """One recorded frame: what the camera saw and what the app did with it, immutable.
 
-Built on the pipeline's side from a published :class:`app.teleop.snapshot.StateSnapshot` (which
+Built on the pipeline's side from a published :class:`app.seam.snapshot.StateSnapshot` (which
 is itself immutable), so building one copies nothing but a few small arrays; the image is
 shared, never written to.
 """
@@ -8,10 +8,14 @@ shared, never written to.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from app.types import NUM_KEYPOINTS, Gesture
+
+if TYPE_CHECKING:
+    from app.seam.snapshot import StateSnapshot
 
 GESTURE_IDS: dict[Gesture, int] = {g: i for i, g in enumerate(Gesture)}
 """Gesture → the integer stored in ``observation.gesture`` (the enum's order)."""
@@ -57,9 +61,9 @@ class RecordSample:
         return GESTURE_IDS[self.gesture]
 
 
-def sample_of(snap, measured_q: np.ndarray | None, gripper_closed: bool,
+def sample_of(snap: StateSnapshot, measured_q: np.ndarray | None, gripper_closed: bool,
               with_hud: bool = False) -> RecordSample | None:
-    """The sample for ``snap`` (a StateSnapshot), or None when it has no frame.
+    """The sample for ``snap``, or None when it has no frame.
 
     measured_q: (n,) the bridge's measured joints [rad], or None (the commanded ones
         stand in: a simulated arm is where it is commanded).

@@ -13,7 +13,7 @@ from typing import Protocol
 
 
 class Arbiter(Protocol):
-    """What the gate asks :class:`app.ui._control.ControlArbiter`."""
+    """What the gate asks :class:`app.teleop.control_arbiter.ControlArbiter`."""
 
     def is_viewer_controller(self, client_id: int | None) -> bool: ...
 

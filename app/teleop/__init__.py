@@ -7,7 +7,7 @@ packages (``app.perception``, ``app.gestures``, ``app.geometry``, ``app.robot``)
 latency timing), ``operator.py`` what the operator's commands act on.
 """
 
+from app.seam.snapshot import STAGES, GestureReport, IkReport, RobotView, StateSnapshot
 from app.teleop.loop import Pipeline
-from app.teleop.snapshot import STAGES, GestureReport, IkReport, RobotView, StateSnapshot
 
 __all__ = ["STAGES", "GestureReport", "IkReport", "Pipeline", "RobotView", "StateSnapshot"]

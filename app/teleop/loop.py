@@ -30,9 +30,10 @@ from dataclasses import replace
 import numpy as np
 
 from app.config import PipelineConfig
+from app.gestures.command import Command
+from app.seam.snapshot import GestureReport, StateSnapshot
 from app.sources import FrameSource, ScriptedFrame
 from app.teleop.ports import GestureStage, Mapper, RobotPort, Tracker
-from app.teleop.snapshot import GestureReport, StateSnapshot
 from app.types import Frame, Hand
 from app.worker import Clock, Worker
 
@@ -226,17 +227,20 @@ class Pipeline:
             target_R=target_R, hand_R=hand_R, ik=ik, robot=robot, latencies_ms=lat, fps=fps,
             errors=(), worker_restarts=self._restarts, skipped_stale=self._skipped)
 
-    def _target_on_workspace(self, command, chain: Mapper) -> np.ndarray | None:
+    def _target_on_workspace(self, command: Command, chain: Mapper) -> np.ndarray | None:
         """(2,) target on W [m] for ``command`` through ``chain``, or None (hold)."""
         if command.stop or command.target_px is None:
             return None
+        anchor_px = command.anchor_px
         if command.mode != "continuous":
             return chain.pixel_to_workspace(np.asarray(command.target_px).reshape(1, 2))[0]
+        if anchor_px is None:
+            return None  # a clutch without its anchor cannot be followed: hold
         if command.clutch_started or self._clutch_origin_W is None:
             robot = self._robot.view()
             p0 = robot.target_R if robot.target_R is not None else robot.tool_R
             self._clutch_origin_W = chain.robot_to_workspace(np.asarray(p0).reshape(1, 3))[0]
-        moved = chain.pixel_to_workspace(np.vstack([command.target_px, command.anchor_px]))
+        moved = chain.pixel_to_workspace(np.vstack([command.target_px, anchor_px]))
         return self._clutch_origin_W + moved[0] - moved[1]
 
     def _publish(self, snap: StateSnapshot) -> None:
@@ -248,7 +252,7 @@ class Pipeline:
         for callback in self._listeners:
             callback(snap)
 
-def _selected_hand(hands: list[Hand], command) -> Hand | None:
+def _selected_hand(hands: list[Hand], command: Command) -> Hand | None:
     """The hand the commander selected this frame (``command.hand_index`` into ``hands``),
     or None when it selected none."""
     index = command.hand_index

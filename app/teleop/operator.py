@@ -1,7 +1,8 @@
 """What the operator's commands act on, and where the robot's W comes from.
 
-:class:`Teleop` is the one object the page and the API command (mode, N, K_s, deadman,
-e-stop, reset, home, profile switch); the checks of each command's value are the UI's.
+:class:`Teleop` carries out the commands (mode, N, K_s, deadman, e-stop, reset, home,
+profile switch) over the real components; who may send them and in which order is
+:mod:`app.teleop.rules`, and each command's value checks itself (:mod:`app.seam.commands`).
 """
 
 from __future__ import annotations
@@ -42,9 +43,8 @@ class Teleop:
         self.mapper.update_workspace_map(scale=k_s)
 
     def set_enabled(self, enabled: bool) -> None:
-        """The deadman; Enable is refused while the e-stop is latched."""
-        if enabled and self.robot.controller.estop_latch.engaged:
-            raise InvalidInputError("the e-stop is latched: reset it first, then enable")
+        """The deadman (:mod:`app.teleop.rules` refuses Enable while the e-stop is latched;
+        the controller refuses targets then anyway)."""
         if enabled and not self.robot.enabled:
             self.gestures.reset()                    # a fresh arming gesture is needed
         self.robot.set_enabled(enabled)

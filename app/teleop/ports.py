@@ -8,7 +8,7 @@ from typing import Protocol
 
 import numpy as np
 
-from app.teleop.snapshot import IkReport, RobotView
+from app.seam.snapshot import IkReport, RobotView
 from app.types import Hand
 
 

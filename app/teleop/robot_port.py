@@ -15,7 +15,7 @@ import numpy as np
 
 from app.errors import SafetyError
 from app.robot import Mode, RobotController
-from app.teleop.snapshot import IkReport, RobotView
+from app.seam.snapshot import IkReport, RobotView
 
 
 class TimedBridge:

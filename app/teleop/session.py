@@ -10,8 +10,9 @@ The page (``app.ui.teleop_app``) draws a session's state and turns page events i
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -19,12 +20,16 @@ from app.config import AppConfig
 from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 from app.robot import RobotController, RobotModel
+from app.seam.commands import OperatorCommand, Sender
+from app.seam.snapshot import StateSnapshot
 from app.sim.demo_source import DemoSource
 from app.sources import FrameRecorder, FrameSource
+from app.teleop.control_arbiter import ControlArbiter
 from app.teleop.loop import Pipeline
 from app.teleop.openers import open_app_source, open_bridge
 from app.teleop.operator import Teleop, robot_config_for
 from app.teleop.robot_port import RobotAdapter, TimedBridge
+from app.teleop.rules import CommandRules
 from app.teleop.stages import LazyTracker, make_commander
 
 if TYPE_CHECKING:
@@ -52,6 +57,11 @@ class TeleopSession:
         # the robot moves only while someone holds control with Enable on (the sim too)
         self.robot = RobotAdapter(self.controller, enabled=False, bridge=self.bridge)
         self.teleop = Teleop(self.mapper, self.gestures, self.robot)
+        self._released: list[Callable[[str], None]] = []
+        self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_released)
+        self.rules = CommandRules(self.teleop, self.arbiter)
+        self.gate = self.rules.gate
+        """Who may do what; the page asks ``gate.viewer_may(client_id, action)``."""
         src = source if source is not None else open_app_source(config.source.spec,
                                                                        config.source)
         self.pipeline = Pipeline(src, tracker if tracker is not None else
@@ -85,7 +95,7 @@ class TeleopSession:
         recorder = FrameRecorder(folder)
         last = [-1]
 
-        def record(snap) -> None:
+        def record(snap: StateSnapshot) -> None:
             if snap.frame is not None and snap.frame.index != last[0] and not snap.errors:
                 last[0] = snap.frame.index
                 recorder.add(snap.frame, snap.to_json())
@@ -104,6 +114,24 @@ class TeleopSession:
         self.controller.stop()
 
     # -- what the operator changes -------------------------------------------------------
+    def apply(self, commands: OperatorCommand | Sequence[OperatorCommand],
+              sender: Sender) -> dict[str, Any]:
+        """The one entry of the operator's commands (page, HTTP API, keyboard): who may,
+        in which order, what the e-stop overrides (:mod:`app.teleop.rules`); returns the
+        settings afterwards. Raises :class:`app.errors.NotInControlError` or
+        :class:`app.errors.InvalidInputError` with nothing applied."""
+        return self.rules.apply(commands, sender)
+
+    def on_control_released(self, callback: Callable[[str], None]) -> None:
+        """Call ``callback(reason)`` after control is released or lost (and the robot
+        made to hold)."""
+        self._released.append(callback)
+
+    def _control_released(self, reason: str) -> None:
+        self.control_lost(reason)
+        for callback in list(self._released):
+            callback(reason)
+
     def control_lost(self, reason: str) -> None:
         """Control was released or its client went away: the deadman drops, the robot
         holds until someone takes control and enables it again."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +18,9 @@ from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
 from app.types import Hand
 
+if TYPE_CHECKING:
+    from app.perception import HandTracker
+
 
 class LazyTracker:
     """A :class:`app.perception.HandTracker` built on first use, so the demo starts without
@@ -24,10 +28,10 @@ class LazyTracker:
 
     def __init__(self, config: PipelineConfig) -> None:
         self._config = config
-        self._tracker = None
+        self._tracker: HandTracker | None = None
         self._lock = threading.Lock()
 
-    def _get(self):
+    def _get(self) -> HandTracker:
         with self._lock:
             if self._tracker is None:
                 from app.perception import HandTracker

@@ -3,9 +3,9 @@
 ``TeleopApp`` wires the pipeline, the robot and the page; ``handsfree serve`` runs it.
 """
 
-from app.ui.commands import COMMAND_KEYS, apply_command
-from app.ui.control_arbiter import ControlArbiter, Controller
+from app.teleop.control_arbiter import ControlArbiter, Controller
+from app.ui.commands import COMMAND_KEYS, commands_from_json
 from app.ui.teleop_app import AppTabs, TeleopApp, scene_geometry
 
 __all__ = ["COMMAND_KEYS", "AppTabs", "ControlArbiter", "Controller", "TeleopApp",
-           "apply_command", "scene_geometry"]
+           "commands_from_json", "scene_geometry"]

@@ -32,17 +32,19 @@ import tornado.netutil
 import tornado.web
 import tornado.websocket
 
-from app.errors import InvalidInputError
-from app.security.gate import COMMAND, ControlGate, action_of
+from app.errors import InvalidInputError, NotInControlError
+from app.seam.commands import HttpClient
+from app.security.gate import COMMAND, action_of
 from app.security.image_header import ImageTooLargeError
 from app.security.json_body import parse_json_body
 from app.security.policy import WebPolicy
 from app.security.tokens import well_formed
 from app.security.tornado_guard import enforce
 from app.sources import PushSource
+from app.teleop.control_arbiter import ControlArbiter
 from app.teleop.loop import Pipeline
-from app.ui.commands import TeleopControls, apply_command
-from app.ui.control_arbiter import ControlArbiter
+from app.teleop.rules import CommandRules
+from app.ui.commands import commands_from_json
 from app.ui.record_api import record_request, record_status
 
 MAX_FRAME_BYTES = 8 * 1024 * 1024
@@ -135,7 +137,10 @@ class _Command(_Base):
                                       "TOKEN'); only a bare estop is accepted from anyone"})
             return
         try:
-            settings = apply_command(self.api.controls, body)
+            settings = self.api.controls.apply(commands_from_json(body), HttpClient(self.token()))
+        except NotInControlError as exc:
+            self.reply(403, {"error": str(exc)})
+            return
         except InvalidInputError as exc:
             self.reply(400, {"error": str(exc)})
             return
@@ -244,7 +249,7 @@ class ApiServer:
     """The tornado server in its own thread.
 
     pipeline: read for state and health.
-    controls: what commands act on.
+    controls: the session's command rules (who may, in which order; ``TeleopSession.rules``).
     arbiter: who may command.
     assets_dir: the ``frontend_assets`` folder.
     host, port: bind address and port (0: the OS chooses; see :attr:`port` after start).
@@ -254,11 +259,11 @@ class ApiServer:
     recorder: the episode recorder ``/api/record`` drives (``app.record.Recorder``), or None.
     """
 
-    def __init__(self, pipeline: Pipeline, controls: TeleopControls, arbiter: ControlArbiter,
+    def __init__(self, pipeline: Pipeline, controls: CommandRules, arbiter: ControlArbiter,
                  assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float,
                  policy: WebPolicy, recorder=None) -> None:
         self.policy = policy
-        self.gate = ControlGate(arbiter)
+        self.gate = controls.gate
         self.pipeline = pipeline
         self.controls = controls
         self.arbiter = arbiter

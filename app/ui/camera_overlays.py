@@ -15,7 +15,7 @@ import numpy as np
 
 from app.geometry.mapper import HandMapper
 from app.perception import draw_hands
-from app.teleop.snapshot import StateSnapshot
+from app.seam.snapshot import StateSnapshot
 
 _BLUE, _RED, _GREEN, _WHITE, _AMBER = (220, 90, 30), (40, 40, 230), (60, 200, 60), \
     (255, 255, 255), (30, 160, 240)

@@ -12,8 +12,8 @@ import numpy as np
 import viser
 
 from app.geometry.mapper import HandMapper
+from app.seam.snapshot import GestureReport, StateSnapshot
 from app.sources import FrameSource, PushSource
-from app.teleop.snapshot import GestureReport, StateSnapshot
 from app.ui.camera_view import CameraState
 from app.ui.hud import Hud
 from app.ui.overlay_frames import OverlayFrames, encode_jpeg

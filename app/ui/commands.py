@@ -1,41 +1,27 @@
-"""The operator's commands, common to the page's controls and ``POST /api/command``."""
+"""The operator's commands as JSON (the page's controls and ``POST /api/command``) → the
+typed commands of :mod:`app.seam.commands`, which ``TeleopSession.apply`` takes."""
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Any
 
-from app.checks import Bound, check_value
 from app.errors import InvalidInputError, choices_message
-from app.gestures.config import COMMANDER_MODES
+from app.seam.commands import (
+    COMMAND_BOUNDS,
+    EStop,
+    Home,
+    OperatorCommand,
+    ResetEStop,
+    SetEnabled,
+    SetFramesToPick,
+    SetMode,
+    SetScale,
+)
 
 COMMAND_KEYS = ("mode", "frames_to_pick", "scale", "enable", "estop", "reset", "home")
 """Keys a command may hold; several may be combined in one request."""
 
-COMMAND_BOUNDS = {
-    "frames_to_pick": Bound(1, 60, integer=True, symbol="N"),
-    "scale": Bound(0.05, 20.0, finite=True, symbol="K_s"),
-}
-"""The numeric commands' ranges, checked before anything is changed."""
-
-
-class TeleopControls(Protocol):
-    """What the commands act on (implemented by :class:`app.teleop.operator.Teleop`)."""
-
-    def set_mode(self, mode: str) -> None: ...
-
-    def set_frames_to_pick(self, n: int) -> None: ...
-
-    def set_scale(self, k_s: float) -> None: ...
-
-    def set_enabled(self, enabled: bool) -> None: ...
-
-    def estop(self) -> None: ...
-
-    def reset(self) -> None: ...
-
-    def home(self) -> None: ...
-
-    def settings(self) -> dict[str, Any]: ...
+__all__ = ["COMMAND_BOUNDS", "COMMAND_KEYS", "commands_from_json"]
 
 
 def _flag(body: dict[str, Any], key: str) -> bool:
@@ -45,15 +31,14 @@ def _flag(body: dict[str, Any], key: str) -> bool:
     return value
 
 
-def apply_command(controls: TeleopControls, body: object) -> dict[str, Any]:
-    """Validate and apply one command; returns the settings afterwards.
+def commands_from_json(body: object) -> tuple[OperatorCommand, ...]:
+    """The commands of one JSON object such as ``{"mode": "continuous"}``,
+    ``{"estop": true}``, ``{"frames_to_pick": 7}``, ``{"scale": 2.0}`` (K_s),
+    ``{"enable": true}``, ``{"reset": true}``, ``{"home": true}``, combinable.
 
-    body: a JSON object such as ``{"mode": "continuous"}``, ``{"estop": true}``,
-        ``{"frames_to_pick": 7}``, ``{"scale": 2.0}`` (K_s), ``{"enable": true}``,
-        ``{"reset": true}``, ``{"home": true}``.
-    Raises :class:`InvalidInputError` (nothing applied) for an unknown key or a bad value.
-    With ``"estop": true`` the e-stop is applied and ``enable``, ``reset`` and ``home`` in
-    the same body are ignored: the robot stays latched.
+    Every key and value is checked before any command is returned: an unknown key or a bad
+    value raises :class:`InvalidInputError` naming it. ``"estop": false`` (and ``reset`` /
+    ``home`` false) ask for nothing.
     """
     if not isinstance(body, dict) or not body:
         raise InvalidInputError("a command is a non-empty JSON object; valid keys: "
@@ -61,29 +46,20 @@ def apply_command(controls: TeleopControls, body: object) -> dict[str, Any]:
     for key in body:
         if key not in COMMAND_KEYS:
             raise InvalidInputError(choices_message("command", key, COMMAND_KEYS))
-    if "mode" in body and body["mode"] not in COMMANDER_MODES:
-        raise InvalidInputError(choices_message("mode", body["mode"], COMMANDER_MODES))
-    for key, bound in COMMAND_BOUNDS.items():
-        if key in body:
-            check_value(key, body[key], bound, InvalidInputError)
-    flags = {key: _flag(body, key) for key in ("enable", "estop", "reset", "home") if key in body}
-
-    if flags.get("estop"):
-        # stopping wins: nothing in the same body may release or restart the robot
-        controls.estop()
-        flags = {key: value for key, value in flags.items() if key == "estop"}
-        body = {key: value for key, value in body.items() if key not in ("enable", "reset",
-                                                                          "home")}
-    if flags.get("reset"):
-        controls.reset()
+    commands: list[OperatorCommand] = []
     if "mode" in body:
-        controls.set_mode(body["mode"])
+        commands.append(SetMode(body["mode"]))
     if "frames_to_pick" in body:
-        controls.set_frames_to_pick(int(body["frames_to_pick"]))
+        commands.append(SetFramesToPick(body["frames_to_pick"]))
     if "scale" in body:
-        controls.set_scale(float(body["scale"]))
-    if "enable" in body:
-        controls.set_enabled(flags["enable"])
+        commands.append(SetScale(body["scale"]))
+    flags = {key: _flag(body, key) for key in ("enable", "estop", "reset", "home") if key in body}
+    if flags.get("estop"):
+        commands.append(EStop())
+    if flags.get("reset"):
+        commands.append(ResetEStop())
+    if "enable" in flags:
+        commands.append(SetEnabled(flags["enable"]))
     if flags.get("home"):
-        controls.home()
-    return controls.settings()
+        commands.append(Home())
+    return tuple(commands)

@@ -18,8 +18,10 @@ import viser
 
 from app.errors import HandsFreeError
 from app.gestures.config import COMMANDER_MODES
-from app.ui.commands import TeleopControls, apply_command
-from app.ui.control_arbiter import ControlArbiter
+from app.seam.commands import Viewer
+from app.teleop.control_arbiter import ControlArbiter
+from app.teleop.rules import CommandRules
+from app.ui.commands import commands_from_json
 
 
 @dataclass
@@ -43,14 +45,14 @@ class ControlsPanel:
     """Builds one viewer's controls in the current GUI container.
 
     gui: that viewer's GUI (``client.gui``); client_id: the viewer.
-    controls: what the commands act on.
+    controls: the session's command rules (``TeleopSession.rules``).
     arbiter: who may command.
     sources: source specs offered in the dropdown (the current one first).
     on_source: called with a spec when the controller picks another source; raises a
         :class:`HandsFreeError` when it cannot be opened.
     """
 
-    def __init__(self, gui, client_id: int, controls: TeleopControls,
+    def __init__(self, gui, client_id: int, controls: CommandRules,
                  arbiter: ControlArbiter, sources: tuple[str, ...],
                  on_source: Callable[[str], None]) -> None:
         self.client_id = client_id
@@ -122,7 +124,7 @@ class ControlsPanel:
             self.sync()
             return
         try:
-            apply_command(self._controls, body)
+            self._controls.apply(commands_from_json(body), Viewer(event.client_id))
         except HandsFreeError as exc:
             self._notify(event, "Command refused", str(exc))
         self.sync()

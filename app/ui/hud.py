@@ -13,7 +13,7 @@ from collections import deque
 
 import numpy as np
 
-from app.teleop.snapshot import STAGES, StateSnapshot
+from app.seam.snapshot import STAGES, StateSnapshot
 
 ROW_HEIGHT_PX = 22
 """Height of every HUD row [px]."""

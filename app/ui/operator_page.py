@@ -15,11 +15,11 @@ from collections.abc import Callable
 import viser
 
 from app.geometry.mapper import HandMapper
+from app.seam.snapshot import StateSnapshot
 from app.sources import FrameSource
-from app.teleop.snapshot import StateSnapshot
+from app.teleop.control_arbiter import ControlArbiter
+from app.teleop.rules import CommandRules
 from app.ui.camera_panel import CameraPanel
-from app.ui.commands import TeleopControls
-from app.ui.control_arbiter import ControlArbiter
 from app.ui.scene import SceneView
 from app.ui.scene_image import WorkspaceImage
 from app.ui.viewers import Viewers
@@ -49,7 +49,7 @@ class OperatorPage:
     """
 
     def __init__(self, server: viser.ViserServer, scene: SceneView, mapper: HandMapper,
-                 size_m: tuple[float, float], teleop: TeleopControls,
+                 size_m: tuple[float, float], teleop: CommandRules,
                  arbiter: ControlArbiter, sources: tuple[str, ...],
                  on_source: Callable[[str], None], estop: Callable[[str], None],
                  camera_width_px: int = 520, let=None) -> None:

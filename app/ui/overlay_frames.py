@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from app.geometry.mapper import HandMapper
-from app.teleop.snapshot import StateSnapshot
+from app.seam.snapshot import StateSnapshot
 from app.ui.camera_overlays import OverlayOptions, draw_overlays
 
 JPEG_QUALITY = 75

@@ -6,9 +6,8 @@ fixed-size state chip (LIVE / HOLD / DISABLED / E-STOP LATCHED), who is in contr
 Take control ↔ Release control button. Every row has a fixed height (single-line HTML
 with an ellipsis), so nothing above or inside the bar rewraps and E-STOP never moves.
 
-The bar shows the control arbiter's state and sends commands through
-:func:`app.ui.commands.apply_command`; the rules of who may command live there and in
-the arbiter, not here.
+The bar shows the control arbiter's state; its E-STOP goes to ``TeleopSession.apply``.
+The rules of who may command live in :mod:`app.teleop.rules` and the arbiter, not here.
 """
 
 from __future__ import annotations
@@ -18,8 +17,8 @@ from dataclasses import dataclass
 
 import viser
 
-from app.teleop.snapshot import RobotView
-from app.ui.control_arbiter import ControlArbiter, Controller
+from app.seam.snapshot import RobotView
+from app.teleop.control_arbiter import ControlArbiter, Controller
 
 BAR_ORDER = -100.0
 """GUI order of the bar's first row: below every default order, so it is the panel's top."""

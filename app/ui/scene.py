@@ -10,7 +10,7 @@ import viser
 from viser.extras import ViserUrdf
 
 from app.robot.display import DisplayRobot
-from app.teleop.snapshot import StateSnapshot
+from app.seam.snapshot import StateSnapshot
 from app.types import HAND_CONNECTIONS
 
 _EDGES = np.array(HAND_CONNECTIONS)

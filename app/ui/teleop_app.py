@@ -25,14 +25,13 @@ from app.errors import ConfigError
 from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
 from app.robot.display import load_display_robot
-from app.security.gate import ControlGate
+from app.seam.commands import EStop, Viewer
 from app.security.policy import WebPolicy
 from app.security.viser_gate import ViserGate
 from app.security.viser_guard import start_viser
 from app.sources import FrameSource, PushSource
 from app.teleop.session import TeleopSession
 from app.ui.api import ApiServer
-from app.ui.control_arbiter import ControlArbiter
 from app.ui.demo_board import DemoBoard
 from app.ui.operator_page import OperatorPage
 from app.ui.scene import SceneGeometry, SceneView
@@ -80,9 +79,9 @@ class TeleopApp:
         self.robot = session.robot
         self.teleop = session.teleop
         self.pipeline = session.pipeline
-        self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_lost)
-        self.gate = ControlGate(self.arbiter)
-        """Who may do what; the page asks ``gate.viewer_may(client_id, action)``."""
+        self.arbiter = session.arbiter
+        self.gate = session.gate
+        session.on_control_released(self._control_lost)
         self.server: viser.ViserServer | None = None
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
@@ -143,7 +142,7 @@ class TeleopApp:
         # the API's port follows the viewer's unless given (a busy viewer port is an error)
         api_port = cfg.api_port if cfg.api_port is not None else (
             0 if cfg.port == 0 else self.server.get_port() + 1)
-        self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
+        self.api = ApiServer(self.pipeline, self.session.rules, self.arbiter, FRONTEND_DIR, cfg.host,
                              api_port, self.url + (f"/{self.key_query}" if self.key_query
                                                    else ""), cfg.control_lease_s, self.policy,
                              recorder=self.session.episodes)
@@ -184,12 +183,15 @@ class TeleopApp:
             self.server.stop()
 
     def _control_lost(self, reason: str) -> None:
-        """Control was released or its client went away: the robot holds (see
-        :meth:`TeleopSession.control_lost`) and the controls show it."""
-        self.session.control_lost(reason)
+        """Control was released or its client went away (the session made the robot
+        hold, :meth:`TeleopSession.control_lost`): the controls show it."""
         page = getattr(self, "page", None)
         if page is not None:
             page.viewers.sync()
+
+    def _estop(self, by: str) -> None:
+        """A viewer's E-STOP or Space key: anyone may, so the sender need not be known."""
+        self.session.apply(EStop(by), Viewer(None))
 
     def _refused(self, client_id: int) -> None:
         """A viewer without control pressed something: tell it how to get control."""
@@ -227,9 +229,9 @@ class TeleopApp:
                                        "camera:1")))
         with teleop:
             self.page = OperatorPage(server, self.scene, self.mapper,
-                                     self.robot_model.config.workspace.size_m, self.teleop,
+                                     self.robot_model.config.workspace.size_m, self.session.rules,
                                      self.arbiter, sources, self.switch_source,
-                                     lambda by: self.teleop.estop(by=by),
+                                     self._estop,
                                      let=self.viser_gate.let)
             if self.session.episodes is not None:
                 from app.ui.record_panel import RecordPanel

@@ -23,7 +23,7 @@ import html
 
 import viser
 
-from app.ui.control_arbiter import ControlArbiter, Controller
+from app.teleop.control_arbiter import ControlArbiter, Controller
 
 VEIL_TESTID = "hf-view-only"
 VEIL_ORDER = -1000.0

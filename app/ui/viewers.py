@@ -16,12 +16,12 @@ from typing import Protocol
 
 import viser
 
+from app.seam.snapshot import RobotView, StateSnapshot
 from app.security.gate import ESTOP, TAKE_CONTROL
-from app.teleop.snapshot import RobotView, StateSnapshot
+from app.teleop.control_arbiter import ControlArbiter
+from app.teleop.rules import CommandRules
 from app.ui.camera_panel import CameraPanel
 from app.ui.camera_view import PHONE_WIDTH_PX, CameraView
-from app.ui.commands import TeleopControls
-from app.ui.control_arbiter import ControlArbiter
 from app.ui.controls_panel import ControlsPanel
 from app.ui.safety_bar import SafetyBar
 
@@ -67,7 +67,7 @@ class Viewers:
         None.
     """
 
-    def __init__(self, server: viser.ViserServer, controls_container, teleop: TeleopControls,
+    def __init__(self, server: viser.ViserServer, controls_container, teleop: CommandRules,
                  arbiter: ControlArbiter, sources: tuple[str, ...],
                  on_source: Callable[[str], None], estop: Callable[[str], None], *,
                  camera: CameraPanel, show_container, camera_width_px: int,

@@ -21,7 +21,7 @@ from conftest import free_port, wait_until, without_robot_meshes  # noqa: F401 (
 from fake_clock import FakeClock  # noqa: F401 (tests/fake_clock.py)
 from websockets.sync.client import connect
 
-from app.teleop.snapshot import IkReport, RobotView
+from app.seam.snapshot import IkReport, RobotView
 
 
 def http(method: str, url: str, body: object = None, token: str | None = None,

@@ -6,9 +6,9 @@ import re
 
 import numpy as np
 
-from app.teleop.snapshot import GestureReport, RobotView, StateSnapshot
+from app.seam.snapshot import GestureReport, RobotView, StateSnapshot
+from app.teleop.control_arbiter import Controller
 from app.types import Frame, Gesture
-from app.ui.control_arbiter import Controller
 from app.ui.hud import ROW_HEIGHT_PX, Hud, RateSmoother
 from app.ui.safety_bar import bar_state, chip_html
 

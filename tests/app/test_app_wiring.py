@@ -65,7 +65,7 @@ def test_control_is_released_once_however_many_threads_see_it_lapse():
     viewer that took control meanwhile keeps it."""
     import time
 
-    from app.ui.control_arbiter import ControlArbiter
+    from app.teleop.control_arbiter import ControlArbiter
 
     released = []
     arbiter = ControlArbiter(0.05, released.append)

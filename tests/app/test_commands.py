@@ -8,7 +8,12 @@ import math
 import pytest
 
 from app.errors import InvalidInputError
-from app.ui.commands import apply_command
+from app.teleop.rules import apply_to
+from app.ui.commands import commands_from_json
+
+
+def apply_command(controls, body):
+    return apply_to(controls, commands_from_json(body))
 
 
 class Controls:
@@ -21,10 +26,10 @@ class Controls:
     def set_frames_to_pick(self, n): self.calls.append(("frames_to_pick", n))
     def set_scale(self, k): self.calls.append(("scale", k))
     def set_enabled(self, on): self.calls.append(("enable", on))
-    def estop(self): self.calls.append(("estop",))
+    def estop(self, by="an operator"): self.calls.append(("estop",))
     def reset(self): self.calls.append(("reset",))
     def home(self): self.calls.append(("home",))
-    def settings(self): return {"calls": list(self.calls)}
+    def settings(self): return {"calls": list(self.calls), "estop": False}
 
 
 @pytest.mark.parametrize("body,message", [

@@ -9,7 +9,7 @@ import numpy as np
 from app.config import DEFAULT_PROFILE
 from app.geometry import CalibrationProfile
 from app.geometry.mapper import HandMapper
-from app.teleop.snapshot import StateSnapshot
+from app.seam.snapshot import StateSnapshot
 from app.types import Frame
 from app.ui.camera_overlays import OverlayOptions
 from app.ui.camera_view import phone_html

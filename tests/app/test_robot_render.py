@@ -16,8 +16,8 @@ from conftest import free_port, new_page
 from app.config import SourceConfig
 from app.robot import RobotConfig, RobotModel
 from app.robot.display import load_display_robot
+from app.seam.snapshot import GestureReport, RobotView, StateSnapshot
 from app.sources import PushSource
-from app.teleop.snapshot import GestureReport, RobotView, StateSnapshot
 from app.ui.scene import SceneGeometry, SceneView
 
 FINGER_NODES = ("right_gripper_l_finger", "right_gripper_r_finger_tip", "right_gripper_base")

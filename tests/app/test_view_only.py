@@ -8,7 +8,7 @@ import viser
 
 from app.record import LeRobotWriter, Recorder
 from app.security.gate import ControlGate
-from app.ui.control_arbiter import ControlArbiter, Controller
+from app.teleop.control_arbiter import ControlArbiter, Controller
 from app.ui.record_panel import RecordEnabled, RecordPanel, RecordView, record_enabled
 from app.ui.view_only import VEIL_TESTID, veil_html, veil_text
 

@@ -11,7 +11,7 @@ from readers import decode_at, info, load_episodes, load_frames, load_tasks, psn
 
 from app.errors import ConfigError, InvalidInputError
 from app.record import AutoSplit, LeRobotWriter, Recorder
-from app.teleop.snapshot import GestureReport, RobotView, StateSnapshot
+from app.seam.snapshot import GestureReport, RobotView, StateSnapshot
 from app.types import Frame, Gesture
 
 JOINTS = tuple(f"right_j{i}" for i in range(7))

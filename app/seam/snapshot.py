@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from app.gestures.command import Command
 from app.sources import SourceStats
 from app.types import Frame, Gesture, Hand
 
@@ -42,7 +43,7 @@ class GestureReport:
     gripper_closed: bool = False
 
     @classmethod
-    def of(cls, command) -> GestureReport:
+    def of(cls, command: Command) -> GestureReport:
         """Summarise an :class:`app.gestures.Command`."""
         if not command.hand_present:
             status = "no hand"

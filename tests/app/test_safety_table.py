@@ -1,0 +1,179 @@
+"""The safety table: every operator command × (in control / not in control / e-stop latched /
+deadman off), for a viewer and for an HTTP client, through ``TeleopSession.apply`` — the one
+entry the page, the API and the keyboard use — on the real session (controller, commander,
+mapper, arbiter), headless: no viser, no tornado."""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+from app.config import AppConfig, SourceConfig
+from app.errors import InvalidInputError, NotInControlError
+from app.seam.commands import (
+    EStop,
+    Home,
+    HttpClient,
+    ReleaseControl,
+    ResetEStop,
+    SetEnabled,
+    SetFramesToPick,
+    SetMode,
+    SetScale,
+    TakeControl,
+    Viewer,
+)
+from app.sim import DemoSource
+from app.teleop.session import TeleopSession
+
+CONDITIONS = ("in control", "not in control", "e-stop latched", "deadman off")
+REFUSED = NotInControlError
+LATCHED = InvalidInputError
+
+COMMANDS = {
+    "estop": EStop("the test"),
+    "reset": ResetEStop(),
+    "enable": SetEnabled(True),
+    "disable": SetEnabled(False),
+    "home": Home(),
+    "mode": SetMode("continuous"),
+    "N": SetFramesToPick(9),
+    "K_s": SetScale(3.0),
+    "take control": TakeControl(),
+    "release control": ReleaseControl(),
+    "estop with enable, reset, home": (SetEnabled(True), Home(), ResetEStop(), EStop("the test")),
+}
+
+E_ON = {"estop": True, "enabled": False}
+"""The e-stop latched and the deadman dropped."""
+FREE = {"held": False, "enabled": False}
+"""Control given back: nobody holds it and the deadman dropped."""
+
+TABLE = {
+    # command:            in control,          not in control, e-stop latched,      deadman off
+    "estop":              (E_ON,                 E_ON,           E_ON,                E_ON),
+    "reset":              ({"enabled": False},   REFUSED,        {"estop": False},    {}),
+    "enable":             ({},                   REFUSED,        LATCHED,             {"enabled": True}),
+    "disable":            ({"enabled": False},   REFUSED,        {},                  {}),
+    "home":               ({},                   REFUSED,        LATCHED,             {}),
+    "mode":               ({"mode": "continuous"}, REFUSED,      {"mode": "continuous"}, {"mode": "continuous"}),
+    "N":                  ({"frames_to_pick": 9}, REFUSED,       {"frames_to_pick": 9}, {"frames_to_pick": 9}),
+    "K_s":                ({"scale": 3.0},       REFUSED,        {"scale": 3.0},      {"scale": 3.0}),
+    "take control":       ({},                   REFUSED,        {},                  {}),
+    "release control":    (FREE,                 {},             FREE,                FREE),
+    "estop with enable, reset, home": (E_ON,     REFUSED,        E_ON,                E_ON),
+}
+"""What each command does from each condition: the settings that change (``{}``: none), or
+the error it is refused with (nothing changes). Viewers and HTTP clients alike, except that
+an HTTP client takes control with ``POST /api/control`` (below)."""
+
+
+@pytest.fixture(scope="module")
+def session():
+    return TeleopSession(AppConfig(), source=DemoSource(SourceConfig()))
+
+
+def _state(session) -> dict:
+    return {**session.rules.settings(), "held": session.arbiter.holder is not None}
+
+
+def _prepare(session, condition: str, kind: str):
+    """Start state: control held by the sender ('viewer' #1 or an 'http' client) or, for
+    'not in control', by viewer #1 while viewer #2 / a stranger's token sends."""
+    holder = session.arbiter.holder
+    if holder is not None:
+        if holder.kind == "http":
+            session.arbiter.release_token(holder.ident)
+        else:
+            session.arbiter.release_viewer(int(holder.ident), "the next case")
+    session.controller.reset()
+    session.teleop.set_mode("discrete")
+    session.teleop.set_frames_to_pick(7)
+    session.teleop.set_scale(2.0)
+    if kind == "http" and condition != "not in control":
+        sender = HttpClient(session.arbiter.take_http())
+    else:
+        assert session.arbiter.take_viewer(1)
+        sender = Viewer(1) if kind == "viewer" else HttpClient(None)
+        if condition == "not in control":
+            sender = Viewer(2) if kind == "viewer" else HttpClient("not-the-token")
+    session.robot.set_enabled(condition in ("in control", "not in control"))
+    if condition == "e-stop latched":
+        session.teleop.estop(by="the test")
+    return sender
+
+
+CASES = [(name, condition, kind) for name in COMMANDS for condition in CONDITIONS
+         for kind in ("viewer", "http")]
+
+
+@pytest.mark.parametrize("name,condition,kind", CASES)
+def test_safety_table(session, name, condition, kind):
+    sender = _prepare(session, condition, kind)
+    before = _state(session)
+    expected = TABLE[name][CONDITIONS.index(condition)]
+    if kind == "http" and name == "take control":
+        expected = InvalidInputError  # an HTTP client takes control with POST /api/control
+    if kind == "http" and name == "release control" and condition == "not in control":
+        expected = REFUSED            # a stranger's token holds nothing to give back
+    if isinstance(expected, type):
+        with pytest.raises(expected):
+            session.apply(COMMANDS[name], sender)
+        assert _state(session) == before, "a refused command changed something"
+        return
+    session.apply(COMMANDS[name], sender)
+    assert _state(session) == {**before, **expected}
+
+
+def test_the_table_covers_every_command_the_session_takes():
+    module = sys.modules["app.seam.commands"]
+    kinds = {type(c) for value in COMMANDS.values()
+             for c in (value if isinstance(value, tuple) else (value,))}
+    declared = set(module.OperatorCommand.__args__)
+    assert kinds == declared
+    assert set(TABLE) == set(COMMANDS)
+
+
+def test_a_reset_leaves_the_robot_holding_until_enable(session):
+    sender = _prepare(session, "e-stop latched", "viewer")
+    session.apply(ResetEStop(), sender)
+    assert _state(session)["enabled"] is False
+    session.apply(SetEnabled(True), sender)
+    assert _state(session)["enabled"] is True
+
+
+def test_reset_then_enable_in_one_request_enables(session):
+    sender = _prepare(session, "e-stop latched", "viewer")
+    session.apply((SetEnabled(True), ResetEStop()), sender)
+    assert _state(session)["estop"] is False and _state(session)["enabled"] is True
+
+
+def test_losing_control_drops_the_deadman_and_tells_the_listeners(session):
+    reasons: list[str] = []
+    session.on_control_released(reasons.append)
+    sender = _prepare(session, "in control", "viewer")
+    session.arbiter.release_viewer(1, "viewer #1 disconnected")
+    assert _state(session)["enabled"] is False
+    assert reasons[-1] == "control released: viewer #1 disconnected"
+    assert sender == Viewer(1)
+
+
+@pytest.mark.parametrize("command,message", [
+    (lambda: SetScale(float("nan")), "scale (K_s) must be a finite number"),
+    (lambda: SetFramesToPick(0), "frames_to_pick (N) must be an integer in [1, 60]"),
+    (lambda: SetMode("fast"), "unknown mode 'fast'"),
+    (lambda: SetEnabled("yes"), "command 'enable' must be true or false"),
+])
+def test_a_hostile_value_never_becomes_a_command(command, message):
+    with pytest.raises(InvalidInputError, match=message.replace("(", r"\(").replace(")", r"\)")
+                       .replace("[", r"\[").replace("]", r"\]")):
+        command()
+
+
+def test_an_unknown_viewer_may_stop_but_not_take_control(session):
+    _prepare(session, "deadman off", "viewer")
+    with pytest.raises(REFUSED):
+        session.apply(TakeControl(), Viewer(None))
+    session.apply(EStop("viewer #9"), Viewer(None))
+    assert _state(session)["estop"] is True
