@@ -4,14 +4,14 @@ The package is kept light to import; each stage lives in its own sub-package:
 ``app.perception`` (hand keypoints), ``app.gestures`` (gesture logic and teleoperation
 modes), ``app.geometry`` (calibration and frame mapping), ``app.robot`` (URDF, IK,
 limits, safety, bridges), ``app.sources`` (frame sources), ``app.ui`` (viser app) and
-``app.teleop`` (the loop that takes a frame through them to the robot).
+``app.teleop`` (the loop that takes a frame through them to the robot, and the session
+that assembles the app), ``app.seam`` (the typed values between them).
 
 Importing :mod:`app` sets ``OMP_WAIT_POLICY=PASSIVE`` unless the environment already sets
 it, so that it is in place before any sub-package loads torch. With the default policy
-torch's idle OpenMP threads spin; on a 2-core machine that is busy with other work they
-take the cores from the thread with work to do, and the landmark model went from 11 ms to
-89-265 ms a call in our measurements (LiteRT, with its own thread pool, stayed at
-9-16 ms). Sleeping idle threads kept it at 11-14 ms under the same load.
+torch's idle OpenMP threads spin; on a busy machine with few cores they take the cores
+from the thread with work to do and the landmark model became many times slower (the
+README's perception section has the figures, as measured).
 """
 
 import os

@@ -48,16 +48,16 @@ def run_recording(duration_s: float, fps: float, warmup_s: float) -> dict:
             time.sleep(warmup_s)
             phase["name"] = "off"
             time.sleep(duration_s / 2)
-            app.episodes.start("bench: follow the demo operator")
+            app.episode_recorder.start("bench: follow the demo operator")
             phase["name"] = "on"
             time.sleep(duration_s / 2)
             phase["name"] = ""
-            status = app.episodes.stop()
-            app.episodes.drain(60.0)
+            status = app.episode_recorder.stop()
+            app.episode_recorder.drain(60.0)
             sends = np.array(app.bridge.send_times())
         finally:
             app.stop()
-        saved = app.episodes.dataset.total_frames
+        saved = app.episode_recorder.dataset.total_frames
     out = {"load_1min": os.getloadavg()[0], "dropped": status.dropped, "saved_frames": saved}
     for name, items in arrivals.items():
         lat = []

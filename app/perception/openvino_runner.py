@@ -9,17 +9,15 @@ is exported (``torch.export`` with a batch-2 example and a dynamic batch dimensi
   in the IR (a batch-1 example would fix it at 1).
 - One compiled model per batch size, each reshaped to a static batch before compiling
   (``batch_sizes`` at start, any other size on its first call). A dynamic-batch compiled
-  model re-plans whenever the batch size changes: fed one hand and two hands in turn, the
-  landmark model took about 3 ms more CPU time per call than static models of each size
-  (and, with one hand only, the same time).
+  model re-plans whenever the batch size changes, which costs CPU time on every call when
+  one and two hands alternate.
 - The IR is saved with float32 weights (``save_model`` compresses to float16 by default).
 - Compiled with ``INFERENCE_PRECISION_HINT=f32``: on CPUs with bf16 units OpenVINO's
   default is bf16, which moved keypoints by up to 19 px in our trial. The compiled
   model's precision is read back and anything but f32 is refused.
 - ``PERFORMANCE_HINT=LATENCY`` (one stream), ``INFERENCE_NUM_THREADS`` and
-  ``ENABLE_CPU_PINNING`` set explicitly. On the busy 2-core machine at load 18, with the
-  landmark model interleaved in one process, 2 pinned threads measured 10-24 ms median,
-  2 unpinned 32-50 ms, 1 thread 46-66 ms (LiteRT 18-25 ms beside them).
+  ``ENABLE_CPU_PINNING`` set explicitly: pinned threads measured fastest on a busy
+  machine (the README's perception section has the figures).
 
 Export happens once per model file and runtime version; the IR is cached by
 :mod:`app.perception.ir_cache`. A fresh export is checked against the torch module on a

@@ -21,6 +21,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from app.seam.snapshot import STAGES
+
 CODEBASE_VERSION = "v3.0"
 CHUNK_SIZE = 1000
 INFO_PATH = "meta/info.json"
@@ -43,7 +45,7 @@ CAPTURE_TIME_KEY = "observation.capture_time_s"
 SOURCE_FRAME_KEY = "observation.source_frame_index"
 INDEX_KEYS = ("timestamp", "frame_index", "episode_index", "index", "task_index")
 
-LATENCY_NAMES = ("capture", "perception", "gestures", "mapping", "ik", "send")
+LATENCY_NAMES = STAGES
 """Stages of ``observation.latency_ms`` (the pipeline's ``STAGES``), NaN where absent."""
 
 

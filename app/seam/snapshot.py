@@ -14,7 +14,7 @@ from app.gestures.command import Command
 from app.sources import SourceStats
 from app.types import Frame, Gesture, Hand
 
-STAGES = ("capture", "perception", "gestures", "mapping", "ik", "send")
+STAGES = ("capture", "perception", "gestures", "mapping", "handover", "send")
 """Per-stage latencies reported in every snapshot, in [ms]."""
 
 

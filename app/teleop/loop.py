@@ -211,7 +211,7 @@ class Pipeline:
         else:
             ik = self._robot.set_target(target_R, frame.timestamp_s)
         t4 = time.perf_counter()
-        lat["ik"] = (t4 - t3) * 1e3
+        lat["handover"] = (t4 - t3) * 1e3  # target to the controller (IK runs at 100 Hz)
         robot = self._robot.view()
         if robot.send_ms is not None:
             lat["send"] = robot.send_ms

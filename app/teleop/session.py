@@ -67,8 +67,8 @@ class TeleopSession:
         self.pipeline = Pipeline(src, tracker if tracker is not None else
                                  LazyTracker(config.pipeline), self.gestures, self.mapper,
                                  self.robot, config.pipeline)
-        self.recorder: FrameRecorder | None = None
-        self.episodes: Recorder | None = None  # with --dataset / --mcap, built by start()
+        self.frame_recorder: FrameRecorder | None = None
+        self.episode_recorder: Recorder | None = None  # with --dataset / --mcap, built by start()
 
     # -- lifecycle -----------------------------------------------------------------------
     def start(self) -> None:
@@ -83,12 +83,12 @@ class TeleopSession:
         from app.record.setup import make_recorder
 
         c = self.config
-        self.episodes = make_recorder(
+        self.episode_recorder = make_recorder(
             c.dataset, c.dataset_repo_id, c.mcap, c.source.fps,
             lambda: self.controller.state.measured_q,
             AutoSplit(c.record_split_on_fist, c.record_max_episode_s))
-        if self.episodes is not None:
-            self.pipeline.add_listener(self.episodes.on_snapshot)
+        if self.episode_recorder is not None:
+            self.pipeline.add_listener(self.episode_recorder.on_snapshot)
 
     def start_recording(self, folder: Path) -> None:
         """Record every processed frame without errors and its snapshot into ``folder``."""
@@ -100,17 +100,17 @@ class TeleopSession:
                 last[0] = snap.frame.index
                 recorder.add(snap.frame, snap.to_json())
 
-        self.recorder = recorder
+        self.frame_recorder = recorder
         self.pipeline.add_listener(record)
 
     def stop(self) -> None:
         """Stop the pipeline, then the recorders (an episode still open is saved with
         every frame the pipeline published), then the robot loop; the robot holds."""
         self.pipeline.stop()
-        if self.recorder is not None:
-            self.recorder.close()
-        if self.episodes is not None:
-            self.episodes.close()
+        if self.frame_recorder is not None:
+            self.frame_recorder.close()
+        if self.episode_recorder is not None:
+            self.episode_recorder.close()
         self.controller.stop()
 
     # -- what the operator changes -------------------------------------------------------

@@ -19,7 +19,7 @@ ROW_HEIGHT_PX = 22
 """Height of every HUD row [px]."""
 
 _STAGE_WORDS = {"capture": "wait for frame", "perception": "hand tracking",
-                "gestures": "gestures", "mapping": "mapping", "ik": "IK hand-over",
+                "gestures": "gestures", "mapping": "mapping", "handover": "hand-over",
                 "send": "to robot command"}
 
 

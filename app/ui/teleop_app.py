@@ -29,7 +29,7 @@ from app.seam.commands import EStop, Viewer
 from app.security.policy import WebPolicy
 from app.security.viser_gate import ViserGate
 from app.security.viser_guard import start_viser
-from app.sources import FrameSource, PushSource
+from app.sources import FrameRecorder, FrameSource, PushSource
 from app.teleop.session import TeleopSession
 from app.ui.api import ApiServer
 from app.ui.demo_board import DemoBoard
@@ -39,6 +39,7 @@ from app.ui.view_only import ViewOnlyVeil
 from app.worker import Worker
 
 if TYPE_CHECKING:
+    from app.record.recorder import Recorder
     from app.ui.record_panel import RecordPanel
 
 _log = logging.getLogger(__name__)
@@ -145,7 +146,7 @@ class TeleopApp:
         self.api = ApiServer(self.pipeline, self.session.rules, self.arbiter, FRONTEND_DIR, cfg.host,
                              api_port, self.url + (f"/{self.key_query}" if self.key_query
                                                    else ""), cfg.control_lease_s, self.policy,
-                             recorder=self.session.episodes)
+                             recorder=self.session.episode_recorder)
         try:
             self.api.start()
             exposed = cfg.host not in ("127.0.0.1", "localhost", "::1")
@@ -161,15 +162,16 @@ class TeleopApp:
             self.session.start_recording(Path(self.config.record))
 
     @property
-    def recorder(self):
-        """The frame recorder of ``--record``, or None."""
-        return self.session.recorder
+    def frame_recorder(self) -> FrameRecorder | None:
+        """The frame recorder of ``--record`` (every processed frame and its snapshot), or
+        None."""
+        return self.session.frame_recorder
 
     @property
-    def episodes(self):
-        """The episode recorder of ``--dataset`` / ``--mcap`` (an ``app.record.Recorder``,
-        built by :meth:`start`), or None."""
-        return self.session.episodes
+    def episode_recorder(self) -> Recorder | None:
+        """The episode recorder of ``--dataset`` / ``--mcap`` (built by :meth:`start`), or
+        None."""
+        return self.session.episode_recorder
 
     def stop(self) -> None:
         """Stop everything; the robot holds."""
@@ -233,10 +235,10 @@ class TeleopApp:
                                      self.arbiter, sources, self.switch_source,
                                      self._estop,
                                      let=self.viser_gate.let)
-            if self.session.episodes is not None:
+            if self.session.episode_recorder is not None:
                 from app.ui.record_panel import RecordPanel
 
-                record_panel = RecordPanel(self.session.episodes, self.gate)
+                record_panel = RecordPanel(self.session.episode_recorder, self.gate)
                 self.page.viewers.add_part(server.gui.add_folder("Record"),
                                            record_panel.controls)
                 self.record_panel = record_panel

@@ -76,7 +76,7 @@ def test_health_and_state_show_the_demo_loop_moving_the_robot(app) -> None:
                                      token=token)[1])["target_R"] and s)
     assert state["hands"] and len(state["hands"][0]["keypoints_px"]) == 21
     assert state["gesture"] in ("open", "index")
-    assert set(state["latencies_ms"]) >= {"capture", "perception", "gestures", "mapping", "ik"}
+    assert set(state["latencies_ms"]) >= {"capture", "perception", "gestures", "mapping", "handover"}
     assert len(state["robot"]["q"]) == 7 and state["hand_R"] is not None
     # the arm follows the demo's targets: joints change
     _wait(lambda: not np.allclose(first["robot"]["q"], http(

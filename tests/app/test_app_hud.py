@@ -34,7 +34,7 @@ def _snap(seq: int, **robot) -> StateSnapshot:
                                                status="gripper toggled"),
                          robot=RobotView(**robot),
                          latencies_ms={"capture": 2.0, "perception": 20.0, "gestures": 1.0,
-                                       "mapping": 0.5, "ik": 0.5, "send": 6.0})
+                                       "mapping": 0.5, "handover": 0.5, "send": 6.0})
 
 
 def test_hud_rows_are_fixed_in_number_and_height_and_speak_plainly() -> None:

@@ -80,7 +80,7 @@ def test_demo_episodes_through_the_app_read_back(tmp_path):
         assert _http("POST", f"{api}/api/record", start, token,
                      {"Origin": "http://evil.example"})[0] == 403
         assert _http("POST", f"{api}/api/record", start, "tok en")[0] == 403
-        assert not app.episodes.status.recording
+        assert not app.episode_recorder.status.recording
         # the app starts with Enable off: the controller enables, then the demo drives the arm
         assert _http("POST", f"{api}/api/command", {"enable": True}, token)[0] == 200
         _wait(lambda: not app.pipeline.snapshot().robot.holding)
@@ -90,7 +90,7 @@ def test_demo_episodes_through_the_app_read_back(tmp_path):
         assert _http("POST", f"{api}/api/record", {"action": "discard"}, token)[0] == 200
         _episode(api, token, "follow it again", 15)
         _http("POST", f"{api}/api/record", {"action": "stop"}, token)
-        assert app.episodes.drain(30)
+        assert app.episode_recorder.drain(30)
         status = _http("GET", f"{api}/api/record")[1]
         assert status["saved"] == 2 and status["discarded"] == 1 and status["dropped"] == 0
     finally:

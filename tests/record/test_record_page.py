@@ -48,23 +48,23 @@ def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, brows
             task.press("Enter")
             _wait(lambda: mine.task.value == "pick the red cube", what="task set")
             page.get_by_role("button", name="Record", exact=True).click()
-            _wait(lambda: app.episodes.status.recording, what="recording")
-            assert app.episodes.status.task == "pick the red cube"
+            _wait(lambda: app.episode_recorder.status.recording, what="recording")
+            assert app.episode_recorder.status.task == "pick the red cube"
             page.get_by_text("Recording episode 0", exact=False).first.wait_for(timeout=10000)
             _wait(lambda: buttons[0].is_disabled() and buttons[1].is_enabled(),
                   what="Stop & save enabled while recording")
-            _wait(lambda: app.episodes.status.frames >= 15, what="frames recorded")
+            _wait(lambda: app.episode_recorder.status.frames >= 15, what="frames recorded")
             page.get_by_role("button", name="Stop & save").click()
             _wait(lambda: (root / "meta/info.json").is_file(), what="episode saved")
             page.get_by_text("Episodes saved this session: 1", exact=False).first.wait_for(
                 timeout=10000)
 
             page.get_by_role("button", name="Record", exact=True).click()
-            _wait(lambda: app.episodes.status.recording, what="recording again")
+            _wait(lambda: app.episode_recorder.status.recording, what="recording again")
             time.sleep(0.5)
             page.get_by_role("button", name="Discard").click()
-            _wait(lambda: not app.episodes.status.recording, what="discarded")
-            assert app.episodes.drain(20)
+            _wait(lambda: not app.episode_recorder.status.recording, what="discarded")
+            assert app.episode_recorder.drain(20)
         finally:
             page.close()
     finally:
