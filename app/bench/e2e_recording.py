@@ -18,6 +18,7 @@ import numpy as np
 
 from app.bench.stats import summarize_ms
 from app.config import AppConfig, ServerConfig, SourceConfig
+from app.errors import ConfigError
 from app.seam.snapshot import StateSnapshot
 
 
@@ -43,21 +44,25 @@ def run_recording(duration_s: float, fps: float, warmup_s: float) -> dict:
 
         app.pipeline.add_listener(listen)
         app.start()
+        recorder = app.episode_recorder
+        if recorder is None or recorder.dataset is None:
+            app.stop()
+            raise ConfigError("the recording bench needs the app started with a dataset")
         app.teleop.set_enabled(True)      # the bench is the operator: deadman held throughout
         try:
             time.sleep(warmup_s)
             phase["name"] = "off"
             time.sleep(duration_s / 2)
-            app.episode_recorder.start("bench: follow the demo operator")
+            recorder.start("bench: follow the demo operator")
             phase["name"] = "on"
             time.sleep(duration_s / 2)
             phase["name"] = ""
-            status = app.episode_recorder.stop()
-            app.episode_recorder.drain(60.0)
+            status = recorder.stop()
+            recorder.drain(60.0)
             sends = np.array(app.bridge.send_times())
         finally:
             app.stop()
-        saved = app.episode_recorder.dataset.total_frames
+        saved = recorder.dataset.total_frames
     out = {"load_1min": os.getloadavg()[0], "dropped": status.dropped, "saved_frames": saved}
     for name, items in arrivals.items():
         lat = []
