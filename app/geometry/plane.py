@@ -212,10 +212,6 @@ class WorkspacePlane:
             cov += pixel_sigma_px ** 2 * Jp @ Jp.transpose(0, 2, 1)
         return cov
 
-    def reprojection_errors_px(self, uv_px: np.ndarray, xy_m: np.ndarray) -> np.ndarray:
-        """(N,) distances in [px] between observed pixels and the projected table points."""
-        return np.linalg.norm(self.plane_to_pixel(xy_m) - _as_points(uv_px, "uv_px"), axis=1)
-
 
 def _intersect(rays_xy: np.ndarray, T_plane_camera: np.ndarray) -> np.ndarray:
     """Normalised rays (N, 2) in C, pose C → H (4, 4) → hits of z = 0 in H (N, 2) [m]."""

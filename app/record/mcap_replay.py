@@ -48,10 +48,6 @@ class McapReplaySource(ThreadedSource):
             raise SourceError(f"replay source: {path} has no {CAMERA_TOPIC} messages")
         self._config = config
 
-    @property
-    def frame_count(self) -> int:
-        return len(self._entries)
-
     def _run(self) -> None:
         self._play_at_recorded_gaps([t_s for t_s, _ in self._entries], self._publish_entry,
                                     self._config.loop)

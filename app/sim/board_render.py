@@ -280,13 +280,6 @@ class BoardScene:
             raise InvalidInputError(f"pose_index {index} out of range 0..{len(self._poses) - 1}")
         self._index = int(index)
 
-    def set_poses(self, poses: Sequence[np.ndarray]) -> None:
-        """Replace the poses (and show the first)."""
-        with self._lock:
-            self._poses = [np.asarray(T, dtype=float) for T in poses]
-            self._cache.clear()
-            self._index = 0
-
     def advance(self) -> int:
         """Show the next pose; returns its index."""
         self._index = (self._index + 1) % len(self._poses)

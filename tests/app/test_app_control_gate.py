@@ -10,7 +10,7 @@ import time
 import msgspec
 import pytest
 from apphelpers import RawViewer, http
-from conftest import free_port
+from conftest import free_port, wait_until
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
 
@@ -64,7 +64,7 @@ def test_a_viewer_without_control_changes_nothing_but_may_stop(app, tmp_path) ->
         viewer.set(viewer.controls.enable, False)
         viewer.set(viewer.controls.mode, "continuous")
         viewer.set(viewer.controls.scale, 7.0)
-        time.sleep(1.0)
+        wait_until(lambda: app.viser_gate.refused == 9, 10.0, "the nine refusals")
         assert wizard_scale.value == scale_before and target.value == target_before
         assert name.value != "attacker"
         assert sorted(app.config.profile.parent.iterdir()) == profiles_before  # nothing saved
@@ -77,14 +77,11 @@ def test_a_viewer_without_control_changes_nothing_but_may_stop(app, tmp_path) ->
         viewer.ws.send(msgspec.msgpack.encode({             # a "press" that sets other fields
             "type": "GuiUpdateMessage", "uuid": viewer.bar.estop_button._impl.uuid,
             "updates": {"value": True, "removed": True}}))
-        time.sleep(0.5)
+        wait_until(lambda: app.viser_gate.refused == 10, 10.0, "the forged press refused")
         assert app.viser_gate.refused == 10 and not viewer.bar.estop_button._impl.removed
         assert not app.controller.estop_latch.engaged
         viewer.set(viewer.bar.estop_button, True)        # anyone may stop the robot
-        deadline = time.monotonic() + 5.0
-        while not app.controller.estop_latch.engaged and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert app.controller.estop_latch.engaged
+        wait_until(lambda: app.controller.estop_latch.engaged, 5.0, "the e-stop latched")
     finally:
         viewer.close()
         http("DELETE", app.api_url + "/api/control", token=token)
@@ -96,13 +93,10 @@ def test_the_viewer_holding_control_may_change_settings(app) -> None:
     viewer = _viewer(app)
     try:
         viewer.set(viewer.bar.take, True)
-        deadline = time.monotonic() + 5.0
-        while app.arbiter.holder is None and time.monotonic() < deadline:
-            time.sleep(0.05)
+        wait_until(lambda: app.arbiter.holder is not None, 5.0, "control taken")
         viewer.set(viewer.controls.mode, "continuous")
-        while app.teleop.settings()["mode"] != "continuous" and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert app.teleop.settings()["mode"] == "continuous"
+        wait_until(lambda: app.teleop.settings()["mode"] == "continuous", 5.0,
+                   "the mode changed")
         viewer.set(viewer.controls.mode, "discrete")
     finally:
         viewer.close()

@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from apphelpers import http, make_app
+from apphelpers import http, make_app, wait_until
 
 
 @pytest.fixture(scope="module")
@@ -45,9 +45,7 @@ def test_after_estop_and_reset_the_robot_holds_until_enabled_and_rearmed(app) ->
         status, body = http("POST", api, {"enable": True}, token=token)
         assert status == 400 and "reset" in body["error"]      # Enable refused while latched
         assert http("POST", api, {"reset": True}, token=token)[0] == 200
-        deadline = time.monotonic() + 5.0
-        while _state(app, token)["robot"]["estop"] and time.monotonic() < deadline:
-            time.sleep(0.05)
+        wait_until(lambda: not _state(app, token)["robot"]["estop"], 5.0, "the reset")
         state = _state(app, token)
         assert not state["robot"]["estop"] and not state["settings"]["enabled"]
         assert _q_span_over(app, token, 1.5) < 1e-6            # no drive to an old pick
