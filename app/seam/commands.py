@@ -103,7 +103,7 @@ ROBOT_ORDER: tuple[type, ...] = (EStop, ResetEStop, SetMode, SetFramesToPick, Se
 
 
 @dataclass(frozen=True)
-class Viewer:
+class PageViewer:
     """A viser viewer, by its client id (None: a viewer not known, e.g. a key press
     whose client is gone; it may only do what anyone may)."""
 
@@ -117,5 +117,5 @@ class HttpClient:
     token: str | None
 
 
-Sender = Viewer | HttpClient
+Sender = PageViewer | HttpClient
 """Who sent a command."""

@@ -32,6 +32,7 @@ from app.seam.commands import (
     Home,
     HttpClient,
     OperatorCommand,
+    PageViewer,
     ReleaseControl,
     ResetEStop,
     Sender,
@@ -40,7 +41,6 @@ from app.seam.commands import (
     SetMode,
     SetScale,
     TakeControl,
-    Viewer,
 )
 from app.security.gate import COMMAND, ESTOP, RELEASE_CONTROL, TAKE_CONTROL, ControlGate
 from app.teleop.control_arbiter import ControlArbiter
@@ -131,7 +131,7 @@ class CommandRules:
     def may(self, sender: Sender, action: str = COMMAND) -> bool:
         """Whether ``sender`` may do ``action`` now (an HTTP controller's lease is
         refreshed by asking)."""
-        if isinstance(sender, Viewer):
+        if isinstance(sender, PageViewer):
             return self.gate.viewer_may(sender.client_id, action)
         return self.gate.http_may(sender.token, action)
 

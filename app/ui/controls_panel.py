@@ -18,7 +18,7 @@ import viser
 
 from app.errors import HandsFreeError
 from app.gestures.config import COMMANDER_MODES
-from app.seam.commands import Viewer
+from app.seam.commands import PageViewer
 from app.teleop.control_arbiter import ControlArbiter
 from app.teleop.rules import CommandRules
 from app.ui.commands import commands_from_json
@@ -124,7 +124,7 @@ class ControlsPanel:
             self.sync()
             return
         try:
-            self._controls.apply(commands_from_json(body), Viewer(event.client_id))
+            self._controls.apply(commands_from_json(body), PageViewer(event.client_id))
         except HandsFreeError as exc:
             self._notify(event, "Command refused", str(exc))
         self.sync()

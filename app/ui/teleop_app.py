@@ -25,7 +25,7 @@ from app.errors import ConfigError
 from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
 from app.robot.display import load_display_robot
-from app.seam.commands import EStop, Viewer
+from app.seam.commands import EStop, PageViewer
 from app.security.policy import WebPolicy
 from app.security.viser_gate import ViserGate
 from app.security.viser_guard import start_viser
@@ -193,7 +193,7 @@ class TeleopApp:
 
     def _estop(self, by: str) -> None:
         """A viewer's E-STOP or Space key: anyone may, so the sender need not be known."""
-        self.session.apply(EStop(by), Viewer(None))
+        self.session.apply(EStop(by), PageViewer(None))
 
     def _refused(self, client_id: int) -> None:
         """A viewer without control pressed something: tell it how to get control."""

@@ -15,6 +15,7 @@ from app.seam.commands import (
     EStop,
     Home,
     HttpClient,
+    PageViewer,
     ReleaseControl,
     ResetEStop,
     SetEnabled,
@@ -22,7 +23,6 @@ from app.seam.commands import (
     SetMode,
     SetScale,
     TakeControl,
-    Viewer,
 )
 from app.sim import DemoSource
 from app.teleop.session import TeleopSession
@@ -95,9 +95,9 @@ def _prepare(session, condition: str, kind: str):
         sender = HttpClient(session.arbiter.take_http())
     else:
         assert session.arbiter.take_viewer(1)
-        sender = Viewer(1) if kind == "viewer" else HttpClient(None)
+        sender = PageViewer(1) if kind == "viewer" else HttpClient(None)
         if condition == "not in control":
-            sender = Viewer(2) if kind == "viewer" else HttpClient("not-the-token")
+            sender = PageViewer(2) if kind == "viewer" else HttpClient("not-the-token")
     session.robot.set_enabled(condition in ("in control", "not in control"))
     if condition == "e-stop latched":
         session.teleop.estop(by="the test")
@@ -156,7 +156,7 @@ def test_losing_control_drops_the_deadman_and_tells_the_listeners(session):
     session.arbiter.release_viewer(1, "viewer #1 disconnected")
     assert _state(session)["enabled"] is False
     assert reasons[-1] == "control released: viewer #1 disconnected"
-    assert sender == Viewer(1)
+    assert sender == PageViewer(1)
 
 
 @pytest.mark.parametrize("command,message", [
@@ -174,6 +174,6 @@ def test_a_hostile_value_never_becomes_a_command(command, message):
 def test_an_unknown_viewer_may_stop_but_not_take_control(session):
     _prepare(session, "deadman off", "viewer")
     with pytest.raises(REFUSED):
-        session.apply(TakeControl(), Viewer(None))
-    session.apply(EStop("viewer #9"), Viewer(None))
+        session.apply(TakeControl(), PageViewer(None))
+    session.apply(EStop("viewer #9"), PageViewer(None))
     assert _state(session)["estop"] is True
