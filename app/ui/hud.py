@@ -13,13 +13,13 @@ from collections import deque
 
 import numpy as np
 
-from app.teleop.snapshot import STAGES, StateSnapshot
+from app.seam.snapshot import STAGES, StateSnapshot
 
 ROW_HEIGHT_PX = 22
 """Height of every HUD row [px]."""
 
 _STAGE_WORDS = {"capture": "wait for frame", "perception": "hand tracking",
-                "gestures": "gestures", "mapping": "mapping", "ik": "IK hand-over",
+                "gestures": "gestures", "mapping": "mapping", "handover": "hand-over",
                 "send": "to robot command"}
 
 

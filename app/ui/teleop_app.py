@@ -25,15 +25,13 @@ from app.errors import ConfigError
 from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
 from app.robot.display import load_display_robot
-from app.security.gate import ControlGate
+from app.seam.commands import EStop, PageViewer
 from app.security.policy import WebPolicy
 from app.security.viser_gate import ViserGate
 from app.security.viser_guard import start_viser
-from app.sim import DemoSource
-from app.sources import FrameSource, PushSource
+from app.sources import FrameRecorder, FrameSource, PushSource
 from app.teleop.session import TeleopSession
 from app.ui.api import ApiServer
-from app.ui.control_arbiter import ControlArbiter
 from app.ui.demo_board import DemoBoard
 from app.ui.operator_page import OperatorPage
 from app.ui.scene import SceneGeometry, SceneView
@@ -41,6 +39,7 @@ from app.ui.view_only import ViewOnlyVeil
 from app.worker import Worker
 
 if TYPE_CHECKING:
+    from app.record.recorder import Recorder
     from app.ui.record_panel import RecordPanel
 
 _log = logging.getLogger(__name__)
@@ -81,13 +80,14 @@ class TeleopApp:
         self.robot = session.robot
         self.teleop = session.teleop
         self.pipeline = session.pipeline
-        self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_lost)
-        self.gate = ControlGate(self.arbiter)
-        """Who may do what; the page asks ``gate.viewer_may(client_id, action)``."""
+        self.arbiter = session.arbiter
+        self.gate = session.gate
+        session.on_control_released(self._control_lost)
         self.server: viser.ViserServer | None = None
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
+        self.demo_board: DemoBoard | None = None  # the demo source's boards for the wizard
         self.record_panel: RecordPanel | None = None  # with --dataset / --mcap
         self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
                           on_error=self._ui_failed)
@@ -143,10 +143,10 @@ class TeleopApp:
         # the API's port follows the viewer's unless given (a busy viewer port is an error)
         api_port = cfg.api_port if cfg.api_port is not None else (
             0 if cfg.port == 0 else self.server.get_port() + 1)
-        self.api = ApiServer(self.pipeline, self.teleop, self.arbiter, FRONTEND_DIR, cfg.host,
+        self.api = ApiServer(self.pipeline, self.session.rules, self.arbiter, FRONTEND_DIR, cfg.host,
                              api_port, self.url + (f"/{self.key_query}" if self.key_query
                                                    else ""), cfg.control_lease_s, self.policy,
-                             recorder=self.session.episodes)
+                             recorder=self.session.episode_recorder)
         try:
             self.api.start()
             exposed = cfg.host not in ("127.0.0.1", "localhost", "::1")
@@ -162,15 +162,16 @@ class TeleopApp:
             self.session.start_recording(Path(self.config.record))
 
     @property
-    def recorder(self):
-        """The frame recorder of ``--record``, or None."""
-        return self.session.recorder
+    def frame_recorder(self) -> FrameRecorder | None:
+        """The frame recorder of ``--record`` (every processed frame and its snapshot), or
+        None."""
+        return self.session.frame_recorder
 
     @property
-    def episodes(self):
-        """The episode recorder of ``--dataset`` / ``--mcap`` (an ``app.record.Recorder``,
-        built by :meth:`start`), or None."""
-        return self.session.episodes
+    def episode_recorder(self) -> Recorder | None:
+        """The episode recorder of ``--dataset`` / ``--mcap`` (built by :meth:`start`), or
+        None."""
+        return self.session.episode_recorder
 
     def stop(self) -> None:
         """Stop everything; the robot holds."""
@@ -184,12 +185,15 @@ class TeleopApp:
             self.server.stop()
 
     def _control_lost(self, reason: str) -> None:
-        """Control was released or its client went away: the robot holds (see
-        :meth:`TeleopSession.control_lost`) and the controls show it."""
-        self.session.control_lost(reason)
+        """Control was released or its client went away (the session made the robot
+        hold, :meth:`TeleopSession.control_lost`): the controls show it."""
         page = getattr(self, "page", None)
         if page is not None:
             page.viewers.sync()
+
+    def _estop(self, by: str) -> None:
+        """A viewer's E-STOP or Space key: anyone may, so the sender need not be known."""
+        self.session.apply(EStop(by), PageViewer(None))
 
     def _refused(self, client_id: int) -> None:
         """A viewer without control pressed something: tell it how to get control."""
@@ -201,10 +205,10 @@ class TeleopApp:
 
     def switch_source(self, spec: str) -> None:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
-        source = self.session.switch_source(spec)
-        demo_board = getattr(self, "demo_board", None)
-        if demo_board is not None and isinstance(source, DemoSource):
-            demo_board.attach(source)
+        self.session.switch_source(spec)
+        demo = self.session.demo_source
+        if self.demo_board is not None and demo is not None:
+            self.demo_board.attach(demo)
 
     def switch_profile(self, profile: CalibrationProfile) -> None:
         """The hook the calibration wizard calls after saving: new mapping from the next
@@ -227,22 +231,22 @@ class TeleopApp:
                                        "camera:1")))
         with teleop:
             self.page = OperatorPage(server, self.scene, self.mapper,
-                                     self.robot_model.config.workspace.size_m, self.teleop,
+                                     self.robot_model.config.workspace.size_m, self.session.rules,
                                      self.arbiter, sources, self.switch_source,
-                                     lambda by: self.teleop.estop(by=by),
+                                     self._estop,
                                      let=self.viser_gate.let)
-            if self.session.episodes is not None:
+            if self.session.episode_recorder is not None:
                 from app.ui.record_panel import RecordPanel
 
-                record_panel = RecordPanel(self.session.episodes, self.gate)
+                record_panel = RecordPanel(self.session.episode_recorder, self.gate)
                 self.page.viewers.add_part(server.gui.add_folder("Record"),
                                            record_panel.controls)
                 self.record_panel = record_panel
             self.robot_note = server.gui.add_markdown(display.note)
         with calibration:
-            source = self.pipeline.source
-            if isinstance(source, DemoSource):
-                self.demo_board = DemoBoard(source)
+            demo = self.session.demo_source
+            if demo is not None:
+                self.demo_board = DemoBoard(demo)
             self.wizard = self._mount_wizard(server)
         # the wizard is shared by every viewer: each viewer without control sees it veiled
         scene_controls = () if self.wizard is None else self.wizard.robot.scene_controls
@@ -280,7 +284,7 @@ class TeleopApp:
                                  workspace_size_m=ws.size_m,
                                  T_robot_workspace_shown=np.asarray(
                                      self.mapper.profile.robot.T_robot_workspace, float),
-                                 demo_board=getattr(self, "demo_board", None))
+                                 demo_board=self.demo_board)
 
     def _pause_teleop(self) -> None:
         """The wizard moves the arm: teleoperation lets go (deadman off); the controls show it."""
