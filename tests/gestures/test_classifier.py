@@ -17,6 +17,15 @@ from app.types import Gesture
 LABELS = [Gesture.OPEN, Gesture.INDEX, Gesture.FIST, Gesture.PINCH, *NEGATIVE_SHAPES]
 FACING = Rotation.from_matrix(np.diag([1.0, -1.0, -1.0]))  # palm to camera, fingers up
 
+COS_ERROR = 8 * np.finfo(float).eps
+"""How far a joint's computed cosine may be off: a dot product over two norms, a few
+roundings of unit size each."""
+CURL_ATOL_RAD = 3 * np.sqrt(2 * COS_ERROR)
+"""How far a finger's curl (three arccos summed) may be off from the same hand moved: an
+angle θ = arccos(c) off by δc moves by δc / sin θ, and near 0 or π, where sin θ vanishes,
+by up to √(2 δc) (1 - cos θ ≈ θ² / 2): about 6e-8 rad a joint, whatever the CPU's last
+digits, instead of a relative 1e-7 that a straight finger (π) exceeds on some CPUs."""
+
 
 def truth(label) -> Gesture:
     return label if isinstance(label, Gesture) else Gesture.NONE
@@ -84,14 +93,14 @@ def test_features_are_invariant_to_rotation_scale_and_mirroring():
     base = hand_features(pts3)
     moved = Rotation.random(random_state=4).apply(pts3 * np.array([-1.0, 1.0, 1.0])) * 2.5 + 1.0
     other = hand_features(moved)
-    np.testing.assert_allclose(other.curl_rad, base.curl_rad, atol=1e-9)
+    np.testing.assert_allclose(other.curl_rad, base.curl_rad, rtol=0, atol=CURL_ATOL_RAD)
     np.testing.assert_allclose(other.reach, base.reach, atol=1e-9)
     assert other.pinch_gap == pytest.approx(base.pinch_gap)
     pts2 = pts3[:, :2] * 300.0
     c, s = np.cos(1.1), np.sin(1.1)
     turned = (pts2 * np.array([-1.0, 1.0])) @ np.array([[c, -s], [s, c]]).T * 0.4 + 50.0
     np.testing.assert_allclose(hand_features(turned).curl_rad, hand_features(pts2).curl_rad,
-                               atol=1e-9)
+                               rtol=0, atol=CURL_ATOL_RAD)
 
 
 @pytest.mark.parametrize("gesture", [Gesture.OPEN, Gesture.INDEX, Gesture.FIST, Gesture.PINCH])

@@ -9,7 +9,7 @@ import shutil
 import numpy as np
 import pytest
 
-from app.errors import ConfigError, InvalidInputError
+from app.errors import ConfigError, InvalidInputError, ModelError
 from app.perception import HandTracker
 from app.perception.ir_cache import ir_cache_dir
 from app.perception.openvino_runner import OpenVINORunner
@@ -77,20 +77,106 @@ def cache_holding(model_paths, fresh_cache):
     return put
 
 
+HINT = "INFERENCE_PRECISION_HINT"
+
+
+class PresetCore:
+    """A real ``openvino.Core`` whose CPU default precision is ``default`` by configuration,
+    as OpenVINO's is on a CPU with bf16 units, so the override is tested on every CPU.
+
+    Its compiled models report the precision they would run in: the compile call's hint,
+    else the default (``honours_hint=False``: the default whatever the call asked, a
+    plugin that ignores the hint). The inference itself runs on this machine's real core.
+    ``hints`` records the hint of each compile call (None when the call set none).
+    """
+
+    def __init__(self, default: str = "bf16", honours_hint: bool = True) -> None:
+        import openvino as ov
+
+        self._core, self._default, self._honours = ov.Core(), _type(default), honours_hint
+        self.hints: list[str | None] = []
+
+    def get_property(self, device: str, name: str):
+        return self._default if name == HINT else self._core.get_property(device, name)
+
+    def read_model(self, *args):
+        return self._core.read_model(*args)
+
+    def compile_model(self, model, device: str, config: dict | None = None):
+        config = dict(config or {})
+        asked = config.get(HINT)
+        self.hints.append(None if asked is None else str(asked))
+        reported = _type(str(asked)) if asked is not None and self._honours else self._default
+        return _Reported(self._core.compile_model(model, device, config), reported)
+
+
+def _type(name: str):
+    """OpenVINO's element type named ``name`` ("bf16", "f32")."""
+    import openvino as ov
+
+    return getattr(ov.Type, name)
+
+
+class _Reported:
+    """A compiled model that reports ``precision`` as its inference precision."""
+
+    def __init__(self, compiled, precision) -> None:
+        self._compiled, self._precision = compiled, precision
+
+    def get_property(self, name: str):
+        return self._precision if name == HINT else self._compiled.get_property(name)
+
+    def create_infer_request(self):
+        return _ReportedRequest(self._compiled.create_infer_request(), self)
+
+
+class _ReportedRequest:
+    def __init__(self, request, compiled: _Reported) -> None:
+        self._request, self._compiled = request, compiled
+
+    def get_compiled_model(self) -> _Reported:
+        return self._compiled
+
+    def __getattr__(self, name: str):
+        return getattr(self._request, name)
+
+
 @pytest.mark.slow
 def test_a_bf16_default_on_the_core_is_overridden_with_f32(model_paths, fresh_cache,
                                                           cache_holding):
-    import openvino as ov
-
-    core = ov.Core()
-    core.set_property("CPU", {"INFERENCE_PRECISION_HINT": "bf16"})
-    assert core.get_property("CPU", "INFERENCE_PRECISION_HINT").get_type_name() == "bf16"
+    core = PresetCore("bf16")
+    assert core.get_property("CPU", HINT).get_type_name() == "bf16"
     path = model_paths["hand_landmark_lite.tflite"]
     cache_holding("hand_landmark_lite.tflite")  # compiled from the cached IR
     runner = OpenVINORunner(path, cache_root=fresh_cache, core=core, log=lambda m: None)
     assert not runner.built and runner.precision == "f32"
+    assert core.hints and all(h == "f32" for h in core.hints), core.hints
     x = np.random.default_rng(8).random((2, 224, 224, 3), dtype=np.float32)
     _agree(runner(x), LiteRTRunner(path)(x), "lite landmark on a bf16-preset core")
+
+
+@pytest.mark.slow
+def test_a_model_compiled_in_bf16_despite_the_hint_is_refused(model_paths, fresh_cache,
+                                                              cache_holding):
+    cache_holding("palm_detection_lite.tflite")
+    with pytest.raises(ModelError, match="in bf16, not f32.*--backend torch"):
+        OpenVINORunner(model_paths["palm_detection_lite.tflite"], cache_root=fresh_cache,
+                       core=PresetCore("bf16", honours_hint=False), log=lambda m: None)
+
+
+@pytest.mark.slow
+def test_a_bf16_preset_on_this_machines_core_still_runs_f32(model_paths, fresh_cache,
+                                                            cache_holding):
+    """The real core's own setting: honoured on a CPU with bf16 units, ignored elsewhere;
+    either way the runner compiles and reads back f32."""
+    import openvino as ov
+
+    core = ov.Core()
+    core.set_property("CPU", {HINT: "bf16"})
+    cache_holding("palm_detection_lite.tflite")
+    runner = OpenVINORunner(model_paths["palm_detection_lite.tflite"], cache_root=fresh_cache,
+                            core=core, log=lambda m: None)
+    assert runner.precision == "f32"
 
 
 @pytest.mark.slow
