@@ -20,6 +20,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "board": ("app.geometry.boards", "write printable calibration boards and the workspace master"),
     "dataset": ("app.record.cli", "look into a recorded LeRobot dataset: info, check"),
     "evaluate": ("app.geometry.evaluate", "the paper's error tables from recorded correspondences"),
+    "client": ("app.client.cli", "talk to a running app: state, estop, enable, record"),
 }
 
 

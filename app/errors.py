@@ -18,6 +18,10 @@ class InvalidInputError(HandsFreeError, ValueError):
     """An argument (an image, an array, a setting) has the wrong type, shape or value."""
 
 
+class EStopLatchedError(InvalidInputError):
+    """A command that would move the robot (Enable) while the e-stop is latched."""
+
+
 class ConfigError(HandsFreeError, ValueError):
     """A setting or command-line option is invalid."""
 

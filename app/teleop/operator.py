@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from app.config import AppConfig
-from app.errors import InvalidInputError, SafetyError
+from app.errors import EStopLatchedError, InvalidInputError, SafetyError
 from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 from app.robot import RobotConfig, Workspace, WorkspaceConfig
@@ -44,7 +44,7 @@ class Teleop:
     def set_enabled(self, enabled: bool) -> None:
         """The deadman; Enable is refused while the e-stop is latched."""
         if enabled and self.robot.controller.estop_latch.engaged:
-            raise InvalidInputError("the e-stop is latched: reset it first, then enable")
+            raise EStopLatchedError("the e-stop is latched: reset it first, then enable")
         if enabled and not self.robot.enabled:
             self.gestures.reset()                    # a fresh arming gesture is needed
         self.robot.set_enabled(enabled)

@@ -6,11 +6,13 @@ So this small tornado server runs on ``api_port`` (default: the viser port + 1) 
 thread and event loop:
 
 - ``GET /api/health``, ``GET /api/state`` (the newest snapshot as JSON);
-- ``POST /api/control`` takes control (a token), ``DELETE /api/control`` gives it back;
-  every request carrying the token keeps it alive (e.g. polling ``/api/state``);
+- ``POST /api/control`` takes control (a token), ``DELETE /api/control`` gives it back,
+  ``GET /api/control`` with the token says whether it still holds control (403 and the
+  reason once lost); every request carrying the token keeps it alive;
 - ``POST /api/command`` with ``Authorization: Bearer TOKEN``: mode, N, K_s, enable,
-  estop, reset, home; without the controller's token → 403, except a bare
-  ``{"estop": true}``, which anyone may send (stopping is never refused);
+  estop, reset, home; without the controller's token → 403 (with ``control_lost``, the
+  reason, when the token lost control), except a bare ``{"estop": true}``, which anyone
+  may send (stopping is never refused); Enable while the e-stop is latched → 409;
 - ``POST /api/frame`` (a JPEG body, ``Content-Type: image/jpeg``) and the same-origin
   websocket ``/ws/frames`` (binary JPEG messages,
   one JSON acknowledgement per frame) feed the ``browser`` source;
@@ -32,7 +34,7 @@ import tornado.netutil
 import tornado.web
 import tornado.websocket
 
-from app.errors import InvalidInputError
+from app.errors import EStopLatchedError, InvalidInputError
 from app.security.gate import ControlGate, action_of
 from app.security.image_header import ImageTooLargeError
 from app.security.json_body import parse_json_body
@@ -83,6 +85,16 @@ class _Base(tornado.web.RequestHandler):
     def json_body(self) -> Any:
         return parse_json_body(self.request.body)
 
+    def refuse_control(self, message: str) -> None:
+        """403 for a request that needs control; when its token lost control, the
+        answer says why (``control_lost``) instead of ``message``."""
+        reason = self.api.arbiter.lost_reason(self.token())
+        if reason is None:
+            self.reply(403, {"error": message})
+            return
+        self.reply(403, {"error": f"control lost: {reason}; take control again (POST "
+                                  "/api/control)", "control_lost": reason})
+
 
 class _Health(_Base):
     def get(self) -> None:
@@ -114,11 +126,18 @@ class _Control(_Base):
             return
         self.reply(200, {"token": token, "lease_s": self.api.lease_s})
 
+    def get(self) -> None:
+        if self.api.arbiter.check_token(self.token()):    # also renews the lease
+            self.reply(200, {"held": True, "lease_s": self.api.lease_s})
+        else:
+            self.refuse_control("this token does not hold control (POST /api/control to "
+                                "take it)")
+
     def delete(self) -> None:
         if self.api.arbiter.release_token(self.token()):
             self.reply(200, {"released": True})
         else:
-            self.reply(403, {"error": "this token does not hold control"})
+            self.refuse_control("this token does not hold control")
 
 
 class _Command(_Base):
@@ -129,12 +148,15 @@ class _Command(_Base):
             self.reply(400, {"error": str(exc)})
             return
         if not self.api.gate.http_may(self.token(), action_of(body)):
-            self.reply(403, {"error": "commands need the controller's token (POST /api/control "
-                                      "to take control; send it as 'Authorization: Bearer "
-                                      "TOKEN'); only a bare estop is accepted from anyone"})
+            self.refuse_control("commands need the controller's token (POST /api/control to "
+                                "take control; send it as 'Authorization: Bearer TOKEN'); "
+                                "only a bare estop is accepted from anyone")
             return
         try:
             settings = apply_command(self.api.controls, body)
+        except EStopLatchedError as exc:
+            self.reply(409, {"error": str(exc)})
+            return
         except InvalidInputError as exc:
             self.reply(400, {"error": str(exc)})
             return

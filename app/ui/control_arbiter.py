@@ -3,7 +3,8 @@
 A client takes control and holds it until it lets go or goes away: a viser viewer when its
 websocket closes, an HTTP client when it sends nothing for ``lease_s``. Whoever else is
 connected views only. Losing the controller makes the robot hold (the ``on_release``
-callback).
+callback). The reasons of the last few HTTP tokens that lost control are kept, so a
+script sending a lost token learns why (:meth:`ControlArbiter.lost_reason`).
 """
 
 from __future__ import annotations
@@ -11,10 +12,14 @@ from __future__ import annotations
 import secrets
 import threading
 import time
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from app.security.tokens import well_formed
+
+LOST_TOKENS_KEPT = 16
+"""How many lost HTTP tokens' reasons are remembered (oldest forgotten first)."""
 
 
 @dataclass(frozen=True)
@@ -49,6 +54,7 @@ class ControlArbiter:
         self._lock = threading.Lock()
         self._holder: Controller | None = None
         self._last_seen = 0.0
+        self._lost: OrderedDict[str, str] = OrderedDict()
 
     @property
     def holder(self) -> Controller | None:
@@ -88,6 +94,18 @@ class ControlArbiter:
             self._last_seen = time.monotonic()
             return True
 
+    def lost_reason(self, token: str | None) -> str | None:
+        """Why ``token`` lost control ("the HTTP controller sent nothing for 5.0 s"), when
+        it is one of the last :data:`LOST_TOKENS_KEPT` HTTP tokens that did; else None."""
+        self._expire()
+        if token is None or not well_formed(token):
+            return None
+        with self._lock:
+            for lost, reason in self._lost.items():
+                if secrets.compare_digest(lost, token):
+                    return reason
+        return None
+
     def is_viewer_controller(self, client_id: int | None) -> bool:
         """True when viser viewer ``client_id`` holds control."""
         with self._lock:
@@ -116,6 +134,10 @@ class ControlArbiter:
         with self._lock:
             if self._holder is None or not holds(self._holder):
                 return False
+            if self._holder.kind == "http":
+                self._lost[self._holder.ident] = reason
+                while len(self._lost) > LOST_TOKENS_KEPT:
+                    self._lost.popitem(last=False)
             self._holder = None
         if self._on_release is not None:
             self._on_release(f"control released: {reason}")

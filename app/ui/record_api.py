@@ -20,8 +20,8 @@ class RecordHandler(_Base):
 
     def post(self) -> None:
         if not self.api.gate.http_may(self.token(), COMMAND):
-            self.reply(403, {"error": "recording needs the controller's token (POST "
-                                      "/api/control, then 'Authorization: Bearer TOKEN')"})
+            self.refuse_control("recording needs the controller's token (POST /api/control, "
+                                "then 'Authorization: Bearer TOKEN')")
             return
         try:
             body = self.json_body()

@@ -185,11 +185,17 @@ class TeleopApp:
 
     def _control_lost(self, reason: str) -> None:
         """Control was released or its client went away: the robot holds (see
-        :meth:`TeleopSession.control_lost`) and the controls show it."""
+        :meth:`TeleopSession.control_lost`), the controls show it and every page says
+        why in a toast."""
         self.session.control_lost(reason)
         page = getattr(self, "page", None)
         if page is not None:
             page.viewers.sync()
+        why = reason.removeprefix("control released: ")
+        for client in (self.server.get_clients().values() if self.server else ()):
+            client.add_notification("Control released", f"{why[:1].upper()}{why[1:]}. The "
+                                    "robot holds until someone takes control and enables "
+                                    "it.", auto_close_seconds=8.0, color="yellow")
 
     def _refused(self, client_id: int) -> None:
         """A viewer without control pressed something: tell it how to get control."""
