@@ -1,52 +1,125 @@
-"""LeRobot's own ``LeRobotDataset`` reads what we write, where it can be imported.
+"""LeRobot's own ``LeRobotDataset`` (``lerobot-dataset`` 0.4.4) reads what the app records.
 
-It needs torchvision (and torchcodec or torchvision's video reader) matching the installed
-torch; their PyPI wheels do not load beside the CPU torch 2.13 of this project's machines,
-so here this test skips and says why (the readers of ``readers.py`` cover the same ground
-with ``datasets``, pandas and PyAV). On a machine with a working lerobot stack it runs.
+The reader runs in a side environment (``lerobot_env.py``, built once under the user cache)
+on episodes recorded through the real app and its Python client: two episodes, then the
+app restarted on the same folder and one more appended. Every frame LeRobot decodes
+(torchcodec) must equal PyAV's decode of the same video at the same time, states and
+actions equal what the parquet holds, a forked two-worker DataLoader returns every item,
+and ``delta_timestamps`` windows hold the previous frames, padded at episode starts.
+Where the side environment cannot be built (no package index) this skips; with ``CI`` set
+it fails.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
+import subprocess
+from pathlib import Path
+
 import numpy as np
 import pytest
-from readers import psnr_db
-from test_lerobot_writer import JOINTS, _images, _record
+from conftest import free_port, missing, wait_until
+from lerobot_env import BUILD_TIMEOUT_S, PROBE, SideEnvError, ensure
+from readers import decode_at, load_episodes, load_frames
 
-from app.record import LeRobotWriter
+from app.client import HandsFree
 
-
-def _lerobot_dataset_class():
-    errors = []
-    for module in ("lerobot.datasets.lerobot_dataset", "ledataset.datasets.lerobot_dataset"):
-        try:
-            return __import__(module, fromlist=["LeRobotDataset"]).LeRobotDataset
-        except Exception as exc:  # noqa: BLE001 - any failure to import means: skip
-            errors.append(f"{module}: {type(exc).__name__}: {str(exc)[:120]}")
-    pytest.skip("LeRobotDataset cannot be imported here (" + "; ".join(errors) + ")")
+REPO_ID = "local/handsfree"
+CAMERA = "observation.images.camera"
+EPISODES = [("follow the demo hand", 12), ("follow it again", 9)]
+APPENDED = [("after a restart", 8)]
 
 
-def test_lerobot_reads_our_dataset(tmp_path, testdata, monkeypatch):
-    LeRobotDataset = _lerobot_dataset_class()
-    monkeypatch.setenv("HF_HUB_OFFLINE", "1")
+def _record_with_app(root: Path, episodes: list[tuple[str, int]]) -> None:
+    """Record ``(task, at least N frames)`` episodes through a served app (demo source)
+    into ``root`` (appended to when it holds a dataset), then stop the app."""
+    from app.config import AppConfig, ServerConfig, SourceConfig
+    from app.ui import TeleopApp
+
+    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+                    source=SourceConfig(spec="demo"), dataset=root, dataset_repo_id=REPO_ID)
+    app = TeleopApp(cfg)
+    app.start()
+    try:
+        with HandsFree(app.api_url) as hf:
+            hf.enable()
+            for task, frames in episodes:
+                with hf.record(task):
+                    wait_until(lambda n=frames: hf.record_status().frames >= n, timeout_s=60,
+                               what=f"{frames} frames recorded")
+        assert app.episodes.drain(60)
+    finally:
+        app.stop()
+
+
+def _digest(frame: np.ndarray) -> str:
+    return hashlib.sha256(np.ascontiguousarray(frame).tobytes()).hexdigest()
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(BUILD_TIMEOUT_S + 600)
+def test_lerobot_reads_the_apps_recordings(tmp_path):
+    try:
+        python, built_s = ensure()
+    except SideEnvError as exc:
+        missing(f"LeRobot's reader environment could not be built: {exc}")
     root = tmp_path / "ds"
-    images = _images(testdata, 10)
-    writer = LeRobotWriter(root, fps=30, repo_id="local/handsfree")
-    _record(writer, images[:6], "pick the cube")
-    _record(writer, images[6:], "place the cube")
+    _record_with_app(root, EPISODES)
+    _record_with_app(root, APPENDED)
+    out = tmp_path / "lerobot.npz"
+    env = {**os.environ, "HF_HUB_OFFLINE": "1", "HF_HOME": str(tmp_path / "hf")}
+    done = subprocess.run([str(python), str(PROBE), str(root), REPO_ID, str(out)], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    got = np.load(out)
+    meta = json.loads(Path(f"{out}.json").read_text())
 
-    ds = LeRobotDataset("local/handsfree", root=root)
-    assert len(ds) == 10 and ds.num_episodes == 2 and ds.fps == 30
-    assert ds.features["observation.state"]["names"] == [*JOINTS, "gripper"]
-    last_t = {}
-    for i in range(len(ds)):
-        item = ds[i]
-        ep, t = int(item["episode_index"]), float(item["timestamp"])
-        assert t > last_t.get(ep, -1.0)
-        last_t[ep] = t
-        assert tuple(item["observation.state"].shape) == (8,)
-        assert tuple(item["observation.hand.keypoints_px"].shape) == (21, 2)
-        frame = item["observation.images.camera"].numpy()  # (3, H, W) RGB in [0, 1]
-        bgr = (np.transpose(frame, (1, 2, 0))[:, :, ::-1] * 255).round().astype(np.uint8)
-        assert psnr_db(bgr, images[i]) > 30.0
-        assert item["task"] == ("pick the cube" if ep == 0 else "place the cube")
+    ours = load_frames(root)
+    episodes = load_episodes(root)
+    n = len(ours)
+    tasks = [task for task, _ in EPISODES + APPENDED]
+    assert meta["len"] == n and meta["num_episodes"] == 3 and meta["fps"] == 30
+    assert meta["state_names"][-1] == "gripper" and len(meta["state_names"]) == 8
+    np.testing.assert_array_equal(got["index"], np.arange(n))
+    np.testing.assert_array_equal(got["episode_index"], ours["episode_index"])
+    np.testing.assert_array_equal(got["frame_index"], ours["frame_index"])
+    np.testing.assert_allclose(got["timestamp"], ours["timestamp"], atol=1e-6)
+    np.testing.assert_array_equal(got["state"], np.array(ours["observation.state"], np.float32))
+    np.testing.assert_array_equal(got["action"], np.array(ours["action"], np.float32))
+    np.testing.assert_array_equal(got["keypoints"],
+                                  np.array(ours["observation.hand.keypoints_px"], np.float32))
+    assert meta["tasks"] == [tasks[e] for e in ours["episode_index"]]
+
+    # every frame LeRobot decoded is PyAV's frame of the same video at the same time
+    for _, row in episodes.iterrows():
+        ep = int(row["episode_index"])
+        video = root / "videos" / CAMERA / (
+            f"chunk-{int(row[f'videos/{CAMERA}/chunk_index']):03d}/"
+            f"file-{int(row[f'videos/{CAMERA}/file_index']):03d}.mp4")
+        rows = np.flatnonzero(got["episode_index"] == ep)
+        times = [float(row[f"videos/{CAMERA}/from_timestamp"]) + got["timestamp"][i]
+                 for i in rows]
+        for i, bgr in zip(rows, decode_at(video, times)):
+            np.testing.assert_array_equal(got["frames"][i], bgr[:, :, ::-1],
+                                          err_msg=f"episode {ep}, item {i}")
+
+    # a forked two-worker DataLoader returns every item once, frames intact
+    item_hash = [_digest(f) for f in got["frames"]]
+    assert sorted(meta["loader_index"]) == list(range(n))
+    assert meta["loader_sha256"] == [item_hash[i] for i in meta["loader_index"]]
+
+    # delta_timestamps: the previous frame and the two previous states, clamped to the
+    # episode's first frame and flagged as padding there
+    first = {ep: int(np.flatnonzero(got["episode_index"] == ep)[0]) for ep in range(3)}
+    for i in range(n):
+        start = first[int(got["episode_index"][i])]
+        back = [max(i - k, start) for k in (1, 0)]
+        assert meta["window_sha256"][i] == [item_hash[j] for j in back], f"item {i}"
+        np.testing.assert_array_equal(got["window_camera_pad"][i], [i - 1 < start, False])
+        states = [max(i - k, start) for k in (2, 1, 0)]
+        np.testing.assert_array_equal(got["window_state"][i], got["state"][states])
+        np.testing.assert_array_equal(got["window_state_pad"][i],
+                                      [i - 2 < start, i - 1 < start, False])
+    print(f"LeRobot reader environment: {'built in %.0f s' % built_s if built_s else 'cached'}")
