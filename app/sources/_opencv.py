@@ -4,6 +4,11 @@ A camera that disappears (read fails) is closed and reopened with exponential ba
 meanwhile no frame arrives, so the pipeline reports the source as stalled and the robot
 holds. A video file paces itself at its own frame rate (or goes frame by frame as the
 pipeline asks, ``SourceConfig.every_frame``) and loops when asked.
+
+A video whose file says how to turn it for display (a phone's, filmed upright) is shown
+turned so, by us: OpenCV's own auto-rotation is switched off and its reading of the
+file's rotation (``CAP_PROP_ORIENTATION_META``) applied with ``cv2.rotate``, so the frames
+do not depend on whether this OpenCV build or backend rotates by default.
 """
 
 from __future__ import annotations
@@ -13,6 +18,19 @@ import cv2
 from app.config import SourceConfig
 from app.errors import SourceError
 from app.sources._base import ThreadedSource
+
+_UPRIGHT = {90: cv2.ROTATE_90_CLOCKWISE, 180: cv2.ROTATE_180,
+            270: cv2.ROTATE_90_COUNTERCLOCKWISE}
+"""The turn that shows a frame upright, by the file's rotation (OpenCV's
+``CAP_PROP_ORIENTATION_META``, degrees counter-clockwise)."""
+
+
+def upright_turn(cap: cv2.VideoCapture) -> int | None:
+    """The ``cv2.rotate`` code that shows ``cap``'s frames upright (None: as decoded), with
+    OpenCV's auto-rotation switched off on ``cap``."""
+    cap.set(cv2.CAP_PROP_ORIENTATION_AUTO, 0)
+    degrees = int(round(cap.get(cv2.CAP_PROP_ORIENTATION_META) or 0)) % 360
+    return _UPRIGHT.get(degrees)
 
 
 class OpenCVSource(ThreadedSource):
@@ -29,6 +47,7 @@ class OpenCVSource(ThreadedSource):
         self._kind = kind
         self._config = config
         self._cap: cv2.VideoCapture | None = None
+        self._turn: int | None = None
 
     def open_once(self) -> None:
         """Open the device now; raise :class:`SourceError` when it does not deliver a frame."""
@@ -46,6 +65,7 @@ class OpenCVSource(ThreadedSource):
             cap.set(cv2.CAP_PROP_FRAME_WIDTH, self._config.width)
             cap.set(cv2.CAP_PROP_FRAME_HEIGHT, self._config.height)
             cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)
+        self._turn = upright_turn(cap)
         return cap
 
     def _frame_period_s(self, cap: cv2.VideoCapture) -> float:
@@ -76,6 +96,8 @@ class OpenCVSource(ThreadedSource):
                     break
                 if not self._next_turn(next_t - self._clock.now()):
                     break
+                if self._turn is not None:
+                    image = cv2.rotate(image, self._turn)
                 self._publish(self._make_frame(image, self._clock.now()))
                 backoff = self._config.reopen_min_s
                 next_t += period

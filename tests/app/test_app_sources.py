@@ -256,3 +256,60 @@ def test_frame_recorder_counts_a_failed_write_and_goes_on(tmp_path: Path) -> Non
     assert recorder.last_error
     lines = (tmp_path / "rec" / "frames.jsonl").read_text().splitlines()
     assert [json.loads(line)["index"] for line in lines] == [0, 2]
+
+
+def _rotated_video(tmp_path: Path) -> Path:
+    """A 64x48 H.264 file with a white block top-left, its container saying to turn it a
+    quarter for display (Debian's ffmpeg: ``rotate`` metadata before FFmpeg 6,
+    ``-display_rotation`` from 6 on)."""
+    import shutil
+    import subprocess
+
+    import av
+    from conftest import missing
+
+    if shutil.which("ffmpeg") is None:
+        missing("ffmpeg (Debian's 'ffmpeg') is needed to tag a video's rotation")
+    raw = tmp_path / "raw.mp4"
+    with av.open(str(raw), "w") as container:
+        stream = container.add_stream("libx264", rate=10)
+        stream.width, stream.height, stream.pix_fmt = 64, 48, "yuv420p"
+        image = np.zeros((48, 64, 3), np.uint8)
+        image[:12, :20] = 255
+        for _ in range(3):
+            for packet in stream.encode(av.VideoFrame.from_ndarray(image, format="bgr24")):
+                container.mux(packet)
+        for packet in stream.encode():
+            container.mux(packet)
+    tagged = tmp_path / "tagged.mp4"
+    for args in (["-i", str(raw), "-c", "copy", "-metadata:s:v:0", "rotate=90"],
+                 ["-display_rotation:v:0", "90", "-i", str(raw), "-c", "copy"]):
+        subprocess.run(["ffmpeg", "-v", "error", "-y", *args, str(tagged)], check=False)
+        cap = cv2.VideoCapture(str(tagged))
+        if cap.get(cv2.CAP_PROP_ORIENTATION_META) % 360:
+            return tagged
+    raise AssertionError("ffmpeg wrote no rotation that OpenCV reads")
+
+
+@pytest.mark.slow
+def test_a_video_tagged_with_a_rotation_is_shown_as_players_show_it(tmp_path: Path) -> None:
+    """Whatever this OpenCV's default (it auto-rotates in some builds, not in others), a
+    file source's frames are turned as ffmpeg's own decoder turns them for display."""
+    import subprocess
+
+    video = _rotated_video(tmp_path)
+    shown = tmp_path / "shown.png"
+    subprocess.run(["ffmpeg", "-v", "error", "-y", "-i", str(video), "-frames:v", "1",
+                    str(shown)], check=True)
+    expected = cv2.imread(str(shown))
+    source = OpenCVSource(str(video), "file", SourceConfig(every_frame=True))
+    source.open_once()
+    source.start()
+    try:
+        frame = source.wait_newer(-1, timeout_s=10.0)
+    finally:
+        source.stop()
+    assert frame is not None
+    assert frame.image_bgr.shape == expected.shape == (64, 48, 3)
+    diff = np.abs(frame.image_bgr.astype(int) - expected.astype(int))
+    assert diff.mean() < 2.0, f"mean |diff| {diff.mean():.1f} against ffmpeg's upright frame"
