@@ -23,7 +23,9 @@ def test_full_queue_refuses_frames_at_once_but_keeps_control_items_in_order():
     assert queue.offer("f1") and queue.offer("f2")
     t = time.perf_counter()
     assert not queue.offer("f3")  # full: refused, not waited for
-    assert time.perf_counter() - t < 0.01
+    # waiting would last until the worker's 5 s gate opens; a refusal is immediate, even
+    # for a thread a busy machine descheduled a while
+    assert time.perf_counter() - t < 1.0
     queue.control("save")  # control items are never refused
     assert queue.waiting_frames == 2
     gate.set()

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from apphelpers import http, make_app, wait_until
 
+from app.client import HandsFree
 from app.ui.serve import build_parser, config_from_args
 
 
@@ -120,15 +121,16 @@ def test_control_lapses_when_its_client_goes_away(app) -> None:
     # the deadman dropped with the controller: the robot holds until someone enables it
     assert not state["robot"]["enabled"] and not state["settings"]["enabled"]
     assert _wait(lambda: http("GET", api + "/api/state")[1]["robot"]["holding"])
-    token = http("POST", api + "/api/control")[1]["token"]  # free again
-    assert http("POST", api + "/api/command", {"enable": True}, token=token)[0] == 200
-    # polling with the token keeps control (and the deadman) alive past the lease
-    assert _wait(lambda: not http("GET", api + "/api/state", token=token)[1]["robot"]["holding"])
-    for _ in range(5):
-        time.sleep(0.3)
-        state = http("GET", api + "/api/state", token=token)[1]
-    assert state["control"]["held"] and state["robot"]["enabled"]
-    http("DELETE", api + "/api/control", token=token)
+    # free again: a client renewing its lease in the background keeps control (and the
+    # deadman) past the lease, and learns why when it lost it
+    status, body = http("POST", api + "/api/command", {"home": True}, token=token)
+    assert status == 403 and "sent nothing for 1.0 s" in body["control_lost"]
+    with HandsFree(api) as hf:
+        assert hf.enable().enabled
+        assert _wait(lambda: not hf.state().robot.holding)
+        time.sleep(1.5)
+        state = hf.state()
+        assert state.control_held and state.robot.enabled and hf.in_control
 
 
 def test_frames_are_refused_when_the_source_is_not_the_browser(app) -> None:

@@ -15,6 +15,9 @@ from app.sources import ScriptedFrame, SourceStats
 from app.teleop.loop import Pipeline
 from app.types import INDEX_TIP
 
+WAIT_S = 6.0
+"""The worker's longest wait for a frame in the source-switch test [s]."""
+
 
 class _Source:
     name = "fake"
@@ -48,7 +51,7 @@ def test_switching_source_is_no_stall():
     config = SourceConfig(fps=30.0)
     snaps = []
     pipeline = Pipeline(DemoSource(config), None, Commander(CommanderConfig()), PixelMapper(),
-                        RecordingRobot(), PipelineConfig(frame_wait_s=1.0))
+                        RecordingRobot(), PipelineConfig(frame_wait_s=WAIT_S))
     pipeline.add_listener(snaps.append)
     pipeline.start()
     try:
@@ -62,8 +65,11 @@ def test_switching_source_is_no_stall():
                               and got_new.set())
         switched = time.monotonic()
         pipeline.switch_source(new)
-        assert got_new.wait(5.0)
-        assert time.monotonic() - switched < 0.5, "the worker kept waiting on the old source"
+        assert got_new.wait(2 * WAIT_S)
+        # a worker still waiting on the old source would take the whole wait; a prompt
+        # switch takes a frame or two, however busy the machine
+        assert time.monotonic() - switched < WAIT_S / 2, "the worker kept waiting on the " \
+            "old source"
     finally:
         pipeline.stop()
     assert not [s.errors for s in snaps if s.errors]

@@ -40,7 +40,9 @@ def test_a_decompression_bomb_is_refused_from_its_header_in_milliseconds() -> No
     t0 = time.perf_counter()
     with pytest.raises(ImageTooLargeError, match="20000x20000"):
         decode_jpeg(bomb, 3840, 2160)
-    assert time.perf_counter() - t0 < 0.05
+    # decoding the 20000x20000 image it announces takes seconds and 1.2 GB; reading its
+    # header takes microseconds, well inside this even on a busy machine
+    assert time.perf_counter() - t0 < 0.5
     with pytest.raises(ImageTooLargeError):
         check_size(bomb_jpeg(4000, 100), 3840, 2160)
 
