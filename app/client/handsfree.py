@@ -48,7 +48,7 @@ class HandsFree:
     key: the launch key when the app listens beyond this machine.
     take_control: whether ``with HandsFree(...)`` takes control on entry (released on exit).
     on_lost: called once with the reason when held control is lost (default: a line on
-        stderr); it runs on the lease thread.
+        stderr), on the lease thread or on the thread whose request learnt it first.
     timeout_s: per request [s].
     """
 
@@ -143,7 +143,8 @@ class HandsFree:
     def states(self, rate_hz: float = 10.0, count: int | None = None,
                new_only: bool = True) -> Iterator[State]:
         """Snapshots at up to ``rate_hz`` [1/s], ``count`` of them (None: forever).
-        new_only: skip a snapshot already yielded (the app processed no frame since)."""
+        new_only: skip a snapshot already yielded (the app processed no frame since), so
+        a stalled app yields nothing until it processes frames again."""
         if not rate_hz > 0:
             raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
         period, last_seq, given = 1.0 / rate_hz, None, 0

@@ -19,7 +19,8 @@ from app.client.transport import Transport
 class LeaseKeeper:
     """Renews ``token``'s lease of ``lease_s`` [s] until :meth:`stop` or its loss.
 
-    on_lost: called once with the reason when control is lost (from this thread).
+    on_lost: called once with the reason when control is lost (from this thread, or from
+        the caller of :meth:`mark_lost`).
     """
 
     def __init__(self, transport: Transport, token: str, lease_s: float,
