@@ -31,6 +31,7 @@ from app.client.errors import (
 from app.client.lease import LeaseKeeper
 from app.client.results import FrameResult, RecordStatus, Settings, State
 from app.client.transport import Transport, raise_for
+from app.errors import ConfigError
 
 DEFAULT_URL = "http://127.0.0.1:8081"
 """``handsfree serve``'s API on this machine (page port 8080 + 1)."""
@@ -146,7 +147,7 @@ class HandsFree:
         new_only: skip a snapshot already yielded (the app processed no frame since), so
         a stalled app yields nothing until it processes frames again."""
         if not rate_hz > 0:
-            raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
+            raise ConfigError(f"rate_hz must be > 0 [1/s], got {rate_hz}")
         period, last_seq, given = 1.0 / rate_hz, None, 0
         next_t = time.monotonic()
         while count is None or given < count:

@@ -14,6 +14,7 @@ from collections.abc import Callable
 
 from app.client.errors import ClientError
 from app.client.transport import Transport
+from app.errors import ConfigError
 
 
 class LeaseKeeper:
@@ -26,7 +27,7 @@ class LeaseKeeper:
     def __init__(self, transport: Transport, token: str, lease_s: float,
                  on_lost: Callable[[str], None]) -> None:
         if not lease_s > 0:
-            raise ValueError(f"the server's lease must be > 0 s, got {lease_s}")
+            raise ConfigError(f"the server's lease must be > 0 s, got {lease_s}")
         self.token = token
         self.lease_s = float(lease_s)
         self.period_s = self.lease_s / 4.0

@@ -23,6 +23,7 @@ from app.client.errors import (
     FrameRejectedError,
     ServerUnreachableError,
 )
+from app.errors import ConfigError
 
 Answer = tuple[int, dict[str, Any]]
 
@@ -38,9 +39,9 @@ class Transport:
     def __init__(self, base_url: str, key: str | None = None, timeout_s: float = 5.0) -> None:
         parts = urllib.parse.urlsplit(base_url)
         if parts.scheme not in ("http", "https") or not parts.netloc:
-            raise ValueError(f"the server URL must be http(s)://HOST:PORT, got {base_url!r}")
+            raise ConfigError(f"the server URL must be http(s)://HOST:PORT, got {base_url!r}")
         if timeout_s <= 0:
-            raise ValueError(f"timeout_s must be > 0 [s], got {timeout_s}")
+            raise ConfigError(f"timeout_s must be > 0 [s], got {timeout_s}")
         self.base_url = base_url.rstrip("/")
         self.key = key
         self.timeout_s = float(timeout_s)

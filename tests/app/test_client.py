@@ -27,6 +27,7 @@ from app.client import (
     ServerUnreachableError,
     State,
 )
+from app.errors import ConfigError
 
 REPO = Path(__file__).resolve().parents[2]
 LEASE_S = 1.0
@@ -229,3 +230,28 @@ def test_the_readme_example_runs(app) -> None:
     assert done.returncode == 0, done.stderr
     assert "end-to-end" in done.stdout and "ms" in done.stdout
     assert app.episodes.status.saved == saved + 1
+
+
+def test_each_refusal_is_the_error_of_its_cause() -> None:
+    from app.client import ConflictError, ForbiddenError, RecordingError
+    from app.client.transport import raise_for
+
+    raise_for(200, {}, "anything")                  # success raises nothing
+    cases = [(400, None, BadRequestError), (403, None, ForbiddenError),
+             (403, {403: NotInControlError}, NotInControlError), (409, None, ConflictError),
+             (409, {409: RecordingError}, RecordingError), (413, None, FrameRejectedError)]
+    for status, by_status, expected in cases:
+        with pytest.raises(expected, match=f"start recording: the reason \\(HTTP {status}\\)"):
+            raise_for(status, {"error": "the reason"}, "start recording", by_status)
+    with pytest.raises(ControlLostError, match="control lost: silent for 5.0 s") as lost:
+        raise_for(403, {"error": "x", "control_lost": "silent for 5.0 s"}, "enable",
+                  {403: NotInControlError})
+    assert lost.value.reason == "silent for 5.0 s" and isinstance(lost.value, NotInControlError)
+
+
+def test_a_bad_server_url_is_refused_before_any_request() -> None:
+    for url in ("127.0.0.1:8081", "ftp://127.0.0.1:8081", "http://"):
+        with pytest.raises(ConfigError, match="http\\(s\\)://HOST:PORT"):
+            HandsFree(url)
+    with pytest.raises(ConfigError, match="timeout_s"):
+        HandsFree("http://127.0.0.1:8081", timeout_s=0)
