@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any, Protocol
 
-from app.errors import InvalidInputError, NotInControlError
+from app.errors import EStopLatchedError, InvalidInputError, NotInControlError
 from app.seam.commands import (
     ROBOT_ORDER,
     EStop,
@@ -107,11 +107,11 @@ def apply_to(controls: TeleopControls, commands: Sequence[OperatorCommand]) -> d
             controls.set_scale(float(command.k_s))
         elif isinstance(command, SetEnabled):
             if command.enabled and latched:
-                raise InvalidInputError("the e-stop is latched: reset it first, then enable")
+                raise EStopLatchedError("the e-stop is latched: reset it first, then enable")
             controls.set_enabled(command.enabled)
         elif isinstance(command, Home):
             if latched:
-                raise InvalidInputError("the e-stop is latched: reset it first, then home")
+                raise EStopLatchedError("the e-stop is latched: reset it first, then home")
             controls.home()
     return controls.settings()
 

@@ -190,6 +190,11 @@ class TeleopApp:
         page = getattr(self, "page", None)
         if page is not None:
             page.viewers.sync()
+        why = reason.removeprefix("control released: ")
+        for client in (self.server.get_clients().values() if self.server else ()):
+            client.add_notification("Control released", f"{why[:1].upper()}{why[1:]}. The "
+                                    "robot holds until someone takes control and enables "
+                                    "it.", auto_close_seconds=8.0, color="yellow")
 
     def _estop(self, by: str) -> None:
         """A viewer's E-STOP or Space key: anyone may, so the sender need not be known."""
