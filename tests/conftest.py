@@ -104,7 +104,7 @@ def chromium_path() -> str:
 @pytest.fixture(scope="session")
 def hand_tracker(model_paths):
     """``make(max_hands=2, backend="auto")``: a ``HandTracker("full")`` on the CPU (``auto``
-    is the default runtime there, OpenVINO), built once per session and set, reset (no
+    is the runtime measured fastest on this CPU), built once per session and set, reset (no
     tracked hands), on every call."""
     from app.perception import HandTracker
 

@@ -7,7 +7,10 @@ TFLite graph's output order, each with the batch as its leading dimension. Backe
   (:mod:`app.perception.openvino_runner`), the CPU default;
 - ``torch``: the torch port itself, on the CPU (oneDNN plan) or CUDA (float16);
 - ``litert``: the official interpreter, the reference (CPU);
-- ``auto``: torch on CUDA when the device resolves to a GPU, else openvino.
+- ``auto``: torch on CUDA when the device resolves to a GPU. On the CPU,
+  :class:`~app.perception.tracker.HandTracker` runs the runtime measured fastest on this
+  machine for its two models (:mod:`app.perception.backend_choice`); a single model loaded
+  with :func:`load_runner` and ``auto`` runs on openvino.
 """
 
 from __future__ import annotations
@@ -185,8 +188,9 @@ def resolve_model(name_or_path: Path | str) -> Path:
 
 
 def resolve_backend(backend: str, device: str) -> str:
-    """The backend that runs: ``auto`` becomes ``torch`` when ``device`` resolves to a GPU,
-    else ``openvino``. OpenVINO and LiteRT run on the CPU only."""
+    """The backend that runs one model: ``auto`` becomes ``torch`` when ``device`` resolves
+    to a GPU, else ``openvino`` (the tracker measures instead, see the module docstring).
+    OpenVINO and LiteRT run on the CPU only."""
     check_backend(backend)
     if backend == "auto":
         return "torch" if resolve_device(device).type == "cuda" else "openvino"

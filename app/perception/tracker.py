@@ -26,11 +26,12 @@ from app.checks import Bound, check_ranges
 from app.errors import ConfigError, choices_message
 from app.images import check_image
 from app.perception.anchors import AnchorConfig, ssd_anchors
+from app.perception.backend_choice import BackendChoice, choose_cpu_backend
 from app.perception.crop import Crop, crop_for_roi, letterbox_roi, to_model_input, warp
 from app.perception.landmarks import LandmarkOutputs, hand_from_output
 from app.perception.palm import PalmDecodeConfig, PalmDetection, decode_palms
 from app.perception.roi import roi_from_landmarks, roi_from_palm, roi_iou
-from app.perception.runtime import ModelRunner, load_runner, resolve_backend
+from app.perception.runtime import ModelRunner, load_runner, resolve_backend, resolve_device
 from app.perception.weights import model_file_name
 from app.types import Hand, Roi, StageTimes
 
@@ -104,8 +105,9 @@ class HandTracker:
     model: ``"full"`` or ``"lite"`` (MediaPipe's model complexity 1 or 0).
     device: torch device, ``"auto"`` (CUDA when present, else CPU), ``"cpu"``, ``"cuda"``.
     max_hands: most hands reported per frame (≥ 1).
-    backend: ``"auto"`` (torch on CUDA when ``device`` resolves to a GPU, else
-        ``"openvino"``), ``"openvino"`` (the port exported to OpenVINO, CPU), ``"torch"``
+    backend: ``"auto"`` (torch on CUDA when ``device`` resolves to a GPU, else the CPU
+        runtime measured fastest on this machine, :mod:`app.perception.backend_choice`),
+        ``"openvino"`` (the port exported to OpenVINO, CPU), ``"torch"``
         (the port itself) or ``"litert"`` (the official interpreter; reference and
         benchmarks); see :mod:`app.perception.runtime`.
     num_threads: CPU threads of the runtime (default: the runtime's own default).
@@ -119,6 +121,11 @@ class HandTracker:
             raise ConfigError(choices_message("model", model, MODELS))
         if isinstance(max_hands, bool) or not isinstance(max_hands, int) or max_hands < 1:
             raise ConfigError(f"max_hands must be an integer >= 1, got {max_hands!r}")
+        self.backend_choice: BackendChoice | None = None
+        """With ``backend="auto"`` on the CPU, the measurement that chose the runtime."""
+        if backend == "auto" and resolve_device(device).type == "cpu":
+            self.backend_choice = choose_cpu_backend(model, num_threads)
+            backend = self.backend_choice.backend
         backend = resolve_backend(backend, device)
         self.model = model
         self.max_hands = max_hands

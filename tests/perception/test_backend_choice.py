@@ -1,4 +1,5 @@
-"""Which runtime ``backend="auto"`` picks: torch on CUDA when a GPU is there, else OpenVINO.
+"""Which runtime ``backend="auto"`` picks: torch on CUDA when a GPU is there; else, for one
+model alone, OpenVINO (the tracker's measured CPU choice is ``test_backend_measured.py``).
 
 No GPU is needed: torch's CUDA availability is monkeypatched for the selector only. What
 the CUDA branch runs (the torch module itself in float16, not the CPU plan) is built on the

@@ -55,8 +55,8 @@ def test_each_batch_size_runs_its_own_static_model(model_paths, hand_tracker):
     assert runner.compiled_batch_sizes == (1, 2, 3)
     with pytest.raises(ConfigError, match="batch_sizes"):
         OpenVINORunner(path, batch_sizes=(0,))
-    assert hand_tracker(max_hands=2)._landmark.compiled_batch_sizes == (1, 2)
-    assert hand_tracker(max_hands=2)._palm.compiled_batch_sizes == (1,)
+    assert hand_tracker(2, "openvino")._landmark.compiled_batch_sizes == (1, 2)
+    assert hand_tracker(2, "openvino")._palm.compiled_batch_sizes == (1,)
 
 
 @pytest.fixture
@@ -159,7 +159,9 @@ def test_the_default_cache_lives_in_the_user_cache_dir(model_paths):
 
 def test_backend_choice_and_bad_inputs(model_paths):
     assert resolve_backend("auto", "cpu") == "openvino"
-    assert HandTracker("lite", device="cpu", max_hands=1).backend == "openvino"
+    tracker = HandTracker("lite", device="cpu", max_hands=1)
+    assert tracker.backend_choice is not None
+    assert tracker.backend == tracker.backend_choice.backend
     with pytest.raises(ConfigError, match="CPU only"):
         resolve_backend("openvino", "cuda")
     with pytest.raises(ConfigError, match="num_threads"):
@@ -188,7 +190,7 @@ def test_an_unwritable_cache_still_runs_and_says_it_did_not_cache(model_paths, t
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("option, expected", [([], "openvino"), (["--backend", "torch"], "torch")])
+@pytest.mark.parametrize("option, expected", [([], "auto"), (["--backend", "torch"], "torch")])
 def test_the_serve_option_picks_the_trackers_runtime(model_paths, testdata, option, expected):
     import cv2
 
@@ -199,7 +201,8 @@ def test_the_serve_option_picks_the_trackers_runtime(model_paths, testdata, opti
     tracker = LazyTracker(config.pipeline)
     image = cv2.imread(str(testdata / "hands" / "four_0c960166-75b0-4c1b-a3cc-2ddbd5a21703.jpg"))
     assert len(tracker.process(image)) == 1
-    assert tracker._get().backend == expected
+    chosen = tracker._get().backend_choice
+    assert tracker._get().backend == (chosen.backend if expected == "auto" else expected)
 
 
 def test_the_apps_backend_choices_are_the_runtimes():
