@@ -15,6 +15,9 @@ turn before the next one, so all see the same inputs under the same load.
 - ``detect``: :meth:`HandTracker.detect` (palm detection on every frame).
 - start-up (:mod:`app.bench.perception_startup`), unless ``--no-startup``.
 
+It also prints what the default (``auto``) runs on this CPU and the timing behind that
+choice (:mod:`app.perception.backend_choice`; measured now when no choice is kept yet).
+
 Prints the load average before and after; a run is called quiet only when both are below
 :data:`app.bench.stats.QUIET_LOAD`, else it is labelled NOT QUIET and its figures are not the figures.
 """
@@ -239,6 +242,9 @@ def cli(argv: list[str]) -> int:
         from app.bench.perception_startup import measure_startup, startup_table
 
         startup = startup_table(measure_startup(backends, args.model, path))
+    from app.perception.backend_choice import choose_cpu_backend
+
+    auto = choose_cpu_backend(args.model, args.threads, log=lambda message: None)
     load_after = os.getloadavg()
     threads = {b: getattr(t._landmark, "num_threads", None) for b, t in trackers.items()}
     threads["torch"] = torch.get_num_threads() if "torch" in trackers else None
@@ -250,7 +256,8 @@ def cli(argv: list[str]) -> int:
           f"{os.environ.get('OMP_WAIT_POLICY', 'unset')}.")
     print(load_line("before", load_before))
     print(load_line("after", load_after))
-    print(f"Run: {quiet_verdict(load_before[0], load_after[0])}.\n")
+    print(f"Run: {quiet_verdict(load_before[0], load_after[0])}.")
+    print(f"Default (auto): {auto.message()}.\n")
     print(table(results, backends))
     if startup:
         print("\n" + startup)

@@ -32,7 +32,11 @@ def test_bench_runs_the_three_runtimes_side_by_side_with_the_load(testdata, mode
     # With one hand tracked, tracking mode never needs the palm detector after warm-up.
     assert ("detect", "palm model") in rows and ("tracking", "palm model") not in rows
     startup = {line.split("|")[1].strip(): line for line in tables[1].splitlines()[2:]}
-    assert set(startup) == {"openvino, cold cache", "openvino, warm cache", "torch", "litert"}
+    assert set(startup) == {"auto, cold cache", "auto, warm cache", "openvino, cold cache",
+                            "openvino, warm cache", "torch", "litert"}
+    runs = {case: line.split("|")[2].strip() for case, line in startup.items()}
+    assert runs["auto, cold cache"] == runs["auto, warm cache"] in ("openvino", "litert", "torch")
+    assert "Default (auto): perception: " in out and " chosen on this CPU: " in out
 
 
 @pytest.mark.parametrize("before, after, quiet", [(0.4, 1.2, True), (0.4, 1.5, False),
