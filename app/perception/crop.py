@@ -11,6 +11,7 @@ Coordinates: image (u, v) in [px], u right, v down; crop (x, y) in [px] of the o
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -47,14 +48,15 @@ def crop_for_roi(roi: Roi, size_px: tuple[int, int]) -> Crop:
     """
     out_w, out_h = size_px
     w, h = (float(s) for s in roi.size_px)
-    c, s = np.cos(roi.rotation_rad), np.sin(roi.rotation_rad)
-    rotation = np.array([[c, -s], [s, c]])
-    scale = np.diag([w / out_w, h / out_h])
-    linear = rotation @ scale
-    offset = np.asarray(roi.center_px, dtype=np.float64) - rotation @ np.array([w / 2, h / 2])
-    M_image_crop = np.hstack([linear, offset[:, None]])
-    inverse = np.linalg.inv(linear)
-    M_crop_image = np.hstack([inverse, (-inverse @ offset)[:, None]])
+    c, s = math.cos(roi.rotation_rad), math.sin(roi.rotation_rad)
+    sx, sy = w / out_w, h / out_h
+    cu, cv = (float(x) for x in roi.center_px)
+    # linear = R(rotation) @ diag(sx, sy); its inverse diag(1/sx, 1/sy) @ R(rotation)^T.
+    ou = cu - (c * w / 2 - s * h / 2)
+    ov = cv - (s * w / 2 + c * h / 2)
+    M_image_crop = np.array([[c * sx, -s * sy, ou], [s * sx, c * sy, ov]])
+    M_crop_image = np.array([[c / sx, s / sx, -(c * ou + s * ov) / sx],
+                             [-s / sy, c / sy, (s * ou - c * ov) / sy]])
     return Crop(M_crop_image, M_image_crop, (int(out_w), int(out_h)))
 
 
@@ -86,9 +88,13 @@ def to_model_input(crops_bgr: list[np.ndarray]) -> np.ndarray:
     crops_bgr: each (h, w, 3) uint8 BGR, all the same size.
     Returns (B, h, w, 3) float32 RGB in [0, 1], C-contiguous.
     """
-    # The channel swap is done by OpenCV on the 8-bit crops: casting a reversed-stride
-    # view (``[..., ::-1].astype``) is several times slower, for the same values.
-    batch = np.stack([cv2.cvtColor(c, cv2.COLOR_BGR2RGB) for c in crops_bgr])
-    batch = batch.astype(np.float32)
-    np.multiply(batch, np.float32(1.0 / 255.0), out=batch)
+    # OpenCV swaps the channels on the 8-bit crop and casts and scales it into the batch in
+    # one pass (bit-identical to casting, then multiplying by float32(1/255); a reversed-
+    # stride view ``[..., ::-1].astype`` is several times slower).
+    h, w, channels = crops_bgr[0].shape
+    batch = np.empty((len(crops_bgr), h, w, channels), np.float32)
+    for crop, out in zip(crops_bgr, batch):
+        rgb = cv2.cvtColor(crop, cv2.COLOR_BGR2RGB).reshape(h, w * channels)
+        cv2.multiply(rgb, 1.0, out.reshape(h, w * channels), scale=1.0 / 255.0,
+                     dtype=cv2.CV_32F)
     return batch

@@ -109,6 +109,19 @@ def test_crop_maps_points_back_and_matches_the_warped_pixels():
     assert crop.to_image(np.array([[112.0, 112.0]]))[0] == pytest.approx(roi.center_px)
 
 
+@pytest.mark.parametrize("angle_deg", [0.0, 30.0, -135.0])
+def test_the_crop_maps_each_way_are_inverses_for_any_roi(angle_deg):
+    roi = Roi(np.array([250.0, 150.0]), np.array([120.0, 80.0]), math.radians(angle_deg))
+    crop = crop_for_roi(roi, (224, 192))
+    there = np.vstack([crop.M_crop_image, [0.0, 0.0, 1.0]])
+    back = np.vstack([crop.M_image_crop, [0.0, 0.0, 1.0]])
+    assert np.allclose(there @ back, np.eye(3), atol=1e-12)
+    # The ROI's corners land on the crop's corners (pixel centres at integers).
+    c, s = math.cos(roi.rotation_rad), math.sin(roi.rotation_rad)
+    corner = roi.center_px + np.array([[c, -s], [s, c]]) @ np.array([60.0, 40.0])
+    assert crop.to_image(np.array([[224.0, 192.0]]))[0] == pytest.approx(corner)
+
+
 def test_letterbox_keeps_the_aspect_ratio_with_a_zero_border():
     image = np.full((100, 200, 3), 200, np.uint8)
     crop = crop_for_roi(letterbox_roi(image.shape[:2]), (192, 192))
