@@ -185,18 +185,14 @@ class OpenVINORunner:
         model = self._model.clone()
         h, w = self.input_hw
         model.reshape({model.inputs[0]: ov.PartialShape([size, h, w, 3])})
-        compiled = self._core.compile_model(model, "CPU", {
-            "INFERENCE_PRECISION_HINT": PRECISION,
-            "PERFORMANCE_HINT": "LATENCY",
-            "INFERENCE_NUM_THREADS": self.num_threads,
-            "ENABLE_CPU_PINNING": True,
-        })
-        precision = _precision(compiled)
-        if precision != PRECISION:
-            raise ModelError(f"OpenVINO compiled {self.path.name} in {precision}, not f32; "
-                             "its keypoints would move by pixels; run with --backend torch")
+        compiled = compile_static(self._core, model, self.num_threads, self.path.name)
         self._requests[size] = request = compiled.create_infer_request()
         return request
+
+    @property
+    def ir_model(self) -> Any:
+        """The ``openvino.Model`` read or exported (dynamic batch; do not modify it)."""
+        return self._model
 
     @property
     def compiled_batch_sizes(self) -> tuple[int, ...]:
@@ -235,6 +231,25 @@ class OpenVINORunner:
         request.infer(np.ascontiguousarray(batch, dtype=np.float32), share_inputs=True,
                       share_outputs=True)
         return [t.data.copy() for t in request.output_tensors]
+
+
+def compile_static(core: Any, model: Any, num_threads: int, name: str) -> Any:
+    """``model`` (static shapes) compiled for the CPU as every runner here compiles it:
+    f32 inference precision (anything else is refused; int8 layers of a quantized model
+    keep their own precision), latency hint, ``num_threads`` pinned threads.
+
+    name: the model file's name, for the error message."""
+    compiled = core.compile_model(model, "CPU", {
+        "INFERENCE_PRECISION_HINT": PRECISION,
+        "PERFORMANCE_HINT": "LATENCY",
+        "INFERENCE_NUM_THREADS": num_threads,
+        "ENABLE_CPU_PINNING": True,
+    })
+    precision = _precision(compiled)
+    if precision != PRECISION:
+        raise ModelError(f"OpenVINO compiled {name} in {precision}, not f32; "
+                         "its keypoints would move by pixels; run with --backend torch")
+    return compiled
 
 
 def _precision(compiled: Any) -> str:

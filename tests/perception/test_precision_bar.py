@@ -32,15 +32,26 @@ def _fitted(image: np.ndarray) -> np.ndarray:
     return video_frames(image, 1)[0]
 
 
-def _assert_same_hands(ours, theirs, where: str) -> list[tuple[float, float]]:
-    assert len(ours) == len(theirs), f"{where}: {len(ours)} hands vs {len(theirs)}"
-    errors = []
+def _bar_failures(ours, theirs, where: str) -> tuple[list[str], list[tuple[float, float]]]:
+    """What breaks the bar between two trackers' hands in one frame, and per matched hand
+    the (median, p90) keypoint distance in [px]."""
+    if len(ours) != len(theirs):
+        return [f"{where}: {len(ours)} hands vs {len(theirs)}"], []
+    failures, errors = [], []
     for a, b in zip(ours, theirs):
         err = np.linalg.norm(a.keypoints_px - b.keypoints_px, axis=1)
         median, p90 = float(np.median(err)), float(np.percentile(err, 90))
-        assert median <= MEDIAN_PX and p90 <= P90_PX, f"{where}: {median:.3f} / {p90:.3f} px"
-        assert a.handedness == b.handedness, where
+        if median > MEDIAN_PX or p90 > P90_PX:
+            failures.append(f"{where}: median {median:.3f} px, p90 {p90:.3f} px")
+        if a.handedness != b.handedness:
+            failures.append(f"{where}: {a.handedness} vs {b.handedness}")
         errors.append((median, p90))
+    return failures, errors
+
+
+def _assert_same_hands(ours, theirs, where: str) -> list[tuple[float, float]]:
+    failures, errors = _bar_failures(ours, theirs, where)
+    assert not failures, failures
     return errors
 
 
@@ -76,3 +87,31 @@ def test_tracking_a_video_agrees_with_litert_frame_by_frame(photos, hand_tracker
         theirs = reference.process(frame)
         assert theirs, f"frame {k}: LiteRT lost the hand"
         _assert_same_hands(ours.process(frame), theirs, f"frame {k}")
+
+
+@pytest.mark.slow
+def test_int8_is_offered_to_auto_only_if_it_passes_the_bar(photos, hand_tracker):
+    """NNCF's int8 models (``app/perception/int8.py``), calibrated on these very photos
+    (which favours them), judged by the same bar: ``auto`` may choose int8 exactly when
+    they pass it."""
+    from app.perception import HandTracker
+    from app.perception.int8 import Int8Runner, calibration_batches
+
+    floats = hand_tracker(2, "openvino")
+    landmark_inputs, palm_inputs = calibration_batches(floats, photos.values())
+    int8 = HandTracker("full", device="cpu", max_hands=2, backend="openvino")
+    int8._landmark = Int8Runner(floats._landmark, landmark_inputs)
+    int8._palm = Int8Runner(floats._palm, palm_inputs)
+    reference = hand_tracker(2, "litert")
+    failures, errors = [], []
+    for name, frame in photos.items():
+        broken, measured = _bar_failures(int8.detect(frame), reference.detect(frame), name)
+        failures += broken
+        errors += measured
+    passes = not failures
+    print(f"\nint8 vs litert on {len(photos)} photos at 640x480: {len(failures)} breaks of "
+          f"the bar; worst per-hand median {max(e[0] for e in errors):.3f} px, p90 "
+          f"{max(e[1] for e in errors):.3f} px; e.g. {failures[:3]}")
+    offered = "openvino-int8" in CPU_BACKENDS
+    assert offered == passes, ("int8 passes the bar: offer it to auto" if passes else
+                               f"int8 is offered to auto but breaks the bar: {failures[:5]}")
