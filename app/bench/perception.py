@@ -160,6 +160,29 @@ def table(results: dict[str, Samples], backends: list[str]) -> str:
     return markdown_table(header, rows)
 
 
+INT8 = "openvino-int8"
+
+
+def int8_tracker(trackers: dict, args: argparse.Namespace):
+    """A copy of the openvino tracker whose two models are NNCF's int8 quantization,
+    calibrated on the test photos (:mod:`app.perception.int8`)."""
+    from app.perception import HandTracker
+    from app.perception.int8 import Int8Runner, calibration_batches
+
+    if "openvino" not in trackers:
+        raise ConfigError("--int8 quantizes the openvino models: keep openvino in --backends")
+    floats = trackers["openvino"]
+    photos = [cv2.imread(str(p)) for p in sorted(default_image().parent.glob("*.jpg"))]
+    landmark, palm = calibration_batches(floats, [video_frames(p, 1)[0] for p in photos])
+    print(f"bench perception: quantizing to int8 on {len(landmark)} hand crops and "
+          f"{len(palm)} frames…", file=sys.stderr)
+    tracker = HandTracker(args.model, device="cpu", max_hands=args.max_hands,
+                          backend="openvino", num_threads=args.threads)
+    tracker._landmark = Int8Runner(floats._landmark, landmark)
+    tracker._palm = Int8Runner(floats._palm, palm)
+    return tracker
+
+
 def litert_available() -> bool:
     try:
         import ai_edge_litert.interpreter  # noqa: F401
@@ -186,6 +209,9 @@ def _parser() -> argparse.ArgumentParser:
                         help=f"comma-separated, from {', '.join(BACKENDS)}")
     parser.add_argument("--no-litert", action="store_true", help="leave LiteRT out")
     parser.add_argument("--no-startup", action="store_true", help="skip the start-up rows")
+    parser.add_argument("--int8", action="store_true",
+                        help="also openvino-int8: the OpenVINO models quantized by NNCF "
+                             "(pip install nncf), calibrated on the test photos")
     return parser
 
 
@@ -227,6 +253,9 @@ def cli(argv: list[str]) -> int:
         raise ConfigError(f"no hand found in {path}; pass --image with a photo of a hand")
     hands = len(found)
     inputs = model_inputs(trackers[backends[0]], frames[0], found)
+    if args.int8:
+        trackers[INT8] = int8_tracker(trackers, args)
+        backends.append(INT8)
     print(f"bench perception: {len(frames)} frames per mode, backends {', '.join(backends)}",
           file=sys.stderr)
     results = {}
@@ -241,8 +270,9 @@ def cli(argv: list[str]) -> int:
     if not args.no_startup:
         from app.bench.perception_startup import measure_startup, startup_table
 
-        startup = startup_table(measure_startup(backends, args.model, path))
-    from app.perception.backend_choice import choose_cpu_backend
+        startup = startup_table(measure_startup([b for b in backends if b != INT8],
+                                                args.model, path))
+    from app.perception.backend_choice import CPU_BACKENDS, choose_cpu_backend
 
     auto = choose_cpu_backend(args.model, args.threads, log=lambda message: None)
     load_after = os.getloadavg()
@@ -258,6 +288,10 @@ def cli(argv: list[str]) -> int:
     print(load_line("after", load_after))
     print(f"Run: {quiet_verdict(load_before[0], load_after[0])}.")
     print(f"Default (auto): {auto.message()}.\n")
+    print("Precision: " + ", ".join(f"{b} {'int8' if b == INT8 else 'f32'}" for b in backends)
+          + (f"; {INT8} offered to auto: {'yes' if INT8 in CPU_BACKENDS else 'no'} (the "
+             "accuracy bar, tests/perception/test_precision_bar.py)" if INT8 in backends
+             else "") + ".\n")
     print(table(results, backends))
     if startup:
         print("\n" + startup)

@@ -78,3 +78,9 @@ def test_importing_perception_sets_a_passive_openmp_policy_unless_the_user_chose
 def test_bench_refuses_an_unknown_backend_and_names_the_valid_ones():
     with pytest.raises(ConfigError, match="openvino, torch, litert"):
         perception.cli(["--backends", "openvino,onnx"])
+
+
+def test_bench_int8_needs_the_openvino_models_to_quantize(model_paths):
+    with pytest.raises(ConfigError, match="keep openvino in --backends"):
+        perception.cli(["--frames", "1", "--backends", "litert", "--int8", "--no-startup",
+                        "--model", "lite"])
