@@ -172,7 +172,9 @@ def int8_tracker(trackers: dict, args: argparse.Namespace):
     if "openvino" not in trackers:
         raise ConfigError("--int8 quantizes the openvino models: keep openvino in --backends")
     floats = trackers["openvino"]
-    photos = [cv2.imread(str(p)) for p in sorted(default_image().parent.glob("*.jpg"))]
+    photos = [image for image in (cv2.imread(str(p))
+                                  for p in sorted(default_image().parent.glob("*.jpg")))
+              if image is not None]
     landmark, palm = calibration_batches(floats, [video_frames(p, 1)[0] for p in photos])
     print(f"bench perception: quantizing to int8 on {len(landmark)} hand crops and "
           f"{len(palm)} frames…", file=sys.stderr)

@@ -108,6 +108,25 @@ def check_backend(backend: str) -> str:
 DEVICES = ("auto", "cpu", "cuda")
 
 
+def gpu_driver_present() -> bool:
+    """Whether a GPU driver torch could use is installed (NVIDIA's CUDA or AMD's HIP
+    library, or NVIDIA's kernel driver); without one, ``device="auto"`` is the CPU and
+    torch need not be imported to know it."""
+    import ctypes.util
+
+    return (Path("/proc/driver/nvidia").exists() or ctypes.util.find_library("cuda") is not None
+            or ctypes.util.find_library("nvcuda") is not None
+            or ctypes.util.find_library("amdhip64") is not None)
+
+
+def runs_on_cpu(device: str) -> bool:
+    """Whether ``device`` resolves to the CPU (see :func:`resolve_device`); imports torch
+    only where a GPU driver is present."""
+    if device == "cpu" or (device == "auto" and not gpu_driver_present()):
+        return True
+    return resolve_device(device).type == "cpu"
+
+
 def resolve_device(device: str) -> torch.device:
     """``"auto"`` (CUDA when available, else CPU), ``"cpu"``, ``"cuda"`` or ``"cuda:N"``."""
     import torch

@@ -31,7 +31,7 @@ from app.perception.crop import Crop, crop_for_roi, letterbox_roi, to_model_inpu
 from app.perception.landmarks import LandmarkOutputs, hand_from_output
 from app.perception.palm import PalmDecodeConfig, PalmDetection, decode_palms
 from app.perception.roi import roi_from_landmarks, roi_from_palm, roi_iou
-from app.perception.runtime import ModelRunner, load_runner, resolve_backend, resolve_device
+from app.perception.runtime import ModelRunner, load_runner, resolve_backend, runs_on_cpu
 from app.perception.weights import model_file_name
 from app.types import Hand, Roi, StageTimes
 
@@ -123,7 +123,7 @@ class HandTracker:
             raise ConfigError(f"max_hands must be an integer >= 1, got {max_hands!r}")
         self.backend_choice: BackendChoice | None = None
         """With ``backend="auto"`` on the CPU, the measurement that chose the runtime."""
-        if backend == "auto" and resolve_device(device).type == "cpu":
+        if backend == "auto" and runs_on_cpu(device):
             self.backend_choice = choose_cpu_backend(model, num_threads)
             backend = self.backend_choice.backend
         backend = resolve_backend(backend, device)

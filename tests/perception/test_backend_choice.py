@@ -48,3 +48,22 @@ def test_auto_picks_openvino_without_a_gpu(no_gpu):
     with pytest.raises(ConfigError, match="sees 0 CUDA"):
         resolve_backend("auto", "cuda")
 
+
+
+def test_without_a_gpu_driver_auto_is_the_cpu_without_asking_torch(monkeypatch):
+    from app.perception import runtime
+
+    def no_asking():
+        raise AssertionError("torch was asked although no GPU driver is installed")
+
+    monkeypatch.setattr(runtime, "gpu_driver_present", lambda: False)
+    monkeypatch.setattr(torch.cuda, "is_available", no_asking)
+    assert runtime.runs_on_cpu("auto") and runtime.runs_on_cpu("cpu")
+
+
+def test_with_a_gpu_driver_torch_decides(monkeypatch, one_gpu):
+    from app.perception import runtime
+
+    monkeypatch.setattr(runtime, "gpu_driver_present", lambda: True)
+    assert not runtime.runs_on_cpu("auto") and not runtime.runs_on_cpu("cuda")
+    assert runtime.runs_on_cpu("cpu")
