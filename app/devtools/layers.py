@@ -29,6 +29,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors",),
     ("types", "transform", "checks", "worker", "wheels", "images", "durable", "security"),
     ("config", "write_queue"),
+    ("client",),
     ("perception", "gestures", "geometry", "robot", "sources"),
     ("seam",),
     ("sim", "record"),

@@ -7,7 +7,10 @@ TFLite graph's output order, each with the batch as its leading dimension. Backe
   (:mod:`app.perception.openvino_runner`), the CPU default;
 - ``torch``: the torch port itself, on the CPU (oneDNN plan) or CUDA (float16);
 - ``litert``: the official interpreter, the reference (CPU);
-- ``auto``: torch on CUDA when the device resolves to a GPU, else openvino.
+- ``auto``: torch on CUDA when the device resolves to a GPU. On the CPU,
+  :class:`~app.perception.tracker.HandTracker` runs the runtime measured fastest on this
+  machine for its two models (:mod:`app.perception.backend_choice`); a single model loaded
+  with :func:`load_runner` and ``auto`` runs on openvino.
 """
 
 from __future__ import annotations
@@ -84,6 +87,25 @@ def check_backend(backend: str) -> str:
 
 
 DEVICES = ("auto", "cpu", "cuda")
+
+
+def gpu_driver_present() -> bool:
+    """Whether a GPU driver torch could use is installed (NVIDIA's CUDA or AMD's HIP
+    library, or NVIDIA's kernel driver); without one, ``device="auto"`` is the CPU and
+    torch need not be imported to know it."""
+    import ctypes.util
+
+    return (Path("/proc/driver/nvidia").exists() or ctypes.util.find_library("cuda") is not None
+            or ctypes.util.find_library("nvcuda") is not None
+            or ctypes.util.find_library("amdhip64") is not None)
+
+
+def runs_on_cpu(device: str) -> bool:
+    """Whether ``device`` resolves to the CPU (see :func:`resolve_device`); imports torch
+    only where a GPU driver is present."""
+    if device == "cpu" or (device == "auto" and not gpu_driver_present()):
+        return True
+    return resolve_device(device).type == "cpu"
 
 
 def resolve_device(device: str) -> torch.device:
@@ -166,8 +188,9 @@ def resolve_model(name_or_path: Path | str) -> Path:
 
 
 def resolve_backend(backend: str, device: str) -> str:
-    """The backend that runs: ``auto`` becomes ``torch`` when ``device`` resolves to a GPU,
-    else ``openvino``. OpenVINO and LiteRT run on the CPU only."""
+    """The backend that runs one model: ``auto`` becomes ``torch`` when ``device`` resolves
+    to a GPU, else ``openvino`` (the tracker measures instead, see the module docstring).
+    OpenVINO and LiteRT run on the CPU only."""
     check_backend(backend)
     if backend == "auto":
         return "torch" if resolve_device(device).type == "cuda" else "openvino"
