@@ -14,6 +14,8 @@ thread and event loop:
 - ``POST /api/frame`` (a JPEG body, ``Content-Type: image/jpeg``) and the same-origin
   websocket ``/ws/frames`` (binary JPEG messages,
   one JSON acknowledgement per frame) feed the ``browser`` source;
+- ``GET /api/preview.jpg``: the newest processed frame, small, with its hands drawn
+  (``app.ui.preview_api``), the capture page's preview;
 - ``/`` and ``/assets/*``: the capture page from ``frontend_assets/``.
 """
 
@@ -236,6 +238,12 @@ def _record_handler():
     return RecordHandler
 
 
+def _preview_handler():
+    from app.ui.preview_api import PreviewHandler  # it subclasses _Base: import late
+
+    return PreviewHandler
+
+
 class ApiServer:
     """The tornado server in its own thread.
 
@@ -308,6 +316,7 @@ class ApiServer:
             (r"/api/command", _Command, args),
             (r"/api/frame", _Frame, args),
             (r"/api/record", _record_handler(), args),
+            (r"/api/preview.jpg", _preview_handler(), args),
             (r"/ws/frames", _FrameSocket, args),
             (r"/assets/(.*)", _Static, {"api": self, "path": str(self._assets)}),
         ], websocket_max_message_size=MAX_FRAME_BYTES)
