@@ -89,9 +89,8 @@ def test_capture_page_streams_at_the_cameras_rate_and_tells_the_servers_figures(
           f"its way; load {open('/proc/loadavg').read().split()[0]}")
     # one frame on its way at a time: the page never runs ahead of the server
     assert seen["unanswered"] <= 1
-    # the camera gives 30 fps; what the server accepts depends on the CPU left to it: on
-    # the shared 2-core machine 21 to 25 at load 10 to 12, 3 to 5 at load 15 to 18, under 1
-    # at load 28; the page with the 3-D view embedded gave 0.0 to 0.1 at load 10. Here:
+    # the camera gives 30 fps; what the server accepts depends on the CPU left to it (see
+    # the README's figures); the page with the 3-D view embedded gave 0.0 to 0.2. Here:
     # frames keep flowing, whatever the load
     assert seen["server_accepted"] >= 3, f"the server accepted only {fps:.1f} frames/s"
     # the readout is the server's figures: the frames it acknowledged as accepted (over
