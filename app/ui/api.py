@@ -16,6 +16,8 @@ thread and event loop:
 - ``POST /api/frame`` (a JPEG body, ``Content-Type: image/jpeg``) and the same-origin
   websocket ``/ws/frames`` (binary JPEG messages,
   one JSON acknowledgement per frame) feed the ``browser`` source;
+- ``GET /api/preview.jpg``: the newest processed frame, small, with its hands drawn
+  (``app.ui.preview_api``), the capture page's preview;
 - ``/`` and ``/assets/*``: the capture page from ``frontend_assets/``.
 """
 
@@ -47,6 +49,7 @@ from app.teleop.control_arbiter import ControlArbiter
 from app.teleop.loop import Pipeline
 from app.teleop.rules import CommandRules
 from app.ui.commands import commands_from_json
+from app.ui.preview_api import preview_reply
 from app.ui.record_api import record_request, record_status
 
 MAX_FRAME_BYTES = 8 * 1024 * 1024
@@ -267,6 +270,22 @@ class _Record(_Base):
         self.reply(*record_request(self.api.recorder, may, self.json_body))
 
 
+class _Preview(_Base):
+    async def get(self) -> None:
+        status, body = await preview_reply(self.api.pipeline.snapshot(),
+                                           self.get_query_argument("width", "320"))
+        if isinstance(body, dict):
+            self.reply(status, body)
+            return
+        self.set_status(status)
+        if not body:
+            self.finish()
+            return
+        self.set_header("Content-Type", "image/jpeg")
+        self.set_header("Cache-Control", "no-store")
+        self.finish(body)
+
+
 class ApiServer:
     """The tornado server in its own thread.
 
@@ -339,6 +358,7 @@ class ApiServer:
             (r"/api/command", _Command, args),
             (r"/api/frame", _Frame, args),
             (r"/api/record", _Record, args),
+            (r"/api/preview.jpg", _Preview, args),
             (r"/ws/frames", _FrameSocket, args),
             (r"/assets/(.*)", _Static, {"api": self, "path": str(self._assets)}),
         ], websocket_max_message_size=MAX_FRAME_BYTES)
