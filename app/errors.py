@@ -54,6 +54,10 @@ class SourceError(HandsFreeError):
     """A frame source could not be opened or stopped delivering frames."""
 
 
+class RecordingError(HandsFreeError):
+    """An episode cannot be recorded now (e.g. the dataset's disk is full)."""
+
+
 def choices_message(what: str, value: object, valid: Iterable[object]) -> str:
     """Format "unknown <what> 'value'; valid choices: a, b, c"."""
     listed = ", ".join(repr(v) if not isinstance(v, str) else v for v in valid)

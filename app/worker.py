@@ -5,7 +5,8 @@ A :class:`Worker` runs ``step()`` on its own daemon thread until stopped: paced 
 ``period_s`` (a missed period is not caught up: after falling more than one period behind,
 the schedule restarts from now), or, with ``period_s=None``, again as soon as it returns
 (a step that blocks or loops by itself). An exception in a step goes to ``on_error`` and
-the loop goes on; without ``on_error`` it is logged once per distinct message. Time is
+the loop goes on (an ``on_error`` that raises too is logged, and the loop still goes on);
+without ``on_error`` it is logged once per distinct message. Time is
 read and waited through a :class:`Clock`, so tests can drive a worker without sleeping.
 """
 
@@ -120,8 +121,12 @@ class Worker:
 
     def _report(self, exc: Exception) -> None:
         if self._on_error is not None:
-            self._on_error(exc)
-            return
+            try:
+                self._on_error(exc)
+                return
+            except Exception as again:  # noqa: BLE001 - a failing handler never ends the loop
+                _log.error("worker %s: on_error failed on %s: %s", self.name,
+                           type(exc).__name__, again, exc_info=again)
         message = f"{type(exc).__name__}: {exc}"
         if message != self._last_logged:
             self._last_logged = message

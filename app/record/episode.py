@@ -12,6 +12,7 @@ import time
 from dataclasses import dataclass, replace
 
 from app.errors import InvalidInputError
+from app.security.page_text import checked_text
 
 
 @dataclass(frozen=True)
@@ -25,6 +26,7 @@ class EpisodeStatus:
     frames: frames queued for the current episode.
     saved: episodes saved in this session; discarded: takes thrown away.
     dropped: frames dropped from the recording because the writer fell behind (session).
+    failed: episodes lost to a failed write (session; not counted in ``saved``).
     last_error: the writer's last failure, in words ("" when none).
     """
 
@@ -36,6 +38,7 @@ class EpisodeStatus:
     saved: int = 0
     discarded: int = 0
     dropped: int = 0
+    failed: int = 0
     last_error: str = ""
 
     def elapsed_s(self, now_s: float | None = None) -> float:
@@ -48,7 +51,8 @@ class EpisodeStatus:
         return {"recording": self.recording, "episode_index": self.episode_index,
                 "task": self.task, "elapsed_s": round(self.elapsed_s(), 3),
                 "frames": self.frames, "saved": self.saved, "discarded": self.discarded,
-                "dropped": self.dropped, "last_error": self.last_error}
+                "dropped": self.dropped, "failed": self.failed,
+                "last_error": self.last_error}
 
 
 MAX_TASK_CHARS = 500
@@ -71,13 +75,10 @@ class EpisodeModel:
 
     def start(self, task: str, now_s: float | None = None) -> EpisodeStatus:
         """Begin an episode of ``task``; refused while one is being recorded."""
-        text = " ".join(str(task or "").split())
-        if not text:
+        if isinstance(task, str) and not task.strip():
             raise InvalidInputError("an episode needs a task: type what you demonstrate "
                                     "(e.g. 'pick the red cube')")
-        if len(text) > MAX_TASK_CHARS:
-            raise InvalidInputError(f"the task is {len(text)} characters long; "
-                                    f"at most {MAX_TASK_CHARS}")
+        text = checked_text(task, "task", MAX_TASK_CHARS)
         with self._lock:
             if self._status.recording:
                 raise InvalidInputError("an episode is already being recorded; "
@@ -114,6 +115,21 @@ class EpisodeModel:
     def set_error(self, message: str) -> None:
         with self._lock:
             self._status = replace(self._status, last_error=message)
+
+    def failed(self, message: str, next_index: int, was_saved: bool,
+               ends_recording: bool) -> EpisodeStatus:
+        """An episode was lost to a failed write: say so, count it (out of ``saved`` when
+        ``was_saved``: its Stop & save had counted it), give the next episode index
+        ``next_index`` (the dataset's), and end the episode being recorded when
+        ``ends_recording`` (it is the lost one)."""
+        with self._lock:
+            s = self._status
+            s = replace(s, last_error=message, failed=s.failed + 1, episode_index=next_index,
+                        saved=s.saved - 1 if was_saved and s.saved > 0 else s.saved)
+            if ends_recording and s.recording:
+                s = replace(s, recording=False, task="", started_s=0.0, frames=0)
+            self._status = s
+            return s
 
     def _require_recording(self, what: str) -> EpisodeStatus:
         if not self._status.recording:

@@ -6,13 +6,20 @@ episode-row files first, ``meta/info.json`` last. ``info.json`` is the commit: o
 folder's files of episodes past ``total_episodes`` (a save cut short) and the staging folder
 (an episode cut short) are removed. So a crash loses at most the episode in progress, and
 :meth:`LeRobotWriter.discard` leaves no trace (nothing outside the staging folder was
-touched). Not thread-safe: one thread (the recorder's writer thread) drives it.
+touched). Only what the writer itself writes is ever removed: the staging folder's three
+files (:data:`STAGED_FILES`) and dataset files named as it names them; a folder that holds
+anything else there is refused at opening, never cleaned. A failed save (a full disk, a
+task the files cannot hold) drops the episode like :meth:`LeRobotWriter.discard` and
+raises; the episodes saved before stay readable and the next episode can begin. Not
+thread-safe: one thread (the recorder's writer thread) drives it.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import os
+import re
 import shutil
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -21,11 +28,21 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from app.errors import ConfigError, InvalidInputError
+from app.errors import ConfigError, InvalidInputError, RecordingError
 from app.record import lerobot_layout as L
 from app.record import stats as S
 from app.record.sample import GESTURE_NAMES, RecordSample
 from app.record.video import Mp4Writer
+
+_log = logging.getLogger(__name__)
+
+STAGED_FILES = ("video.mp4", "data.parquet", "meta.parquet")
+"""What the writer puts in the staging folder: the episode's video, data rows and row in
+``meta/episodes``."""
+MIN_FREE_BYTES = 200 * 1024 * 1024
+"""Free space an episode needs on the dataset's disk to begin [bytes] (a few minutes of
+H.264 at 640x480 and its rows)."""
+_NUMBERED = re.compile(r"(?:chunk|file)-\d+")
 
 
 @dataclass(frozen=True)
@@ -69,7 +86,15 @@ class LeRobotWriter:
         self.repo_id = repo_id
         self.robot_type = robot_type
         self._episode: _Episode | None = None
-        self.root.mkdir(parents=True, exist_ok=True)
+        if self.root.exists() and not self.root.is_dir():
+            raise ConfigError(f"--dataset {self.root} is a file, not a folder; choose a new "
+                              "or empty folder, or an existing LeRobot dataset")
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"--dataset {self.root} cannot be created ({exc.strerror}); "
+                              "choose a folder you may write") from None
+        self._check_staging()
         self.info = self._load_info()
         self._recover()
         self._tasks = self._load_tasks()
@@ -90,6 +115,18 @@ class LeRobotWriter:
     def recording(self) -> bool:
         return self._episode is not None
 
+    def check_space(self) -> None:
+        """Raise RecordingError saying so when the dataset's disk has too little room for an
+        episode (:data:`MIN_FREE_BYTES`)."""
+        try:
+            free = shutil.disk_usage(self.root).free
+        except OSError as exc:
+            raise RecordingError(f"cannot record into {self.root}: {exc.strerror}") from None
+        if free < MIN_FREE_BYTES:
+            raise RecordingError(f"the disk holding {self.root} has {free / 2**20:.0f} MB free; "
+                                 f"an episode needs {MIN_FREE_BYTES / 2**20:.0f} MB: free some "
+                                 "space, then record")
+
     # -- episodes ------------------------------------------------------------------------
     def begin(self, task: str) -> int:
         """Start an episode of ``task`` (a non-empty sentence); returns its index."""
@@ -99,8 +136,8 @@ class LeRobotWriter:
         if self._episode is not None:
             raise InvalidInputError("an episode is already being recorded; stop or discard it")
         staging = self.root / L.STAGING_DIR
-        shutil.rmtree(staging, ignore_errors=True)
-        staging.mkdir(parents=True)
+        self._clear_staging()
+        staging.mkdir(parents=True, exist_ok=True)
         self._episode = _Episode(staging, task, self.total_episodes)
         return self._episode.index
 
@@ -124,12 +161,21 @@ class LeRobotWriter:
         ep.rows.append(replace_image(sample))
 
     def discard(self) -> None:
-        """Drop the episode in progress; the dataset is as before it began."""
+        """Drop the episode in progress; the dataset is as before it began. Never raises
+        (it is also the failure path): a video that will not close is only logged."""
         ep, self._episode = self._episode, None
-        if ep is not None:
-            if ep.video is not None:
+        if ep is None:
+            return
+        if ep.video is not None:
+            try:
                 ep.video.close()
-            shutil.rmtree(ep.staging, ignore_errors=True)
+            except Exception as exc:  # noqa: BLE001 - the episode is dropped anyway
+                _log.warning("dropping episode %d: its video did not close: %s: %s",
+                             ep.index, type(exc).__name__, exc)
+        try:
+            self._clear_staging()
+        except OSError as exc:
+            _log.warning("dropping episode %d: staging not removed: %s", ep.index, exc)
 
     def save(self) -> SavedEpisode | None:
         """Write the episode in progress into the dataset (None when it has no frames,
@@ -138,8 +184,16 @@ class LeRobotWriter:
         if ep is None or not ep.rows:
             self.discard()
             return None
+        try:
+            return self._save(ep)
+        except BaseException:
+            self.discard()
+            raise
+
+    def _save(self, ep: _Episode) -> SavedEpisode:
         assert ep.video is not None
-        ep.video.close()
+        video, ep.video = ep.video, None
+        video.close()
         task_index = self._tasks.get(ep.task, len(self._tasks))
         table, ep_stats = self._episode_table(ep, task_index)
         paths = L.episode_paths(self.root, ep.index)
@@ -169,7 +223,7 @@ class LeRobotWriter:
         _write_json_atomic(self.root / L.INFO_PATH, info)  # the commit point
         self.info, self._tasks, self._stats = info, tasks, stats
         self._episode = None
-        shutil.rmtree(ep.staging, ignore_errors=True)
+        self._clear_staging()
         return SavedEpisode(ep.index, n, n / self.fps, ep.task)
 
     # -- building tables -----------------------------------------------------------------
@@ -238,13 +292,43 @@ class LeRobotWriter:
                               f"{self.fps}; record at that rate or choose a new folder")
         return info
 
+    def _check_staging(self) -> None:
+        """Refuse a staging folder holding anything the writer does not write there."""
+        staging = self.root / L.STAGING_DIR
+        if not staging.exists() and not staging.is_symlink():
+            return
+        if staging.is_symlink() or not staging.is_dir():
+            raise ConfigError(f"{staging} is not a folder the recorder made; move it away "
+                              "or choose another --dataset folder")
+        foreign = sorted(p.name for p in staging.iterdir()
+                         if p.name not in STAGED_FILES or not p.is_file() or p.is_symlink())
+        if foreign:
+            raise ConfigError(f"{staging} holds files the recorder did not write "
+                              f"({', '.join(foreign[:5])}); move them away or choose another "
+                              "--dataset folder")
+
+    def _clear_staging(self) -> None:
+        """Remove the staging folder's files (only :data:`STAGED_FILES`) and the folder."""
+        staging = self.root / L.STAGING_DIR
+        if not staging.is_dir() or staging.is_symlink():
+            return
+        for name in STAGED_FILES:
+            (staging / name).unlink(missing_ok=True)
+        try:
+            staging.rmdir()
+        except OSError:
+            pass  # something else is in it: not ours to remove
+
     def _recover(self) -> None:
-        """Remove what a crash left: the staging folder and files of uncommitted episodes."""
-        shutil.rmtree(self.root / L.STAGING_DIR, ignore_errors=True)
+        """Remove what a crash left: the staging folder's files and the files of
+        uncommitted episodes (only names the writer gives its files)."""
+        self._clear_staging()
         keep = self.total_episodes
         for pattern in ("data/chunk-*/file-*.parquet", f"videos/{L.CAMERA_KEY}/chunk-*/file-*.mp4",
                         "meta/episodes/chunk-*/file-*.parquet"):
             for path in self.root.glob(pattern):
+                if not (_NUMBERED.fullmatch(path.parent.name) and _NUMBERED.fullmatch(path.stem)):
+                    continue
                 chunk = int(path.parent.name.split("-")[1])
                 file = int(path.stem.split("-")[1])
                 if chunk * L.CHUNK_SIZE + file >= keep:

@@ -57,6 +57,9 @@ class Recorder:
         self._last_frame: tuple[str, int] | None = None
         self._last_gesture = Gesture.NONE
         self._episode_t0_s: float | None = None  # capture time of the episode's first frame
+        self._begins = 0        # episodes begun (the API thread counts)
+        self._begun = 0         # "begin" items the writer handled (its thread counts)
+        self._lost: str | None = None  # why the writer's current episode was lost
         self._queue = WriteQueue(self._handle, self._failed, max_frames)
 
     @property
@@ -68,8 +71,11 @@ class Recorder:
         """Begin an episode of ``task`` (needs a dataset)."""
         if self.dataset is None:
             raise ConfigError("no dataset to record into: start with --dataset DIR")
+        self.dataset.check_space()
         status = self.model.start(task)
+        self.model.set_error("")
         self._episode_t0_s = None
+        self._begins += 1
         self._queue.control(("begin", status.task))
         return status
 
@@ -140,6 +146,12 @@ class Recorder:
 
     # -- the worker thread ---------------------------------------------------------------
     def _handle(self, item: tuple) -> None:
+        try:
+            self._write(item)
+        except Exception as exc:  # noqa: BLE001 - the episode is dropped, the recorder goes on
+            self._lose_episode(item[0], exc)
+
+    def _write(self, item: tuple) -> None:
         kind = item[0]
         if kind == "frame":
             _, snap, measured, to_dataset = item
@@ -152,8 +164,16 @@ class Recorder:
             if self.mcap is not None:
                 self.mcap.add(sample)
         elif kind == "begin":
+            self._begun += 1
+            self._lost = None
             self.dataset.begin(item[1])
         elif kind == "save":
+            if self._lost is not None and not self.dataset.recording:
+                # its Stop & save counted an episode that was lost
+                message, self._lost = self._lost, None
+                self.model.failed(message, self.dataset.total_episodes, was_saved=True,
+                                  ends_recording=False)
+                return
             saved = self.dataset.save()
             if saved is not None:
                 _log.info("saved episode %d (%d frames, %.1f s): %s", saved.episode_index,
@@ -163,9 +183,29 @@ class Recorder:
         elif kind == "close" and self.mcap is not None:
             self.mcap.close()
 
+    def _lose_episode(self, kind: str, exc: Exception) -> None:
+        """A write failed: drop the writer's episode (the dataset stays as after its last
+        save), say what happened, and let the next episode record."""
+        message = f"recording failed, the episode was not saved: {type(exc).__name__}: {exc}"
+        _log.error(message)
+        if self.dataset is None:
+            self.model.set_error(message)
+            return
+        lost = self.dataset.recording or kind in ("begin", "save")
+        self.dataset.discard()  # never raises
+        if kind == "save":
+            self.model.failed(message, self.dataset.total_episodes, was_saved=True,
+                              ends_recording=False)
+        elif lost and self._begun == self._begins and self.model.status.recording:
+            self.model.failed(message, self.dataset.total_episodes, was_saved=False,
+                              ends_recording=True)
+        else:
+            # the lost episode's Stop & save (or Discard) is still queued: it says so
+            self._lost = message if lost else None
+            self.model.set_error(message)
+
     def _failed(self, exc: Exception) -> None:
+        """The queue's last resort (a failure outside :meth:`_handle`)."""
         message = f"recording failed: {type(exc).__name__}: {exc}"
         _log.error(message)
         self.model.set_error(message)
-        if self.dataset is not None and self.dataset.recording:
-            self.dataset.discard()

@@ -46,7 +46,9 @@ class Mp4Writer:
         self.frames += 1
 
     def close(self) -> None:
-        """Flush the encoder and close the file."""
-        for packet in self._stream.encode():
-            self._container.mux(packet)
-        self._container.close()
+        """Flush the encoder and close the file (closed even when the flush fails)."""
+        try:
+            for packet in self._stream.encode():
+                self._container.mux(packet)
+        finally:
+            self._container.close()
