@@ -64,6 +64,15 @@ def md_text(value: object, max_chars: int = MAX_SHOWN_CHARS) -> str:
     return "".join(out)
 
 
+def unshowable_at(text: str, allow_newlines: bool = False) -> int | None:
+    """The index of the first control, direction-override or lone-surrogate character in
+    ``text`` (newlines allowed with ``allow_newlines``), or None."""
+    for match in _UNSHOWABLE.finditer(text):
+        if not (allow_newlines and match.group() in "\n\r\t"):
+            return match.start()
+    return None
+
+
 def checked_text(value: object, what: str, max_chars: int) -> str:
     """``value`` (a person's text the app keeps, e.g. a record task) with its blanks
     collapsed; raises InvalidInputError saying why when it is not a string, empty, longer

@@ -7,10 +7,11 @@ API's handlers each describe a request as a :class:`RequestFacts` and act on the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from app.security.hosts import KEYLESS_BINDS, HostAllowlist
-from app.security.launch_key import LaunchKey
+from app.security.launch_key import KEY_HEADER, LaunchKey
 from app.security.origins import OriginPolicy
 
 
@@ -26,6 +27,30 @@ class RequestFacts:
     key_header: str | None
     path: str
     same_origin_required: bool
+    repeated: tuple[str, ...] = ()
+    """The headers among :data:`SINGLE_HEADERS` the request sent more than once."""
+
+    @classmethod
+    def from_headers(cls, get_all: Callable[[str], list[str]], path: str,
+                     same_origin_required: bool) -> RequestFacts:
+        """The facts of a request whose headers ``get_all(name)`` lists (every value sent
+        under ``name``; websockets' ``get_all``, tornado's ``get_list``)."""
+        values = {name: get_all(name) for name in (*SINGLE_HEADERS, "Cookie")}
+        repeated = tuple(n for n in SINGLE_HEADERS if len(values[n]) > 1)
+
+        def one(name: str) -> str | None:
+            return values[name][0] if len(values[name]) == 1 else None
+
+        cookies = values["Cookie"]
+        return cls(host=one("Host"), origin=one("Origin"),
+                   cookie="; ".join(cookies) if cookies else None,
+                   key_header=one(KEY_HEADER), path=path,
+                   same_origin_required=same_origin_required, repeated=repeated)
+
+
+SINGLE_HEADERS = ("Host", "Origin", "Upgrade", KEY_HEADER)
+"""Headers a request may carry once: two ``Host`` or two ``Origin`` headers are not one
+request's origin (a proxy and the client disagree, or someone probes which one we read)."""
 
 
 @dataclass(frozen=True)
@@ -61,6 +86,9 @@ class WebPolicy:
 
     def check(self, facts: RequestFacts) -> Verdict:
         """The decision for one request."""
+        if facts.repeated:
+            return Verdict(False, 400, f"the request sent the {', '.join(facts.repeated)} "
+                                       "header more than once; send each once")
         if not self.hosts.allows(facts.host):
             return Verdict(False, 403, self.hosts.refusal(facts.host))
         set_cookie = None

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import json
-
 import tornado.web
 
-from app.security.launch_key import KEY_HEADER, NEEDS_KEY_PAGE
+from app.security import strict_json
+from app.security.launch_key import NEEDS_KEY_PAGE
 from app.security.policy import RequestFacts, WebPolicy
 
 JSON_ONLY = frozenset({"/api/control", "/api/command", "/api/record"})
@@ -22,9 +21,8 @@ def enforce(handler: tornado.web.RequestHandler, policy: WebPolicy) -> bool:
     request = handler.request
     headers = request.headers
     websocket = headers.get("Upgrade", "").lower() == "websocket"
-    verdict = policy.check(RequestFacts(
-        host=headers.get("Host"), origin=headers.get("Origin"), cookie=headers.get("Cookie"),
-        key_header=headers.get(KEY_HEADER), path=request.uri or "/",
+    verdict = policy.check(RequestFacts.from_headers(
+        headers.get_list, request.uri or "/",
         same_origin_required=websocket or request.method not in ("GET", "HEAD", "OPTIONS")))
     if not verdict.ok:
         handler.set_status(verdict.status)
@@ -34,7 +32,7 @@ def enforce(handler: tornado.web.RequestHandler, policy: WebPolicy) -> bool:
             handler.finish(NEEDS_KEY_PAGE)
         else:
             handler.set_header("Content-Type", "application/json")
-            handler.finish(json.dumps({"error": verdict.message}))
+            handler.finish(strict_json.dumps({"error": verdict.message}))
         return False
     if verdict.set_cookie is not None:
         handler.add_header("Set-Cookie", verdict.set_cookie)
@@ -44,7 +42,7 @@ def enforce(handler: tornado.web.RequestHandler, policy: WebPolicy) -> bool:
             and content_type != "application/json":
         handler.set_status(415)
         handler.set_header("Content-Type", "application/json")
-        handler.finish(json.dumps({"error": f"send commands as 'Content-Type: "
+        handler.finish(strict_json.dumps({"error": f"send commands as 'Content-Type: "
                                             f"application/json' (got {content_type or 'none'!r})"}))
         return False
     return True

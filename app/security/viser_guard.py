@@ -12,7 +12,9 @@ start (under a lock), and the start fails loudly when viser did not go through i
 viser whose internals changed), so the page is never served unguarded. The viser range
 this relies on is pinned in ``pyproject.toml``.
 
-The same start refuses a busy port: viser would silently try the next one.
+The same overlay bounds what one viewer can make the server hold (message size, buffered
+messages) and lengthens the listen queue (:mod:`app.security.limits`). The same start
+refuses a busy port: viser would silently try the next one.
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ import threading
 from typing import Any
 
 from app.errors import ConfigError
-from app.security.launch_key import KEY_HEADER, NEEDS_KEY_PAGE
+from app.security.launch_key import NEEDS_KEY_PAGE
+from app.security.limits import LISTEN_BACKLOG, MAX_VIEWER_MESSAGE_BYTES, VIEWER_QUEUE_MESSAGES
 from app.security.policy import RequestFacts, WebPolicy
 
 _START_LOCK = threading.Lock()
@@ -46,18 +49,16 @@ def _guarded_process_request(policy: WebPolicy, inner):
 
     def process_request(connection, request):
         headers = request.headers
-        websocket = headers.get("Upgrade", "").lower() == "websocket"
-        verdict = policy.check(RequestFacts(
-            host=headers.get("Host"), origin=headers.get("Origin"),
-            cookie=headers.get("Cookie"), key_header=headers.get(KEY_HEADER),
-            path=request.path, same_origin_required=websocket))
+        websocket = any(v.lower() == "websocket" for v in headers.get_all("Upgrade"))
+        verdict = policy.check(RequestFacts.from_headers(
+            headers.get_all, request.path, same_origin_required=websocket))
         if not verdict.ok:
             if verdict.key_page and not websocket:
                 body = NEEDS_KEY_PAGE.encode()
                 return Response(http.HTTPStatus.FORBIDDEN, "Forbidden", Headers({
                     "Content-Type": "text/html; charset=utf-8",
                     "Content-Length": str(len(body)), "Cache-Control": "no-store"}), body)
-            return connection.respond(http.HTTPStatus.FORBIDDEN, verdict.message + "\n")
+            return connection.respond(http.HTTPStatus(verdict.status), verdict.message + "\n")
         response = inner(connection, request) if inner is not None else None
         if response is not None and verdict.set_cookie is not None:
             response.headers["Set-Cookie"] = verdict.set_cookie
@@ -96,6 +97,9 @@ def start_viser(policy: WebPolicy, host: str, port: int, **kwargs: Any):
 
     def serve(*args: Any, **kw: Any):
         kw["process_request"] = _guarded_process_request(policy, kw.get("process_request"))
+        kw["max_size"] = MAX_VIEWER_MESSAGE_BYTES      # viser asks for 50 MB
+        kw["max_queue"] = VIEWER_QUEUE_MESSAGES
+        kw["backlog"] = LISTEN_BACKLOG
         guarded.append(True)
         return real.asyncio.server.serve(*args, **kw)
 

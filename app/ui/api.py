@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
-import json
 import threading
 import time
 from pathlib import Path
@@ -33,9 +32,11 @@ import tornado.web
 import tornado.websocket
 
 from app.errors import InvalidInputError
+from app.security import strict_json
 from app.security.gate import ControlGate, action_of
 from app.security.image_header import ImageTooLargeError
 from app.security.json_body import parse_json_body
+from app.security.limits import LISTEN_BACKLOG
 from app.security.policy import WebPolicy
 from app.security.tokens import well_formed
 from app.security.tornado_guard import enforce
@@ -72,7 +73,7 @@ class _Base(tornado.web.RequestHandler):
         self.set_status(status)
         self.set_header("Content-Type", "application/json")
         self.set_header("Cache-Control", "no-store")
-        self.finish(json.dumps(body))
+        self.finish(strict_json.dumps(body))
 
     def token(self) -> str | None:
         auth = self.request.headers.get("Authorization", "")
@@ -82,6 +83,16 @@ class _Base(tornado.web.RequestHandler):
 
     def json_body(self) -> Any:
         return parse_json_body(self.request.body)
+
+
+class _NotFound(_Base):
+    """Any other path: a JSON 404 like every other answer of the API."""
+
+    def prepare(self) -> None:
+        super().prepare()
+        if not self._finished:
+            self.reply(404, {"error": f"no such endpoint {self.request.path!r}; see the README's "
+                                      "HTTP API"})
 
 
 class _Health(_Base):
@@ -191,23 +202,24 @@ class _FrameSocket(tornado.websocket.WebSocketHandler):
         arrival = time.monotonic()
         source = self.api.push_source()
         if source is None:
-            self.write_message(json.dumps({"accepted": False, "error": "the app is not reading "
-                                           "browser frames (choose the 'browser' source)"}))
+            self.write_message(strict_json.dumps({
+                "accepted": False,
+                "error": "the app is not reading browser frames (choose the 'browser' source)"}))
             return
         if isinstance(message, str):
-            self.write_message(json.dumps({"accepted": False, "error": "send JPEG frames as "
-                                           "binary messages"}))
+            self.write_message(strict_json.dumps({"accepted": False,
+                                                  "error": "send JPEG frames as binary messages"}))
             return
         try:
             source.check_size(message)
         except ImageTooLargeError as exc:
-            self.write_message(json.dumps({"accepted": False, "error": str(exc),
-                                           "dropped": source.stats.dropped}))
+            self.write_message(strict_json.dumps({"accepted": False, "error": str(exc),
+                                                  "dropped": source.stats.dropped}))
             return
         accepted = await self.api.decode(source, message, arrival)
         stats = source.stats
-        self.write_message(json.dumps({"accepted": accepted, "dropped": stats.dropped,
-                                       "error": "" if accepted else stats.last_error}))
+        self.write_message(strict_json.dumps({"accepted": accepted, "dropped": stats.dropped,
+                                              "error": "" if accepted else stats.last_error}))
 
 
 class _Index(tornado.web.RequestHandler):
@@ -287,7 +299,8 @@ class ApiServer:
 
     def start(self) -> None:
         """Bind and serve in a background thread; returns once listening."""
-        sockets = tornado.netutil.bind_sockets(self._port, address=self._host)
+        sockets = tornado.netutil.bind_sockets(self._port, address=self._host,
+                                               backlog=LISTEN_BACKLOG)
         self._port = sockets[0].getsockname()[1]
         ready = threading.Event()
         self._thread = threading.Thread(target=self._serve, args=(sockets, ready),
@@ -310,7 +323,8 @@ class ApiServer:
             (r"/api/record", _record_handler(), args),
             (r"/ws/frames", _FrameSocket, args),
             (r"/assets/(.*)", _Static, {"api": self, "path": str(self._assets)}),
-        ], websocket_max_message_size=MAX_FRAME_BYTES)
+        ], websocket_max_message_size=MAX_FRAME_BYTES, default_handler_class=_NotFound,
+            default_handler_args=args)
 
         async def begin() -> None:
             self._server = tornado.httpserver.HTTPServer(app, max_body_size=MAX_FRAME_BYTES)

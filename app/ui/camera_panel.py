@@ -4,7 +4,6 @@ switches are ``app.ui.camera_view``."""
 
 from __future__ import annotations
 
-import html
 from dataclasses import dataclass, replace
 
 import cv2
@@ -12,6 +11,7 @@ import numpy as np
 import viser
 
 from app.geometry.mapper import HandMapper
+from app.security.page_text import md_text
 from app.sources import FrameSource, PushSource
 from app.teleop.snapshot import GestureReport, StateSnapshot
 from app.ui.camera_view import CameraState
@@ -47,12 +47,12 @@ def empty_state(snap: StateSnapshot, source: FrameSource, capture_url: str | Non
                           "the camera.")
     if stats.status == "reopening" or stats.last_error:
         return EmptyState(f"{source.name}: no frames",
-                          f"**{html.escape(source.name)} is not delivering frames**: "
-                          f"{html.escape(stats.last_error or stats.status)}. Check that it "
+                          f"**{md_text(source.name)} is not delivering frames**: "
+                          f"{md_text(stats.last_error or stats.status)}. Check that it "
                           "is connected and not used by another program, or pick another "
                           "source.")
     return EmptyState(f"waiting for {source.name}",
-                      f"Waiting for the first frame from **{html.escape(source.name)}**…")
+                      f"Waiting for the first frame from **{md_text(source.name)}**…")
 
 
 def placeholder(title: str, size: tuple[int, int] = _EMPTY_IMAGE_SIZE) -> np.ndarray:
@@ -118,7 +118,7 @@ class CameraPanel:
         it has a live frame."""
         banner = ("**DEMO**: a simulated operator drives the robot; choose a camera or the "
                   "browser as the source to use your own hand." if source.is_demo else
-                  f"Source: **{html.escape(source.name)}**")
+                  f"Source: **{md_text(source.name)}**")
         empty = empty_state(snap, source, capture_url)
         qr = qr_url if empty is not None and isinstance(source, PushSource) else None
         if empty != self.empty or banner != self.state.banner:
@@ -134,7 +134,7 @@ class CameraPanel:
             hud = self.hud.html(shown, now_s)
             if self.hud_html.content != hud:
                 self.hud_html.content = hud
-            errors = "\n".join(f"⚠ **{e}**" for e in snap.errors)
+            errors = "\n".join(f"⚠ **{md_text(e)}**" for e in snap.errors)
             if snap.worker_restarts:
                 errors += f"\n\nworker restarts: {snap.worker_restarts}"
             if self.errors.content != errors:

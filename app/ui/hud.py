@@ -8,11 +8,11 @@ has a short sparkline of its recent values.
 
 from __future__ import annotations
 
-import html
 from collections import deque
 
 import numpy as np
 
+from app.security.page_text import html_text
 from app.teleop.snapshot import STAGES, StateSnapshot
 
 ROW_HEIGHT_PX = 22
@@ -67,11 +67,11 @@ def sparkline_svg(values: list[float], width: int = 90, height: int = 16) -> str
 
 
 def _row(label: str, value: str, hint: str, extra: str = "") -> str:
-    return (f'<div title="{html.escape(hint)}" style="height:{ROW_HEIGHT_PX}px;'
+    return (f'<div title="{html_text(hint)}" style="height:{ROW_HEIGHT_PX}px;'
             f'line-height:{ROW_HEIGHT_PX}px;padding:0 12px;white-space:nowrap;overflow:hidden;'
             f'text-overflow:ellipsis;font-size:13px;">'
-            f'<b style="display:inline-block;width:86px;">{html.escape(label)}</b>'
-            f'{extra}{html.escape(value)}</div>')
+            f'<b style="display:inline-block;width:86px;">{html_text(label)}</b>'
+            f'{extra}{html_text(value)}</div>')
 
 
 def robot_words(snap: StateSnapshot) -> str:

@@ -18,6 +18,7 @@ import viser
 from app.errors import HandsFreeError
 from app.record.commands import apply_record_command
 from app.security.gate import COMMAND, ControlGate
+from app.security.page_text import md_text
 
 
 @dataclass(frozen=True)
@@ -103,7 +104,7 @@ class RecordPanel:
     def __init__(self, recorder, gate: ControlGate) -> None:
         self._recorder = recorder
         self.gate = gate
-        self._mcap = "" if recorder.mcap is None else f"Session → `{recorder.mcap.path}`. "
+        self._mcap = "" if recorder.mcap is None else f"Session → {md_text(recorder.mcap.path)}. "
         self.view = self._view()
 
     def controls(self, client: viser.ClientHandle) -> RecordControls:
@@ -138,7 +139,7 @@ class RecordPanel:
         episodes = self._recorder.dataset is not None
         if s.recording:
             text = self._mcap + (f"**● Recording episode {s.episode_index}** "
-                                 f"({s.elapsed_s():.1f} s, {s.frames} frames): {s.task}")
+                                 f"({s.elapsed_s():.1f} s, {s.frames} frames): {md_text(s.task)}")
         elif not episodes:
             text = self._mcap
         else:
@@ -147,5 +148,5 @@ class RecordPanel:
             text += (f"\n\n**{s.dropped} frames dropped from the recording** (the writer fell "
                      "behind; the robot was not slowed)")
         if s.last_error:
-            text += f"\n\n{s.last_error}"
+            text += f"\n\n{md_text(s.last_error)}"
         return RecordView(text, bool(s.recording), episodes)

@@ -13,11 +13,11 @@ the arbiter, not here.
 
 from __future__ import annotations
 
-import html
 from dataclasses import dataclass
 
 import viser
 
+from app.security.page_text import html_text
 from app.teleop.snapshot import RobotView
 from app.ui.control_arbiter import ControlArbiter, Controller
 
@@ -79,18 +79,18 @@ def chip_html(state: BarState) -> str:
         'height:34px;padding:0 12px;overflow:hidden;white-space:nowrap;">'
         f'<span data-testid="hf-chip" style="flex:0 0 150px;width:150px;height:28px;'
         f'line-height:28px;text-align:center;border-radius:6px;font-weight:700;'
-        f'font-size:13px;background:{bg};color:{fg};">{html.escape(state.chip)}</span>'
-        f'<span title="{html.escape(state.detail)}" style="flex:1 1 auto;overflow:hidden;'
-        f'text-overflow:ellipsis;font-size:12px;">{html.escape(state.detail)}</span></div>')
+        f'font-size:13px;background:{bg};color:{fg};">{html_text(state.chip)}</span>'
+        f'<span title="{html_text(state.detail)}" style="flex:1 1 auto;overflow:hidden;'
+        f'text-overflow:ellipsis;font-size:12px;">{html_text(state.detail)}</span></div>')
 
 
 def control_html(state: BarState) -> str:
     """The control line as one fixed-height row of HTML."""
     weight = 700 if state.in_control else 400
-    return (f'<div data-testid="hf-control" title="{html.escape(state.control)}" '
+    return (f'<div data-testid="hf-control" title="{html_text(state.control)}" '
             f'style="height:22px;line-height:22px;padding:0 12px;overflow:hidden;white-space:nowrap;'
             f'text-overflow:ellipsis;font-size:13px;font-weight:{weight};">'
-            f'{html.escape(state.control)}</div>')
+            f'{html_text(state.control)}</div>')
 
 
 class SafetyBar:

@@ -26,8 +26,9 @@ from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
 from app.robot.display import load_display_robot
 from app.security.gate import ControlGate
+from app.security.page_text import md_text, plain
 from app.security.policy import WebPolicy
-from app.security.viser_gate import ViserGate
+from app.security.viser_gate import NEEDS_CONTROL, ViserGate
 from app.security.viser_guard import start_viser
 from app.sim import DemoSource
 from app.sources import FrameSource, PushSource
@@ -191,13 +192,19 @@ class TeleopApp:
         if page is not None:
             page.viewers.sync()
 
-    def _refused(self, client_id: int) -> None:
-        """A viewer without control pressed something: tell it how to get control."""
+    def _refused(self, client_id: int, why: str = NEEDS_CONTROL) -> None:
+        """A viewer's widget message was refused: tell it how to get control, or what was
+        wrong with the value."""
         client = self.server.get_clients().get(client_id) if self.server else None
-        if client is not None:
+        if client is None:
+            return
+        if why == NEEDS_CONTROL:
             client.add_notification("View only", "Press 'Take control' first; only the "
                                     "controller can change anything.",
                                     auto_close_seconds=4.0, color="red")
+        else:
+            client.add_notification("Not accepted", plain(why), auto_close_seconds=6.0,
+                                    color="red")
 
     def switch_source(self, spec: str) -> None:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
@@ -238,7 +245,7 @@ class TeleopApp:
                 self.page.viewers.add_part(server.gui.add_folder("Record"),
                                            record_panel.controls)
                 self.record_panel = record_panel
-            self.robot_note = server.gui.add_markdown(display.note)
+            self.robot_note = server.gui.add_markdown(md_text(display.note))
         with calibration:
             source = self.pipeline.source
             if isinstance(source, DemoSource):
@@ -260,7 +267,7 @@ class TeleopApp:
             from app.ui.wizard import CalibrationWizard
             from app.ui.wizard_robot import default_markers_w
         except ImportError as exc:
-            server.gui.add_markdown(f"The calibration wizard is not available: {exc}")
+            server.gui.add_markdown(f"The calibration wizard is not available: {md_text(exc)}")
             return None
 
         def latest_frame():

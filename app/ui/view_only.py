@@ -19,10 +19,9 @@ the look only: the keyboard can still reach a widget, and
 
 from __future__ import annotations
 
-import html
-
 import viser
 
+from app.security.page_text import html_text
 from app.ui.control_arbiter import ControlArbiter, Controller
 
 VEIL_TESTID = "hf-view-only"
@@ -52,7 +51,7 @@ def veil_html(text: str) -> str:
     """The element's content: the line, then the style that disables what follows."""
     return (f'<div data-testid="{VEIL_TESTID}" role="status" style="padding:6px 12px;'
             'margin:0 9px 6px;border-radius:6px;background:#5f6670;color:#ffffff;'
-            f'font-size:13px;font-weight:600;">{html.escape(text)}</div>{VEIL_STYLE}')
+            f'font-size:13px;font-weight:600;">{html_text(text)}</div>{VEIL_STYLE}')
 
 
 class ViewOnlyVeil:

@@ -18,6 +18,7 @@ import viser
 from app.errors import CalibrationError, ConfigError, HandsFreeError
 from app.geometry.board import ARUCO_DICTIONARIES, Board, BoardDetection
 from app.geometry.camera import CameraCalibrationConfig, Coverage, calibrate_camera
+from app.security.page_text import md_text
 from app.ui.wizard_draw import coverage_image, draw_corners, points_coverage_overlay
 from app.ui.wizard_state import FrameGetter, StepMessage, WizardDraft, frame_image
 
@@ -283,8 +284,8 @@ class CameraStep:
         lines = [f"**RMS {camera.rms:.3f} px**, fx {camera.fx:.1f}, fy {camera.fy:.1f}, "
                  f"cx {camera.cx:.1f}, cy {camera.cy:.1f} px", "",
                  "| view | error [px] |", "|---|---|"]
-        lines += [f"| {n} | {e:.3f} |" for n, e in zip(camera.view_names, camera.per_view)]
-        lines += [f"| {r.name} | rejected: {r.reason} |" for r in camera.rejected]
+        lines += [f"| {md_text(n)} | {e:.3f} |" for n, e in zip(camera.view_names, camera.per_view)]
+        lines += [f"| {md_text(r.name)} | rejected: {md_text(r.reason)} |" for r in camera.rejected]
         self.gui.result.content = "\n".join(lines)
 
     def live_view(self, image: np.ndarray) -> np.ndarray:

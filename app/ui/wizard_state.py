@@ -13,7 +13,11 @@ from typing import Any
 
 import numpy as np
 
+from app.security.page_text import md_text
 from app.types import Frame
+
+_MAX_CHARS = 2000
+"""Longest step message shown [characters] (they quote errors, which may be long)."""
 
 FrameGetter = Callable[[], "np.ndarray | Frame | None"]
 """Returns the newest camera image: (H, W, 3) uint8 BGR, a :class:`Frame`, or None."""
@@ -67,9 +71,10 @@ class StepMessage:
 
     def _set(self, level: str, text: str) -> None:
         self.level, self.text = level, text
-        shown = text
+        shown = md_text(text, _MAX_CHARS)
         if level == "error" and self._last_ok:
-            shown = f"{text}\n\nThe last good result is kept: {self._last_ok}"
+            kept = md_text(self._last_ok, _MAX_CHARS)
+            shown = f"{shown}\n\nThe last good result is kept: {kept}"
         elif level == "ok":
             self._last_ok = text
         self._handle.content = shown
