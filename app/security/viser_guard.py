@@ -25,8 +25,8 @@ import threading
 from typing import Any
 
 from app.errors import ConfigError
+from app.security import limits
 from app.security.launch_key import NEEDS_KEY_PAGE
-from app.security.limits import LISTEN_BACKLOG, MAX_VIEWER_MESSAGE_BYTES, VIEWER_QUEUE_MESSAGES
 from app.security.policy import RequestFacts, WebPolicy
 
 _START_LOCK = threading.Lock()
@@ -41,6 +41,33 @@ class _Overlay:
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._base, name)
+
+
+class _LongQueue:
+    """The websockets server viser enters, its listen queue lengthened once it is bound.
+
+    asyncio passes ``backlog`` both to ``listen()`` and as the number of connections it
+    accepts in one turn of the event loop: a long queue that way would let a flood run
+    thousands of accepts before the loop reads a viewer's E-STOP. So the server starts with
+    :data:`~app.security.limits.ACCEPT_BATCH` and its sockets are then listened on again
+    with :data:`~app.security.limits.LISTEN_BACKLOG` (Linux updates a listening socket's
+    queue length in place)."""
+
+    def __init__(self, inner: Any) -> None:
+        self._inner = inner
+
+    async def __aenter__(self) -> Any:
+        served = await self._inner.__aenter__()
+        for sock in served.server.sockets:
+            with sock.dup() as same:  # the same listening socket, another descriptor
+                same.listen(limits.LISTEN_BACKLOG)
+        return served
+
+    async def __aexit__(self, *exc: Any) -> Any:
+        return await self._inner.__aexit__(*exc)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._inner, name)
 
 
 def _guarded_process_request(policy: WebPolicy, inner):
@@ -97,11 +124,11 @@ def start_viser(policy: WebPolicy, host: str, port: int, **kwargs: Any):
 
     def serve(*args: Any, **kw: Any):
         kw["process_request"] = _guarded_process_request(policy, kw.get("process_request"))
-        kw["max_size"] = MAX_VIEWER_MESSAGE_BYTES      # viser asks for 50 MB
-        kw["max_queue"] = VIEWER_QUEUE_MESSAGES
-        kw["backlog"] = LISTEN_BACKLOG
+        kw["max_size"] = limits.MAX_VIEWER_MESSAGE_BYTES      # viser asks for 50 MB
+        kw["max_queue"] = limits.VIEWER_QUEUE_MESSAGES
+        kw["backlog"] = limits.ACCEPT_BATCH  # asyncio takes this many per turn of the loop
         guarded.append(True)
-        return real.asyncio.server.serve(*args, **kw)
+        return _LongQueue(real.asyncio.server.serve(*args, **kw))
 
     overlay = _Overlay(real, asyncio=_Overlay(real.asyncio,
                                               server=_Overlay(real.asyncio.server, serve=serve)))

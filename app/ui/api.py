@@ -32,11 +32,10 @@ import tornado.web
 import tornado.websocket
 
 from app.errors import InvalidInputError
-from app.security import strict_json
+from app.security import limits, strict_json
 from app.security.gate import ControlGate, action_of
 from app.security.image_header import ImageTooLargeError
 from app.security.json_body import parse_json_body
-from app.security.limits import LISTEN_BACKLOG
 from app.security.policy import WebPolicy
 from app.security.tokens import well_formed
 from app.security.tornado_guard import enforce
@@ -300,7 +299,7 @@ class ApiServer:
     def start(self) -> None:
         """Bind and serve in a background thread; returns once listening."""
         sockets = tornado.netutil.bind_sockets(self._port, address=self._host,
-                                               backlog=LISTEN_BACKLOG)
+                                               backlog=limits.API_BACKLOG)
         self._port = sockets[0].getsockname()[1]
         ready = threading.Event()
         self._thread = threading.Thread(target=self._serve, args=(sockets, ready),

@@ -183,3 +183,28 @@ def test_a_big_viewer_message_closes_only_that_connection(app) -> None:
             http("POST", f"{app.api_url}/api/command", {"reset": True}, token=token)
             app.arbiter.release_token(token)
         time.sleep(0.1)
+
+
+def _listen_queue(port: int) -> int:
+    """The kernel's listen-queue length of this process's socket listening on ``port``
+    (Linux ``TCP_INFO`` of a listener: ``tcpi_sacked`` is its backlog)."""
+    import os
+    import socket
+    import struct
+
+    import psutil
+
+    (conn,) = [c for c in psutil.Process().net_connections("tcp")
+               if c.status == psutil.CONN_LISTEN and c.laddr.port == port]
+    with socket.socket(fileno=os.dup(conn.fd)) as sock:
+        info = sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_INFO, 104)
+    return struct.unpack_from("I", info, 28)[0]
+
+
+def test_the_viewer_port_queues_a_connection_flood_instead_of_dropping_its_syns(app) -> None:
+    from app.security.limits import LISTEN_BACKLOG
+
+    with open("/proc/sys/net/core/somaxconn") as fh:
+        expected = min(LISTEN_BACKLOG, int(fh.read()))
+    assert expected >= 1024
+    assert _listen_queue(app.server.get_port()) == expected
