@@ -7,7 +7,7 @@ folder's files of episodes past ``total_episodes`` (a save cut short) and the st
 (an episode cut short) are removed. So a crash loses at most the episode in progress, and
 :meth:`LeRobotWriter.discard` leaves no trace (nothing outside the staging folder was
 touched). Only what the writer itself writes is ever removed: the staging folder's three
-files (:data:`STAGED_FILES`) and dataset files named as it names them; a folder that holds
+files (:data:`app.record.dataset_folder.STAGED_FILES`) and dataset files named as it names them; a folder that holds
 anything else there is refused at opening, never cleaned. A failed save (a full disk, a
 task the files cannot hold) drops the episode like :meth:`LeRobotWriter.discard` and
 raises; the episodes saved before stay readable and the next episode can begin. Not
@@ -19,8 +19,6 @@ from __future__ import annotations
 import json
 import logging
 import os
-import re
-import shutil
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -28,21 +26,14 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from app.errors import ConfigError, InvalidInputError, RecordingError
+from app.errors import ConfigError, InvalidInputError
+from app.record import dataset_folder as F
 from app.record import lerobot_layout as L
 from app.record import stats as S
 from app.record.sample import GESTURE_NAMES, RecordSample
 from app.record.video import Mp4Writer
 
 _log = logging.getLogger(__name__)
-
-STAGED_FILES = ("video.mp4", "data.parquet", "meta.parquet")
-"""What the writer puts in the staging folder: the episode's video, data rows and row in
-``meta/episodes``."""
-MIN_FREE_BYTES = 200 * 1024 * 1024
-"""Free space an episode needs on the dataset's disk to begin [bytes] (a few minutes of
-H.264 at 640x480 and its rows)."""
-_NUMBERED = re.compile(r"(?:chunk|file)-\d+")
 
 
 @dataclass(frozen=True)
@@ -94,7 +85,7 @@ class LeRobotWriter:
         except OSError as exc:
             raise ConfigError(f"--dataset {self.root} cannot be created ({exc.strerror}); "
                               "choose a folder you may write") from None
-        self._check_staging()
+        F.check_staging(self.root)
         self.info = self._load_info()
         self._recover()
         self._tasks = self._load_tasks()
@@ -116,16 +107,9 @@ class LeRobotWriter:
         return self._episode is not None
 
     def check_space(self) -> None:
-        """Raise RecordingError saying so when the dataset's disk has too little room for an
-        episode (:data:`MIN_FREE_BYTES`)."""
-        try:
-            free = shutil.disk_usage(self.root).free
-        except OSError as exc:
-            raise RecordingError(f"cannot record into {self.root}: {exc.strerror}") from None
-        if free < MIN_FREE_BYTES:
-            raise RecordingError(f"the disk holding {self.root} has {free / 2**20:.0f} MB free; "
-                                 f"an episode needs {MIN_FREE_BYTES / 2**20:.0f} MB: free some "
-                                 "space, then record")
+        """Raise RecordingError saying so when the dataset's disk has too little room for
+        an episode."""
+        F.check_space(self.root)
 
     # -- episodes ------------------------------------------------------------------------
     def begin(self, task: str) -> int:
@@ -136,7 +120,7 @@ class LeRobotWriter:
         if self._episode is not None:
             raise InvalidInputError("an episode is already being recorded; stop or discard it")
         staging = self.root / L.STAGING_DIR
-        self._clear_staging()
+        F.clear_staging(self.root)
         staging.mkdir(parents=True, exist_ok=True)
         self._episode = _Episode(staging, task, self.total_episodes)
         return self._episode.index
@@ -173,7 +157,7 @@ class LeRobotWriter:
                 _log.warning("dropping episode %d: its video did not close: %s: %s",
                              ep.index, type(exc).__name__, exc)
         try:
-            self._clear_staging()
+            F.clear_staging(self.root)
         except OSError as exc:
             _log.warning("dropping episode %d: staging not removed: %s", ep.index, exc)
 
@@ -223,7 +207,7 @@ class LeRobotWriter:
         _write_json_atomic(self.root / L.INFO_PATH, info)  # the commit point
         self.info, self._tasks, self._stats = info, tasks, stats
         self._episode = None
-        self._clear_staging()
+        F.clear_staging(self.root)
         return SavedEpisode(ep.index, n, n / self.fps, ep.task)
 
     # -- building tables -----------------------------------------------------------------
@@ -292,42 +276,15 @@ class LeRobotWriter:
                               f"{self.fps}; record at that rate or choose a new folder")
         return info
 
-    def _check_staging(self) -> None:
-        """Refuse a staging folder holding anything the writer does not write there."""
-        staging = self.root / L.STAGING_DIR
-        if not staging.exists() and not staging.is_symlink():
-            return
-        if staging.is_symlink() or not staging.is_dir():
-            raise ConfigError(f"{staging} is not a folder the recorder made; move it away "
-                              "or choose another --dataset folder")
-        foreign = sorted(p.name for p in staging.iterdir()
-                         if p.name not in STAGED_FILES or not p.is_file() or p.is_symlink())
-        if foreign:
-            raise ConfigError(f"{staging} holds files the recorder did not write "
-                              f"({', '.join(foreign[:5])}); move them away or choose another "
-                              "--dataset folder")
-
-    def _clear_staging(self) -> None:
-        """Remove the staging folder's files (only :data:`STAGED_FILES`) and the folder."""
-        staging = self.root / L.STAGING_DIR
-        if not staging.is_dir() or staging.is_symlink():
-            return
-        for name in STAGED_FILES:
-            (staging / name).unlink(missing_ok=True)
-        try:
-            staging.rmdir()
-        except OSError:
-            pass  # something else is in it: not ours to remove
-
     def _recover(self) -> None:
         """Remove what a crash left: the staging folder's files and the files of
         uncommitted episodes (only names the writer gives its files)."""
-        self._clear_staging()
+        F.clear_staging(self.root)
         keep = self.total_episodes
         for pattern in ("data/chunk-*/file-*.parquet", f"videos/{L.CAMERA_KEY}/chunk-*/file-*.mp4",
                         "meta/episodes/chunk-*/file-*.parquet"):
             for path in self.root.glob(pattern):
-                if not (_NUMBERED.fullmatch(path.parent.name) and _NUMBERED.fullmatch(path.stem)):
+                if not F.numbered(path):
                     continue
                 chunk = int(path.parent.name.split("-")[1])
                 file = int(path.stem.split("-")[1])

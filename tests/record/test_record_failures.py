@@ -17,7 +17,7 @@ from readers import info, load_frames
 from test_recorder import _image, _snap
 
 from app.errors import ConfigError, InvalidInputError, RecordingError
-from app.record import LeRobotWriter, Recorder
+from app.record import LeRobotWriter, Recorder, dataset_folder
 from app.record import lerobot_writer as writer_module
 from app.record.commands import apply_record_command
 
@@ -77,14 +77,14 @@ def test_a_full_disk_mid_episode_ends_it_and_recording_is_refused_while_full(
     assert status.saved == 1 and status.failed == 1 and "No space left" in status.last_error
     assert info(root)["total_episodes"] == 1
 
-    free = writer_module.shutil.disk_usage(root)
-    monkeypatch.setattr(writer_module.shutil, "disk_usage",
+    free = dataset_folder.shutil.disk_usage(root)
+    monkeypatch.setattr(dataset_folder.shutil, "disk_usage",
                         lambda path: free._replace(free=10 * 2**20))
     with pytest.raises(RecordingError, match="MB free"):
         recorder.start("still full")
     assert not recorder.status.recording
 
-    monkeypatch.setattr(writer_module.shutil, "disk_usage", lambda path: free)
+    monkeypatch.setattr(dataset_folder.shutil, "disk_usage", lambda path: free)
     monkeypatch.setattr(writer_module.pq, "write_table", real_write)
     _episode(recorder, image, "space again", t0=20.0)
     assert recorder.status.saved == 2 and info(root)["total_episodes"] == 2

@@ -1,0 +1,21 @@
+"""``handsfree bench flood`` runs, stops by itself and prints its rows (a short run: the
+figures themselves are the README's, measured with the defaults)."""
+
+from __future__ import annotations
+
+import pytest
+
+pytestmark = pytest.mark.slow
+
+
+def test_the_flood_bench_prints_a_row_per_attack_and_stops(capsys) -> None:
+    from app.bench.flood import cli
+
+    assert cli(["--seconds", "1", "--limits", "app", "--idle", "5", "--viewers", "1",
+                "--mb", "1"]) == 0
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if line.startswith("| app |")]
+    assert len(rows) == 3, out
+    assert "no attack" in rows[0] and "flood:" in rows[1] and "1 viewers sending" in rows[2]
+    assert all(line.split("|")[6].strip() == "0" for line in rows), "an e-stop got no answer"
+    assert "load average before" in out and "load average after" in out
