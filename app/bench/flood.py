@@ -56,9 +56,12 @@ def _limits(name: str) -> Iterator[None]:
 
 
 def _rss_mb() -> float:
-    import psutil
-
-    return psutil.Process().memory_info().rss / 2**20
+    """Resident set size of this process [MB] (Linux /proc; 0 elsewhere)."""
+    try:
+        pages = int(open("/proc/self/statm").read().split()[1])
+    except (OSError, IndexError, ValueError):
+        return 0.0
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
 class _Viewer:
@@ -69,13 +72,15 @@ class _Viewer:
         import msgspec
         import viser
         from websockets.sync.client import connect
+        from websockets.typing import Origin, Subprotocol
 
         port = app.server.get_port()
         before = set(app.server.get_clients())
         self._encode = msgspec.msgpack.encode
-        self.ws = connect(f"ws://127.0.0.1:{port}", origin=f"http://127.0.0.1:{port}",
-                          subprotocols=[f"viser-v{viser.__version__}"], max_size=None,
-                          open_timeout=10)
+        self.ws = connect(f"ws://127.0.0.1:{port}",
+                          origin=Origin(f"http://127.0.0.1:{port}"),
+                          subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
+                          max_size=None, open_timeout=10)
         self.ws.send(self._encode({
             "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0],
             "position": [0.0, 0.0, 2.0], "fov": 1.0, "near": 0.01, "far": 100.0,
@@ -184,6 +189,7 @@ def _attack(mode: str, ports: list[int], seconds: float, idle: int, viewers: int
         import msgspec
         import viser
         from websockets.sync.client import connect
+        from websockets.typing import Origin, Subprotocol
 
         payload = msgspec.msgpack.encode({"type": "GuiUpdateMessage", "uuid": "x" * 32,
                                           "updates": {"value": "A" * int(mb * 2**20)}})
@@ -192,8 +198,8 @@ def _attack(mode: str, ports: list[int], seconds: float, idle: int, viewers: int
             while time.monotonic() < deadline:
                 try:
                     with connect(f"ws://127.0.0.1:{ports[0]}",
-                                 origin=f"http://127.0.0.1:{ports[0]}", max_size=None,
-                                 subprotocols=[f"viser-v{viser.__version__}"],
+                                 origin=Origin(f"http://127.0.0.1:{ports[0]}"), max_size=None,
+                                 subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
                                  open_timeout=5, close_timeout=1) as ws:
                         while time.monotonic() < deadline:
                             ws.send(payload)
@@ -228,6 +234,7 @@ def _run(name: str, args) -> list[list[object]]:
         app = TeleopApp(AppConfig(server=ServerConfig(port=0, api_port=0),
                                   source=SourceConfig(spec="demo")))
         app.start()
+    assert app.server is not None and app.api is not None
     try:
         viewer = _Viewer(app)
         time.sleep(2.0)

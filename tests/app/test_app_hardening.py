@@ -192,11 +192,18 @@ def _listen_queue(port: int) -> int:
     import socket
     import struct
 
-    import psutil
-
-    (conn,) = [c for c in psutil.Process().net_connections("tcp")
-               if c.status == psutil.CONN_LISTEN and c.laddr.port == port]
-    with socket.socket(fileno=os.dup(conn.fd)) as sock:
+    with open("/proc/net/tcp") as fh:  # local address, state 0A (listen), inode
+        inodes = {f[9] for f in (line.split() for line in list(fh)[1:])
+                  if f[3] == "0A" and int(f[1].split(":")[1], 16) == port}
+    wanted = {f"socket:[{i}]" for i in inodes}
+    fds = []
+    for fd in os.listdir("/proc/self/fd"):
+        try:
+            if os.readlink(f"/proc/self/fd/{fd}") in wanted:
+                fds.append(int(fd))
+        except OSError:  # closed meanwhile
+            continue
+    with socket.socket(fileno=os.dup(fds[0])) as sock:
         info = sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_INFO, 104)
     return struct.unpack_from("I", info, 28)[0]
 
