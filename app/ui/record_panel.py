@@ -144,6 +144,8 @@ class RecordPanel:
             text = self._mcap
         else:
             text = f"Not recording. Episodes saved this session: {s.saved}"
+            if s.failed:
+                text += f"; **{s.failed} lost to a failed save**"
         if s.dropped:
             text += (f"\n\n**{s.dropped} frames dropped from the recording** (the writer fell "
                      "behind; the robot was not slowed)")

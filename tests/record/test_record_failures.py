@@ -51,6 +51,10 @@ def test_a_failed_save_drops_the_episode_and_the_next_one_records(tmp_path, test
     assert status.episode_index == 1 and not status.recording
     assert info(root)["total_episodes"] == 1 and len(load_frames(root)) == 6
     assert not (root / ".staging").exists()
+    from app.ui.record_panel import RecordPanel
+
+    shown = RecordPanel(recorder, gate=None).view.text  # what every viewer's Record folder says
+    assert "1 lost to a failed save" in shown and "UnicodeEncodeError" in shown
 
     recorder.dataset.__class__ = LeRobotWriter
     _episode(recorder, image, "after the failure", t0=20.0)
