@@ -62,6 +62,10 @@ class NotInControlError(HandsFreeError, PermissionError):
     """A command that needs control came from a viewer or client that does not hold it."""
 
 
+class RecordingError(HandsFreeError):
+    """An episode cannot be recorded now (e.g. the dataset's disk is full)."""
+
+
 def choices_message(what: str, value: object, valid: Iterable[object]) -> str:
     """Format "unknown <what> 'value'; valid choices: a, b, c"."""
     listed = ", ".join(repr(v) if not isinstance(v, str) else v for v in valid)

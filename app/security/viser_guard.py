@@ -12,7 +12,9 @@ start (under a lock), and the start fails loudly when viser did not go through i
 viser whose internals changed), so the page is never served unguarded. The viser range
 this relies on is pinned in ``pyproject.toml``.
 
-The same start refuses a busy port: viser would silently try the next one.
+The same overlay bounds what one viewer can make the server hold (message size, buffered
+messages) and lengthens the listen queue (:mod:`app.security.limits`). The same start
+refuses a busy port: viser would silently try the next one.
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ import threading
 from typing import Any
 
 from app.errors import ConfigError
-from app.security.launch_key import KEY_HEADER, NEEDS_KEY_PAGE
+from app.security import limits
+from app.security.launch_key import NEEDS_KEY_PAGE
 from app.security.policy import RequestFacts, WebPolicy
 
 _START_LOCK = threading.Lock()
@@ -40,24 +43,49 @@ class _Overlay:
         return getattr(self._base, name)
 
 
+class _LongQueue:
+    """The websockets server viser enters, its listen queue lengthened once it is bound.
+
+    asyncio passes ``backlog`` both to ``listen()`` and as the number of connections it
+    accepts in one turn of the event loop: a long queue that way would let a flood run
+    thousands of accepts before the loop reads a viewer's E-STOP. So the server starts with
+    :data:`~app.security.limits.ACCEPT_BATCH` and its sockets are then listened on again
+    with :data:`~app.security.limits.LISTEN_BACKLOG` (Linux updates a listening socket's
+    queue length in place)."""
+
+    def __init__(self, inner: Any) -> None:
+        self._inner = inner
+
+    async def __aenter__(self) -> Any:
+        served = await self._inner.__aenter__()
+        for sock in served.server.sockets:
+            with sock.dup() as same:  # the same listening socket, another descriptor
+                same.listen(limits.LISTEN_BACKLOG)
+        return served
+
+    async def __aexit__(self, *exc: Any) -> Any:
+        return await self._inner.__aexit__(*exc)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._inner, name)
+
+
 def _guarded_process_request(policy: WebPolicy, inner):
     from websockets.datastructures import Headers
     from websockets.http11 import Response
 
     def process_request(connection, request):
         headers = request.headers
-        websocket = headers.get("Upgrade", "").lower() == "websocket"
-        verdict = policy.check(RequestFacts(
-            host=headers.get("Host"), origin=headers.get("Origin"),
-            cookie=headers.get("Cookie"), key_header=headers.get(KEY_HEADER),
-            path=request.path, same_origin_required=websocket))
+        websocket = any(v.lower() == "websocket" for v in headers.get_all("Upgrade"))
+        verdict = policy.check(RequestFacts.from_headers(
+            headers.get_all, request.path, same_origin_required=websocket))
         if not verdict.ok:
             if verdict.key_page and not websocket:
                 body = NEEDS_KEY_PAGE.encode()
                 return Response(http.HTTPStatus.FORBIDDEN, "Forbidden", Headers({
                     "Content-Type": "text/html; charset=utf-8",
                     "Content-Length": str(len(body)), "Cache-Control": "no-store"}), body)
-            return connection.respond(http.HTTPStatus.FORBIDDEN, verdict.message + "\n")
+            return connection.respond(http.HTTPStatus(verdict.status), verdict.message + "\n")
         response = inner(connection, request) if inner is not None else None
         if response is not None and verdict.set_cookie is not None:
             response.headers["Set-Cookie"] = verdict.set_cookie
@@ -96,8 +124,11 @@ def start_viser(policy: WebPolicy, host: str, port: int, **kwargs: Any):
 
     def serve(*args: Any, **kw: Any):
         kw["process_request"] = _guarded_process_request(policy, kw.get("process_request"))
+        kw["max_size"] = limits.MAX_VIEWER_MESSAGE_BYTES      # viser asks for 50 MB
+        kw["max_queue"] = limits.VIEWER_QUEUE_MESSAGES
+        kw["backlog"] = limits.ACCEPT_BATCH  # asyncio takes this many per turn of the loop
         guarded.append(True)
-        return real.asyncio.server.serve(*args, **kw)
+        return _LongQueue(real.asyncio.server.serve(*args, **kw))
 
     overlay = _Overlay(real, asyncio=_Overlay(real.asyncio,
                                               server=_Overlay(real.asyncio.server, serve=serve)))

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
-import json
 import threading
 import time
 from pathlib import Path
@@ -38,6 +37,7 @@ import tornado.websocket
 
 from app.errors import EStopLatchedError, InvalidInputError, NotInControlError
 from app.seam.commands import HttpClient
+from app.security import limits, strict_json
 from app.security.gate import COMMAND, action_of
 from app.security.image_header import ImageTooLargeError
 from app.security.json_body import parse_json_body
@@ -80,7 +80,7 @@ class _Base(tornado.web.RequestHandler):
         self.set_status(status)
         self.set_header("Content-Type", "application/json")
         self.set_header("Cache-Control", "no-store")
-        self.finish(json.dumps(body))
+        self.finish(strict_json.dumps(body))
 
     def token(self) -> str | None:
         auth = self.request.headers.get("Authorization", "")
@@ -100,6 +100,16 @@ class _Base(tornado.web.RequestHandler):
             return
         self.reply(403, {"error": f"control lost: {reason}; take control again (POST "
                                   "/api/control)", "control_lost": reason})
+
+
+class _NotFound(_Base):
+    """Any other path: a JSON 404 like every other answer of the API."""
+
+    def prepare(self) -> None:
+        super().prepare()
+        if not self._finished:
+            self.reply(404, {"error": f"no such endpoint {self.request.path!r}; see the README's "
+                                      "HTTP API"})
 
 
 class _Health(_Base):
@@ -222,23 +232,24 @@ class _FrameSocket(tornado.websocket.WebSocketHandler):
         arrival = time.monotonic()
         source = self.api.push_source()
         if source is None:
-            self.write_message(json.dumps({"accepted": False, "error": "the app is not reading "
-                                           "browser frames (choose the 'browser' source)"}))
+            self.write_message(strict_json.dumps({
+                "accepted": False,
+                "error": "the app is not reading browser frames (choose the 'browser' source)"}))
             return
         if isinstance(message, str):
-            self.write_message(json.dumps({"accepted": False, "error": "send JPEG frames as "
-                                           "binary messages"}))
+            self.write_message(strict_json.dumps({"accepted": False,
+                                                  "error": "send JPEG frames as binary messages"}))
             return
         try:
             source.check_size(message)
         except ImageTooLargeError as exc:
-            self.write_message(json.dumps({"accepted": False, "error": str(exc),
-                                           "dropped": source.stats.dropped}))
+            self.write_message(strict_json.dumps({"accepted": False, "error": str(exc),
+                                                  "dropped": source.stats.dropped}))
             return
         accepted = await self.api.decode(source, message, arrival)
         stats = source.stats
-        self.write_message(json.dumps({"accepted": accepted, "dropped": stats.dropped,
-                                       "error": "" if accepted else stats.last_error}))
+        self.write_message(strict_json.dumps({"accepted": accepted, "dropped": stats.dropped,
+                                              "error": "" if accepted else stats.last_error}))
 
 
 class _Index(tornado.web.RequestHandler):
@@ -337,7 +348,8 @@ class ApiServer:
 
     def start(self) -> None:
         """Bind and serve in a background thread; returns once listening."""
-        sockets = tornado.netutil.bind_sockets(self._port, address=self._host)
+        sockets = tornado.netutil.bind_sockets(self._port, address=self._host,
+                                               backlog=limits.API_BACKLOG)
         self._port = sockets[0].getsockname()[1]
         ready = threading.Event()
         self._thread = threading.Thread(target=self._serve, args=(sockets, ready),
@@ -361,7 +373,8 @@ class ApiServer:
             (r"/api/preview.jpg", _Preview, args),
             (r"/ws/frames", _FrameSocket, args),
             (r"/assets/(.*)", _Static, {"api": self, "path": str(self._assets)}),
-        ], websocket_max_message_size=MAX_FRAME_BYTES)
+        ], websocket_max_message_size=MAX_FRAME_BYTES, default_handler_class=_NotFound,
+            default_handler_args=args)
 
         async def begin() -> None:
             self._server = tornado.httpserver.HTTPServer(app, max_body_size=MAX_FRAME_BYTES)
