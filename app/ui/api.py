@@ -28,7 +28,6 @@ import concurrent.futures
 import threading
 import time
 from pathlib import Path
-from typing import Any
 
 import tornado.httpserver
 import tornado.netutil
@@ -40,14 +39,13 @@ from app.seam.commands import HttpClient
 from app.security import limits, strict_json
 from app.security.gate import COMMAND, action_of
 from app.security.image_header import ImageTooLargeError
-from app.security.json_body import parse_json_body
 from app.security.policy import WebPolicy
-from app.security.tokens import well_formed
 from app.security.tornado_guard import enforce
 from app.sources import PushSource
 from app.teleop.control_arbiter import ControlArbiter
 from app.teleop.loop import Pipeline
 from app.teleop.rules import CommandRules
+from app.ui.api_handler import ApiHandler, NotFound
 from app.ui.commands import commands_from_json
 from app.ui.preview_api import preview_reply
 from app.ui.record_api import record_request, record_status
@@ -56,63 +54,7 @@ MAX_FRAME_BYTES = 8 * 1024 * 1024
 """Largest accepted frame upload in [bytes]."""
 
 
-class _Base(tornado.web.RequestHandler):
-    def initialize(self, api: ApiServer) -> None:
-        self.api = api
-
-    def prepare(self) -> None:
-        if not enforce(self, self.api.policy):      # Host, key, Origin, JSON-only commands
-            return
-        # any request that carries the controller's token keeps its lease alive
-        token = self.token()
-        if token is not None and not well_formed(token):
-            self.reply(403, {"error": "malformed control token (expected the URL-safe token "
-                                      "that POST /api/control returned)"})
-            return
-        if token is not None:
-            self.api.arbiter.check_token(token)
-
-    def write_error(self, status_code: int, **kwargs: Any) -> None:
-        # tornado's own refusals (405, bad requests) answered as JSON like ours
-        self.reply(status_code, {"error": self._reason})
-
-    def reply(self, status: int, body: dict[str, Any]) -> None:
-        self.set_status(status)
-        self.set_header("Content-Type", "application/json")
-        self.set_header("Cache-Control", "no-store")
-        self.finish(strict_json.dumps(body))
-
-    def token(self) -> str | None:
-        auth = self.request.headers.get("Authorization", "")
-        if auth.startswith("Bearer "):
-            return auth[len("Bearer "):].strip()
-        return self.request.headers.get("X-Control-Token")
-
-    def json_body(self) -> Any:
-        return parse_json_body(self.request.body)
-
-    def refuse_control(self, message: str) -> None:
-        """403 for a request that needs control; when its token lost control, the
-        answer says why (``control_lost``) instead of ``message``."""
-        reason = self.api.arbiter.lost_reason(self.token())
-        if reason is None:
-            self.reply(403, {"error": message})
-            return
-        self.reply(403, {"error": f"control lost: {reason}; take control again (POST "
-                                  "/api/control)", "control_lost": reason})
-
-
-class _NotFound(_Base):
-    """Any other path: a JSON 404 like every other answer of the API."""
-
-    def prepare(self) -> None:
-        super().prepare()
-        if not self._finished:
-            self.reply(404, {"error": f"no such endpoint {self.request.path!r}; see the README's "
-                                      "HTTP API"})
-
-
-class _Health(_Base):
+class _Health(ApiHandler):
     def get(self) -> None:
         snap = self.api.pipeline.snapshot()
         self.reply(200, {"ok": self.api.pipeline.running and not snap.errors,
@@ -122,7 +64,7 @@ class _Health(_Base):
                          "viewer_url": self.api.viewer_url})
 
 
-class _State(_Base):
+class _State(ApiHandler):
     def get(self) -> None:
         body = self.api.pipeline.snapshot().to_json()
         holder = self.api.arbiter.holder
@@ -132,7 +74,7 @@ class _State(_Base):
         self.reply(200, body)
 
 
-class _Control(_Base):
+class _Control(ApiHandler):
     def post(self) -> None:
         token = self.api.arbiter.take_http()
         if token is None:
@@ -156,7 +98,7 @@ class _Control(_Base):
             self.refuse_control("this token does not hold control")
 
 
-class _Command(_Base):
+class _Command(ApiHandler):
     def post(self) -> None:
         try:
             body = self.json_body()
@@ -182,7 +124,7 @@ class _Command(_Base):
         self.reply(200, {"ok": True, "settings": settings})
 
 
-class _Frame(_Base):
+class _Frame(ApiHandler):
     async def post(self) -> None:
         source = self.api.push_source()
         if source is None:
@@ -272,7 +214,7 @@ class _Static(tornado.web.StaticFileHandler):
         enforce(self, self.api.policy)
 
 
-class _Record(_Base):
+class _Record(ApiHandler):
     def get(self) -> None:
         self.reply(*record_status(self.api.recorder))
 
@@ -281,7 +223,7 @@ class _Record(_Base):
         self.reply(*record_request(self.api.recorder, may, self.json_body))
 
 
-class _Preview(_Base):
+class _Preview(ApiHandler):
     async def get(self) -> None:
         status, body = await preview_reply(self.api.pipeline.snapshot(),
                                            self.get_query_argument("width", "320"))
@@ -373,7 +315,7 @@ class ApiServer:
             (r"/api/preview.jpg", _Preview, args),
             (r"/ws/frames", _FrameSocket, args),
             (r"/assets/(.*)", _Static, {"api": self, "path": str(self._assets)}),
-        ], websocket_max_message_size=MAX_FRAME_BYTES, default_handler_class=_NotFound,
+        ], websocket_max_message_size=MAX_FRAME_BYTES, default_handler_class=NotFound,
             default_handler_args=args)
 
         async def begin() -> None:

@@ -16,10 +16,11 @@ from urllib.parse import urlparse
 import msgspec
 import numpy as np
 import pytest
-from app.teleop.snapshot import IkReport
 from apphelpers import PANEL_APP, RawViewer, http, wait_until, without_robot_meshes
 from conftest import free_port
 from websockets.exceptions import ConnectionClosed
+
+from app.seam.snapshot import IkReport
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +109,7 @@ def test_a_task_that_is_not_valid_unicode_is_a_400_that_says_why(app) -> None:
                              ("Authorization", f"Bearer {grant['token']}")],
                             b'{"action": "start", "task": "pick \\ud83e"}')
         assert status == 400 and "not valid Unicode" in _strict(body)["error"]
-        assert not app.session.episodes.status.recording
+        assert not app.session.episode_recorder.status.recording
     finally:
         http("DELETE", f"{api}/api/control", token=grant["token"])
 
