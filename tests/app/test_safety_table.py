@@ -5,7 +5,9 @@ mapper, arbiter), headless: no viser, no tornado."""
 
 from __future__ import annotations
 
+import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -177,3 +179,12 @@ def test_an_unknown_viewer_may_stop_but_not_take_control(session):
         session.apply(TakeControl(), PageViewer(None))
     session.apply(EStop("viewer #9"), PageViewer(None))
     assert _state(session)["estop"] is True
+
+
+def test_the_rules_and_the_session_load_without_viser_or_tornado():
+    code = ("import sys, app.teleop.session; "
+            "print(sorted(m for m in ('viser', 'tornado') if m in sys.modules))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, cwd=str(Path(__file__).resolve().parents[2]))
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "[]"
