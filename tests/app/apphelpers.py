@@ -171,3 +171,15 @@ class RawViewer:
 
     def close(self) -> None:
         self.ws.close()
+
+
+def write_y4m(path: Path, frames: list[np.ndarray], repeats: int, fps: int = 30) -> None:
+    """A Y4M (4:2:0) video at ``fps`` of ``frames``, each shown ``repeats`` times, for
+    Chromium's fake camera (``--use-file-for-fake-video-capture``)."""
+    h, w = frames[0].shape[:2]
+    with path.open("wb") as f:
+        f.write(f"YUV4MPEG2 W{w} H{h} F{fps}:1 Ip A1:1 C420jpeg\n".encode())
+        for image in frames:
+            yuv = cv2.cvtColor(image, cv2.COLOR_BGR2YUV_I420).tobytes()
+            for _ in range(repeats):
+                f.write(b"FRAME\n" + yuv)

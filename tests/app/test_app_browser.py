@@ -9,7 +9,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from apphelpers import PANEL_APP, hand_frames, http, make_app
+from apphelpers import PANEL_APP, hand_frames, http, make_app, write_y4m
 from conftest import CHROMIUM_ARGS, new_context, new_page, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
@@ -79,25 +79,13 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         page.close()
 
 
-def _write_y4m(path: Path, frames: list[np.ndarray], repeats: int) -> None:
-    """A Y4M (4:2:0) video of ``frames``, each shown ``repeats`` times, for Chromium's fake
-    camera."""
-    h, w = frames[0].shape[:2]
-    with path.open("wb") as f:
-        f.write(f"YUV4MPEG2 W{w} H{h} F30:1 Ip A1:1 C420jpeg\n".encode())
-        for image in frames:
-            yuv = cv2.cvtColor(image, cv2.COLOR_BGR2YUV_I420).tobytes()
-            for _ in range(repeats):
-                f.write(b"FRAME\n" + yuv)
-
-
 def test_browser_camera_page_feeds_the_tracker(playwright, chromium_path, testdata,
                                                model_paths, tmp_path) -> None:
     from app.config import SourceConfig
     from app.sources import PushSource
 
     video = tmp_path / "hands.y4m"
-    _write_y4m(video, hand_frames(testdata)[:4], repeats=15)
+    write_y4m(video, hand_frames(testdata)[:4], repeats=15)
     app = make_app(source=PushSource(SourceConfig()), scene_quality="light")
     try:
         browser = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS + [

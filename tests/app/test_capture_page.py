@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import time
 import urllib.request
-from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
-from apphelpers import hand_frames, http, make_app
+from apphelpers import hand_frames, http, make_app, write_y4m
 from conftest import CHROMIUM_ARGS, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
@@ -19,16 +18,6 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow]
 CAMERA_FPS = 30
 MEASURE_S = 6.0
 
-
-def _write_y4m(path: Path, frames: list[np.ndarray], repeats: int) -> None:
-    """A Y4M (4:2:0) video at CAMERA_FPS of ``frames``, each ``repeats`` times."""
-    h, w = frames[0].shape[:2]
-    with path.open("wb") as f:
-        f.write(f"YUV4MPEG2 W{w} H{h} F{CAMERA_FPS}:1 Ip A1:1 C420jpeg\n".encode())
-        for image in frames:
-            yuv = cv2.cvtColor(image, cv2.COLOR_BGR2YUV_I420).tobytes()
-            for _ in range(repeats):
-                f.write(b"FRAME\n" + yuv)
 
 
 def _accepted_fps(app, page, seconds: float) -> tuple[float, dict]:
@@ -59,7 +48,7 @@ def camera_app(playwright, chromium_path, testdata, tmp_path):
     from app.sources import PushSource
 
     video = tmp_path / "hands.y4m"
-    _write_y4m(video, hand_frames(testdata)[:4], repeats=CAMERA_FPS // 2)
+    write_y4m(video, hand_frames(testdata)[:4], repeats=CAMERA_FPS // 2, fps=CAMERA_FPS)
     app = make_app(source=PushSource(SourceConfig()), robot_shapes=True, scene_quality="light")
     browser = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS + [
         "--use-fake-device-for-media-stream", "--use-fake-ui-for-media-stream",
