@@ -1,0 +1,1 @@
+"""app.physics: the MuJoCo pick-and-place scene on W (``--bridge mujoco``)."""
