@@ -114,8 +114,9 @@ class SourceConfig:
                               f"{self.reopen_min_s} and {self.reopen_max_s}")
 
 
-BRIDGES = ("sim", "ros")
-"""The robot bridges: the simulated arm in the app, or a real one over rosbridge."""
+BRIDGES = ("sim", "ros", "mujoco")
+"""The robot bridges: the kinematic arm in the app, a real one over rosbridge, or the
+physics scene (``app.physics``: MuJoCo, objects on W)."""
 
 TRACKER_MODELS = ("full", "lite")
 """The hand landmark model sizes (MediaPipe's full and lite)."""
@@ -167,7 +168,8 @@ class AppConfig:
 
     profile: path of the calibration profile (YAML) the mapping starts with.
     robot: name of a robot description under ``robots/`` (``sawyer``).
-    bridge: ``sim`` (robot state in the app) or ``ros`` (rosbridge; the sim mirrors it).
+    bridge: ``sim`` (robot state in the app), ``ros`` (rosbridge; the sim mirrors it) or
+        ``mujoco`` (the physics scene with objects on W; ``handsfree serve``'s default).
     rosbridge_url: websocket URL of rosbridge when ``bridge == "ros"``.
     record: folder to record the processed frames and states into (``replay:DIR`` plays
         it back), or None.

@@ -17,7 +17,7 @@ import numpy as np
 
 from app.config import AppConfig
 from app.geometry.profile import CalibrationProfile
-from app.robot import RobotController, RobotModel
+from app.robot import RobotController, RobotModel, Workspace
 from app.robot.bridges.base import RobotBridge
 from app.robot.bridges.sim import SimBridge
 from app.sources import FrameRecorder, FrameSource, open_source
@@ -28,6 +28,7 @@ from app.teleop.stages import LazyTracker, make_commander
 
 if TYPE_CHECKING:
     from app.record.recorder import Recorder
+    from app.robot.bridges.mujoco import MujocoBridge
 
 
 class TeleopSession:
@@ -45,11 +46,17 @@ class TeleopSession:
         robot_cfg = robot_config_for(config, profile)
         self.robot_model = RobotModel(robot_cfg)
         bridge: RobotBridge = SimBridge()
+        self.physics: MujocoBridge | None = None
         if config.bridge == "ros":
             from app.robot.bridges.ros import RosBridge, RosBridgeConfig
 
             bridge = RosBridge(robot_cfg.joint_names,
                                RosBridgeConfig.from_url(config.rosbridge_url))
+        elif config.bridge == "mujoco":
+            from app.robot.bridges.mujoco import open_mujoco_bridge
+
+            self.physics = open_mujoco_bridge(robot_cfg, Workspace(robot_cfg.workspace))
+            bridge = self.physics
         self.bridge = TimedBridge(bridge)
         self.controller = RobotController.for_robot(robot_cfg, self.bridge)
         self.mapper = profile.mapper()
@@ -57,12 +64,32 @@ class TeleopSession:
         # the robot moves only while someone holds control with Enable on (the sim too)
         self.robot = RobotAdapter(self.controller, enabled=False, bridge=self.bridge)
         self.teleop = Teleop(self.mapper, self.gestures, self.robot)
+        port, stage, self.pick_place = self._pick_and_place()
         src = source if source is not None else open_source(config.source.spec, config.source)
         self.pipeline = Pipeline(src, tracker if tracker is not None else
-                                 LazyTracker(config.pipeline), self.gestures, self.mapper,
-                                 self.robot, config.pipeline)
+                                 LazyTracker(config.pipeline), stage, self.mapper,
+                                 port, config.pipeline)
         self.recorder: FrameRecorder | None = None
         self.episodes: Recorder | None = None  # with --dataset / --mcap, built by start()
+
+    def _pick_and_place(self):
+        """With the physics: the pipeline's robot port and gesture stage go through
+        pick-and-place by gesture (``app.physics.pick_place``)."""
+        if self.physics is None:
+            return self.robot, self.gestures, None
+        from app.physics.pick_place import ObservedGestures, PickPlacePort
+
+        pick_place = PickPlacePort(self.robot, self.physics)
+        return pick_place, ObservedGestures(self.gestures, pick_place.on_command), pick_place
+
+    def new_episode(self, seed: int | None = None) -> None:
+        """Physics only: the robot holds, the scene resets (objects drawn from the next
+        seed, or ``seed``), any grasp or release is forgotten."""
+        if self.physics is None or self.pick_place is None:
+            return
+        self.robot.hold("new episode: the scene was reset")
+        self.pick_place.new_episode()
+        self.physics.new_episode(seed)
 
     # -- lifecycle -----------------------------------------------------------------------
     def start(self) -> None:

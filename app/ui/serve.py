@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
 import threading
 from pathlib import Path
 
@@ -45,8 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--profile", type=Path, default=DEFAULT_PROFILE,
                    help="calibration profile (default calibration/default.yaml, the demo rig)")
     p.add_argument("--robot", default="sawyer", help="robot description under robots/")
-    p.add_argument("--bridge", default="sim", choices=("sim", "ros"),
-                   help="sim (default) or ros (rosbridge websocket)")
+    p.add_argument("--bridge", default=None, choices=("mujoco", "sim", "ros"),
+                   help="mujoco (default: physics, objects on W, pick-and-place), sim (the "
+                        "kinematic arm, for slow machines) or ros (rosbridge websocket)")
     p.add_argument("--rosbridge-url", default="ws://127.0.0.1:9090")
     p.add_argument("--model", default="full", choices=("full", "lite"),
                    help="hand landmark model")
@@ -87,10 +89,23 @@ def config_from_args(args: argparse.Namespace) -> AppConfig:
                             scene_quality=args.scene_quality),
         source=SourceConfig(spec=args.source, fps=args.fps, every_frame=args.every_frame),
         pipeline=PipelineConfig(model=args.model, backend=args.backend),
-        profile=args.profile, robot=args.robot, bridge=args.bridge,
+        profile=args.profile, robot=args.robot, bridge=args.bridge or default_bridge(args.robot),
         rosbridge_url=args.rosbridge_url, record=args.record, dataset=args.dataset,
         dataset_repo_id=args.dataset_repo_id, mcap=args.mcap,
         record_split_on_fist=args.split_on_fist, record_max_episode_s=args.max_episode_s)
+
+
+def default_bridge(robot: str) -> str:
+    """``mujoco`` when the robot's MJCF is cached, else ``sim`` with a note saying why."""
+    from app.errors import RobotError
+    from app.robot.description import cached_mjcf
+
+    try:
+        cached_mjcf(robot)
+    except (RobotError, ConfigError) as exc:
+        print(f"note: no physics scene, the kinematic sim instead: {exc}", file=sys.stderr)
+        return "sim"
+    return "mujoco"
 
 
 def exposure_message(host: str, key_query: str) -> str:

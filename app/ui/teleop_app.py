@@ -266,7 +266,7 @@ class TeleopApp:
         def latest_frame():
             return self.pipeline.source.latest()
 
-        if self.config.bridge == "sim":
+        if self.config.bridge in ("sim", "mujoco"):
             tool: ToolLink = PausingTool(ControllerTool(self.controller), self._pause_teleop)
         else:
             tool = JointStateTool(self.robot_model, lambda: self.controller.state.measured_q)

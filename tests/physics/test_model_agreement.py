@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
 from app.physics.scene import ARM_JOINTS, FLANGE_BODY
+
+pytestmark = pytest.mark.slow  # each builds or runs the physics scene for seconds
 
 
 def _mj_points(scene, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -13,6 +13,7 @@ from app.robot import Workspace
 from app.robot.config import WorkspaceConfig
 
 
+@pytest.mark.slow  # builds the scene (about 2 s)
 def test_objects_rest_on_the_table_at_w_where_the_seed_put_them(scene, sawyer_model):
     world = PhysicsWorld(scene, sawyer_model.home_q)
     start = world.reset(7)
@@ -28,6 +29,7 @@ def test_objects_rest_on_the_table_at_w_where_the_seed_put_them(scene, sawyer_mo
     assert state.environment_state().shape == (7 * len(scene.config.objects),)
 
 
+@pytest.mark.slow  # builds the scene (about 2 s)
 def test_a_new_seed_draws_new_poses_and_the_same_seed_the_same(scene):
     bin_a, a = draw_layout(scene, 1)
     bin_b, b = draw_layout(scene, 2)
@@ -42,6 +44,7 @@ def test_a_new_seed_draws_new_poses_and_the_same_seed_the_same(scene):
         assert np.all(np.max(np.abs(centres - bin_W), axis=1) > scene.config.bin_size_m / 2)
 
 
+@pytest.mark.slow  # builds the scene (about 2 s)
 def test_gravity_points_into_a_horizontal_table(mjcf_dir):
     T = np.eye(4)
     T[:3, 3] = (0.45, -0.3, -0.1)                  # W on a table 0.1 m below R's origin
