@@ -1,8 +1,8 @@
 """The demo's scripted hand: a 21-keypoint skeleton posed by joint angles.
 
 A right hand lies palm down above the table. Each finger is a chain of bones whose
-flexion angles pick the pose: all fingers straight (OPEN) or only the index straight
-(INDEX). The skeleton is built in the hand frame (origin at the wrist, +y toward the
+flexion angles pick the pose: all fingers straight (OPEN), only the index straight
+(INDEX), or INDEX with the thumb tip on the index tip (PINCH). The skeleton is built in the hand frame (origin at the wrist, +y toward the
 fingers, +x toward the little finger, +z out of the back of the hand), in [m].
 """
 
@@ -41,14 +41,24 @@ def _chain(base_xy, lengths, direction_xy, flexion_rad) -> np.ndarray:
     return np.array(points)
 
 
+POSES = ("open", "index", "pinch")
+"""The demo hand's poses: all fingers straight, only the index straight, or the INDEX pose
+with the thumb tip brought onto the index tip (a PINCH)."""
+
+
 def hand_skeleton(pose: str) -> np.ndarray:
-    """(21, 3) keypoints in [m] in the hand frame for ``pose`` ``open`` or ``index``.
+    """(21, 3) keypoints in [m] in the hand frame for ``pose`` (one of :data:`POSES`).
 
     The thumb's first point is the CMC joint (keypoint 1); the others start at the MCP
     joints (keypoints 5, 9, 13, 17), MediaPipe's layout.
     """
-    if pose not in ("open", "index"):
-        raise InvalidInputError(choices_message("demo hand pose", pose, ("open", "index")))
+    if pose not in POSES:
+        raise InvalidInputError(choices_message("demo hand pose", pose, POSES))
+    if pose == "pinch":
+        points = hand_skeleton("index")
+        tip = points[8] + np.array([0.006, -0.004, -0.004])
+        points[2:5] = points[1] + np.linspace(0.4, 1.0, 3)[:, None] * (tip - points[1])
+        return points
     keypoints = [np.zeros(3)]
     for name in _ORDER:
         base, lengths, direction = _FINGERS[name]
