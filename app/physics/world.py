@@ -19,6 +19,8 @@ from app.physics.scene import FINGER_CLOSED_M, FINGER_OPEN_M, Scene
 
 PENETRATION_LIMIT_M = 0.02
 """A contact deeper than this [m] means the simulation is unstable."""
+RESTING_M_S = 0.02
+"""An object slower than this [m/s] rests (the success test waits for it)."""
 OFF_TABLE_M = 0.05
 """An object this far below W's plane [m] has fallen off the table."""
 
@@ -42,7 +44,7 @@ class PhysicsState:
     finger_q: (2,) finger slides [m] (l, r). tool_R: (3,) the grip site in R [m].
     objects: the objects' poses. bin_R / bin_W: (3,) the bin floor's centre in R / W [m].
     touching: objects a finger pad touches; grasped: the object both fingers touch, or None.
-    success: the task's object rests in the bin, released. fault: why the episode ended
+    success: the task's object rests in the bin (slower than ``RESTING_M_S``), released. fault: why the episode ended
     early (the robot holds), or None. episode: resets since the world was made. seed: the
     seed of this episode's poses.
     """
@@ -183,7 +185,9 @@ class PhysicsWorld:
         touching, grasped = self._contacts()
         task = objects[0]
         inside = np.all(np.abs(task.p_W[:2] - bin_W[:2]) < sc.config.bin_size_m / 2 - 0.005)
-        resting = task.p_W[2] < sc.config.bin_wall_m + sc.config.objects[0].size_m
+        dof = m.jnt_dofadr[m.body_jntadr[sc.object_bodies[0]]]
+        resting = (task.p_W[2] < sc.config.bin_wall_m + sc.config.objects[0].size_m
+                   and np.linalg.norm(d.qvel[dof:dof + 3]) < RESTING_M_S)
         success = bool(inside and resting and task.name not in touching and self._fault is None)
         return PhysicsState(
             time_s=float(d.time), arm_q=d.qpos[sc.arm_qpos].copy(),

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.config import SourceConfig
+from app.physics.world import PhysicsState
 from app.sim.demo_source import DemoPhase, DemoSource
 
 _FRAME_S = 1.0 / 30.0
@@ -35,6 +36,7 @@ class OperatorTiming:
     pinch_s: float = 0.5
     wait_timeout_s: float = 10.0
     near_m: float = 0.015
+    done_s: float = 3.0
 
 
 class PickPlaceOperatorSource(DemoSource):
@@ -44,11 +46,14 @@ class PickPlaceOperatorSource(DemoSource):
     pixels → W as the pipeline maps them). scene: returns the physics' latest
     :class:`app.physics.world.PhysicsState`. busy: True while a grasp or release runs.
     tool_W: the robot's tool point on W (3,) [m]. hover_m: the pick-and-place hover height.
+    on_done: called ``timing.done_s`` after each success (the demo starts a new episode);
+    a new episode (its ``episode`` counter changes) starts the plan over.
     """
 
-    def __init__(self, config: SourceConfig, mapper, scene: Callable[[], object],
+    def __init__(self, config: SourceConfig, mapper, scene: Callable[[], PhysicsState],
                  busy: Callable[[], bool], tool_W: Callable[[], np.ndarray],
-                 hover_m: float = 0.12, timing: OperatorTiming | None = None) -> None:
+                 hover_m: float = 0.12, timing: OperatorTiming | None = None,
+                 on_done: Callable[[], None] | None = None) -> None:
         script = tuple(DemoPhase(p, 1.0, (0.1, 0.1), (0.1, 0.1))
                        for p in ("open", "index", "pinch"))
         super().__init__(config, script=script)
@@ -65,6 +70,8 @@ class PickPlaceOperatorSource(DemoSource):
         self._goal_W: np.ndarray | None = None
         self._anchor_H: np.ndarray | None = None
         self._saw_busy = False
+        self._episode = -1
+        self._on_done = on_done
         self.attempts = 0
         """How many grasps the operator has started."""
 
@@ -77,11 +84,16 @@ class PickPlaceOperatorSource(DemoSource):
     def _advance(self, t: float) -> tuple[str, np.ndarray]:
         state = self._scene()
         tm = self.timing
+        if state.episode != self._episode:         # a new episode: start over
+            self._episode, self._step, self._stage_t = state.episode, "pick", None
         if self._stage_t is None:
             self._begin(t, state)
-        if self._step == "done":                   # stay with an open hand over the bin
-            return "open", self._anchor_H
         assert self._stage_t is not None and self._anchor_H is not None
+        if self._step == "done":                   # an open hand over the bin, then again
+            if self._on_done is not None and t - self._stage_t > tm.done_s:
+                self._stage_t = t
+                self._on_done()
+            return "open", self._anchor_H
         assert self._goal_W is not None
         elapsed = t - self._stage_t
         stage = self._stage
@@ -134,7 +146,9 @@ class PickPlaceOperatorSource(DemoSource):
             self._step = "done"
         else:
             self._step = "pick"
-        if self._step != "done":
+        if self._step == "done":
+            self._stage_t = t
+        else:
             self._begin(t, state)
 
     def _aim(self, goal_W: np.ndarray) -> np.ndarray:

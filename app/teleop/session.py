@@ -65,7 +65,7 @@ class TeleopSession:
         self.robot = RobotAdapter(self.controller, enabled=False, bridge=self.bridge)
         self.teleop = Teleop(self.mapper, self.gestures, self.robot)
         port, stage, self.pick_place = self._pick_and_place()
-        src = source if source is not None else open_source(config.source.spec, config.source)
+        src = source if source is not None else self._open_source(config.source.spec)
         self.pipeline = Pipeline(src, tracker if tracker is not None else
                                  LazyTracker(config.pipeline), stage, self.mapper,
                                  port, config.pipeline)
@@ -82,6 +82,23 @@ class TeleopSession:
         pick_place = PickPlacePort(self.robot, self.physics)
         return pick_place, ObservedGestures(self.gestures, pick_place.on_command), pick_place
 
+    def _open_source(self, spec: str) -> FrameSource:
+        """``spec``'s source; with the physics, ``demo`` is the scripted operator doing the
+        task (``app.sim.pick_place_operator``) instead of the demo's four points."""
+        if self.physics is None or spec != "demo":
+            return open_source(spec, self.config.source)
+        from app.sim.pick_place_operator import PickPlaceOperatorSource
+
+        def busy() -> bool:
+            return self.pick_place is not None and self.pick_place.state().action is not None
+
+        def tool_W() -> np.ndarray:
+            return self.controller.workspace.to_workspace(np.asarray(self.robot.view().tool_R))
+
+        physics = self.physics
+        return PickPlaceOperatorSource(self.config.source, self.mapper, physics.state, busy,
+                                       tool_W, on_done=self.new_episode)
+
     def new_episode(self, seed: int | None = None) -> None:
         """Physics only: the robot holds, the scene resets (objects drawn from the next
         seed, or ``seed``), any grasp or release is forgotten."""
@@ -90,6 +107,17 @@ class TeleopSession:
         self.robot.hold("new episode: the scene was reset")
         self.pick_place.new_episode()
         self.physics.new_episode(seed)
+
+    def physical(self, snap):
+        """``snap`` as the physics has it (``--bridge mujoco``): the arm at its simulated
+        joints, the gripper as the fingers are commanded (the page draws these)."""
+        if self.physics is None:
+            return snap
+        from dataclasses import replace
+
+        state = self.physics.state()
+        return replace(snap, robot=replace(snap.robot, q=state.arm_q),
+                       gesture=replace(snap.gesture, gripper_closed=state.gripper_closed))
 
     # -- lifecycle -----------------------------------------------------------------------
     def start(self) -> None:
@@ -143,7 +171,7 @@ class TeleopSession:
 
     def switch_source(self, spec: str) -> FrameSource:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
-        source = open_source(spec, self.config.source)
+        source = self._open_source(spec)
         self.pipeline.switch_source(source)
         return source
 

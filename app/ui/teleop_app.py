@@ -89,6 +89,7 @@ class TeleopApp:
         self.tabs: AppTabs | None = None
         self.wizard = None
         self.record_panel: RecordPanel | None = None  # with --dataset / --mcap
+        self.physics_panel = None  # with --bridge mujoco
         self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
                           on_error=self._ui_failed)
         self._last_seq = -1
@@ -238,6 +239,7 @@ class TeleopApp:
                 self.page.viewers.add_part(server.gui.add_folder("Record"),
                                            record_panel.controls)
                 self.record_panel = record_panel
+            self.physics_panel = self._mount_physics(server)
             self.robot_note = server.gui.add_markdown(display.note)
         with calibration:
             source = self.pipeline.source
@@ -248,6 +250,17 @@ class TeleopApp:
         scene_controls = () if self.wizard is None else self.wizard.robot.scene_controls
         self.page.viewers.add_part(calibration, lambda client: ViewOnlyVeil(
             client, self.arbiter, scene_controls))
+
+    def _mount_physics(self, server: viser.ViserServer):
+        """With ``--bridge mujoco``: the scene's objects in the 3-D view and the Scene folder."""
+        if self.session.physics is None:
+            return None
+        from app.ui.physics_panel import PhysicsPanel, PhysicsSceneView
+
+        self.physics_view = PhysicsSceneView(server, self.session.physics.world.scene)
+        panel = PhysicsPanel(self.session, self.gate)
+        self.page.viewers.add_part(server.gui.add_folder("Scene"), panel.controls)
+        return panel
 
     def _source_spec(self) -> str:
         source = self.pipeline.source
@@ -299,7 +312,12 @@ class TeleopApp:
         assert self.server is not None
         if self.record_panel is not None:
             self.record_panel.refresh()  # read once; each viewer's Record folder shows it
+        if self.physics_panel is not None:
+            self.physics_panel.refresh()
+            snap = self.session.physical(snap)
         with self.server.atomic():
+            if self.physics_panel is not None:
+                self.physics_view.update(self.session.physics.state())
             self.scene.update(snap)
             self.page.update(snap, self.pipeline.source, self._source_spec(),
                              snap.seq != self._last_seq)

@@ -1,0 +1,76 @@
+"""The served page with ``--bridge mujoco``: the table, the bin and the objects are drawn at
+their physics poses and follow them; the Scene folder shows the task, what the gripper
+holds and the success; only the viewer in control may start a new episode."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "app"))
+from apphelpers import free_port  # noqa: E402
+
+from app.config import AppConfig, ServerConfig, SourceConfig  # noqa: E402
+
+pytestmark = pytest.mark.slow  # a served app with the physics: about 20 s
+
+
+@pytest.fixture(scope="module")
+def physics_app(sawyer_meshes):
+    from app.ui import TeleopApp
+
+    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+                    source=SourceConfig(spec="demo"), bridge="mujoco")
+    app = TeleopApp(cfg)
+    app.start()
+    yield app
+    app.stop()
+
+
+def _nodes(app) -> dict:
+    return {n: h for n, h in app.server.scene._handle_from_node_name.items()
+            if n.startswith("/physics/")}
+
+
+def test_the_page_draws_the_scene_and_shows_the_task_succeed(physics_app):
+    app = physics_app
+    nodes = _nodes(app)
+    assert {"/physics/table", "/physics/bin_floor", "/physics/red_cube_geom",
+            "/physics/yellow_cylinder_geom"} <= set(nodes)
+    start = app.session.physics.state().object("red_cube").p_R
+    cube = nodes["/physics/red_cube_geom"]
+    assert np.allclose(cube.position, start, atol=1e-3)
+    assert "put the red cube in the bin" in app.physics_panel.view.text
+    app.session.robot.set_enabled(True)                # the deadman, as the controller would
+    deadline = time.monotonic() + 180
+    held = False
+    while time.monotonic() < deadline and not app.physics_panel.view.success:
+        held |= "holding the red cube" in app.physics_panel.view.text
+        time.sleep(0.05)
+    assert app.physics_panel.view.success and "Success" in app.physics_panel.view.text
+    assert held                                         # the grasp indicator showed it
+    now = app.session.physics.state().object("red_cube").p_R
+    assert np.linalg.norm(now - start) > 0.05           # the drawn cube moved with it
+    time.sleep(0.3)                                     # a few page updates later
+    assert np.allclose(cube.position, app.session.physics.state().object("red_cube").p_R,
+                       atol=2e-3)
+
+
+def test_only_the_viewer_in_control_starts_a_new_episode(physics_app):
+    app = physics_app
+    before = app.session.physics.state().episode
+    app.arbiter.take_viewer(101)
+    app.physics_panel.new_episode(SimpleNamespace(client_id=202, client=None))  # not in control
+    time.sleep(0.2)
+    assert app.session.physics.state().episode == before
+    app.physics_panel.new_episode(SimpleNamespace(client_id=101, client=None))
+    deadline = time.monotonic() + 5
+    while app.session.physics.state().episode == before and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert app.session.physics.state().episode == before + 1
+    assert not app.session.physics.state().success
