@@ -46,7 +46,7 @@ class PhysicsState:
     touching: objects a finger pad touches; grasped: the object both fingers touch, or None.
     success: the task's object rests in the bin (slower than ``RESTING_M_S``), released. fault: why the episode ended
     early (the robot holds), or None. episode: resets since the world was made. seed: the
-    seed of this episode's poses.
+    seed of this episode's poses. qpos / mocap_pos: the whole state's positions (to draw it).
     """
 
     time_s: float
@@ -63,6 +63,8 @@ class PhysicsState:
     fault: str | None
     episode: int
     seed: int
+    qpos: np.ndarray
+    mocap_pos: np.ndarray
 
     def environment_state(self) -> np.ndarray:
         """(7 × objects,) float32: each object's p_R [m] and quaternion, in scene order
@@ -195,7 +197,8 @@ class PhysicsWorld:
             tool_R=d.site_xpos[sc.tool_site].copy(), objects=tuple(objects),
             bin_R=bin_R, bin_W=bin_W, touching=tuple(sorted(touching)),
             grasped=next(iter(sorted(grasped)), None), gripper_closed=self._closed,
-            success=success, fault=self._fault, episode=self._episode, seed=self._seed)
+            success=success, fault=self._fault, episode=self._episode, seed=self._seed,
+            qpos=d.qpos.copy(), mocap_pos=d.mocap_pos.copy())
 
 
 def _quat_W_yaw(R_W: np.ndarray, yaw: float) -> np.ndarray:

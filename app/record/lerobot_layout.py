@@ -41,6 +41,11 @@ TARGET_KEY = "observation.target_R"
 LATENCY_KEY = "observation.latency_ms"
 CAPTURE_TIME_KEY = "observation.capture_time_s"
 SOURCE_FRAME_KEY = "observation.source_frame_index"
+SCENE_CAMERA_KEY = "observation.images.scene"
+ENV_STATE_KEY = "observation.environment_state"
+REWARD_KEY = "next.reward"
+SUCCESS_KEY = "next.success"
+DONE_KEY = "next.done"
 INDEX_KEYS = ("timestamp", "frame_index", "episode_index", "index", "task_index")
 
 LATENCY_NAMES = ("capture", "perception", "gestures", "mapping", "ik", "send")
@@ -53,11 +58,37 @@ def chunk_file(episode_index: int) -> tuple[int, int]:
 
 
 def episode_paths(root: Path, episode_index: int) -> dict[str, Path]:
-    """The three files of one saved episode: ``data``, ``video``, ``meta``."""
+    """The files of one saved episode: ``data``, ``video`` (the camera), ``meta`` and the
+    scene camera's ``scene_video`` (written only with the physics)."""
     c, f = chunk_file(episode_index)
     return {"data": root / DATA_PATH.format(chunk_index=c, file_index=f),
             "video": root / VIDEO_PATH.format(video_key=CAMERA_KEY, chunk_index=c, file_index=f),
-            "meta": root / EPISODES_PATH.format(chunk_index=c, file_index=f)}
+            "meta": root / EPISODES_PATH.format(chunk_index=c, file_index=f),
+            "scene_video": root / VIDEO_PATH.format(video_key=SCENE_CAMERA_KEY, chunk_index=c,
+                                                    file_index=f)}
+
+
+def video_feature(height: int, width: int, fps: int) -> dict:
+    """One H.264 video key's entry in ``features``."""
+    return {"dtype": "video", "shape": [height, width, 3],
+            "names": ["height", "width", "channels"],
+            "info": {"video.height": height, "video.width": width, "video.codec": "h264",
+                     "video.pix_fmt": "yuv420p", "video.is_depth_map": False,
+                     "video.fps": fps, "video.channels": 3, "has_audio": False}}
+
+
+def scene_features(object_names: tuple[str, ...], scene_size: tuple[int, int] | None,
+                   fps: int) -> dict:
+    """The physics scene's keys: object poses, reward / success / done, and the scene
+    camera's video when ``scene_size`` (height, width) [px] is given."""
+    names = [f"{o}.{c}" for o in object_names for c in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+    out = {ENV_STATE_KEY: {"dtype": "float32", "shape": [len(names)], "names": names},
+           REWARD_KEY: {"dtype": "float32", "shape": [1], "names": None},
+           SUCCESS_KEY: {"dtype": "bool", "shape": [1], "names": None},
+           DONE_KEY: {"dtype": "bool", "shape": [1], "names": None}}
+    if scene_size is not None:
+        out[SCENE_CAMERA_KEY] = video_feature(scene_size[0], scene_size[1], fps)
+    return out
 
 
 def make_features(joint_names: tuple[str, ...], height: int, width: int, fps: int) -> dict:
@@ -65,12 +96,7 @@ def make_features(joint_names: tuple[str, ...], height: int, width: int, fps: in
     q_names = [*joint_names, "gripper"]
     n = len(q_names)
     return {
-        CAMERA_KEY: {"dtype": "video", "shape": [height, width, 3],
-                     "names": ["height", "width", "channels"],
-                     "info": {"video.height": height, "video.width": width,
-                              "video.codec": "h264", "video.pix_fmt": "yuv420p",
-                              "video.is_depth_map": False, "video.fps": fps,
-                              "video.channels": 3, "has_audio": False}},
+        CAMERA_KEY: video_feature(height, width, fps),
         STATE_KEY: {"dtype": "float32", "shape": [n], "names": q_names},
         ACTION_KEY: {"dtype": "float32", "shape": [n], "names": q_names},
         KEYPOINTS_KEY: {"dtype": "float32", "shape": [21, 2], "names": ["keypoint", "uv"]},

@@ -38,18 +38,39 @@ class SavedEpisode:
     task: str
 
 
-class _Episode:
-    """The episode in progress: rows in memory, the video in the staging folder."""
+class _VideoTrack:
+    """One video key of the episode in progress: its MP4 and its running colour stats."""
 
-    def __init__(self, staging: Path, task: str, index: int) -> None:
-        self.staging, self.task, self.index = staging, task, index
-        self.rows: list[RecordSample] = []
-        self.video: Mp4Writer | None = None
+    def __init__(self, path: Path, width: int, height: int, fps: int) -> None:
+        self.video = Mp4Writer(path, width, height, fps)
         self.rgb_sum = np.zeros(3)
         self.rgb_sumsq = np.zeros(3)
         self.rgb_lo = np.ones(3)
         self.rgb_hi = np.zeros(3)
         self.pixels = 0
+
+    def add(self, image_bgr: np.ndarray) -> None:
+        self.video.add(image_bgr)
+        small = image_bgr[::8, ::8, ::-1].reshape(-1, 3).astype(np.float64) / 255.0
+        self.rgb_sum += small.sum(axis=0)
+        self.rgb_sumsq += (small**2).sum(axis=0)
+        self.rgb_lo = np.minimum(self.rgb_lo, small.min(axis=0))
+        self.rgb_hi = np.maximum(self.rgb_hi, small.max(axis=0))
+        self.pixels += small.shape[0]
+
+    def stats(self, frames: int) -> dict:
+        return S.image_stats(self.rgb_sum, self.rgb_sumsq, self.rgb_lo, self.rgb_hi,
+                             self.pixels, frames)
+
+
+class _Episode:
+    """The episode in progress: rows in memory, the videos in the staging folder."""
+
+    def __init__(self, staging: Path, task: str, index: int) -> None:
+        self.staging, self.task, self.index = staging, task, index
+        self.rows: list[RecordSample] = []
+        self.video: _VideoTrack | None = None
+        self.scene_video: _VideoTrack | None = None
 
 
 class LeRobotWriter:
@@ -110,25 +131,34 @@ class LeRobotWriter:
         if ep is None:
             raise InvalidInputError("no episode is being recorded; start one first")
         image = sample.image_bgr
+        scene = sample.scene
         if ep.video is None:
             self._check_compatible(sample)
             h, w = image.shape[:2]
-            ep.video = Mp4Writer(ep.staging / "video.mp4", w, h, self.fps)
+            ep.video = _VideoTrack(ep.staging / "video.mp4", w, h, self.fps)
+            features = self.info["features"] if self.info is not None else {}
+            if L.SCENE_CAMERA_KEY in features:
+                sh, sw = features[L.SCENE_CAMERA_KEY]["shape"][:2]
+                ep.scene_video = _VideoTrack(ep.staging / "scene.mp4", sw, sh, self.fps)
+        assert self.info is not None
+        if (scene is None) == (L.ENV_STATE_KEY in self.info["features"]):
+            raise InvalidInputError("every frame of a dataset must carry the physics scene, "
+                                    "or none")
         ep.video.add(image)
-        small = image[::8, ::8, ::-1].reshape(-1, 3).astype(np.float64) / 255.0
-        ep.rgb_sum += small.sum(axis=0)
-        ep.rgb_sumsq += (small**2).sum(axis=0)
-        ep.rgb_lo = np.minimum(ep.rgb_lo, small.min(axis=0))
-        ep.rgb_hi = np.maximum(ep.rgb_hi, small.max(axis=0))
-        ep.pixels += small.shape[0]
+        if ep.scene_video is not None:
+            if scene is None or scene.image_rgb is None:
+                raise InvalidInputError("this episode records the scene camera: a frame "
+                                        "without its image cannot be added")
+            ep.scene_video.add(np.ascontiguousarray(scene.image_rgb[:, :, ::-1]))
         ep.rows.append(replace_image(sample))
 
     def discard(self) -> None:
         """Drop the episode in progress; the dataset is as before it began."""
         ep, self._episode = self._episode, None
         if ep is not None:
-            if ep.video is not None:
-                ep.video.close()
+            for track in (ep.video, ep.scene_video):
+                if track is not None:
+                    track.video.close()
             shutil.rmtree(ep.staging, ignore_errors=True)
 
     def save(self) -> SavedEpisode | None:
@@ -139,7 +169,9 @@ class LeRobotWriter:
             self.discard()
             return None
         assert ep.video is not None
-        ep.video.close()
+        ep.video.video.close()
+        if ep.scene_video is not None:
+            ep.scene_video.video.close()
         task_index = self._tasks.get(ep.task, len(self._tasks))
         table, ep_stats = self._episode_table(ep, task_index)
         paths = L.episode_paths(self.root, ep.index)
@@ -147,8 +179,10 @@ class LeRobotWriter:
         n = len(ep.rows)
         meta = self._episode_row(ep, n, ep_stats)
         pq.write_table(meta, ep.staging / "meta.parquet")
-        for key, name in (("data", "data.parquet"), ("video", "video.mp4"),
-                          ("meta", "meta.parquet")):
+        files = [("data", "data.parquet"), ("video", "video.mp4"), ("meta", "meta.parquet")]
+        if ep.scene_video is not None:
+            files.insert(2, ("scene_video", "scene.mp4"))
+        for key, name in files:
             paths[key].parent.mkdir(parents=True, exist_ok=True)
             _fsync(ep.staging / name)  # on disk before info.json can name it
             os.replace(ep.staging / name, paths[key])
@@ -194,24 +228,38 @@ class LeRobotWriter:
             "index": np.arange(first_index, first_index + n, dtype=np.int64),
             "task_index": np.full(n, task_index, np.int64),
         }
+        if rows[0].scene is not None:
+            scenes = [r.scene for r in rows if r.scene is not None]
+            done = np.zeros(n, bool)
+            done[-1] = True                         # the episode ends after its last frame
+            cols[L.ENV_STATE_KEY] = np.stack([c.environment_state for c in scenes]
+                                             ).astype(np.float32)
+            cols[L.REWARD_KEY] = np.array([c.reward for c in scenes], np.float32)
+            cols[L.SUCCESS_KEY] = np.array([c.success for c in scenes], bool)
+            cols[L.DONE_KEY] = done
         arrays = {k: _arrow_column(v) for k, v in cols.items()}
         ep_stats = {k: S.vector_stats(v if v.ndim > 1 else v[:, None]) for k, v in cols.items()}
-        ep_stats[L.CAMERA_KEY] = S.image_stats(ep.rgb_sum, ep.rgb_sumsq, ep.rgb_lo, ep.rgb_hi,
-                                               ep.pixels, n)
+        assert ep.video is not None
+        ep_stats[L.CAMERA_KEY] = ep.video.stats(n)
+        if ep.scene_video is not None:
+            ep_stats[L.SCENE_CAMERA_KEY] = ep.scene_video.stats(n)
         return pa.table(arrays), ep_stats
 
     def _episode_row(self, ep: _Episode, n: int, ep_stats: dict) -> pa.Table:
         c, f = L.chunk_file(ep.index)
-        video = f"videos/{L.CAMERA_KEY}"
         row: dict[str, list] = {
             "episode_index": [ep.index], "tasks": [[ep.task]], "length": [n],
             "data/chunk_index": [c], "data/file_index": [f],
             "dataset_from_index": [self.total_frames],
             "dataset_to_index": [self.total_frames + n],
-            f"{video}/chunk_index": [c], f"{video}/file_index": [f],
-            f"{video}/from_timestamp": [0.0], f"{video}/to_timestamp": [n / self.fps],
-            "meta/episodes/chunk_index": [c], "meta/episodes/file_index": [f],
         }
+        keys = [L.CAMERA_KEY] + ([L.SCENE_CAMERA_KEY] if ep.scene_video is not None else [])
+        for key in keys:
+            video = f"videos/{key}"
+            row.update({f"{video}/chunk_index": [c], f"{video}/file_index": [f],
+                        f"{video}/from_timestamp": [0.0],
+                        f"{video}/to_timestamp": [n / self.fps]})
+        row.update({"meta/episodes/chunk_index": [c], "meta/episodes/file_index": [f]})
         for key, st in ep_stats.items():
             for name, value in st.items():
                 row[f"stats/{key}/{name}"] = [np.asarray(value).tolist()]
@@ -242,7 +290,7 @@ class LeRobotWriter:
         """Remove what a crash left: the staging folder and files of uncommitted episodes."""
         shutil.rmtree(self.root / L.STAGING_DIR, ignore_errors=True)
         keep = self.total_episodes
-        for pattern in ("data/chunk-*/file-*.parquet", f"videos/{L.CAMERA_KEY}/chunk-*/file-*.mp4",
+        for pattern in ("data/chunk-*/file-*.parquet", "videos/*/chunk-*/file-*.mp4",
                         "meta/episodes/chunk-*/file-*.parquet"):
             for path in self.root.glob(pattern):
                 chunk = int(path.parent.name.split("-")[1])
@@ -253,12 +301,24 @@ class LeRobotWriter:
     def _check_compatible(self, sample: RecordSample) -> None:
         h, w = sample.image_bgr.shape[:2]
         features = L.make_features(sample.joint_names, h, w, self.fps)
+        scene = sample.scene
+        if scene is not None:
+            size = None if scene.image_rgb is None else scene.image_rgb.shape[:2]
+            features.update(L.scene_features(scene.object_names, size, self.fps))
         if self.info is None:
             self.info = L.new_info(features, self.fps, self.robot_type, self.repo_id)
             self.info["handsfree"]["gestures"] = list(GESTURE_NAMES)
             return
         have = self.info["features"]
-        for key in (L.CAMERA_KEY, L.STATE_KEY):
+        if set(have) != set(features):
+            self.discard()
+            raise ConfigError(f"{self.root} holds the keys {sorted(set(have) - set(features))} "
+                              f"this recording lacks, or lacks {sorted(set(features) - set(have))}"
+                              " (a physics scene's episodes and plain ones do not mix): choose "
+                              "a new folder")
+        for key in (L.CAMERA_KEY, L.STATE_KEY, L.ENV_STATE_KEY, L.SCENE_CAMERA_KEY):
+            if key not in features:
+                continue
             if have.get(key, {}).get("shape") != features[key]["shape"] or \
                     have.get(key, {}).get("names") != features[key]["names"]:
                 self.discard()

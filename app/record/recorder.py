@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from app.errors import ConfigError
 from app.record.episode import EpisodeModel, EpisodeStatus
-from app.record.sample import sample_of
+from app.record.sample import SceneSample, sample_of
 from app.types import Gesture
 from app.write_queue import WriteQueue
 
@@ -44,15 +44,19 @@ class Recorder:
     measured_q: returns the bridge's measured joints (n,) [rad] or None; called in the
         pipeline thread, so it must be cheap (a property read).
     max_frames: frames waiting for the writer at most.
+    scene: returns the physics scene's :class:`~app.record.sample.SceneSample` of now, or
+        None (no physics); called in the pipeline thread, so it must be cheap.
     """
 
     def __init__(self, dataset=None, mcap=None,
                  measured_q: Callable[[], np.ndarray | None] = lambda: None,
-                 max_frames: int = 64, auto: AutoSplit | None = None) -> None:
+                 max_frames: int = 64, auto: AutoSplit | None = None,
+                 scene: Callable[[], SceneSample | None] = lambda: None) -> None:
         self.dataset = dataset
         self.mcap = mcap
         self.auto = auto or AutoSplit()
         self._measured_q = measured_q
+        self._scene = scene
         self.model = EpisodeModel(0 if dataset is None else dataset.total_episodes)
         self._last_frame: tuple[str, int] | None = None
         self._last_gesture = Gesture.NONE
@@ -114,7 +118,7 @@ class Recorder:
             status = self.model.status
         if not status.recording and self.mcap is None:
             return
-        item = ("frame", snap, self._measured_q(), status.recording)
+        item = ("frame", snap, self._measured_q(), status.recording, self._scene())
         if self._queue.offer(item):
             if status.recording:
                 self.model.count_frame()
@@ -142,11 +146,12 @@ class Recorder:
     def _handle(self, item: tuple) -> None:
         kind = item[0]
         if kind == "frame":
-            _, snap, measured, to_dataset = item
+            _, snap, measured, to_dataset, scene = item
             sample = sample_of(snap, measured, snap.gesture.gripper_closed,
                                with_hud=self.mcap is not None)
             if sample is None:
                 return
+            sample = replace(sample, scene=scene)
             if to_dataset and self.dataset is not None and self.dataset.recording:
                 self.dataset.add(sample)
             if self.mcap is not None:

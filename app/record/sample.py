@@ -20,6 +20,27 @@ GESTURE_NAMES: tuple[str, ...] = tuple(g.value for g in Gesture)
 
 
 @dataclass(frozen=True)
+class SceneSample:
+    """What the physics scene adds to a frame (``--bridge mujoco``).
+
+    object_names: the scene's objects, in ``environment_state`` order.
+    environment_state: (7 × objects,) each object's position in R [m] and quaternion.
+    success: the task's success test holds on this frame; reward: 1.0 then, else 0.0.
+    image_rgb: (h, w, 3) uint8 from the scene camera (shared, read-only), or None when the
+        camera is off.
+    """
+
+    object_names: tuple[str, ...]
+    environment_state: np.ndarray
+    success: bool
+    image_rgb: np.ndarray | None = None
+
+    @property
+    def reward(self) -> float:
+        return 1.0 if self.success else 0.0
+
+
+@dataclass(frozen=True)
 class RecordSample:
     """What one frame adds to a recording.
 
@@ -36,6 +57,7 @@ class RecordSample:
     tool_R: (3,) the tool position in R [m].
     latencies_ms: per-stage latencies of this frame [ms].
     hud: the HUD state as JSON-ready dict (``StateSnapshot.to_json``), for MCAP.
+    scene: the physics scene's part, or None without the physics.
     """
 
     t_s: float
@@ -50,6 +72,7 @@ class RecordSample:
     tool_R: np.ndarray
     latencies_ms: dict[str, float]
     hud: dict | None = None
+    scene: SceneSample | None = None
 
     @property
     def gesture_id(self) -> int:

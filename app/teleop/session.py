@@ -27,6 +27,7 @@ from app.teleop.robot_port import RobotAdapter, TimedBridge
 from app.teleop.stages import LazyTracker, make_commander
 
 if TYPE_CHECKING:
+    from app.physics.recording import SceneRecording
     from app.record.recorder import Recorder
     from app.robot.bridges.mujoco import MujocoBridge
 
@@ -71,6 +72,7 @@ class TeleopSession:
                                  port, config.pipeline)
         self.recorder: FrameRecorder | None = None
         self.episodes: Recorder | None = None  # with --dataset / --mcap, built by start()
+        self.scene_recording: SceneRecording | None = None  # physics + --dataset
 
     def _pick_and_place(self):
         """With the physics: the pipeline's robot port and gesture stage go through
@@ -132,10 +134,16 @@ class TeleopSession:
         from app.record.setup import make_recorder
 
         c = self.config
+        scene = None
+        if self.physics is not None and c.dataset is not None:
+            from app.physics.recording import SceneRecording
+
+            self.scene_recording = SceneRecording(self.physics)
+            scene = self.scene_recording.sample
         self.episodes = make_recorder(
             c.dataset, c.dataset_repo_id, c.mcap, c.source.fps,
             lambda: self.controller.state.measured_q,
-            AutoSplit(c.record_split_on_fist, c.record_max_episode_s))
+            AutoSplit(c.record_split_on_fist, c.record_max_episode_s), scene=scene)
         if self.episodes is not None:
             self.pipeline.add_listener(self.episodes.on_snapshot)
 
@@ -160,6 +168,8 @@ class TeleopSession:
             self.recorder.close()
         if self.episodes is not None:
             self.episodes.close()
+        if self.scene_recording is not None:
+            self.scene_recording.stop()
         self.controller.stop()
 
     # -- what the operator changes -------------------------------------------------------

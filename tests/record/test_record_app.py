@@ -182,7 +182,8 @@ def _serve_demo(root: Path):
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     proc = subprocess.Popen(
         [sys.executable, "-m", "app.cli", "serve", "--source", "demo", "--host", "127.0.0.1",
-         "--port", str(port), "--api-port", str(api_port), "--dataset", str(root)],
+         "--port", str(port), "--api-port", str(api_port), "--dataset", str(root),
+         "--bridge", "sim"],  # the kinematic arm: these tests are about the recording
         cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     api = f"http://127.0.0.1:{api_port}"
     try:
