@@ -1,0 +1,48 @@
+"""The scene camera renders the physics scene offscreen; without an offscreen OpenGL it is
+off with a one-line note, never a crash, and the recording goes on without its video."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from app.physics.recording import SceneRecording
+from app.physics.scene_camera import SceneCamera
+from app.physics.world import PhysicsWorld
+from app.robot.bridges.mujoco import MujocoBridge
+
+pytestmark = pytest.mark.slow  # builds the scene (about 2 s)
+
+
+def test_without_opengl_the_camera_is_off_with_a_note(scene, sawyer_model, monkeypatch, capsys):
+    def no_gl(*args, **kwargs):
+        raise RuntimeError("eglInitialize failed")
+
+    monkeypatch.setattr(mujoco, "Renderer", no_gl)
+    bridge = MujocoBridge(PhysicsWorld(scene, sawyer_model.home_q))
+    recording = SceneRecording(bridge)
+    assert recording.camera is None
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "scene camera off" in err and "libegl1" in err
+    sample = recording.sample()
+    assert sample.image_rgb is None and sample.environment_state.shape == (28,)
+    camera = SceneCamera(scene, bridge.state)
+    assert camera.render_now(bridge.state()) is None and "eglInitialize" in camera.note
+
+
+def test_the_camera_sees_the_objects_move(scene, sawyer_model):
+    world = PhysicsWorld(scene, sawyer_model.home_q)
+    camera = SceneCamera(scene, lambda: world.state)
+    try:
+        before = camera.render_now(world.state)
+        if before is None:
+            pytest.skip(f"no offscreen OpenGL here: {camera.note}")
+        adr = scene.object_qpos[0]
+        world.data.qpos[adr:adr + 3] += scene.workspace.T_robot_workspace[:3, 0] * 0.15
+        world.step(1)
+        after = camera.render_now(world.state)
+    finally:
+        camera.close()
+    assert before.shape == (240, 320, 3) and before.std() > 5
+    assert np.abs(after.astype(int) - before.astype(int)).sum(axis=2).astype(bool).mean() > 0.002
