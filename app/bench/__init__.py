@@ -1,4 +1,4 @@
-"""``handsfree bench perception|ik|e2e``: speed measurements, as medians and percentiles.
+"""``handsfree bench perception|ik|e2e|sim``: speed measurements, as medians and percentiles.
 
 Each benchmark lives in its own module with ``cli(argv) -> int`` and prints a Markdown
 table that can be pasted into the README as measured.
@@ -14,6 +14,7 @@ BENCHMARKS = {
     "perception": "app.bench.perception",
     "ik": "app.bench.ik",
     "e2e": "app.bench.e2e",
+    "sim": "app.bench.sim",
 }
 
 

@@ -127,13 +127,15 @@ class PointingCommander(Commander):
 
 
 def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: float,
-            photos: list[bytes] | None, pointing: bool = False, tracker=None) -> dict:
+            photos: list[bytes] | None, pointing: bool = False, tracker=None,
+            bridge: str = "sim") -> dict:
     """Run the app on one input and return its figures.
 
     photos: JPEGs pushed in turn (1 s each) through a push source and the HandTracker, or
     None for the demo operator. pointing: replace the gesture classification by
     :class:`PointingCommander` (photos only). tracker: the hand tracker to use (reset
-    first; so that runs share loaded models), else the app's own.
+    first; so that runs share loaded models), else the app's own. bridge: the robot
+    (``sim``, or ``mujoco``: then the figures add the physics' real-time factor ``rtf``).
     """
     from app.ui import TeleopApp
 
@@ -141,8 +143,8 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
     if tracker is not None:
         tracker.reset()
     app = TeleopApp(AppConfig(server=ServerConfig(port=0, api_port=0),
-                              source=SourceConfig(spec="demo", fps=fps)), source=source,
-                    tracker=tracker)
+                              source=SourceConfig(spec="demo", fps=fps), bridge=bridge),
+                    source=source, tracker=tracker)
     if pointing:
         app.gestures.commander = PointingCommander(K=app.mapper.profile.camera.K)
     app.bridge.keep_history(int(200 * (duration_s + warmup_s + 5)))
@@ -185,11 +187,14 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
     time.sleep(warmup_s)
     rss0, ui0, counts0 = _rss_mb(), app.ui_updates, list(clients.counts)
     frames0 = app.pipeline.source.stats.frames
+    physics = app.session.physics
+    sim0 = physics.simulated_s if physics is not None else 0.0
     t0 = time.monotonic()
     recording.set()
     time.sleep(duration_s)
     recording.clear()
     elapsed = time.monotonic() - t0
+    rtf = (physics.simulated_s - sim0) / elapsed if physics is not None else float("nan")
     ui_hz = (app.ui_updates - ui0) / elapsed
     per_viewer = [(c - c0) / elapsed for c, c0 in zip(clients.counts, counts0)]
     frames_in = (app.pipeline.source.stats.frames - frames0) / elapsed
@@ -211,7 +216,7 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
     return {"label": label, "target": summarize_ms(to_target), "command": summarize_ms(to_command),
             "ui_hz": ui_hz, "viewer_hz": min(per_viewer) if per_viewer else float("nan"),
             "frames_hz": frames_in, "processed_hz": len(arrivals) / elapsed,
-            "rss_growth_mb": rss1 - rss0, "duration_s": elapsed}
+            "rss_growth_mb": rss1 - rss0, "duration_s": elapsed, "rtf": rtf}
 
 
 def cli(argv: list[str]) -> int:

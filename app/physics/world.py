@@ -22,6 +22,8 @@ PENETRATION_LIMIT_M = 0.02
 RESTING_M_S = 0.02
 """An object slower than this [m/s] rests (the success test waits for it)."""
 OFF_TABLE_M = 0.05
+_BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+              mujoco.mjtWarning.mjWARN_BADQACC)
 """An object this far below W's plane [m] has fallen off the table."""
 
 
@@ -95,6 +97,14 @@ class PhysicsWorld:
         self._seed = scene.config.seed
         self._closed = False
         self._fault: str | None = None
+        adr = np.array(scene.object_qpos)
+        self._object_pos = adr[:, None] + np.arange(3)
+        self._object_quat = adr[:, None] + np.arange(3, 7)
+        m = self.model
+        self._task_dof = int(m.jnt_dofadr[m.body_jntadr[scene.object_bodies[0]]])
+        self._geom_object = dict(zip(scene.object_geoms, scene.object_names))
+        self._pad_side = {g: ("l" if "l_finger" in m.body(int(m.geom_bodyid[g])).name else "r")
+                          for g in scene.pad_geoms}
         self.state = self.reset(scene.config.seed)
 
     # -- inputs ----------------------------------------------------------------------------
@@ -147,54 +157,63 @@ class PhysicsWorld:
         return self._fault
 
     # -- what happened ---------------------------------------------------------------------
+    def _objects_W(self) -> tuple[np.ndarray, np.ndarray]:
+        """(k, 3) the objects' centres in R and in W [m] (one matrix product)."""
+        p_R = self.data.qpos[self._object_pos]
+        T = self.scene.workspace.T_workspace_robot
+        return p_R, p_R @ T[:3, :3].T + T[:3, 3]
+
     def _check(self) -> str | None:
         d, sc = self.data, self.scene
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        bad = sum(int(d.warning[w].number) for w in _BAD_STATE)
+        if bad or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            # MuJoCo resets a non-finite state to the model's defaults and warns
             return "the simulation went unstable (non-finite state); press New episode"
-        for i in range(d.ncon):
-            if d.contact[i].dist < -PENETRATION_LIMIT_M:
-                return (f"the simulation went unstable (penetration of "
-                        f"{-d.contact[i].dist * 1e3:.0f} mm); press New episode")
-        for name, adr in zip(sc.object_names, sc.object_qpos):
-            if sc.workspace.to_workspace(d.qpos[adr:adr + 3])[2] < -OFF_TABLE_M:
-                return f"the {name.replace('_', ' ')} fell off the table; press New episode"
+        if d.ncon:
+            deepest = float(np.min(d.contact.dist[:d.ncon]))
+            if deepest < -PENETRATION_LIMIT_M:
+                return (f"the simulation went unstable (penetration of {-deepest * 1e3:.0f} "
+                        "mm); press New episode")
+        low = np.flatnonzero(self._objects_W()[1][:, 2] < -OFF_TABLE_M)
+        if low.size:
+            name = sc.object_names[int(low[0])].replace("_", " ")
+            return f"the {name} fell off the table; press New episode"
         return None
 
     def _contacts(self) -> tuple[set[str], set[str]]:
         """(objects touched by any finger, objects touched by both fingers)."""
-        m, d, sc = self.model, self.data, self.scene
-        geom_to_obj = dict(zip(sc.object_geoms, sc.object_names))
+        d = self.data
+        if not d.ncon:
+            return set(), set()
+        g = np.stack([d.contact.geom1[:d.ncon], d.contact.geom2[:d.ncon]], axis=1)
         side: dict[str, set[str]] = {}
-        for i in range(d.ncon):
-            g1, g2 = int(d.contact[i].geom1), int(d.contact[i].geom2)
-            for pad, other in ((g1, g2), (g2, g1)):
-                if pad in sc.pad_geoms and other in geom_to_obj:
-                    finger = m.body(int(m.geom_bodyid[pad])).name
-                    side.setdefault(geom_to_obj[other], set()).add(
-                        "l" if "l_finger" in finger else "r")
+        for pad_col in (0, 1):
+            pads, others = g[:, pad_col], g[:, 1 - pad_col]
+            for pad, other in zip(pads.tolist(), others.tolist()):
+                finger = self._pad_side.get(pad)
+                obj = self._geom_object.get(other)
+                if finger is not None and obj is not None:
+                    side.setdefault(obj, set()).add(finger)
         return set(side), {o for o, s in side.items() if len(s) == 2}
 
     def _snapshot(self) -> PhysicsState:
         m, d, sc = self.model, self.data, self.scene
-        ws = sc.workspace
-        objects = []
-        for name, adr in zip(sc.object_names, sc.object_qpos):
-            p = d.qpos[adr:adr + 3].copy()
-            objects.append(ObjectPose(name, p, d.qpos[adr + 3:adr + 7].copy(),
-                                      ws.to_workspace(p)))
+        p_R, p_W = self._objects_W()
+        quats = d.qpos[self._object_quat]
+        objects = tuple(ObjectPose(name, p_R[i], quats[i], p_W[i])
+                        for i, name in enumerate(sc.object_names))
         bin_R = d.mocap_pos[m.body_mocapid[sc.bin_body]].copy()
-        bin_W = ws.to_workspace(bin_R)
+        bin_W = sc.workspace.to_workspace(bin_R)
         touching, grasped = self._contacts()
         task = objects[0]
         inside = np.all(np.abs(task.p_W[:2] - bin_W[:2]) < sc.config.bin_size_m / 2 - 0.005)
-        dof = m.jnt_dofadr[m.body_jntadr[sc.object_bodies[0]]]
         resting = (task.p_W[2] < sc.config.bin_wall_m + sc.config.objects[0].size_m
-                   and np.linalg.norm(d.qvel[dof:dof + 3]) < RESTING_M_S)
+                   and np.linalg.norm(d.qvel[self._task_dof:self._task_dof + 3]) < RESTING_M_S)
         success = bool(inside and resting and task.name not in touching and self._fault is None)
         return PhysicsState(
             time_s=float(d.time), arm_q=d.qpos[sc.arm_qpos].copy(),
             finger_q=d.qpos[sc.finger_qpos].copy(),
-            tool_R=d.site_xpos[sc.tool_site].copy(), objects=tuple(objects),
+            tool_R=d.site_xpos[sc.tool_site].copy(), objects=objects,
             bin_R=bin_R, bin_W=bin_W, touching=tuple(sorted(touching)),
             grasped=next(iter(sorted(grasped)), None), gripper_closed=self._closed,
             success=success, fault=self._fault, episode=self._episode, seed=self._seed,

@@ -37,7 +37,7 @@ class MujocoBridgeConfig:
         :attr:`MujocoBridge.lag_skips`.
     """
 
-    worker_period_s: float = 0.004
+    worker_period_s: float = 0.01
     max_lag_s: float = 0.1
 
     def __post_init__(self) -> None:
@@ -70,6 +70,8 @@ class MujocoBridge:
         self._sim0 = 0.0
         self.lag_skips = 0
         """Times the physics skipped ahead because it had fallen behind the wall clock."""
+        self.simulated_s = 0.0
+        """Simulated time stepped since the bridge was made, over every episode [s]."""
         self.step_s: list[float] = []
         """Wall time of recent single physics steps [s] (the benchmark reads them)."""
         self._listeners: list[Callable[[PhysicsState], None]] = []
@@ -174,6 +176,7 @@ class MujocoBridge:
             world.set_gripper(closed)
             t0 = time.perf_counter()
             state = world.step(n)
+            self.simulated_s += n * world.model.opt.timestep
             self.step_s = (self.step_s + [(time.perf_counter() - t0) / n])[-256:]
         for listener in self._listeners:
             listener(state)
