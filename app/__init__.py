@@ -12,10 +12,15 @@ torch's idle OpenMP threads spin; on a 2-core machine that is busy with other wo
 take the cores from the thread with work to do, and the landmark model went from 11 ms to
 89-265 ms a call in our measurements (LiteRT, with its own thread pool, stayed at
 9-16 ms). Sleeping idle threads kept it at 11-14 ms under the same load.
+
+It also sets ``MUJOCO_GL=egl`` unless given: MuJoCo picks its offscreen OpenGL (the
+physics scene camera, ``app.physics.scene_camera``) when it is first imported, and without
+a display only EGL or OSMesa work.
 """
 
 import os
 
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"

@@ -25,7 +25,8 @@ from app.physics.world import PhysicsState
 from app.worker import Worker
 
 _NO_GL = ("scene camera off: no offscreen OpenGL for MuJoCo ({}); install Debian's libegl1 "
-          "and libgl1-mesa-dri (MUJOCO_GL=egl) or libosmesa6 (MUJOCO_GL=osmesa)")
+          "and libgl1-mesa-dri (MUJOCO_GL=egl) or libosmesa6 (MUJOCO_GL=osmesa), set before "
+          "mujoco is first imported")
 
 
 class SceneCamera:
