@@ -35,10 +35,16 @@ def _wheel(folder: Path, cached: Path, spoil: str | None = None) -> Path:
     folder.mkdir()
     path = folder / "robosuite-1.5.2-py3-none-any.whl"
     info = "robosuite-1.5.2.dist-info"
+    spoiled = {m.wheel_path for m in SAWYER.members if m.dest == spoil}
+    written: set[str] = set()  # a wheel member may go to two places (the URDF's and MJCF's)
     with zipfile.ZipFile(path, "w") as wheel:
         for member in SAWYER.members:
+            if member.wheel_path in written:
+                continue
+            written.add(member.wheel_path)
             data = (cached / member.dest).read_bytes()
-            wheel.writestr(member.wheel_path, data + b"x" if member.dest == spoil else data)
+            wheel.writestr(member.wheel_path,
+                           data + b"x" if member.wheel_path in spoiled else data)
         wheel.writestr(f"{info}/METADATA", "Metadata-Version: 2.1\nName: robosuite\n"
                                            "Version: 1.5.2\n")
         wheel.writestr(f"{info}/WHEEL", "Wheel-Version: 1.0\nGenerator: test\n"
