@@ -112,14 +112,18 @@ class TeleopSession:
 
     def physical(self, snap):
         """``snap`` as the physics has it (``--bridge mujoco``): the arm at its simulated
-        joints, the gripper as the fingers are commanded (the page draws these)."""
-        if self.physics is None:
+        joints, the gripper as the fingers are commanded, the gesture status with the
+        pick-and-place phase (the page and its HUD show these)."""
+        if self.physics is None or self.pick_place is None:
             return snap
         from dataclasses import replace
 
         state = self.physics.state()
+        phase = self.pick_place.state().phase
+        status = snap.gesture.status if phase == "idle" else f"{phase} · {snap.gesture.status}"
         return replace(snap, robot=replace(snap.robot, q=state.arm_q),
-                       gesture=replace(snap.gesture, gripper_closed=state.gripper_closed))
+                       gesture=replace(snap.gesture, gripper_closed=state.gripper_closed,
+                                       status=status))
 
     # -- lifecycle -----------------------------------------------------------------------
     def start(self) -> None:

@@ -96,3 +96,13 @@ def test_the_worker_keeps_simulated_time_with_the_wall_clock(scene, sawyer_model
     finally:
         bridge.close()
     assert sim == pytest.approx(wall, abs=0.1 + 0.1 * bridge.lag_skips)
+
+
+def test_an_object_sunk_into_the_table_is_reported_as_penetration(rig):
+    bridge, controller, run = rig
+    adr = bridge.world.scene.object_qpos[0]
+    p_W = controller.workspace.to_workspace(bridge.world.data.qpos[adr:adr + 3])
+    bridge.world.data.qpos[adr:adr + 3] = controller.workspace.to_robot(
+        np.array([p_W[0], p_W[1], -0.012]))            # 34.5 mm into the table
+    run(0.01)
+    assert "penetration" in bridge.status().error and not bridge.status().connected

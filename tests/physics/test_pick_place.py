@@ -124,3 +124,19 @@ def test_a_pinch_without_the_deadman_does_nothing(rig):
     port.on_command(_command(gripper_toggled=True, gripper_closed=True))
     frames(40, hand=False)
     assert bridge.gripper == [] and port.state().action is None
+
+
+def test_the_hud_shows_the_phase_and_the_physical_gripper():
+    from app.teleop.session import TeleopSession
+    from app.teleop.snapshot import GestureReport, StateSnapshot
+    from app.ui.hud import Hud
+
+    session = SimpleNamespace(
+        physics=SimpleNamespace(state=lambda: SimpleNamespace(arm_q=np.ones(7),
+                                                              gripper_closed=True)),
+        pick_place=SimpleNamespace(state=lambda: SimpleNamespace(phase="grasp: closing")))
+    snap = StateSnapshot(gesture=GestureReport(status="target picked"))
+    shown = TeleopSession.physical(session, snap)
+    assert shown.robot.q.tolist() == [1.0] * 7 and shown.gesture.gripper_closed
+    html = Hud().html(shown, 0.0)
+    assert "grasp: closing · target picked" in html and "closed" in html
