@@ -48,6 +48,8 @@ class TeleopSession:
         self.robot_model = RobotModel(robot_cfg)
         bridge: RobotBridge = SimBridge()
         self.physics: MujocoBridge | None = None
+        self.scene_note: str | None = None
+        """Physics only: why the scene no longer matches the profile, or None."""
         if config.bridge == "ros":
             from app.robot.bridges.ros import RosBridge, RosBridgeConfig
 
@@ -191,8 +193,17 @@ class TeleopSession:
 
     def switch_profile(self, profile: CalibrationProfile) -> None:
         """The calibration wizard saved ``profile``: new mapping from the next frame on, the
-        robot holds; nothing restarts."""
+        robot holds; nothing restarts. With the physics the table stays where it was built:
+        when the new W lies elsewhere, :attr:`scene_note` says to restart."""
         self.teleop.switch_profile(profile, self.robot_model.config)
+        if self.physics is not None:
+            from app.teleop.operator import workspace_for
+
+            new_T = np.asarray(workspace_for(self.robot_model.config, profile).T_robot_workspace)
+            built_T = self.physics.world.scene.workspace.T_robot_workspace
+            self.scene_note = None if np.allclose(new_T, built_T, atol=1e-6) else (
+                "W was recalibrated: the physics table is still at the old W; restart "
+                "'handsfree serve' to build the scene on the new one")
 
     def pause_for_wizard(self) -> bool:
         """The wizard moves the arm: teleoperation lets go (deadman off) so the hand does

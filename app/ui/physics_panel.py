@@ -185,4 +185,7 @@ class PhysicsPanel:
 
     def _view(self) -> SceneText:
         s = self._session
-        return scene_text(s.physics.state(), self.task, s.pick_place.state().phase)
+        view = scene_text(s.physics.state(), self.task, s.pick_place.state().phase)
+        if s.scene_note:
+            return SceneText(f"{view.text}\n\n**{s.scene_note}**", view.success)
+        return view

@@ -74,3 +74,19 @@ def test_only_the_viewer_in_control_starts_a_new_episode(physics_app):
         time.sleep(0.05)
     assert app.session.physics.state().episode == before + 1
     assert not app.session.physics.state().success
+
+
+def test_a_recalibrated_w_elsewhere_says_the_table_needs_a_restart(physics_app):
+    from dataclasses import replace
+
+    app = physics_app
+    profile = app.mapper.profile
+    assert "recalibrated" not in app.physics_panel.view.text
+    app.session.switch_profile(profile)                # the same W: nothing to say
+    assert app.session.scene_note is None
+    T = np.array(profile.robot.T_robot_workspace, float)
+    T[:3, 3] += (0.0, 0.05, 0.0)                         # W 5 cm to the side
+    moved = replace(profile, robot=replace(profile.robot, T_robot_workspace=T))
+    app.session.switch_profile(moved)
+    time.sleep(0.3)
+    assert "restart" in app.physics_panel.view.text and "recalibrated" in app.session.scene_note
