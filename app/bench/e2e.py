@@ -36,6 +36,7 @@ from app.config import REPO_ROOT, AppConfig, PipelineConfig, ServerConfig, Sourc
 from app.errors import ModelError
 from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
+from app.sim.demo_source import DemoSource
 from app.sources import PushSource
 from app.teleop.stages import LazyTracker
 from app.types import INDEX_TIP, Gesture
@@ -135,11 +136,17 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
     None for the demo operator. pointing: replace the gesture classification by
     :class:`PointingCommander` (photos only). tracker: the hand tracker to use (reset
     first; so that runs share loaded models), else the app's own. bridge: the robot
-    (``sim``, or ``mujoco``: then the figures add the physics' real-time factor ``rtf``).
+    (``sim``, or ``mujoco``: then the figures add the physics' real-time factor ``rtf``; the
+    demo stays the four-point operator, not the physics' pick-and-place one, so both bridges
+    see the same input).
     """
     from app.ui import TeleopApp
 
-    source = PushSource(SourceConfig()) if photos is not None else None
+    source: PushSource | DemoSource | None = None
+    if photos is not None:
+        source = PushSource(SourceConfig())
+    elif bridge != "sim":
+        source = DemoSource(SourceConfig(spec="demo", fps=fps))  # the same demo for each bridge
     if tracker is not None:
         tracker.reset()
     app = TeleopApp(AppConfig(server=ServerConfig(port=0, api_port=0),
@@ -164,11 +171,13 @@ def run_one(label: str, duration_s: float, fps: float, viewers: int, warmup_s: f
     app.teleop.set_enabled(True)      # the bench is the operator: deadman held throughout
     stop_feed = threading.Event()
     feeder = None
-    if photos is not None and source is not None:
+    if photos is not None and isinstance(source, PushSource):
+        push = source
+
         def feed() -> None:
             period, i, next_t = 1.0 / fps, 0, time.monotonic()
             while not stop_feed.is_set():
-                source.push_jpeg(photos[(i // int(fps)) % len(photos)])
+                push.push_jpeg(photos[(i // int(fps)) % len(photos)])
                 i += 1
                 next_t += period
                 stop_feed.wait(max(0.0, next_t - time.monotonic()))

@@ -8,9 +8,9 @@ One run, in this process:
    control tick (PlaCo IK + limiter) driving the physics bridge, one scene-camera render
    (MuJoCo offscreen, 320×240, collision shapes, no shadows);
 2. **the whole app** (page, API, ``--viewers`` websocket viewers, pipeline, control loop)
-   on the demo operator, frame arrival → robot command median / p95, with
-   ``--bridge mujoco`` and with ``--bridge sim`` one after the other; for the physics also
-   its real-time factor (simulated seconds per wall second);
+   on the demo's four-point operator (the same for both), frame arrival → robot command
+   median / p95, with ``--bridge mujoco`` and with ``--bridge sim`` one after the other;
+   for the physics also its real-time factor (simulated seconds per wall second);
 3. **the scripted operator**: ``--episodes`` seeded episodes of "put the red cube in the
    bin" through the real pipeline (headless), success and simulated time per episode.
 """

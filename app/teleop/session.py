@@ -123,7 +123,8 @@ class TeleopSession:
         state = self.physics.state()
         phase = self.pick_place.state().phase
         status = snap.gesture.status if phase == "idle" else f"{phase} · {snap.gesture.status}"
-        return replace(snap, robot=replace(snap.robot, q=state.arm_q),
+        # to 0.1 mrad: a resting arm shows the same joints, and the page skips its FK
+        return replace(snap, robot=replace(snap.robot, q=np.round(state.arm_q, 4)),
                        gesture=replace(snap.gesture, gripper_closed=state.gripper_closed,
                                        status=status))
 

@@ -73,6 +73,8 @@ class PhysicsSceneView:
         self._objects: dict[int, viser.BoxHandle | viser.CylinderHandle] = {}
         self._colors: dict[int, tuple[int, int, int]] = {}
         self._bin_nodes: dict[int, viser.BoxHandle | viser.CylinderHandle] = {}
+        self.nodes: dict[str, viser.BoxHandle | viser.CylinderHandle] = {}
+        """The scene's nodes by name (``/physics/<geom>``)."""
         shown = {0, scene.bin_body, *scene.object_bodies}
         for g in range(model.ngeom):
             body = int(model.geom_bodyid[g])
@@ -91,12 +93,14 @@ class PhysicsSceneView:
                                                  height=float(2 * size[1]), color=color, **pose)
             else:
                 continue
+            self.nodes[name] = node
             if body in scene.object_bodies:
                 self._objects[body] = node
                 self._colors[body] = color
             elif body == scene.bin_body:
                 self._bin_nodes[g] = node
         self._bin_at: np.ndarray | None = None
+        self._shown: dict[int, np.ndarray] = {}
         self._grasped: str | None = None
 
     def update(self, state: PhysicsState) -> None:
@@ -104,10 +108,13 @@ class PhysicsSceneView:
         turns green."""
         for body, pose in zip(self._scene.object_bodies, state.objects):
             node = self._objects.get(body)
-            if node is None:
-                continue
+            shown = self._shown.get(body)
+            if node is None or (shown is not None and np.allclose(shown, pose.p_R, atol=1e-4)
+                                and np.allclose(node.wxyz, pose.quat_R, atol=1e-4)):
+                continue                       # at rest: nothing sent to the viewers
             node.position = pose.p_R
             node.wxyz = pose.quat_R
+            self._shown[body] = pose.p_R
         if state.grasped != self._grasped:
             for body, pose in zip(self._scene.object_bodies, state.objects):
                 node = self._objects.get(body)

@@ -32,14 +32,9 @@ def physics_app(sawyer_meshes):
     app.stop()
 
 
-def _nodes(app) -> dict:
-    return {n: h for n, h in app.server.scene._handle_from_node_name.items()
-            if n.startswith("/physics/")}
-
-
 def test_the_page_draws_the_scene_and_shows_the_task_succeed(physics_app):
     app = physics_app
-    nodes = _nodes(app)
+    nodes = app.physics_view.nodes
     assert {"/physics/table", "/physics/bin_floor", "/physics/red_cube_geom",
             "/physics/yellow_cylinder_geom"} <= set(nodes)
     start = app.session.physics.state().object("red_cube").p_R
