@@ -12,10 +12,15 @@ it, so that it is in place before any sub-package loads torch. With the default 
 torch's idle OpenMP threads spin; on a busy machine with few cores they take the cores
 from the thread with work to do and the landmark model became many times slower (the
 README's perception section has the figures, as measured).
+
+It also sets ``MUJOCO_GL=egl`` unless given: MuJoCo picks its offscreen OpenGL (the
+physics scene camera, ``app.physics.scene_camera``) when it is first imported, and without
+a display only EGL or OSMesa work.
 """
 
 import os
 
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"

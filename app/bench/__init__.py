@@ -1,4 +1,4 @@
-"""``handsfree bench perception|ik|e2e|flood``: speed measurements, as medians and percentiles.
+"""``handsfree bench perception|ik|e2e|flood|sim``: speed measurements, as medians and percentiles.
 
 Each benchmark lives in its own module with ``cli(argv) -> int`` and prints a Markdown
 table that can be pasted into the README as measured.
@@ -15,6 +15,7 @@ BENCHMARKS = {
     "ik": "app.bench.ik",
     "e2e": "app.bench.e2e",
     "flood": "app.bench.flood",
+    "sim": "app.bench.sim",
 }
 
 

@@ -33,6 +33,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("perception", "gestures", "geometry", "robot", "sources"),
     ("seam",),
     ("sim", "record"),
+    ("physics",),
     ("teleop",),
     ("ui",),
     ("bench", "cli", "devtools"),

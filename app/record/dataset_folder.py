@@ -8,6 +8,8 @@ when the dataset is opened, never emptied (a user's file there was deleted befor
 
 from __future__ import annotations
 
+import json
+import os
 import re
 import shutil
 from pathlib import Path
@@ -72,3 +74,20 @@ def check_space(root: Path) -> None:
         raise RecordingError(f"the disk holding {root} has {free / 2**20:.0f} MB free; an "
                              f"episode needs {MIN_FREE_BYTES / 2**20:.0f} MB: free some "
                              "space, then record")
+
+
+def fsync_file(path: Path) -> None:
+    """``path`` on disk (before a later write, e.g. info.json, names it)."""
+    with path.open("rb") as fh:
+        os.fsync(fh.fileno())
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    """``data`` as JSON at ``path``, replaced atomically (a crash leaves old or new)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    with tmp.open("w") as fh:
+        json.dump(data, fh, indent=2)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)

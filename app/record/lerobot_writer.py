@@ -31,7 +31,7 @@ from app.record import dataset_folder as F
 from app.record import lerobot_layout as L
 from app.record import stats as S
 from app.record.sample import GESTURE_NAMES, RecordSample
-from app.record.video import Mp4Writer
+from app.record.video import VideoTrack
 
 _log = logging.getLogger(__name__)
 
@@ -47,17 +47,13 @@ class SavedEpisode:
 
 
 class _Episode:
-    """The episode in progress: rows in memory, the video in the staging folder."""
+    """The episode in progress: rows in memory, the videos in the staging folder."""
 
     def __init__(self, staging: Path, task: str, index: int) -> None:
         self.staging, self.task, self.index = staging, task, index
         self.rows: list[RecordSample] = []
-        self.video: Mp4Writer | None = None
-        self.rgb_sum = np.zeros(3)
-        self.rgb_sumsq = np.zeros(3)
-        self.rgb_lo = np.ones(3)
-        self.rgb_hi = np.zeros(3)
-        self.pixels = 0
+        self.video: VideoTrack | None = None
+        self.scene_video: VideoTrack | None = None
 
 
 class LeRobotWriter:
@@ -131,17 +127,25 @@ class LeRobotWriter:
         if ep is None:
             raise InvalidInputError("no episode is being recorded; start one first")
         image = sample.image_bgr
+        scene = sample.scene
         if ep.video is None:
             self._check_compatible(sample)
             h, w = image.shape[:2]
-            ep.video = Mp4Writer(ep.staging / "video.mp4", w, h, self.fps)
+            ep.video = VideoTrack(ep.staging / "video.mp4", w, h, self.fps)
+            features = self.info["features"] if self.info is not None else {}
+            if L.SCENE_CAMERA_KEY in features:
+                sh, sw = features[L.SCENE_CAMERA_KEY]["shape"][:2]
+                ep.scene_video = VideoTrack(ep.staging / "scene.mp4", sw, sh, self.fps)
+        assert self.info is not None
+        if (scene is None) == (L.ENV_STATE_KEY in self.info["features"]):
+            raise InvalidInputError("every frame of a dataset must carry the physics scene, "
+                                    "or none")
         ep.video.add(image)
-        small = image[::8, ::8, ::-1].reshape(-1, 3).astype(np.float64) / 255.0
-        ep.rgb_sum += small.sum(axis=0)
-        ep.rgb_sumsq += (small**2).sum(axis=0)
-        ep.rgb_lo = np.minimum(ep.rgb_lo, small.min(axis=0))
-        ep.rgb_hi = np.maximum(ep.rgb_hi, small.max(axis=0))
-        ep.pixels += small.shape[0]
+        if ep.scene_video is not None:
+            if scene is None or scene.image_rgb is None:
+                raise InvalidInputError("this episode records the scene camera: a frame "
+                                        "without its image cannot be added")
+            ep.scene_video.add(np.ascontiguousarray(scene.image_rgb[:, :, ::-1]))
         ep.rows.append(replace_image(sample))
 
     def discard(self) -> None:
@@ -150,9 +154,11 @@ class LeRobotWriter:
         ep, self._episode = self._episode, None
         if ep is None:
             return
-        if ep.video is not None:
+        for track in (ep.video, ep.scene_video):
+            if track is None:
+                continue
             try:
-                ep.video.close()
+                track.close()
             except Exception as exc:  # noqa: BLE001 - the episode is dropped anyway
                 _log.warning("dropping episode %d: its video did not close: %s: %s",
                              ep.index, type(exc).__name__, exc)
@@ -176,8 +182,10 @@ class LeRobotWriter:
 
     def _save(self, ep: _Episode) -> SavedEpisode:
         assert ep.video is not None
-        video, ep.video = ep.video, None
-        video.close()
+        tracks = [t for t in (ep.video, ep.scene_video) if t is not None]
+        with_scene = ep.scene_video is not None
+        for track in tracks:
+            track.close()
         task_index = self._tasks.get(ep.task, len(self._tasks))
         table, ep_stats = self._episode_table(ep, task_index)
         paths = L.episode_paths(self.root, ep.index)
@@ -185,17 +193,19 @@ class LeRobotWriter:
         n = len(ep.rows)
         meta = self._episode_row(ep, n, ep_stats)
         pq.write_table(meta, ep.staging / "meta.parquet")
-        for key, name in (("data", "data.parquet"), ("video", "video.mp4"),
-                          ("meta", "meta.parquet")):
+        files = [("data", "data.parquet"), ("video", "video.mp4"), ("meta", "meta.parquet")]
+        if with_scene:
+            files.insert(2, ("scene_video", "scene.mp4"))
+        for key, name in files:
             paths[key].parent.mkdir(parents=True, exist_ok=True)
-            _fsync(ep.staging / name)  # on disk before info.json can name it
+            F.fsync_file(ep.staging / name)  # on disk before info.json can name it
             os.replace(ep.staging / name, paths[key])
         tasks = dict(self._tasks)
         tasks.setdefault(ep.task, task_index)
         self._write_tasks(tasks)
         stats = {k: S.merge(None if self._stats is None else self._stats.get(k), v)
                  for k, v in ep_stats.items()}
-        _write_json_atomic(self.root / L.STATS_PATH, S.to_json(stats))
+        F.write_json_atomic(self.root / L.STATS_PATH, S.to_json(stats))
         if self.info is None:
             raise InvalidInputError("the episode has no frames, so the dataset has no info "
                                     "yet; record some frames first")
@@ -204,7 +214,7 @@ class LeRobotWriter:
         info["total_frames"] = self.total_frames + n
         info["total_tasks"] = len(tasks)
         info["splits"] = {"train": f"0:{ep.index + 1}"}
-        _write_json_atomic(self.root / L.INFO_PATH, info)  # the commit point
+        F.write_json_atomic(self.root / L.INFO_PATH, info)  # the commit point
         self.info, self._tasks, self._stats = info, tasks, stats
         self._episode = None
         F.clear_staging(self.root)
@@ -232,24 +242,38 @@ class LeRobotWriter:
             "index": np.arange(first_index, first_index + n, dtype=np.int64),
             "task_index": np.full(n, task_index, np.int64),
         }
+        if rows[0].scene is not None:
+            scenes = [r.scene for r in rows if r.scene is not None]
+            done = np.zeros(n, bool)
+            done[-1] = True                         # the episode ends after its last frame
+            cols[L.ENV_STATE_KEY] = np.stack([c.environment_state for c in scenes]
+                                             ).astype(np.float32)
+            cols[L.REWARD_KEY] = np.array([c.reward for c in scenes], np.float32)
+            cols[L.SUCCESS_KEY] = np.array([c.success for c in scenes], bool)
+            cols[L.DONE_KEY] = done
         arrays = {k: _arrow_column(v) for k, v in cols.items()}
         ep_stats = {k: S.vector_stats(v if v.ndim > 1 else v[:, None]) for k, v in cols.items()}
-        ep_stats[L.CAMERA_KEY] = S.image_stats(ep.rgb_sum, ep.rgb_sumsq, ep.rgb_lo, ep.rgb_hi,
-                                               ep.pixels, n)
+        assert ep.video is not None
+        ep_stats[L.CAMERA_KEY] = ep.video.stats(n)
+        if ep.scene_video is not None:
+            ep_stats[L.SCENE_CAMERA_KEY] = ep.scene_video.stats(n)
         return pa.table(arrays), ep_stats
 
     def _episode_row(self, ep: _Episode, n: int, ep_stats: dict) -> pa.Table:
         c, f = L.chunk_file(ep.index)
-        video = f"videos/{L.CAMERA_KEY}"
         row: dict[str, list] = {
             "episode_index": [ep.index], "tasks": [[ep.task]], "length": [n],
             "data/chunk_index": [c], "data/file_index": [f],
             "dataset_from_index": [self.total_frames],
             "dataset_to_index": [self.total_frames + n],
-            f"{video}/chunk_index": [c], f"{video}/file_index": [f],
-            f"{video}/from_timestamp": [0.0], f"{video}/to_timestamp": [n / self.fps],
-            "meta/episodes/chunk_index": [c], "meta/episodes/file_index": [f],
         }
+        keys = [L.CAMERA_KEY] + ([L.SCENE_CAMERA_KEY] if ep.scene_video is not None else [])
+        for key in keys:
+            video = f"videos/{key}"
+            row.update({f"{video}/chunk_index": [c], f"{video}/file_index": [f],
+                        f"{video}/from_timestamp": [0.0],
+                        f"{video}/to_timestamp": [n / self.fps]})
+        row.update({"meta/episodes/chunk_index": [c], "meta/episodes/file_index": [f]})
         for key, st in ep_stats.items():
             for name, value in st.items():
                 row[f"stats/{key}/{name}"] = [np.asarray(value).tolist()]
@@ -281,7 +305,7 @@ class LeRobotWriter:
         uncommitted episodes (only names the writer gives its files)."""
         F.clear_staging(self.root)
         keep = self.total_episodes
-        for pattern in ("data/chunk-*/file-*.parquet", f"videos/{L.CAMERA_KEY}/chunk-*/file-*.mp4",
+        for pattern in ("data/chunk-*/file-*.parquet", "videos/*/chunk-*/file-*.mp4",
                         "meta/episodes/chunk-*/file-*.parquet"):
             for path in self.root.glob(pattern):
                 if not F.numbered(path):
@@ -294,12 +318,24 @@ class LeRobotWriter:
     def _check_compatible(self, sample: RecordSample) -> None:
         h, w = sample.image_bgr.shape[:2]
         features = L.make_features(sample.joint_names, h, w, self.fps)
+        scene = sample.scene
+        if scene is not None:
+            size = None if scene.image_rgb is None else scene.image_rgb.shape[:2]
+            features.update(L.scene_features(scene.object_names, size, self.fps))
         if self.info is None:
             self.info = L.new_info(features, self.fps, self.robot_type, self.repo_id)
             self.info["handsfree"]["gestures"] = list(GESTURE_NAMES)
             return
         have = self.info["features"]
-        for key in (L.CAMERA_KEY, L.STATE_KEY):
+        if set(have) != set(features):
+            self.discard()
+            raise ConfigError(f"{self.root} holds the keys {sorted(set(have) - set(features))} "
+                              f"this recording lacks, or lacks {sorted(set(features) - set(have))}"
+                              " (a physics scene's episodes and plain ones do not mix): choose "
+                              "a new folder")
+        for key in (L.CAMERA_KEY, L.STATE_KEY, L.ENV_STATE_KEY, L.SCENE_CAMERA_KEY):
+            if key not in features:
+                continue
             if have.get(key, {}).get("shape") != features[key]["shape"] or \
                     have.get(key, {}).get("names") != features[key]["names"]:
                 self.discard()
@@ -354,18 +390,3 @@ def _list_type(dtype: np.dtype, depth: int) -> pa.DataType:
     for _ in range(depth):
         t = pa.list_(t)
     return t
-
-
-def _fsync(path: Path) -> None:
-    with path.open("rb") as fh:
-        os.fsync(fh.fileno())
-
-
-def _write_json_atomic(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    with tmp.open("w") as fh:
-        json.dump(data, fh, indent=2)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)

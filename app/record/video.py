@@ -1,4 +1,5 @@
-"""An MP4 (H.264, yuv420p) written frame by frame with PyAV, at a constant rate."""
+"""An MP4 (H.264, yuv420p) written frame by frame with PyAV, at a constant rate, and a
+dataset's video key built on it (the MP4 and its running colour stats)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import av
 import numpy as np
 
 from app.errors import InvalidInputError
+from app.record import stats as S
 
 
 class Mp4Writer:
@@ -52,3 +54,35 @@ class Mp4Writer:
                 self._container.mux(packet)
         finally:
             self._container.close()
+
+
+class VideoTrack:
+    """One video key of the episode in progress: its MP4 and its running colour stats."""
+
+    def __init__(self, path: Path, width: int, height: int, fps: int) -> None:
+        self.video = Mp4Writer(path, width, height, fps)
+        self.rgb_sum = np.zeros(3)
+        self.rgb_sumsq = np.zeros(3)
+        self.rgb_lo = np.ones(3)
+        self.rgb_hi = np.zeros(3)
+        self.pixels = 0
+        self._closed = False
+
+    def add(self, image_bgr: np.ndarray) -> None:
+        self.video.add(image_bgr)
+        small = image_bgr[::8, ::8, ::-1].reshape(-1, 3).astype(np.float64) / 255.0
+        self.rgb_sum += small.sum(axis=0)
+        self.rgb_sumsq += (small**2).sum(axis=0)
+        self.rgb_lo = np.minimum(self.rgb_lo, small.min(axis=0))
+        self.rgb_hi = np.maximum(self.rgb_hi, small.max(axis=0))
+        self.pixels += small.shape[0]
+
+    def close(self) -> None:
+        """Finish the MP4 (once: a failed save's discard may ask again)."""
+        if not self._closed:
+            self._closed = True
+            self.video.close()
+
+    def stats(self, frames: int) -> dict:
+        return S.image_stats(self.rgb_sum, self.rgb_sumsq, self.rgb_lo, self.rgb_hi,
+                             self.pixels, frames)

@@ -57,8 +57,16 @@ def _ros_bridge(config: AppConfig, robot: RobotConfig) -> RobotBridge:
     return RosBridge(robot.joint_names, RosBridgeConfig.from_url(config.rosbridge_url))
 
 
+def _mujoco_bridge(config: AppConfig, robot: RobotConfig) -> RobotBridge:
+    from app.physics.bridge import open_mujoco_bridge
+    from app.robot import Workspace
+
+    return open_mujoco_bridge(robot, Workspace(robot.workspace))
+
+
 BRIDGE_OPENERS: Mapping[str, BridgeOpener] = MappingProxyType({"sim": _sim_bridge,
-                                                              "ros": _ros_bridge})
+                                                              "ros": _ros_bridge,
+                                                              "mujoco": _mujoco_bridge})
 """``--bridge`` name → opener, in the order of ``app.config.BRIDGES``."""
 
 

@@ -33,6 +33,9 @@ from app.teleop.rules import CommandRules
 from app.teleop.stages import LazyTracker, make_commander
 
 if TYPE_CHECKING:
+    from app.physics.bridge import MujocoBridge
+    from app.physics.pick_place import PickPlacePort
+    from app.physics.recording import SceneRecording
     from app.record.recorder import Recorder
 
 
@@ -50,7 +53,12 @@ class TeleopSession:
         profile = CalibrationProfile.load(config.profile)
         robot_cfg = robot_config_for(config, profile)
         self.robot_model = RobotModel(robot_cfg)
-        self.bridge = TimedBridge(open_bridge(config, robot_cfg))
+        bridge = open_bridge(config, robot_cfg)
+        self.physics: MujocoBridge | None = bridge if config.bridge == "mujoco" else None  # type: ignore[assignment]
+        """The physics scene's bridge with ``--bridge mujoco``, else None."""
+        self.scene_note: str | None = None
+        """Physics only: why the scene no longer matches the profile, or None."""
+        self.bridge = TimedBridge(bridge)
         self.controller = RobotController.for_robot(robot_cfg, self.bridge)
         self.mapper = HandMapper(profile)
         self.gestures = make_commander(profile)
@@ -62,13 +70,67 @@ class TeleopSession:
         self.rules = CommandRules(self.teleop, self.arbiter)
         self.gate = self.rules.gate
         """Who may do what; the page asks ``gate.viewer_may(client_id, action)``."""
-        src = source if source is not None else open_app_source(config.source.spec,
-                                                                       config.source)
+        port, stage, self.pick_place = self._pick_and_place()
+        src = source if source is not None else self._open_source(config.source.spec)
         self.pipeline = Pipeline(src, tracker if tracker is not None else
-                                 LazyTracker(config.pipeline), self.gestures, self.mapper,
-                                 self.robot, config.pipeline)
+                                 LazyTracker(config.pipeline), stage, self.mapper,
+                                 port, config.pipeline)
         self.frame_recorder: FrameRecorder | None = None
         self.episode_recorder: Recorder | None = None  # with --dataset / --mcap, built by start()
+        self.scene_recording: SceneRecording | None = None  # physics + --dataset
+
+    def _pick_and_place(self) -> tuple[Any, Any, PickPlacePort | None]:
+        """With the physics: the pipeline's robot port and gesture stage go through
+        pick-and-place by gesture (``app.physics.pick_place``)."""
+        if self.physics is None:
+            return self.robot, self.gestures, None
+        from app.physics.pick_place import ObservedGestures, PickPlacePort
+
+        pick_place = PickPlacePort(self.robot, self.physics)
+        return pick_place, ObservedGestures(self.gestures, pick_place.on_command), pick_place
+
+    def _open_source(self, spec: str) -> FrameSource:
+        """``spec``'s source; with the physics, ``demo`` is the scripted operator doing the
+        task (``app.physics.scripted_operator``) instead of the demo's four points."""
+        if self.physics is None or spec != "demo":
+            return open_app_source(spec, self.config.source)
+        from app.physics.scripted_operator import OperatorView, PickPlaceOperatorSource
+
+        def busy() -> bool:
+            return self.pick_place is not None and self.pick_place.state().action is not None
+
+        def tool_W() -> np.ndarray:
+            return self.controller.workspace.to_workspace(np.asarray(self.robot.view().tool_R))
+
+        physics = self.physics
+        return PickPlaceOperatorSource(self.config.source, self.mapper,
+                                       OperatorView(physics.state, busy, tool_W),
+                                       on_done=self.new_episode)
+
+    def new_episode(self, seed: int | None = None) -> None:
+        """Physics only: the robot holds, the scene resets (objects drawn from the next
+        seed, or ``seed``), any grasp or release is forgotten."""
+        if self.physics is None or self.pick_place is None:
+            return
+        self.robot.hold("new episode: the scene was reset")
+        self.pick_place.new_episode()
+        self.physics.new_episode(seed)
+
+    def physical(self, snap: StateSnapshot) -> StateSnapshot:
+        """``snap`` as the physics has it (``--bridge mujoco``): the arm at its simulated
+        joints, the gripper as the fingers are commanded, the gesture status with the
+        pick-and-place phase (the page and its HUD show these)."""
+        if self.physics is None or self.pick_place is None:
+            return snap
+        from dataclasses import replace
+
+        state = self.physics.state()
+        phase = self.pick_place.state().phase
+        status = snap.gesture.status if phase == "idle" else f"{phase} · {snap.gesture.status}"
+        # to 0.1 mrad: a resting arm shows the same joints, and the page skips its FK
+        return replace(snap, robot=replace(snap.robot, q=np.round(state.arm_q, 4)),
+                       gesture=replace(snap.gesture, gripper_closed=state.gripper_closed,
+                                       status=status))
 
     # -- lifecycle -----------------------------------------------------------------------
     def start(self) -> None:
@@ -83,10 +145,16 @@ class TeleopSession:
         from app.record.setup import make_recorder
 
         c = self.config
+        scene = None
+        if self.physics is not None and c.dataset is not None:
+            from app.physics.recording import SceneRecording
+
+            self.scene_recording = SceneRecording(self.physics)
+            scene = self.scene_recording.sample
         self.episode_recorder = make_recorder(
             c.dataset, c.dataset_repo_id, c.mcap, c.source.fps,
             lambda: self.controller.state.measured_q,
-            AutoSplit(c.record_split_on_fist, c.record_max_episode_s))
+            AutoSplit(c.record_split_on_fist, c.record_max_episode_s), scene=scene)
         if self.episode_recorder is not None:
             self.pipeline.add_listener(self.episode_recorder.on_snapshot)
 
@@ -111,6 +179,8 @@ class TeleopSession:
             self.frame_recorder.close()
         if self.episode_recorder is not None:
             self.episode_recorder.close()
+        if self.scene_recording is not None:
+            self.scene_recording.stop()
         self.controller.stop()
 
     # -- what the operator changes -------------------------------------------------------
@@ -140,14 +210,23 @@ class TeleopSession:
 
     def switch_source(self, spec: str) -> FrameSource:
         """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
-        source = open_app_source(spec, self.config.source)
+        source = self._open_source(spec)
         self.pipeline.switch_source(source)
         return source
 
     def switch_profile(self, profile: CalibrationProfile) -> None:
         """The calibration wizard saved ``profile``: new mapping from the next frame on, the
-        robot holds; nothing restarts."""
+        robot holds; nothing restarts. With the physics the table stays where it was built:
+        when the new W lies elsewhere, :attr:`scene_note` says to restart."""
         self.teleop.switch_profile(profile, self.robot_model.config)
+        if self.physics is not None:
+            from app.teleop.operator import workspace_for
+
+            new_T = np.asarray(workspace_for(self.robot_model.config, profile).T_robot_workspace)
+            built_T = self.physics.world.scene.workspace.T_robot_workspace
+            self.scene_note = None if np.allclose(new_T, built_T, atol=1e-6) else (
+                "W was recalibrated: the physics table is still at the old W; restart "
+                "'handsfree serve' to build the scene on the new one")
 
     def pause_for_wizard(self) -> bool:
         """The wizard moves the arm: teleoperation lets go (deadman off) so the hand does

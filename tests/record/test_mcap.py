@@ -15,6 +15,7 @@ from conftest import free_port
 from mcap.reader import make_reader
 
 from app.record.mcap_schemas import CHANNELS
+from app.security.page_text import md_text
 
 
 def _app(source_spec, mcap=None, tracker=None, loop=True, every_frame=False):
@@ -57,7 +58,7 @@ def test_demo_session_is_written_with_foxglove_schemas(tmp_path):
     try:
         time.sleep(1.5)
         view = app.record_panel.view  # what every viewer's Record folder shows
-        assert f"Session → `{path}`" in view.text and not view.buttons  # no buttons
+        assert f"Session → {md_text(path)}" in view.text and not view.buttons  # no buttons
     finally:
         app.stop()
     messages, schemas, summary = _read(path)
