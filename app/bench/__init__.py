@@ -1,7 +1,7 @@
 """``handsfree bench perception|ik|e2e|flood|sim``: speed measurements, as medians and percentiles.
 
 Each benchmark lives in its own module with ``cli(argv) -> int`` and prints a Markdown
-table that can be pasted into the README as measured.
+table that can be pasted into docs/performance.md as measured.
 """
 
 from __future__ import annotations

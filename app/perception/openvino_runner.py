@@ -17,7 +17,7 @@ is exported (``torch.export`` with a batch-2 example and a dynamic batch dimensi
   model's precision is read back and anything but f32 is refused.
 - ``PERFORMANCE_HINT=LATENCY`` (one stream), ``INFERENCE_NUM_THREADS`` and
   ``ENABLE_CPU_PINNING`` set explicitly: pinned threads measured fastest on a busy
-  machine (the README's perception section has the figures).
+  machine (docs/performance.md has the figures).
 
 Export happens once per model file and runtime version; the IR is cached by
 :mod:`app.perception.ir_cache`. A fresh export is checked against the torch module on a

@@ -98,5 +98,5 @@ class NotFound(ApiHandler):
     def prepare(self) -> None:
         super().prepare()
         if not self._finished:
-            self.reply(404, {"error": f"no such endpoint {self.request.path!r}; see the README's "
-                                      "HTTP API"})
+            self.reply(404, {"error": f"no such endpoint {self.request.path!r}; the endpoints "
+                                      "are listed in docs/api.md"})
