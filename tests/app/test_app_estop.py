@@ -43,7 +43,7 @@ def test_after_estop_and_reset_the_robot_holds_until_enabled_and_rearmed(app) ->
         assert status == 200 and body["settings"]["estop"] and not body["settings"]["enabled"]
         time.sleep(1.5)                                        # the gestures go on meanwhile
         status, body = http("POST", api, {"enable": True}, token=token)
-        assert status == 400 and "reset" in body["error"]      # Enable refused while latched
+        assert status == 409 and "reset" in body["error"]      # Enable refused while latched
         assert http("POST", api, {"reset": True}, token=token)[0] == 200
         wait_until(lambda: not _state(app, token)["robot"]["estop"], 5.0, "the reset")
         state = _state(app, token)
