@@ -19,16 +19,14 @@ from dataclasses import dataclass
 import viser
 
 from app.teleop.snapshot import RobotView
+from app.ui.bar_style import bar_stylesheet
 from app.ui.control_arbiter import ControlArbiter, Controller
 
 BAR_ORDER = -100.0
 """GUI order of the bar's first row: below every default order, so it is the panel's top."""
 
 _ESTOP_ICON = viser.Icon.ALERT_OCTAGON_FILLED
-_ESTOP_STYLE = (
-    "<style>button:has(svg.icon-tabler-alert-octagon-filled)"
-    "{height:52px !important;font-size:20px !important;font-weight:800 !important;}</style>")
-"""Makes the E-STOP button (the only button with this icon) tall and bold."""
+"""The E-STOP's icon: the only button with it (``app.ui.bar_style`` selects it)."""
 
 _CHIP_COLOURS = {"LIVE": ("#1b7f3b", "#ffffff"), "HOLD": ("#b7791f", "#ffffff"),
                  "DISABLED": ("#5f6670", "#ffffff"), "E-STOP LATCHED": ("#c81e1e", "#ffffff")}
@@ -107,7 +105,7 @@ class SafetyBar:
         self._arbiter = arbiter
         self._estop = estop
         gui = client.gui
-        self.style = gui.add_html(_ESTOP_STYLE, order=BAR_ORDER - 1)
+        self.style = gui.add_html(bar_stylesheet(), order=BAR_ORDER - 1)
         self.estop_button = gui.add_button(
             "E-STOP  (Space)", color="red", icon=_ESTOP_ICON, order=BAR_ORDER,
             hint="Stops the robot at once and latches until Reset e-stop; anyone may press it")
