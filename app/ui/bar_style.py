@@ -37,10 +37,15 @@ ESTOP_HEIGHT_PX = 52
 TAKE_HEIGHT_PX = 30
 """Height of the Take control button [CSS px]."""
 
+CHIP_ROW_PX = 36
+"""Height of the chip's row [CSS px]: the chip and up to two lines of its detail."""
+CONTROL_ROW_PX = 34
+"""Height of the control line [CSS px]: up to two lines."""
+
 ROWS = (
     Row("div:has(> button svg.icon-tabler-alert-octagon-filled)", ESTOP_HEIGHT_PX + 8),
-    Row("div:has(> [data-testid=hf-chip-row])", 34),
-    Row("div:has(> [data-testid=hf-control])", 22),
+    Row("div:has(> [data-testid=hf-chip-row])", CHIP_ROW_PX),
+    Row("div:has(> [data-testid=hf-control])", CONTROL_ROW_PX),
     Row("div:has(> button svg.icon-tabler-hand-stop)", TAKE_HEIGHT_PX + 6),
 )
 """The bar's rows, top to bottom, as viser wraps them (each element in a ``<div>``)."""
@@ -71,6 +76,9 @@ def bar_stylesheet() -> str:
         f"button:has(svg.icon-tabler-alert-octagon-filled){{height:{ESTOP_HEIGHT_PX}px "
         "!important;font-size:20px !important;font-weight:800 !important;}",
         f"button:has(svg.icon-tabler-hand-stop){{height:{TAKE_HEIGHT_PX}px !important;}}",
+        # the Space key's hint only where there is a keyboard and a fine pointer
+        "@media (hover:hover) and (pointer:fine){button:has(svg.icon-tabler-alert-octagon-"
+        "filled) .mantine-Button-label::after{content:'\\00a0\\00a0(Space)';}}",
         # ancestors inside the scrolling area clip without becoming a scroll container
         f"{_PANEL} div{_HAS_BAR}{{overflow:clip !important;min-width:0 !important;}}",
         *_row_rules(),

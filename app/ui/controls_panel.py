@@ -87,15 +87,22 @@ class ControlsPanel:
         h.source.on_update(self._source)
         self._last_source = sources[0]
         self._enabled_for: bool | None = None
+        self._deadman_seen = bool(s["enabled"])
 
     def refresh(self, source: str | None = None) -> None:
-        """Enable the widgets only while this viewer holds control; show ``source``."""
+        """Enable the widgets only while this viewer holds control; show ``source``; tick
+        or untick Enable as soon as the deadman changes on the server (an e-stop, a
+        release or the wizard drops it), not only after this viewer's next command."""
         mine = self._arbiter.is_viewer_controller(self.client_id)
         if mine != self._enabled_for:
             for handle in self.handles.all():
                 handle.disabled = not mine
             self._enabled_for = mine
         h = self.handles
+        deadman = bool(self._controls.settings()["enabled"])
+        if deadman != self._deadman_seen:  # the server changed it (e-stop, release, wizard)
+            self._deadman_seen = deadman
+            h.enable.value = deadman  # type: ignore[misc]  # viser's handle types hide the value setter
         if source is not None and source != self._last_source and source in h.source.options:
             h.source.value = source  # type: ignore[misc]  # viser's handle types hide the value setter
             self._last_source = source

@@ -14,12 +14,13 @@ the arbiter, not here.
 from __future__ import annotations
 
 import html
+import re
 from dataclasses import dataclass
 
 import viser
 
 from app.teleop.snapshot import RobotView
-from app.ui.bar_style import bar_stylesheet
+from app.ui.bar_style import CHIP_ROW_PX, CONTROL_ROW_PX, bar_stylesheet
 from app.ui.control_arbiter import ControlArbiter, Controller
 
 BAR_ORDER = -100.0
@@ -52,6 +53,7 @@ def bar_state(robot: RobotView, holder: Controller | None, client_id: int) -> Ba
     """The bar of viewer ``client_id`` for the robot ``robot`` and controller ``holder``."""
     if robot.estop:
         reason = (robot.reason or "e-stop").removeprefix("e-stop ")
+        reason = re.sub(rf"\bviewer #{client_id}\b", "you", reason)
         chip, detail = "E-STOP LATCHED", f"{reason} · Reset e-stop to clear"
     elif not robot.enabled:
         chip, detail = "DISABLED", "deadman off: tick Enable to move"
@@ -63,31 +65,34 @@ def bar_state(robot: RobotView, holder: Controller | None, client_id: int) -> Ba
     if mine:
         control = "You are in control"
     elif holder is None:
-        control = "Nobody has control: press Take control to command"
+        control = "Nobody in control: press Take control to command"
     else:
         control = f"Viewing — {holder.label} has control"
     return BarState(chip, detail, control, mine, holder is None)
 
 
 def chip_html(state: BarState) -> str:
-    """The chip and its detail as one fixed-height row of HTML."""
+    """The chip and its detail as one fixed-height row of HTML (the detail wraps onto at
+    most two lines: the texts above are short enough for them at 1280x720 and on a
+    phone)."""
     bg, fg = _CHIP_COLOURS[state.chip]
     return (
         '<div data-testid="hf-chip-row" style="display:flex;align-items:center;gap:8px;'
-        'height:34px;padding:0 12px;overflow:hidden;white-space:nowrap;">'
-        f'<span data-testid="hf-chip" style="flex:0 0 150px;width:150px;height:28px;'
-        f'line-height:28px;text-align:center;border-radius:6px;font-weight:700;'
+        f'height:{CHIP_ROW_PX}px;padding:0 12px;overflow:hidden;">'
+        f'<span data-testid="hf-chip" style="flex:0 0 124px;width:124px;height:28px;'
+        f'line-height:28px;text-align:center;border-radius:6px;font-weight:700;white-space:nowrap;'
         f'font-size:13px;background:{bg};color:{fg};">{html.escape(state.chip)}</span>'
-        f'<span title="{html.escape(state.detail)}" style="flex:1 1 auto;overflow:hidden;'
-        f'text-overflow:ellipsis;font-size:12px;">{html.escape(state.detail)}</span></div>')
+        f'<span data-testid="hf-chip-detail" title="{html.escape(state.detail)}" '
+        'style="flex:1 1 0;min-width:0;max-height:30px;overflow:hidden;font-size:12px;'
+        f'line-height:15px;">{html.escape(state.detail)}</span></div>')
 
 
 def control_html(state: BarState) -> str:
-    """The control line as one fixed-height row of HTML."""
+    """The control line as one fixed-height row of HTML (at most two lines)."""
     weight = 700 if state.in_control else 400
     return (f'<div data-testid="hf-control" title="{html.escape(state.control)}" '
-            f'style="height:22px;line-height:22px;padding:0 12px;overflow:hidden;white-space:nowrap;'
-            f'text-overflow:ellipsis;font-size:13px;font-weight:{weight};">'
+            f'style="height:{CONTROL_ROW_PX}px;display:flex;align-items:center;padding:0 12px;'
+            f'overflow:hidden;font-size:13px;line-height:16px;font-weight:{weight};">'
             f'{html.escape(state.control)}</div>')
 
 
@@ -107,7 +112,7 @@ class SafetyBar:
         gui = client.gui
         self.style = gui.add_html(bar_stylesheet(), order=BAR_ORDER - 1)
         self.estop_button = gui.add_button(
-            "E-STOP  (Space)", color="red", icon=_ESTOP_ICON, order=BAR_ORDER,
+            "E-STOP", color="red", icon=_ESTOP_ICON, order=BAR_ORDER,
             hint="Stops the robot at once and latches until Reset e-stop; anyone may press it")
         self.chip = gui.add_html("", order=BAR_ORDER + 1)
         self.control = gui.add_html("", order=BAR_ORDER + 2)

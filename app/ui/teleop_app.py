@@ -40,6 +40,11 @@ from app.ui.scene import SceneGeometry, SceneView
 from app.ui.view_only import ViewOnlyVeil
 from app.worker import Worker
 
+RECORDING_OFF = ("**Recording is off.** To record demonstrations, start the app with "
+                 "`handsfree serve --dataset DIR` (a LeRobot dataset; `--mcap FILE.mcap` "
+                 "records the whole session); a *Record* folder then shows here.")
+"""The Teleop tab's line where the *Record* folder would be, without --dataset / --mcap."""
+
 if TYPE_CHECKING:
     from app.ui.record_panel import RecordPanel
 
@@ -238,6 +243,8 @@ class TeleopApp:
                 self.page.viewers.add_part(server.gui.add_folder("Record"),
                                            record_panel.controls)
                 self.record_panel = record_panel
+            else:
+                server.gui.add_markdown(RECORDING_OFF)
             self.robot_note = server.gui.add_markdown(display.note)
         with calibration:
             source = self.pipeline.source

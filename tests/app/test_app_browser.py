@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import time
 from functools import partial
 from pathlib import Path
@@ -59,7 +60,7 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         page.get_by_role("option", name="continuous").click()
         _wait(lambda: demo_app.teleop.settings()["mode"] == "continuous", what="mode switched")
         # e-stop from the page latches the robot's e-stop
-        page.get_by_role("button", name="E-STOP (Space)").click()
+        page.get_by_role("button", name=re.compile(r"^E-STOP")).click()
         _wait(lambda: demo_app.controller.state.estop, what="e-stop latched")
         page.get_by_text("E-STOP latched", exact=False).first.wait_for(timeout=10000)
         page.get_by_role("button", name="Reset e-stop").click()

@@ -59,7 +59,7 @@ def test_the_chip_and_the_control_line_for_each_state() -> None:
     me, other = 3, Controller("viser", "5", 0.0)
     live = bar_state(RobotView(enabled=True, holding=False), None, me)
     assert live.chip == "LIVE" and live.can_take and not live.in_control
-    assert live.control.startswith("Nobody has control")
+    assert live.control.startswith("Nobody in control")
     hold = bar_state(RobotView(enabled=True, holding=True, reason="no hand"), other, me)
     assert hold.chip == "HOLD" and hold.detail == "no hand"
     assert hold.control == "Viewing — viewer #5 has control" and not hold.can_take
@@ -68,4 +68,9 @@ def test_the_chip_and_the_control_line_for_each_state() -> None:
     stop = bar_state(RobotView(enabled=True, estop=True,
                                reason="e-stop pressed by viewer #5"), other, me)
     assert stop.chip == "E-STOP LATCHED" and "by viewer #5" in stop.detail
-    assert "#c81e1e" in chip_html(stop) and "width:150px" in chip_html(stop)
+    assert "#c81e1e" in chip_html(stop) and "width:124px" in chip_html(stop)
+    # the one who pressed it reads "you"; another viewer (#35 is not #3) reads the number
+    mine = bar_state(RobotView(estop=True, reason="e-stop pressed by viewer #3"), other, me)
+    assert mine.detail == "pressed by you · Reset e-stop to clear"
+    theirs = bar_state(RobotView(estop=True, reason="e-stop pressed by viewer #35"), other, me)
+    assert "pressed by viewer #35" in theirs.detail

@@ -4,6 +4,7 @@ the controls disabled, and Space stops the robot."""
 
 from __future__ import annotations
 
+import re
 from functools import partial
 
 import pytest
@@ -15,7 +16,7 @@ pytestmark = pytest.mark.browser
 DEMO_APP_KWARGS = PANEL_APP
 
 VIEWPORTS = [(1600, 1000), (1280, 720), (390, 844)]
-ESTOP = "E-STOP (Space)"
+ESTOP = re.compile(r"^E-STOP")
 
 
 _wait = partial(wait_until, timeout_s=20.0)

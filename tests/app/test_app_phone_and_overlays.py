@@ -6,6 +6,7 @@ breakpoint); each viewer's overlay switches change that viewer's image only, by 
 from __future__ import annotations
 
 import base64
+import re
 import time
 from functools import partial
 
@@ -19,7 +20,7 @@ from app.ui.viewer_layout import Layout
 
 pytestmark = pytest.mark.browser
 
-ESTOP = "E-STOP (Space)"
+ESTOP = re.compile(r"^E-STOP")
 PHONE_IMAGE = "[data-testid=hf-phone-camera] img"
 
 _wait = partial(wait_until, timeout_s=20.0)
