@@ -2,8 +2,9 @@
 
 A client takes control and holds it until it lets go or goes away: a viser viewer when its
 websocket closes, an HTTP client when it sends nothing for ``lease_s``. Whoever else is
-connected views only. Losing the controller makes the robot hold (the ``on_release``
-callback).
+connected views only, and may ask the controller for control (``request_viewer``; the
+controller's page shows who asks). Losing the controller makes the robot hold (the
+``on_release`` callback).
 """
 
 from __future__ import annotations
@@ -36,6 +37,18 @@ class Controller:
         return client_id is not None and self.kind == "viser" and self.ident == str(client_id)
 
 
+REQUEST_LIFETIME_S = 60.0
+"""How long a viewer's request for control is shown to the controller [s]."""
+
+
+@dataclass(frozen=True)
+class ControlRequest:
+    """Viewer ``client_id`` asked for control at monotonic time ``since_s`` [s]."""
+
+    client_id: int
+    since_s: float
+
+
 class ControlArbiter:
     """Grants and checks control.
 
@@ -49,6 +62,27 @@ class ControlArbiter:
         self._lock = threading.Lock()
         self._holder: Controller | None = None
         self._last_seen = 0.0
+        self._request: ControlRequest | None = None
+
+    @property
+    def request(self) -> ControlRequest | None:
+        """The viewer asking the controller for control, or None (no request, or it is
+        older than ``REQUEST_LIFETIME_S``, or control changed hands since)."""
+        with self._lock:
+            request = self._request
+        if request is None or time.monotonic() - request.since_s > REQUEST_LIFETIME_S:
+            return None
+        return request
+
+    def request_viewer(self, client_id: int) -> bool:
+        """Viewer ``client_id`` asks for control held by someone else: the controller's
+        page shows it. False (nothing recorded) when control is free or theirs."""
+        self._expire()
+        with self._lock:
+            if self._holder is None or self._holder.is_viewer(client_id):
+                return False
+            self._request = ControlRequest(client_id, time.monotonic())
+            return True
 
     @property
     def holder(self) -> Controller | None:
@@ -64,6 +98,7 @@ class ControlArbiter:
             if self._holder is not None:
                 return None
             token = secrets.token_urlsafe(24)
+            self._request = None
             self._holder = Controller("http", token, time.monotonic())
             self._last_seen = time.monotonic()
             return token
@@ -74,6 +109,8 @@ class ControlArbiter:
         with self._lock:
             if self._holder is not None and not self._holder.is_viewer(client_id):
                 return False
+            if self._holder is None:
+                self._request = None
             self._holder = Controller("viser", str(client_id), time.monotonic())
             return True
 
@@ -117,6 +154,7 @@ class ControlArbiter:
             if self._holder is None or not holds(self._holder):
                 return False
             self._holder = None
+            self._request = None
         if self._on_release is not None:
             self._on_release(f"control released: {reason}")
         return True

@@ -2,9 +2,12 @@
 
 One bar per viewer (viser's per-client GUI, ``client.gui``), because what it shows
 depends on who looks: a large E-STOP (also on the Space key while the page has focus), a
-fixed-size state chip (LIVE / HOLD / DISABLED / E-STOP LATCHED), who is in control and the
-Take control ↔ Release control button. Every row has a fixed height (single-line HTML
-with an ellipsis), so nothing above or inside the bar rewraps and E-STOP never moves.
+fixed-size state chip (LIVE / HOLD / DISABLED / E-STOP LATCHED), who is in control (and
+who asks for it) and either Take control (Request control while another viewer holds
+it) or Release control: two buttons, one shown at a time, so a press means what its label
+said (a toggle pressed twice in quick succession gave control back and took it again).
+Every row has a fixed height, so nothing above or inside the bar rewraps and E-STOP never
+moves; :mod:`app.ui.bar_style` pins the rows on screen.
 
 The bar shows the control arbiter's state and sends commands through
 :func:`app.ui.commands.apply_command`; the rules of who may command live there and in
@@ -21,7 +24,7 @@ import viser
 
 from app.teleop.snapshot import RobotView
 from app.ui.bar_style import CHIP_ROW_PX, CONTROL_ROW_PX, bar_stylesheet
-from app.ui.control_arbiter import ControlArbiter, Controller
+from app.ui.control_arbiter import ControlArbiter, Controller, ControlRequest
 
 BAR_ORDER = -100.0
 """GUI order of the bar's first row: below every default order, so it is the panel's top."""
@@ -39,7 +42,8 @@ class BarState:
 
     chip: LIVE, HOLD, DISABLED or E-STOP LATCHED; detail: why, in words.
     control: the control line ("You are in control", "Viewing — viewer #2 has control"…).
-    in_control: this viewer holds control; can_take: control is free for this viewer.
+    in_control: this viewer holds control; can_take: control is free for this viewer
+        (else someone else holds it and this viewer may only request it).
     """
 
     chip: str
@@ -49,8 +53,10 @@ class BarState:
     can_take: bool
 
 
-def bar_state(robot: RobotView, holder: Controller | None, client_id: int) -> BarState:
-    """The bar of viewer ``client_id`` for the robot ``robot`` and controller ``holder``."""
+def bar_state(robot: RobotView, holder: Controller | None, client_id: int,
+              request: ControlRequest | None = None) -> BarState:
+    """The bar of viewer ``client_id`` for the robot ``robot``, controller ``holder`` and
+    the pending request for control ``request``."""
     if robot.estop:
         reason = (robot.reason or "e-stop").removeprefix("e-stop ")
         reason = re.sub(rf"\bviewer #{client_id}\b", "you", reason)
@@ -64,10 +70,14 @@ def bar_state(robot: RobotView, holder: Controller | None, client_id: int) -> Ba
     mine = holder is not None and holder.is_viewer(client_id)
     if mine:
         control = "You are in control"
+        if request is not None:
+            control += f" · viewer #{request.client_id} asks for it"
     elif holder is None:
         control = "Nobody in control: press Take control to command"
     else:
         control = f"Viewing — {holder.label} has control"
+        if request is not None and request.client_id == client_id:
+            control += " · you asked for it"
     return BarState(chip, detail, control, mine, holder is None)
 
 
@@ -118,33 +128,42 @@ class SafetyBar:
         self.control = gui.add_html("", order=BAR_ORDER + 2)
         self.take = gui.add_button("Take control", icon=viser.Icon.HAND_STOP,
                                    order=BAR_ORDER + 3,
-                                   hint="One viewer commands the robot at a time")
+                                   hint="One viewer commands the robot at a time; while "
+                                        "another holds control, this asks them for it")
+        self.release = gui.add_button("Release control", icon=viser.Icon.HAND_STOP,
+                                      order=BAR_ORDER + 3, visible=False,
+                                      hint="Give control back; the robot holds")
         self.hotkey = gui.add_command("E-STOP", description="stop the robot now",
                                       hotkey="space", icon=viser.Icon.ALERT_OCTAGON)
         self.estop_button.on_click(lambda _e: self._press())
         self.hotkey.on_trigger(lambda _e: self._press())
-        self.take.on_click(lambda _e: self._toggle_control())
+        self.take.on_click(lambda _e: self._take())
+        self.release.on_click(lambda _e: self._release())
         self._shown: BarState | None = None
 
     def _press(self) -> None:
         self._estop(f"viewer #{self.client_id}")
 
-    def _toggle_control(self) -> None:
-        if self._arbiter.is_viewer_controller(self.client_id):
-            self._arbiter.release_viewer(self.client_id, f"viewer #{self.client_id} let go")
-        else:
-            self._arbiter.take_viewer(self.client_id)
+    def _take(self) -> None:
+        """Take control, or ask for it while someone else holds it. Never a toggle: a
+        second press that arrives after the label changed does not undo the first."""
+        if not self._arbiter.take_viewer(self.client_id):
+            self._arbiter.request_viewer(self.client_id)
+
+    def _release(self) -> None:
+        self._arbiter.release_viewer(self.client_id, f"viewer #{self.client_id} let go")
 
     def refresh(self, robot: RobotView) -> BarState:
         """Show ``robot`` and the arbiter's controller; sends only what changed."""
-        state = bar_state(robot, self._arbiter.holder, self.client_id)
+        state = bar_state(robot, self._arbiter.holder, self.client_id, self._arbiter.request)
         old = self._shown
         if old is None or (old.chip, old.detail) != (state.chip, state.detail):
             self.chip.content = chip_html(state)
         if old is None or (old.control, old.in_control) != (state.control, state.in_control):
             self.control.content = control_html(state)
         if old is None or (old.in_control, old.can_take) != (state.in_control, state.can_take):
-            self.take.label = "Release control" if state.in_control else "Take control"
-            self.take.disabled = not (state.in_control or state.can_take)
+            self.take.label = "Take control" if state.can_take else "Request control"
+            self.take.visible = not state.in_control
+            self.release.visible = state.in_control
         self._shown = state
         return state

@@ -16,7 +16,7 @@ from typing import Protocol
 
 import viser
 
-from app.security.gate import ESTOP, TAKE_CONTROL
+from app.security.gate import ESTOP, RELEASE_CONTROL, TAKE_CONTROL
 from app.teleop.snapshot import RobotView, StateSnapshot
 from app.ui.camera_panel import CameraPanel
 from app.ui.camera_view import PHONE_WIDTH_PX, CameraView
@@ -101,7 +101,7 @@ class Viewers:
         bar = SafetyBar(client, self._arbiter, self._estop)
         if self._let is not None:
             for handle, action in ((bar.estop_button, ESTOP), (bar.hotkey, ESTOP),
-                                   (bar.take, TAKE_CONTROL)):
+                                   (bar.take, TAKE_CONTROL), (bar.release, RELEASE_CONTROL)):
                 self._let(handle, action)
         with self._container:
             controls = ControlsPanel(client.gui, client.client_id, self._teleop, self._arbiter,

@@ -123,7 +123,8 @@ def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser) -> None:
                       .is_disabled() == d, what=f"{name} disabled={disabled}")
             enable = page.get_by_role("checkbox", name="Enable (deadman)")
             _wait(lambda e=enable, d=disabled: e.is_disabled() == d, what="Enable state")
-        assert second.get_by_role("button", name="Take control").is_disabled()
+        # the other viewer may only ask for control (the controller is told who asks)
+        assert second.get_by_role("button", name="Request control").is_enabled()
         # the viewer's E-STOP still works
         assert second.get_by_role("button", name=ESTOP).is_enabled()
         _check_the_wizard_veiled(app, first, second, holder)
