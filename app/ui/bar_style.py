@@ -11,6 +11,8 @@ reachable:
   minimize control is hidden and its header no longer toggles it (the panel stays put);
   on a phone the sheet's handle, which folds it, takes no taps, and the sheet takes the
   phone's full width;
+- viser's orange "Software WebGL rendering detected" toast, which stays until closed, is
+  not shown: it covered part of the 3-D view;
 - the Mantine ancestors that clip with ``overflow: hidden`` would each become the rows'
   sticky container; ``overflow: clip`` clips the same without being one.
 
@@ -41,11 +43,15 @@ CHIP_ROW_PX = 36
 """Height of the chip's row [CSS px]: the chip and up to two lines of its detail."""
 CONTROL_ROW_PX = 34
 """Height of the control line [CSS px]: up to two lines."""
+ENABLE_ROW_PX = 36
+"""Height of the Enable (deadman) checkbox's row [CSS px], the element right after the
+control line."""
 
 ROWS = (
     Row("div:has(> button svg.icon-tabler-alert-octagon-filled)", ESTOP_HEIGHT_PX + 8),
     Row("div:has(> [data-testid=hf-chip-row])", CHIP_ROW_PX),
     Row("div:has(> [data-testid=hf-control])", CONTROL_ROW_PX),
+    Row("div:has(> [data-testid=hf-control]) + div", ENABLE_ROW_PX),  # Enable (deadman)
     Row("div:has(> button svg.icon-tabler-hand-stop)", TAKE_HEIGHT_PX + 6),
 )
 """The bar's rows, top to bottom, as viser wraps them (each element in a ``<div>``)."""
@@ -87,6 +93,9 @@ def bar_stylesheet() -> str:
         "[data-dock-minimize]{display:none !important;}",
         "[data-dock-unmergeable-header], [data-dock-unmergeable-header] *"
         "{pointer-events:none !important;}",
+        # viser's toast "Software WebGL rendering detected" (orange, until closed) covers
+        # the 3-D view; the HUD's frame rate tells how the page copes instead
+        ".mantine-Notification-root[style*='orange']{display:none !important;}",
         # the phone's bottom sheet: its handle (which would fold it) takes no taps, and
         # it spans the phone's width
         f".mantine-Paper-root{_HAS_BAR} div[style*='cursor: pointer'][style*='height: 3.5em'],"

@@ -1,5 +1,5 @@
 """The operator's controls, one set per viewer: deadman, reset e-stop, home, mode, N,
-scale, source.
+scale, source (the deadman's checkbox sits in the safety bar, the rest in *Controls*).
 
 Every viewer gets its own widgets (viser's per-client GUI), so a viewer who does not hold
 control sees them disabled instead of being refused after the fact. A command that still
@@ -39,6 +39,13 @@ class ControlHandles:
         return [getattr(self, f.name) for f in fields(self)]
 
 
+def add_enable(gui, enabled: bool, order: float) -> viser.GuiCheckboxHandle:
+    """One viewer's Enable (deadman) checkbox at GUI ``order`` of ``gui``'s current
+    container, ticked when ``enabled``."""
+    return gui.add_checkbox("Enable (deadman)", initial_value=enabled, order=order,
+                            hint="Motion is allowed only while this is ticked")
+
+
 class ControlsPanel:
     """Builds one viewer's controls in the current GUI container.
 
@@ -48,19 +55,20 @@ class ControlsPanel:
     sources: source specs offered in the dropdown (the current one first).
     on_source: called with a spec when the controller picks another source; raises a
         :class:`HandsFreeError` when it cannot be opened.
+    enable: the viewer's Enable (deadman) checkbox, built in its safety bar
+        (:func:`add_enable`), so it is on screen with E-STOP and Take control.
     """
 
     def __init__(self, gui, client_id: int, controls: TeleopControls,
                  arbiter: ControlArbiter, sources: tuple[str, ...],
-                 on_source: Callable[[str], None]) -> None:
+                 on_source: Callable[[str], None], enable: viser.GuiCheckboxHandle) -> None:
         self.client_id = client_id
         self._controls = controls
         self._arbiter = arbiter
         self._on_source = on_source
         s = controls.settings()
         self.handles = h = ControlHandles(
-            enable=gui.add_checkbox("Enable (deadman)", initial_value=bool(s["enabled"]),
-                                    hint="Motion is allowed only while this is ticked"),
+            enable=enable,
             reset=gui.add_button("Reset e-stop", hint="Clears a latched e-stop; moves nothing"),
             home=gui.add_button("Home", icon=viser.Icon.HOME,
                                 hint="Send the arm to its home pose"),

@@ -28,6 +28,9 @@ from app.ui.control_arbiter import ControlArbiter, Controller, ControlRequest
 
 BAR_ORDER = -100.0
 """GUI order of the bar's first row: below every default order, so it is the panel's top."""
+ENABLE_ORDER = BAR_ORDER + 2.5
+"""GUI order of the viewer's Enable (deadman), built by ``app.ui.controls_panel``: in the
+bar, under the control line, so E-STOP, Enable and Take control are on screen together."""
 
 _ESTOP_ICON = viser.Icon.ALERT_OCTAGON_FILLED
 """The E-STOP's icon: the only button with it (``app.ui.bar_style`` selects it)."""

@@ -22,8 +22,8 @@ from app.ui.camera_panel import CameraPanel
 from app.ui.camera_view import PHONE_WIDTH_PX, CameraView
 from app.ui.commands import TeleopControls
 from app.ui.control_arbiter import ControlArbiter
-from app.ui.controls_panel import ControlsPanel
-from app.ui.safety_bar import SafetyBar
+from app.ui.controls_panel import ControlsPanel, add_enable
+from app.ui.safety_bar import ENABLE_ORDER, SafetyBar
 
 
 class ViewerPart(Protocol):
@@ -103,9 +103,11 @@ class Viewers:
             for handle, action in ((bar.estop_button, ESTOP), (bar.hotkey, ESTOP),
                                    (bar.take, TAKE_CONTROL), (bar.release, RELEASE_CONTROL)):
                 self._let(handle, action)
+        enable = add_enable(client.gui, bool(self._teleop.settings()["enabled"]),
+                            order=ENABLE_ORDER)
         with self._container:
             controls = ControlsPanel(client.gui, client.client_id, self._teleop, self._arbiter,
-                                     self._sources, self._on_source)
+                                     self._sources, self._on_source, enable)
         camera = CameraView(client, self._show_container, self._camera_width_px,
                             self._scene_image, self._let)
         camera.show_scene_image(self.scene_image_on)

@@ -9,8 +9,8 @@ whether it sits on the table, and the step reports the error the fit predicts fo
 H's axes with the board: origin at its first inner corner, x along its columns. The board
 frame itself has z *into* the table, so seen from above its y runs the other way round
 than in a z-up table frame (the master's, the demo rig's, ``calibration/default.yaml``'s);
-an H → W similarity cannot undo that mirror. By default ("H z up") y is therefore taken
-against the board's rows (``from_board(z_up=True)``).
+an H → W similarity cannot undo that mirror. By default (*Standard axes: z up from the
+table*) y is therefore taken against the board's rows (``from_board(z_up=True)``).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ GRID_STEP_M = 0.05
 
 MAX_TILT_DEG = 15.0
 """A new table plane tilted more than this from the last one [deg] is refused (a board
-held up in the air is not the table), unless the user says the camera moved."""
+held up in the air is not the table), unless the user says the camera moved (*I moved the camera*)."""
 
 TARGETS = ("calibration board", "workspace master")
 """What lies on the table to define H."""
@@ -58,7 +58,7 @@ class PlaneStep:
     master: the printed workspace master (the paper's 13 markers by default).
     reference_plane: returns the last table plane (this session's or the active
         profile's), or None; a new fit tilted more than :data:`MAX_TILT_DEG` from it is
-        refused while *The camera moved* is not ticked.
+        refused while *I moved the camera* is not ticked.
     """
 
     title = "2 Plane H"
@@ -80,11 +80,15 @@ class PlaneStep:
                              "then press **Detect board on table**.")
             camera_note = gui.add_markdown(" ")
             target = gui.add_dropdown("On the table", TARGETS, initial_value=TARGETS[0])
-            z_up = gui.add_checkbox("H z up (y against the rows)", True)
+            z_up = gui.add_checkbox(
+                "Standard axes: z up from the table", True,
+                hint="The table frame H points its z axis up, out of the table, as the "
+                     "printed master and the default profile do (its y then runs against "
+                     "the board's rows). Untick only for a profile made the other way.")
             self.camera_moved = gui.add_checkbox(
-                "The camera moved", False,
-                hint="Tick when the camera was moved since the last table plane: the new "
-                     "plane may then lie at any angle to the old one")
+                "I moved the camera", False,
+                hint="Tick after moving or turning the camera since the last table plane: "
+                     "the board may then lie at any angle to the plane found before")
             detect = gui.add_button("Detect board on table")
             pixel_noise = gui.add_number("Pixel noise [px]", 0.5, min=0.0, max=10.0, step=0.1)
             self.message = StepMessage(server)
@@ -137,7 +141,7 @@ class PlaneStep:
             self.message.error(f"this board is tilted {tilt:.0f}° from the table found before "
                                f"(at most {MAX_TILT_DEG:.0f}°): it is not lying on the table. "
                                "Lay it flat and press Detect again; if the camera itself "
-                               "moved, tick 'The camera moved'.")
+                               "moved, tick 'I moved the camera'.")
             return None
         self._draft.plane = plane
         self._show_result()

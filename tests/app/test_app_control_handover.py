@@ -35,6 +35,7 @@ def _offers_take(viewer: RawViewer) -> bool:
 @pytest.mark.slow
 def test_a_release_hands_over_every_time(app) -> None:
     a, b = RawViewer(app), RawViewer(app)
+    asker = f"viewer #{b.bar.client_id} asks for it"
     try:
         for round_ in range(ROUNDS):
             what = f"round {round_ + 1} of {ROUNDS}"
@@ -47,7 +48,6 @@ def test_a_release_hands_over_every_time(app) -> None:
             wait_until(lambda: app.arbiter.request is not None, timeout_s=5,
                        what=f"{what}: B's request recorded")
             assert _holds(app, a), f"{what}: a request took control from the controller"
-            asker = f"viewer #{b.bar.client_id} asks for it"
             wait_until(lambda: asker in a.bar.control.content, timeout_s=5,
                        what=f"{what}: the controller sees the request")
             wait_until(lambda: "you asked for it" in b.bar.control.content

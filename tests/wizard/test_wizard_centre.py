@@ -98,7 +98,7 @@ def test_a_board_held_up_in_the_air_is_not_taken_for_the_table(rig, scene_poses)
     assert tilts[held_up] > 25.0
     scene.pose_index = held_up
     assert wizard.plane.detect() is None
-    assert "tilted" in wizard.plane.message.text and "The camera moved" in wizard.plane.message.text
+    assert "tilted" in wizard.plane.message.text and "I moved the camera" in wizard.plane.message.text
     assert wizard.draft.plane is None
     wizard.plane.camera_moved.value = True  # the user moved the camera: any angle goes
     assert wizard.plane.detect() is not None
