@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import re
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +26,7 @@ from app.errors import CalibrationError, HandsFreeError
 from app.geometry.profile import CalibrationProfile
 from app.geometry.workspace_map import WorkspaceMap
 from app.types import HAND_CONNECTIONS
+from app.ui.wizard_hand import HandHistory
 from app.ui.wizard_state import StepMessage, WizardDraft
 
 NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
@@ -123,6 +125,8 @@ class SaveStep:
         self._hand_node = f"{scene_root}/mapped_hand"
         self.saved_path: Path | None = None
         self._hand_px: np.ndarray | None = None
+        self.hands = HandHistory()
+        """The previewed hand's recent centres (``app.ui.wizard_hand``)."""
         self._lock = threading.Lock()  # concurrent GUI callbacks: one edit or save at a time
         self._draw_lock = threading.Lock()
         self._hand_handle: viser.LineSegmentsHandle | None = None
@@ -193,15 +197,20 @@ class SaveStep:
                 pass
 
     def centre(self, use_hand: bool) -> tuple[float, float] | None:
-        """Set the offset so the hand's centre (``use_hand`` and a hand seen) or the image
-        centre maps to W's centre; returns the offset [m], None when it cannot."""
+        """Set the offset so the hand (``use_hand`` and a hand seen in the last few
+        seconds: the median of its recent centres, where it works, not where it happens
+        to be this instant) or the image centre maps to W's centre; returns the offset
+        [m], None when it cannot."""
         if self._centre_w is None:
             return None
         try:
             profile = assemble_profile(self._draft, self._get_active(), "preview")
-            if use_hand and self._hand_px is not None:
-                uv, what = self._hand_px.mean(axis=0), "the hand"
+            recent = self.hands.median(time.monotonic()) if use_hand else None
+            if recent is not None:
+                uv, what = recent[0], "the hand"
+                how = f" (where it was over the last {recent[1]} views, the median)"
             else:
+                how = ""
                 uv, what = np.asarray(profile.camera.image_size, float) / 2, \
                     "the middle of the camera image"
             offset = centred_offset(profile, uv, self._centre_w)
@@ -212,21 +221,37 @@ class SaveStep:
         offset_mm = (round(float(offset[0]) * 1e3, 3), round(float(offset[1]) * 1e3, 3))
         self.gui.offset_mm.value = offset_mm  # type: ignore[misc]  # viser's handle types hide the value setter
         self._map_changed()
-        self.message.ok(f"offset set: {what} now maps to W's centre")
+        self.message.ok(f"offset set: {what} now maps to W's centre{how}")
         return offset
 
-    def _warn_outside(self, hand_w: np.ndarray) -> None:
-        """Show the red warning while any keypoint of the previewed hand lies outside W."""
+    def clipped(self) -> tuple[int, int] | None:
+        """(outside, of) the hand's recent positions mapped outside W through the draft
+        chain, or None (no W size, no hand seen, or no chain yet)."""
         if self._size_w is None:
+            return None
+        try:
+            mapper = assemble_profile(self._draft, self._get_active(), "preview").mapper()
+        except HandsFreeError:
+            return None
+        outside, of = self.hands.share_outside(mapper.pixel_to_workspace, self._size_w,
+                                               time.monotonic())
+        return (outside, of) if of else None
+
+    def _warn_outside(self) -> None:
+        """Show the red warning while most of the hand's recent positions map outside W
+        (where every target would be clipped); the step's message says the same."""
+        share = self.clipped()
+        most = share is not None and 2 * share[0] > share[1]
+        if self.outside.visible == most:
             return
-        inside = np.all((hand_w >= 0.0) & (hand_w <= np.asarray(self._size_w, float)))
-        if self.outside.visible == (not inside):
-            return
-        self.outside.content = "" if inside else (
+        self.outside.content = "" if not most else (
             '<div style="color:#c81e1e;font-weight:700;padding:0 12px">The hand maps outside '
-            "the robot's workspace W: every target would be clipped. Press <i>Centre the "
+            "the robot's workspace W: its targets would be clipped. Press <i>Centre the "
             "hand in W</i> or change the offset.</div>")
-        self.outside.visible = not inside
+        self.outside.visible = most
+        if most and self.message.text.startswith("Done: offset set"):
+            self.message.error("after centring, the hand moved to where it maps outside W; "
+                               "centre again with the hand over the middle of the table.")
 
     def on_enter(self) -> None:
         """Say which parts are new and which come from the active profile; a table plane
@@ -278,6 +303,13 @@ class SaveStep:
                 self.message.error(f"saved to {path}, but the app could not switch to it: "
                                    f"{exc}. It still uses the previous profile.")
                 return path
+        share = self.clipped()
+        if share is not None and 2 * share[0] > share[1]:
+            self.message.error(f"saved to {path}; the app now uses profile {name!r}, but "
+                               f"{share[0]} of the hand's last {share[1]} positions map "
+                               "outside W, so most targets would be clipped: not ready. "
+                               "Press Centre the hand in W, then save again.")
+            return path
         self.message.ok(f"saved to {path}; the app now uses profile {name!r}. "
                         "Teleoperation is ready: take control and tick Enable (deadman) "
                         "to move.")
@@ -288,6 +320,7 @@ class SaveStep:
         if hand_px is None:
             return
         self._hand_px = np.asarray(hand_px, dtype=np.float64).reshape(-1, 2)
+        self.hands.add(self._hand_px, time.monotonic())
         try:
             mapper = assemble_profile(self._draft, self._get_active(), "preview").mapper()
         except HandsFreeError:
@@ -295,7 +328,7 @@ class SaveStep:
         pts = mapper.pixel_to_robot(self._hand_px)
         if not np.all(np.isfinite(pts)):
             return
-        self._warn_outside(mapper.pixel_to_workspace(self._hand_px))
+        self._warn_outside()
         segments = np.array([[pts[a], pts[b]] for a, b in HAND_CONNECTIONS], dtype=np.float32)
         with self._draw_lock:  # the live-view thread and GUI edits both draw
             self.mapped_hand_R = pts

@@ -39,6 +39,41 @@ def test_a_new_plane_starts_centred_on_w_and_the_hand_can_be_centred(rig):  # no
     assert path is not None and "Teleoperation is ready" in wizard.save.message.text
 
 
+def test_centring_takes_where_the_hand_works_and_ready_needs_it_inside_w(rig):  # noqa: F811
+    wizard, scene, _state, _path, _workspace = rig
+    scene.pose_index = N_VIEWS
+    assert wizard.plane.detect() is not None
+    wizard.show_step(3)
+    step, plane = wizard.save, wizard.draft.plane
+    markers = wizard.robot.markers_w
+    centre_w = (markers.min(axis=0) + markers.max(axis=0)) / 2
+    shape = np.array([[2.0 * k, 3.0 * k] for k in range(21)]) - [20.0, 30.0]  # centred
+    works_at = np.array([320.0, 240.0])
+    for angle in np.linspace(0.0, 2 * np.pi, 12, endpoint=False):  # a hand moving around
+        step.draw_hand(shape + works_at + 80.0 * np.array([np.cos(angle), np.sin(angle)]))
+    assert step.centre(use_hand=True) is not None
+    assert "median" in step.message.text, step.message.text
+    mapping = wizard.draft.mapping
+
+    def to_w(uv_px):
+        return mapping.plane_to_workspace(plane.pixel_to_plane(np.reshape(uv_px, (1, 2)))[:, :2])[0]
+    np.testing.assert_allclose(to_w(works_at), centre_w, atol=2e-3)
+    last = shape.mean(axis=0) + works_at + 80.0 * np.array([np.cos(11 * np.pi / 6),
+                                                           np.sin(11 * np.pi / 6)])
+    assert np.linalg.norm(to_w(last) - centre_w) > 5e-3, "centred on the last instant only"
+    outside, of = step.clipped()
+    assert outside == 0 and of >= 12, (outside, of)
+    # the offset pushed far off: most targets clipped, so saving does not say "ready"
+    step.gui.offset_mm.value = (3000.0, 3000.0)
+    step.draw_hand(shape + works_at)
+    assert step.outside.visible
+    assert step.save() is not None
+    assert "not ready" in step.message.text and "Teleoperation is ready" not in \
+        step.message.text, step.message.text
+    assert step.centre(use_hand=True) is not None and not step.outside.visible
+    assert step.save() is not None and "Teleoperation is ready" in step.message.text
+
+
 def test_saving_in_the_app_never_changes_enable(tmp_path):
     active = tmp_path / "default.yaml"
     shutil.copy(DEFAULT_PROFILE, active)

@@ -53,7 +53,8 @@ def rig(server, sawyer, ik, scene_poses, tmp_path):
     wizard = CalibrationWizard(
         server, scene, tool=SimTool(model, ik), get_profile=lambda: state["active"],
         on_save=on_save, profile_dir=tmp_path, markers_w=default_markers_w(config.workspace.size_m),
-        T_robot_workspace_shown=workspace.T_robot_workspace, board=BOARD)
+        T_robot_workspace_shown=workspace.T_robot_workspace, board=BOARD,
+        workspace_size_m=config.workspace.size_m)
     yield wizard, scene, state, active_path, workspace
     wizard.close()
 
@@ -225,7 +226,9 @@ def test_save_writes_atomically_switches_the_profile_and_edits_K_s_live(rig):
     assert np.abs(moved - first).max() > 1e-3, "the mapped hand must follow K_s"
 
     path = wizard.save.save()
-    assert path == active_path and wizard.save.message.text.startswith("Done: saved to")
+    # saved; this offset maps the hand outside W, so the step does not call it ready
+    assert path == active_path and "saved to" in wizard.save.message.text
+    assert "not ready" in wizard.save.message.text
     assert active_path.with_name("active.yaml.bak").read_bytes() == previous_bytes
     loaded = CalibrationProfile.load(active_path)
     assert loaded.workspace == WorkspaceMap(scale=2.0, offset_m=(0.02, -0.01))
