@@ -43,8 +43,8 @@ def open_page(browser, app, viewport: dict, touch: bool):
     page = new_page(browser, **options)
     page.goto(app.url)
     estop = page.get_by_role("button", name=ESTOP)
-    estop.wait_for(timeout=30000)
-    page.get_by_test_id("hf-chip").wait_for(timeout=30000)
+    estop.wait_for(timeout=90000)  # the session's first page compiles the 3-D view's
+    page.get_by_test_id("hf-chip").wait_for(timeout=90000)  # shaders in software first
     settled_box(estop.bounding_box)
     return page
 
