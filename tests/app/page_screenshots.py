@@ -17,7 +17,7 @@ import numpy as np
 sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1])]
 
 from apphelpers import make_app  # noqa: E402
-from conftest import CHROMIUM_ARGS  # noqa: E402
+from conftest import CHROMIUM_ARGS, new_page  # noqa: E402
 
 
 def _save(page, path: Path, scale: float = 0.5) -> None:
@@ -27,14 +27,18 @@ def _save(page, path: Path, scale: float = 0.5) -> None:
     print(path, small.shape[1], "x", small.shape[0], path.stat().st_size // 1024, "KiB")
 
 
-def _open(browser, app, width: int, height: int):
-    page = browser.new_page(viewport={"width": width, "height": height})
+def _open(browser, app, width: int, height: int, touch: bool = False):
+    options = {"is_mobile": True, "has_touch": True} if touch else {}
+    # a slow display (5 frames/s): a page redrawing Rethink's meshes in software as fast
+    # as it can leaves no time for the screenshot's own frame on a busy machine
+    page = new_page(browser, viewport={"width": width, "height": height}, **options)
+    page.set_default_timeout(180000)  # Rethink's meshes in software WebGL, on a busy machine
     page.goto(app.url)
-    page.get_by_test_id("hf-chip").wait_for(timeout=60000)
+    page.get_by_test_id("hf-chip").wait_for()
     time.sleep(5.0)
-    # headless Chromium renders WebGL in software and viser says so in a toast: close it
     for close in page.locator(".mantine-Notification-closeButton").all():
-        close.click()
+        if close.is_visible():  # any toast the page shows (viser's software-WebGL one is not)
+            close.click()
     return page
 
 
@@ -69,7 +73,7 @@ def main(out: Path) -> None:
             _save(page, out / "page_waiting_for_camera.png")
             page.close()
             app.switch_source("demo")
-            page = _open(browser, app, 390, 844)
+            page = _open(browser, app, 390, 844, touch=True)
             _save(page, out / "page_phone.png", scale=0.75)
             page.close()
             browser.close()
