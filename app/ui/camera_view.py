@@ -38,7 +38,8 @@ OVERLAYS = (("skeleton", "Hand skeleton"), ("workspace", "Workspace outline (W)"
 PHONE_ORDER = BAR_ORDER + 4
 """GUI order of the phone copy: right below the safety bar, above the tabs."""
 PHONE_WIDTH_PX = 320
-"""Width of the phone copy [px]: viser's bottom sheet is 20 em wide."""
+"""Width of the phone copy [px], its box's widest (the sheet spans the phone's width, so
+the box stays 4:3 and short enough to leave the 3-D view above the sheet)."""
 _PHONE_STYLE = ("<style>@media (min-width: 36.01em){[data-testid=hf-phone-camera]"
                 "{display:none !important;}}</style>")
 """Hides the phone copy above viser's phone breakpoint (Mantine ``xs``, 36 em)."""
@@ -65,8 +66,8 @@ def phone_html(jpeg: bytes | None) -> str:
     img = "" if jpeg is None else (
         '<img alt="camera" style="width:100%;height:100%;object-fit:contain;display:block" '
         f'src="data:image/jpeg;base64,{base64.b64encode(jpeg).decode("ascii")}">')
-    return (f'{_PHONE_STYLE}<div data-testid="hf-phone-camera" style="margin:0 8px 4px;'
-            f'aspect-ratio:4/3;background:#202020">{img}</div>')
+    return (f'{_PHONE_STYLE}<div data-testid="hf-phone-camera" style="margin:0 auto 4px;'
+            f'max-width:{PHONE_WIDTH_PX}px;aspect-ratio:4/3;background:#202020">{img}</div>')
 
 
 class CameraView:

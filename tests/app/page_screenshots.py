@@ -54,6 +54,7 @@ def main(out: Path) -> None:
             _save(page, out / "page_demo_live.png")
             page.get_by_role("button", name="Take control").click()
             page.get_by_role("checkbox", name="Enable (deadman)").check()
+            page.mouse.move(700, 900)  # off the checkbox: its hint would cover the chip
             time.sleep(3.0)
             _save(page, out / "page_in_control.png")
             viewer = _open(browser, app, 1280, 720)  # a second viewer, on the wizard

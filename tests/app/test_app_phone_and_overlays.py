@@ -96,7 +96,7 @@ def test_on_a_phone_the_camera_and_estop_are_in_view_and_the_robot_shows(demo_ap
         assert _inside(estop, width, height), f"E-STOP not in view: {estop}"
         assert _inside(camera, width, height), f"camera not in view without scrolling: {camera}"
         assert camera["y"] > estop["y"], "the camera sits under the safety bar"
-        # the full width of viser's bottom sheet (20 em), not a thumbnail
+        # as wide as the image sent (320 px), not a thumbnail
         assert camera["width"] >= 0.6 * width and camera["height"] >= 180, f"small: {camera}"
         # the image shows the camera (the demo's table), not a placeholder
         shot = cv2.imdecode(np.frombuffer(page.screenshot(clip=camera), np.uint8),
