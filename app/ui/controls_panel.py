@@ -1,5 +1,5 @@
 """The operator's controls, one set per viewer: deadman, reset e-stop, home, mode, N,
-scale, source.
+scale, source (the deadman's checkbox sits in the safety bar, the rest in *Controls*).
 
 Every viewer gets its own widgets (viser's per-client GUI), so a viewer who does not hold
 control sees them disabled instead of being refused after the fact. A command that still
@@ -19,7 +19,6 @@ import viser
 from app.errors import HandsFreeError
 from app.gestures.config import COMMANDER_MODES
 from app.seam.commands import PageViewer
-from app.teleop.control_arbiter import ControlArbiter
 from app.teleop.rules import CommandRules
 from app.ui.commands import commands_from_json
 
@@ -41,28 +40,35 @@ class ControlHandles:
         return [getattr(self, f.name) for f in fields(self)]
 
 
+def add_enable(gui, enabled: bool, order: float) -> viser.GuiCheckboxHandle:
+    """One viewer's Enable (deadman) checkbox at GUI ``order`` of ``gui``'s current
+    container, ticked when ``enabled``."""
+    return gui.add_checkbox("Enable (deadman)", initial_value=enabled, order=order,
+                            hint="Motion is allowed only while this is ticked")
+
+
 class ControlsPanel:
     """Builds one viewer's controls in the current GUI container.
 
     gui: that viewer's GUI (``client.gui``); client_id: the viewer.
-    controls: the session's command rules (``TeleopSession.rules``).
-    arbiter: who may command.
+    controls: the session's command rules (``TeleopSession.rules``; its arbiter says who
+        may command).
     sources: source specs offered in the dropdown (the current one first).
     on_source: called with a spec when the controller picks another source; raises a
         :class:`HandsFreeError` when it cannot be opened.
+    enable: the viewer's Enable (deadman) checkbox, built in its safety bar
+        (:func:`add_enable`), so it is on screen with E-STOP and Take control.
     """
 
-    def __init__(self, gui, client_id: int, controls: CommandRules,
-                 arbiter: ControlArbiter, sources: tuple[str, ...],
-                 on_source: Callable[[str], None]) -> None:
+    def __init__(self, gui, client_id: int, controls: CommandRules, sources: tuple[str, ...],
+                 on_source: Callable[[str], None], enable: viser.GuiCheckboxHandle) -> None:
         self.client_id = client_id
         self._controls = controls
-        self._arbiter = arbiter
+        self._arbiter = controls.arbiter
         self._on_source = on_source
         s = controls.settings()
         self.handles = h = ControlHandles(
-            enable=gui.add_checkbox("Enable (deadman)", initial_value=bool(s["enabled"]),
-                                    hint="Motion is allowed only while this is ticked"),
+            enable=enable,
             reset=gui.add_button("Reset e-stop", hint="Clears a latched e-stop; moves nothing"),
             home=gui.add_button("Home", icon=viser.Icon.HOME,
                                 hint="Send the arm to its home pose"),
@@ -89,15 +95,22 @@ class ControlsPanel:
         h.source.on_update(self._source)
         self._last_source = sources[0]
         self._enabled_for: bool | None = None
+        self._deadman_seen = bool(s["enabled"])
 
     def refresh(self, source: str | None = None) -> None:
-        """Enable the widgets only while this viewer holds control; show ``source``."""
+        """Enable the widgets only while this viewer holds control; show ``source``; tick
+        or untick Enable as soon as the deadman changes on the server (an e-stop, a
+        release or the wizard drops it), not only after this viewer's next command."""
         mine = self._arbiter.is_viewer_controller(self.client_id)
         if mine != self._enabled_for:
             for handle in self.handles.all():
                 handle.disabled = not mine
             self._enabled_for = mine
         h = self.handles
+        deadman = bool(self._controls.settings()["enabled"])
+        if deadman != self._deadman_seen:  # the server changed it (e-stop, release, wizard)
+            self._deadman_seen = deadman
+            h.enable.value = deadman  # type: ignore[misc]  # viser's handle types hide the value setter
         if source is not None and source != self._last_source and source in h.source.options:
             h.source.value = source  # type: ignore[misc]  # viser's handle types hide the value setter
             self._last_source = source

@@ -4,6 +4,7 @@ the controls disabled, and Space stops the robot."""
 
 from __future__ import annotations
 
+import re
 from functools import partial
 
 import pytest
@@ -15,7 +16,7 @@ pytestmark = pytest.mark.browser
 DEMO_APP_KWARGS = PANEL_APP
 
 VIEWPORTS = [(1600, 1000), (1280, 720), (390, 844)]
-ESTOP = "E-STOP (Space)"
+ESTOP = re.compile(r"^E-STOP")
 
 
 _wait = partial(wait_until, timeout_s=20.0)
@@ -122,7 +123,8 @@ def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser) -> None:
                       .is_disabled() == d, what=f"{name} disabled={disabled}")
             enable = page.get_by_role("checkbox", name="Enable (deadman)")
             _wait(lambda e=enable, d=disabled: e.is_disabled() == d, what="Enable state")
-        assert second.get_by_role("button", name="Take control").is_disabled()
+        # the other viewer may only ask for control (the controller is told who asks)
+        assert second.get_by_role("button", name="Request control").is_enabled()
         # the viewer's E-STOP still works
         assert second.get_by_role("button", name=ESTOP).is_enabled()
         _check_the_wizard_veiled(app, first, second, holder)
