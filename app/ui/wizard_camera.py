@@ -3,7 +3,8 @@
 The live image shows the corners found in the newest frame; each captured view adds its
 corners to a coverage map of the image. Compute runs :func:`app.geometry.calibrate_camera`
 on the captured views and shows the RMS and each view's error; a bad view can be dropped
-and the fit redone.
+and the fit redone. The rules (size, board found, no duplicate view) are the headless
+session's (:class:`app.geometry.calibration_session.CalibrationSession`, the draft).
 """
 
 from __future__ import annotations
@@ -17,32 +18,14 @@ import viser
 
 from app.errors import CalibrationError, ConfigError, HandsFreeError
 from app.geometry.board import ARUCO_DICTIONARIES, Board, BoardDetection
-from app.geometry.camera import CameraCalibrationConfig, Coverage, calibrate_camera
+from app.geometry.calibration_session import DEFAULT_BOARD, CapturedView
+from app.geometry.camera import CameraCalibrationConfig, Coverage
 from app.security.page_text import md_text
 from app.ui.wizard_draw import coverage_image, draw_corners, points_coverage_overlay
 from app.ui.wizard_state import FrameGetter, StepMessage, WizardDraft, frame_image
 
 LIVE_CPU_SHARE = 0.1
 """Largest share of one CPU core the live corner detection may use."""
-
-SIMILAR_VIEW_FRACTION = 0.02
-"""A view whose corners all moved less than this fraction of the image diagonal from an
-earlier view's is refused as a duplicate."""
-
-
-@dataclass
-class CapturedView:
-    """One captured calibration image.
-
-    name: "view N" (N from 1, never reused in a session).
-    image_bgr: (H, W, 3) uint8.
-    detection: the corners found in it when it was captured.
-    """
-
-    name: str
-    image_bgr: np.ndarray
-    detection: BoardDetection
-
 
 @dataclass
 class CameraStepGui:
@@ -81,16 +64,14 @@ class CameraStep:
         self._draft = draft
         self._get_frame = get_frame
         self.config = config or CameraCalibrationConfig()
-        self.views: list[CapturedView] = []
         # viser runs GUI callbacks concurrently; each action runs alone and reads the GUI
         # values when it starts, so the last one to run sees the newest settings.
         self._lock = threading.RLock()
         self._next_view = 1
-        self._image_size: tuple[int, int] | None = None
         self._live_detection: BoardDetection | None = None
         self._live_board: Board | None = None
         self._next_detect_s = 0.0
-        board = board or Board.chessboard(9, 6, 0.025)
+        board = board or DEFAULT_BOARD
         draft.board = board
         gui = server.gui
         folder = gui.add_folder("Step 1: camera intrinsics", visible=False)
@@ -128,6 +109,11 @@ class CameraStep:
         clear.on_click(lambda _e: self._locked(self.clear))
         self._update_counter()
 
+    @property
+    def views(self) -> list[CapturedView]:
+        """The captured views (the draft's)."""
+        return self._draft.views
+
     def on_enter(self) -> None:
         """Nothing to prepare: the live view shows the corners."""
 
@@ -160,7 +146,7 @@ class CameraStep:
             return
         self._draft.board = board
         dropped = len(self.views)
-        self.views.clear()
+        self._draft.clear_views()
         self._update_counter()
         self.message.info(f"Board set to {board.spec}"
                           + (f"; the {dropped} views of the previous board were cleared."
@@ -174,55 +160,20 @@ class CameraStep:
         if image is None:
             self.message.error("no camera frame yet. Check that the source is running.")
             return None
-        board = self._draft.board
-        size = (image.shape[1], image.shape[0])
-        if self._image_size is not None and self.views and size != self._image_size:
-            self.message.error(f"this frame is {size[0]}×{size[1]} px but the views so far are "
-                               f"{self._image_size[0]}×{self._image_size[1]} px. Clear the views "
-                               "to start again at the new size.")
+        try:
+            view = self._draft.add_view(f"view {self._next_view}", image)
+        except CalibrationError as exc:
+            self.message.error(f"{exc}; then press Capture view again.")
             return None
-        detection = board.detect(image)
-        if detection is None:
-            self.message.error(f"no {board.spec} board found in this frame. Hold the whole "
-                               "board inside the image, flat and well lit, and check that "
-                               "the board settings match the printed board; then press "
-                               "Capture view again.")
-            return None
-        similar = self._similar_view(detection, size)
-        if similar is not None:
-            self.message.error(f"this view is almost the same as {similar}. Move or tilt the "
-                               "board, then capture again.")
-            return None
-        view = CapturedView(f"view {self._next_view}", image.copy(), detection)
         self._next_view += 1
-        self._image_size = size
-        self.views.append(view)
         self._update_counter()
-        self.message.info(f"Captured {view.name} ({len(detection.ids)} corners).")
+        self.message.info(f"Captured {view.name} ({len(view.detection.ids)} corners).")
         return view
-
-    def _similar_view(self, detection: BoardDetection, size: tuple[int, int]) -> str | None:
-        limit = SIMILAR_VIEW_FRACTION * float(np.hypot(*size))
-        for view in self.views:
-            old = view.detection
-            common, i_new, i_old = np.intersect1d(detection.ids, old.ids, return_indices=True)
-            if len(common) < 0.8 * max(len(detection.ids), len(old.ids)):
-                continue
-            shift = np.linalg.norm(detection.image_px[i_new] - old.image_px[i_old], axis=1)
-            if shift.max() < limit:
-                return view.name
-        return None
 
     def compute(self):
         """Calibrate from the captured views; the result goes to ``draft.camera``."""
-        if len(self.views) < self.config.min_views:
-            self.message.error(f"{len(self.views)} views captured, at least "
-                               f"{self.config.min_views} are needed. Capture more views of "
-                               "the board at different places and tilts, then press Compute.")
-            return None
         try:
-            camera = calibrate_camera([(v.name, v.image_bgr) for v in self.views],
-                                      self._draft.board, config=self.config)
+            camera = self._draft.calibrate(self.config)
         except CalibrationError as exc:
             self.message.error(f"{exc}. Capture more sharp views of the whole board, then "
                                "press Compute again.")
@@ -230,7 +181,6 @@ class CameraStep:
         except HandsFreeError as exc:
             self.message.error(f"{exc}.")
             return None
-        self._draft.camera = camera
         self._show_result(camera)
         self.message.ok(f"RMS {camera.rms:.3f} px over {len(camera.view_names)} views. Drop a "
                         "view with a large error if you like, or go on to step 2.")
@@ -239,12 +189,11 @@ class CameraStep:
     def drop(self, number: int) -> None:
         """Remove "view ``number``" and redo the fit when one was computed."""
         name = f"view {number}"
-        kept = [v for v in self.views if v.name != name]
-        if len(kept) == len(self.views):
-            names = ", ".join(v.name for v in self.views) or "none"
-            self.message.error(f"there is no {name}; captured views: {names}.")
+        try:
+            self._draft.drop_view(name)
+        except CalibrationError as exc:
+            self.message.error(f"{exc}.")
             return
-        self.views = kept
         self._update_counter()
         if self._draft.camera is not None:
             self.compute()
@@ -256,8 +205,7 @@ class CameraStep:
 
     def clear(self) -> None:
         """Forget every captured view (the computed camera stays until recomputed)."""
-        self.views.clear()
-        self._image_size = None
+        self._draft.clear_views()
         self._update_counter()
         self.message.info("Views cleared.")
 
@@ -265,10 +213,7 @@ class CameraStep:
 
     def coverage(self) -> Coverage | None:
         """Image cells holding corners of the captured views (None before the first view)."""
-        if not self.views or self._image_size is None:
-            return None
-        return Coverage.of([v.detection.image_px for v in self.views], self._image_size,
-                           self.config.coverage_grid)
+        return self._draft.coverage(self.config.coverage_grid)
 
     def _update_counter(self) -> None:
         n = len(self.views)

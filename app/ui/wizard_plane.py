@@ -21,6 +21,7 @@ import numpy as np
 import viser
 
 from app.errors import CalibrationError, InvalidInputError
+from app.geometry.calibration_session import TiltedPlaneError
 from app.geometry.master import WorkspaceMaster
 from app.geometry.plane import WorkspacePlane
 from app.ui.wizard_draw import OK_BGR, banner, draw_plane_grid
@@ -28,10 +29,6 @@ from app.ui.wizard_state import FrameGetter, StepMessage, WizardDraft, frame_ima
 
 GRID_STEP_M = 0.05
 """Spacing of the metric grid drawn on the table, [m]."""
-
-MAX_TILT_DEG = 15.0
-"""A new table plane tilted more than this from the last one [deg] is refused (a board
-held up in the air is not the table), unless the user says the camera moved."""
 
 TARGETS = ("calibration board", "workspace master")
 """What lies on the table to define H."""
@@ -57,7 +54,7 @@ class PlaneStep:
         "active profile"), or (None, "") when there is none yet.
     master: the printed workspace master (the paper's 13 markers by default).
     reference_plane: returns the last table plane (this session's or the active
-        profile's), or None; a new fit tilted more than :data:`MAX_TILT_DEG` from it is
+        profile's), or None; a new fit tilted more than :data:`~app.geometry.calibration_session.MAX_TILT_DEG` from it is
         refused while *The camera moved* is not ticked.
     """
 
@@ -132,30 +129,19 @@ class PlaneStep:
         except InvalidInputError as exc:
             self.message.error(f"{exc}. Redo step 1 (Camera) at this resolution.")
             return None
-        tilt = self._tilt_deg(plane)
-        if tilt is not None and tilt > MAX_TILT_DEG and not self.camera_moved.value:
-            self.message.error(f"this board is tilted {tilt:.0f}° from the table found before "
-                               f"(at most {MAX_TILT_DEG:.0f}°): it is not lying on the table. "
-                               "Lay it flat and press Detect again; if the camera itself "
-                               "moved, tick 'The camera moved'.")
+        try:
+            self._draft.accept_plane(plane, reference=self._reference_plane(),
+                                     camera_moved=bool(self.camera_moved.value))
+        except TiltedPlaneError as exc:
+            self.message.error(f"{exc} (press Detect again); if the camera itself moved, "
+                               "tick 'The camera moved'.")
             return None
-        self._draft.plane = plane
         self._show_result()
         height = abs(plane.camera_center_h[2])
         self.message.ok(f"plane fitted to {plane.num_points} corners, RMS "
                         f"{plane.rms_px:.2f} px; the camera is {height:.3f} m from the table. "
                         "Check that the grid lies on the table, then go on to step 3.")
         return plane
-
-    def _tilt_deg(self, plane: WorkspacePlane) -> float | None:
-        """Angle [deg] between ``plane``'s normal and the reference plane's, both seen
-        from the camera; None without a reference."""
-        ref = self._reference_plane()
-        if ref is None:
-            return None
-        n_new = np.asarray(plane.T_camera_plane, float)[:3, 2]
-        n_ref = np.asarray(ref.T_camera_plane, float)[:3, 2]
-        return float(np.degrees(np.arccos(np.clip(abs(n_new @ n_ref), 0.0, 1.0))))
 
     def _axes(self) -> np.ndarray:
         """(2,) signs that turn board (x, y) into H (x, y)."""
@@ -164,6 +150,8 @@ class PlaneStep:
     def predicted_error_m(self, uv_px: np.ndarray) -> np.ndarray:
         """(N,) predicted RMS error in [m] of the table point seen at pixels (N, 2) [px]."""
         plane = self._draft.plane
+        if plane is None:
+            raise CalibrationError("there is no table plane yet; press Detect board on table")
         cov = plane.point_covariance(uv_px, float(self.gui.pixel_noise.value))
         return np.sqrt(np.trace(cov, axis1=1, axis2=2))
 

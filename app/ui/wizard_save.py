@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from app.errors import CalibrationError, HandsFreeError
+from app.errors import HandsFreeError
+from app.geometry.calibration_session import centred_offset
 from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 from app.geometry.workspace_map import WorkspaceMap
@@ -33,47 +34,11 @@ HAND_RGB = (200, 80, 220)
 """Colour of the hand drawn through the draft chain (distinct from the live AR hand)."""
 
 
-def centred_offset(profile: CalibrationProfile, uv_px: np.ndarray,
-                   centre_w: np.ndarray) -> tuple[float, float]:
-    """The H → W offset [m] that puts the table point under pixel ``uv_px`` (2,) at
-    ``centre_w`` (2,) [m] on W, keeping the profile's K_s and rotation.
-
-    A table plane from a board puts H's origin at the board's corner, wherever the board
-    lay; with the previous offset the hand can then map far outside W. Centring what the
-    camera sees (or the hand) on W's centre gives a chain that drives inside W.
-    """
-    xy_h = profile.plane.pixel_to_plane(np.asarray(uv_px, float).reshape(1, 2))[:, :2]
-    if not np.all(np.isfinite(xy_h)):
-        raise CalibrationError("that pixel does not look at the table; point the camera at it")
-    unshifted = profile.workspace.replace(offset_m=(0.0, 0.0), affine=None)
-    xy_w = unshifted.plane_to_workspace(xy_h)[0]
-    return (float(centre_w[0] - xy_w[0]), float(centre_w[1] - xy_w[1]))
-
-
 def assemble_profile(draft: WizardDraft, active: CalibrationProfile | None,
                      name: str) -> CalibrationProfile:
-    """The profile this session would save: the draft's parts, else the active profile's.
-
-    Raises :class:`CalibrationError` saying which step to do when a part is missing or when the
-    table plane belongs to other intrinsics than the camera.
-    """
-    camera = draft.camera or (active.camera if active is not None else None)
-    if camera is None:
-        raise CalibrationError("there is no camera calibration; do step 1 (Camera)")
-    plane = draft.plane or (active.plane if active is not None else None)
-    if plane is None:
-        raise CalibrationError("there is no table plane; do step 2 (Plane H)")
-    same = (np.allclose(plane.camera.K, camera.K) and np.allclose(plane.camera.dist, camera.dist)
-            and plane.camera.image_size == camera.image_size)
-    if not same:
-        raise CalibrationError("the camera was recalibrated after the table plane was found; do "
-                         "step 2 (Plane H) again with the new camera")
-    robot = draft.robot_fit or (active.robot if active is not None else None)
-    if robot is None:
-        raise CalibrationError("there is no W → R fit; do step 3 (Robot)")
-    workspace = draft.mapping or (active.workspace if active is not None else WorkspaceMap())
-    return CalibrationProfile(camera=camera, plane=plane, workspace=workspace, robot=robot,
-                              name=name)
+    """The profile this session would save (:meth:`CalibrationSession.assemble`: the
+    draft's parts, else the active profile's; the rules are geometry's)."""
+    return draft.assemble(active, name)
 
 
 @dataclass

@@ -8,11 +8,10 @@ active profile's part, so one step can be redone on its own.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
+from app.geometry.calibration_session import CalibrationSession
 from app.security.page_text import md_text
 from app.types import Frame
 
@@ -34,22 +33,10 @@ def frame_image(item: np.ndarray | Frame | None) -> np.ndarray | None:
     return image
 
 
-@dataclass
-class WizardDraft:
-    """Results of this wizard session (in memory only).
-
-    board: the board chosen in the Camera step (also used on the table in step 2).
-    camera: intrinsics computed in step 1, or None.
-    plane: the table plane H fitted in step 2, or None.
-    robot_fit: the W → R fit of step 3, or None.
-    mapping: the H → W mapping edited in step 4, or None.
-    """
-
-    board: Any = None
-    camera: Any = None
-    plane: Any = None
-    robot_fit: Any = None
-    mapping: Any = None
+WizardDraft = CalibrationSession
+"""What this wizard session has found (in memory only): the headless
+:class:`~app.geometry.calibration_session.CalibrationSession`, whose rules (duplicate views,
+tilted planes, assembling the profile) the steps apply."""
 
 
 class StepMessage:
