@@ -1,7 +1,9 @@
 """``handsfree calibrate camera|plane|robot|import-hands-free|show``.
 
 Each step prints its quality figures. The camera step writes an intrinsics file; the plane
-step writes (or updates) a profile; the robot step refits W → R inside a profile.
+step writes (or updates) a profile; the robot step refits W → R inside a profile. The
+camera and plane steps go through a :class:`CalibrationSession`, so they refuse what the
+wizard refuses (duplicate views, a table plane tilted from the profile's) in its words.
 """
 
 from __future__ import annotations
@@ -12,15 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from app.errors import ConfigError
+from app.errors import CalibrationError, ConfigError
 from app.geometry.board import parse_length_m
 from app.geometry.boards import board_argument
-from app.geometry.camera import (
-    CameraCalibrationConfig,
-    calibrate_camera,
-    load_images,
-    read_image,
-)
+from app.geometry.calibration_session import CalibrationSession, TiltedPlaneError
+from app.geometry.camera import CameraCalibrationConfig, load_images, read_image
 from app.geometry.hands_free_import import import_hands_free
 from app.geometry.master import WorkspaceMaster
 from app.geometry.plane import WorkspacePlane
@@ -69,6 +67,12 @@ def _parser() -> argparse.ArgumentParser:
     plane.add_argument("--base", type=Path, default=DEFAULT_BASE,
                        help="profile whose H → W map and W → R fit a new profile starts from "
                             f"(default {DEFAULT_BASE})")
+    plane.add_argument("--camera-moved", action="store_true",
+                       help="the camera moved since --profile's plane: accept a new plane at "
+                            "any angle to it (else one tilted over 15° is refused)")
+    plane.add_argument("--keep-offset", action="store_true",
+                       help="keep the H → W offset (else it is set so the middle of the image "
+                            "maps to the centre of W's bounds)")
 
     robot = sub.add_parser("robot", help="refit W → R from point pairs")
     robot.add_argument("--pairs", type=Path, required=True,
@@ -106,12 +110,19 @@ def _camera(args) -> int:
     images = load_images(args.images)
     config = CameraCalibrationConfig(max_view_rms_px=args.max_view_rms,
                                      max_edge_width_px=args.max_edge_width)
+    session = CalibrationSession(board=args.board)
+    refused = []
     with tqdm(total=len(images), desc="finding corners", unit="view", file=sys.stderr) as bar:
-        def progress(done: int, total: int, what: str) -> None:
-            bar.update(done - bar.n)
-            bar.set_postfix_str(what)
-
-        cam = calibrate_camera(images, args.board, config=config, progress=progress)
+        for name, image in images:
+            try:
+                session.add_view(name, image)
+            except CalibrationError as exc:
+                refused.append(f"refused: {exc}")
+            bar.update(1)
+            bar.set_postfix_str(name)
+    for line in refused:
+        print(line)
+    cam = session.calibrate(config)
     print(cam.summary())
     if args.out:
         save_camera(cam, args.out)
@@ -126,6 +137,7 @@ def _plane(args) -> int:
         raise ConfigError(f"neither {args.profile} nor the base profile {args.base} exists; "
                           "pass --base with a profile holding the H → W map and W → R fit")
     base = CalibrationProfile.load(base_path)
+    reference = base.plane if base_path == args.profile else None
     if args.image is not None:
         if args.board is None:
             raise ConfigError("--image needs --board (e.g. --board charuco:7x5:40mm:30mm)")
@@ -150,6 +162,12 @@ def _plane(args) -> int:
         residual_lines = ["point        x [mm]   y [mm]   error on H [mm]"] + [
             f"{n:<10} {p[0]*1e3:8.1f} {p[1]*1e3:8.1f} {e*1e3:10.2f}"
             for n, p, e in zip(rec.names(), xy, err)]
+    session = CalibrationSession(camera=camera)
+    try:
+        session.accept_plane(plane, reference=reference, camera_moved=args.camera_moved)
+    except TiltedPlaneError as exc:
+        raise CalibrationError(f"{exc}; if the camera itself moved, pass --camera-moved. "
+                               f"{args.profile} is unchanged") from None
     center = plane.camera_center_h
     print(f"plane from {plane.num_points} points, reprojection RMS {plane.rms_px:.3f} px")
     print(f"camera centre in H: ({center[0]:.3f}, {center[1]:.3f}, {center[2]:.3f}) m, "
@@ -159,11 +177,25 @@ def _plane(args) -> int:
     u, v = camera.image_size[0] / 2, camera.image_size[1] / 2
     std = np.sqrt(np.trace(plane.point_covariance(np.array([[u, v]]), 1.0)[0]))
     print(f"predicted error at the image centre with 1 px fingertip noise: {std*1e3:.2f} mm")
-    profile = base.replace(camera=camera, plane=plane)
-    profile.save(args.profile)
+    print(_centre_line(session, base, args.keep_offset))
+    session.save(args.profile, base, base.name)
     print(f"wrote {args.profile}" + ("" if base_path == args.profile else
                                      f" (H → W and W → R taken from {base_path})"))
     return 0
+
+
+def _centre_line(session: CalibrationSession, base: CalibrationProfile,
+                 keep_offset: bool) -> str:
+    """Centre the image's middle on W (the wizard's default for a new plane); what was done."""
+    ws = base.workspace
+    if keep_offset or ws.affine is not None or ws.bounds_m is None:
+        why = ("--keep-offset" if keep_offset else "its H → W map is an affine"
+               if ws.affine is not None else "it has no W bounds_m to centre on")
+        return f"H → W offset kept from the base profile ({why})"
+    x0, y0, x1, y1 = ws.bounds_m
+    offset = session.centre(base, np.array([(x0 + x1) / 2, (y0 + y1) / 2]))
+    return (f"H → W offset set to ({offset[0]:.4f}, {offset[1]:.4f}) m: the middle of the "
+            "image maps to W's centre")
 
 
 def _robot(args) -> int:
