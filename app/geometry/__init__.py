@@ -10,11 +10,14 @@ Each step is exact and reports its own error:
   errors.
 - :class:`CalibrationProfile`: the chain in one validated YAML file; ``HandMapper(profile)``
   gives the :class:`HandMapper` the pipeline calls.
+- :class:`CalibrationSession`: one calibration's rules (duplicate views, tilted planes, the
+  centred offset, assembling the profile), for the wizard and ``handsfree calibrate``.
 """
 
 from __future__ import annotations
 
 from app.geometry.board import ARUCO_DICTIONARIES, Board, BoardDetection, parse_length_m
+from app.geometry.calibration_session import CalibrationSession
 from app.geometry.camera import (
     CameraCalibration,
     CameraCalibrationConfig,
@@ -35,6 +38,7 @@ __all__ = [
     "Board",
     "BoardDetection",
     "CalibrationProfile",
+    "CalibrationSession",
     "CameraCalibration",
     "CameraCalibrationConfig",
     "Coverage",

@@ -143,24 +143,25 @@ class CalibrationSession:
 
     def add_view(self, name: str, image_bgr: np.ndarray) -> CapturedView:
         """Accept ``image_bgr`` (H, W, 3) uint8 as view ``name``, or raise
-        :class:`CalibrationError` saying why not (size, no board, a duplicate)."""
+        :class:`CalibrationError` saying why not (size, no board, a duplicate); the message
+        calls the image "this frame" / "this view" (front ends name it where they need to)."""
         image = np.asarray(image_bgr)
         size = (int(image.shape[1]), int(image.shape[0]))
         known = self.image_size
         if known is not None and size != known:
-            raise CalibrationError(f"{name} is {size[0]}×{size[1]} px but the views so far are "
+            raise CalibrationError(f"this frame is {size[0]}×{size[1]} px but the views so far are "
                                    f"{known[0]}×{known[1]} px. Clear the views to start again "
                                    "at the new size")
         if any(v.name == name for v in self.views):
             raise CalibrationError(f"there is already a view named {name!r}")
         detection = self.board.detect(image)
         if detection is None:
-            raise CalibrationError(f"no {self.board.spec} board found in {name}. Hold the whole "
+            raise CalibrationError(f"no {self.board.spec} board found in this frame. Hold the whole "
                                    "board inside the image, flat and well lit, and check that "
                                    "the board settings match the printed board")
         similar = self.similar_view(detection, size)
         if similar is not None:
-            raise CalibrationError(f"{name} is almost the same as {similar}. Move or tilt the "
+            raise CalibrationError(f"this view is almost the same as {similar}. Move or tilt the "
                                    "board between views")
         view = CapturedView(name, image.copy(), detection)
         self.views.append(view)

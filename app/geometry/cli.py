@@ -117,7 +117,7 @@ def _camera(args) -> int:
             try:
                 session.add_view(name, image)
             except CalibrationError as exc:
-                refused.append(f"refused: {exc}")
+                refused.append(f"refused {name}: {exc}")
             bar.update(1)
             bar.set_postfix_str(name)
     for line in refused:

@@ -34,7 +34,7 @@ def test_calibrate_camera_refuses_a_duplicate_view_naming_both_files(tmp_path, c
     assert main(["calibrate", "camera", "--images", str(folder), "--board", BOARD_SPEC,
                  "--out", str(out)]) == 1
     captured = capsys.readouterr()
-    assert "refused: a_again.png is almost the same as a.png" in captured.out
+    assert "refused a_again.png: this view is almost the same as a.png" in captured.out
     assert "Move or tilt the board between views" in captured.out
     assert "2 views captured, at least 3 are needed" in captured.err
     assert not out.exists(), "a refused calibration writes nothing"
@@ -50,7 +50,7 @@ def test_calibrate_camera_fits_without_the_duplicate(synthetic_views, tmp_path, 
     out = tmp_path / "camera.yaml"
     assert main(["calibrate", "camera", "--images", str(folder), "--board", BOARD_SPEC,
                  "--out", str(out)]) == 0
-    assert f"refused: {again} is almost the same as {name}" in capsys.readouterr().out
+    assert f"refused {again}: this view is almost the same as {name}" in capsys.readouterr().out
     camera = load_camera(out)
     assert sorted(camera.view_names) == sorted(n for n, _ in synthetic_views.images)
     assert camera.fx == pytest.approx(SIM_K[0, 0], rel=synthetic_views.rel_f)
