@@ -54,8 +54,9 @@ class PlaneStep:
         "active profile"), or (None, "") when there is none yet.
     master: the printed workspace master (the paper's 13 markers by default).
     reference_plane: returns the last table plane (this session's or the active
-        profile's), or None; a new fit tilted more than :data:`~app.geometry.calibration_session.MAX_TILT_DEG` from it is
-        refused while *The camera moved* is not ticked.
+        profile's), or None; a new fit tilted more than
+        :data:`~app.geometry.calibration_session.MAX_TILT_DEG` from it is refused while
+        *The camera moved* is not ticked.
     """
 
     title = "2 Plane H"
