@@ -1,12 +1,16 @@
 """Read a dataset with LeRobot's own ``LeRobotDataset``; run in the side environment.
 
     python lerobot_probe.py --import-only
-    python lerobot_probe.py ROOT REPO_ID OUT.npz
+    python lerobot_probe.py ROOT REPO_ID OUT.npz [KEY ...]
 
 Writes what LeRobot returned, for the test to compare with what the app recorded: every
 item (camera frame as uint8 RGB, state, action, indices, task), the frames a forked
 two-worker DataLoader returned (as sha256 of their bytes, in the loader's order) and, with
 ``delta_timestamps``, each item's window of past frames and states and their padding.
+Each further KEY (any feature, video or not) is written as ``key:KEY``, every item's value
+stacked (a video key's frames as uint8 RGB), and ``OUT.npz.json``'s ``keys`` holds the
+shape and dtype LeRobot returned it with, per item (a shape or dtype that varies is
+written as a list of them).
 
 torchvision 0.28.0 from the index is a CUDA build whose ``_C.so`` does not load beside CPU
 torch, and its import then registers fake kernels for ``torchvision::nms`` and
@@ -51,7 +55,25 @@ def digest(frame: np.ndarray) -> str:
     return hashlib.sha256(np.ascontiguousarray(frame).tobytes()).hexdigest()
 
 
-def main(root: str, repo_id: str, out: str) -> None:
+def checked_keys(ds, items: list[dict], keys: list[str]) -> tuple[dict, dict]:
+    """(arrays ``key:KEY``, {KEY: {"shape": …, "dtype": …}}) of ``keys`` in ``items``."""
+    arrays, seen = {}, {}
+    for key in keys:
+        if key not in ds.features:
+            raise SystemExit(f"{key!r} is not a feature LeRobot read: {sorted(ds.features)}")
+        values = [it[key] for it in items]
+        shapes = sorted({tuple(v.shape) for v in values})
+        dtypes = sorted({str(v.dtype).removeprefix("torch.") for v in values})
+        seen[key] = {"shape": list(shapes[0]) if len(shapes) == 1 else shapes,
+                     "dtype": dtypes[0] if len(dtypes) == 1 else dtypes}
+        if key in ds.meta.video_keys:
+            arrays[f"key:{key}"] = np.stack([rgb_uint8(v) for v in values])
+        else:
+            arrays[f"key:{key}"] = np.stack([v.numpy() for v in values])
+    return arrays, seen
+
+
+def main(root: str, repo_id: str, out: str, *keys: str) -> None:
     LeRobotDataset = dataset_class()
     from ledataset.datasets import video_utils
 
@@ -70,6 +92,8 @@ def main(root: str, repo_id: str, out: str) -> None:
     meta = {"len": len(ds), "num_episodes": ds.num_episodes, "fps": ds.fps,
             "state_names": ds.features["observation.state"]["names"],
             "tasks": [it["task"] for it in items]}
+    arrays, meta["keys"] = checked_keys(ds, items, list(keys))
+    result.update(arrays)
 
     # Forked workers inherit the parent's open decoders, which then fail
     # (huggingface/lerobot#2488): start them with an empty cache.
