@@ -52,11 +52,14 @@ class Worker:
     period_s: pace between step starts in [s], or None (run again at once).
     on_error: called with the exception when a step raises; the loop goes on.
     clock: time source for pacing and :meth:`wait` (``MonotonicClock`` by default).
+    on_exit: called on the worker's own thread when its loop ends, to free what is bound to
+        that thread (an OpenGL context); an exception in it is logged.
     """
 
     def __init__(self, name: str, step: Callable[[], object], *, period_s: float | None = None,
                  on_error: Callable[[Exception], None] | None = None,
-                 clock: Clock | None = None) -> None:
+                 clock: Clock | None = None,
+                 on_exit: Callable[[], object] | None = None) -> None:
         if period_s is not None and not period_s > 0:
             raise ConfigError(f"worker {name!r}: period_s must be > 0 [s], got {period_s}; "
                               "check the rate it was given [Hz]")
@@ -65,6 +68,7 @@ class Worker:
         self._step = step
         self._period_s = period_s
         self._on_error = on_error
+        self._on_exit = on_exit
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._last_logged = ""
@@ -104,6 +108,17 @@ class Worker:
         return self.clock.wait(self._stop, max(0.0, timeout_s))
 
     def _loop(self) -> None:
+        try:
+            self._run()
+        finally:
+            if self._on_exit is not None:
+                try:
+                    self._on_exit()
+                except Exception as exc:  # noqa: BLE001 - the thread ends either way
+                    _log.error("worker %s: on_exit failed: %s: %s", self.name,
+                               type(exc).__name__, exc, exc_info=exc)
+
+    def _run(self) -> None:
         period = self._period_s
         next_t = self.clock.now()
         while not self._stop.is_set():

@@ -44,6 +44,7 @@ class SceneCamera:
         self._lock = threading.Lock()
         self._image: np.ndarray | None = None
         self._renderer = None
+        self._renderer_thread: threading.Thread | None = None
         self._data = mujoco.MjData(scene.model)
         self._option = mujoco.MjvOption()
         self._option.geomgroup[:] = [1, 0, 0, 0, 0, 0]
@@ -54,20 +55,26 @@ class SceneCamera:
         self.render_s: list[float] = []
         """Wall time of recent renders [s] (the benchmark reads them)."""
         self._worker = Worker("scene-camera", self._render, period_s=1.0 / rate_hz,
-                              on_error=self._failed)
+                              on_error=self._failed, on_exit=self.close)
 
     def start(self) -> None:
         """Start rendering (the OpenGL context is made on the camera's own thread)."""
         self._worker.start()
 
     def stop(self) -> None:
-        """Stop rendering and free the OpenGL context."""
+        """Stop rendering and free the OpenGL context (the worker frees its own on its
+        thread as it ends: an EGL context current on one thread cannot be freed from another)."""
         self._worker.stop()
-        self.close()
+        if self._renderer_thread is threading.current_thread():
+            self.close()                       # rendered with render_now on this thread
 
     def close(self) -> None:
-        """Free the OpenGL context (rendering again makes a new one)."""
+        """Free the OpenGL context, on the thread that made it (rendering again makes a new
+        one); from any other thread it is left to that thread."""
+        if self._renderer_thread is not threading.current_thread():
+            return
         renderer, self._renderer = self._renderer, None
+        self._renderer_thread = None
         if renderer is not None:
             renderer.close()
 
@@ -86,6 +93,7 @@ class SceneCamera:
         h, w = self.size
         try:
             self._renderer = mujoco.Renderer(self.scene.model, h, w)
+            self._renderer_thread = threading.current_thread()
         except Exception as exc:  # noqa: BLE001 - any GL failure turns the camera off
             self.note = _NO_GL.format(f"{type(exc).__name__}: {exc}")
             self._worker.request_stop()
