@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).parents[1]))
 sys.path.insert(0, str(Path(__file__).parents[1] / "record"))
 from conftest import missing  # noqa: E402
 from lerobot_env import BUILD_TIMEOUT_S, PROBE, SideEnvError, ensure  # noqa: E402
-from readers import decode_at, info, load_episodes  # noqa: E402
+from readers import assert_video_matches_pyav, info, load_episodes  # noqa: E402
 
 from app.config import AppConfig, SourceConfig  # noqa: E402
 from app.record import lerobot_layout as L  # noqa: E402
@@ -120,16 +120,7 @@ def test_lerobot_reads_the_physics_episodes(tmp_path):
         assert meta["keys"][key] == {"shape": [channels, height, width], "dtype": "float32"}
         frames = got[f"key:{key}"]
         assert frames.shape == (n, height, width, channels)
-        for _, row in episodes.iterrows():
-            ep = int(row["episode_index"])
-            video = root / "videos" / key / (
-                f"chunk-{int(row[f'videos/{key}/chunk_index']):03d}/"
-                f"file-{int(row[f'videos/{key}/file_index']):03d}.mp4")
-            rows = np.flatnonzero(got["episode_index"] == ep)
-            times = [float(row[f"videos/{key}/from_timestamp"]) + got["timestamp"][i]
-                     for i in rows]
-            for i, bgr in zip(rows, decode_at(video, times)):
-                np.testing.assert_array_equal(frames[i], bgr[:, :, ::-1],
-                                              err_msg=f"{key}, episode {ep}, item {i}")
+        assert_video_matches_pyav(root, episodes, key, frames, got["episode_index"],
+                                  got["timestamp"])
     scene = got[f"key:{L.SCENE_CAMERA_KEY}"]
     assert scene.std() > 5              # the rendered scene, not a blank stand-in

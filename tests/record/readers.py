@@ -66,6 +66,23 @@ def decode_at(video: Path, timestamps_s: list[float]) -> list[np.ndarray]:
     return out
 
 
+def assert_video_matches_pyav(root: Path, episodes, key: str, frames: np.ndarray,
+                              episode_index: np.ndarray, timestamps_s: np.ndarray) -> None:
+    """Every frame a reader returned for video ``key`` (``frames[i]``, RGB, of item ``i``
+    with ``episode_index[i]`` and ``timestamps_s[i]``) equals PyAV's decode of that
+    episode's video file at the same time (``episodes``: the meta/episodes rows)."""
+    for _, row in episodes.iterrows():
+        ep = int(row["episode_index"])
+        video = root / "videos" / key / (
+            f"chunk-{int(row[f'videos/{key}/chunk_index']):03d}/"
+            f"file-{int(row[f'videos/{key}/file_index']):03d}.mp4")
+        rows = np.flatnonzero(episode_index == ep)
+        times = [float(row[f"videos/{key}/from_timestamp"]) + timestamps_s[i] for i in rows]
+        for i, bgr in zip(rows, decode_at(video, times)):
+            np.testing.assert_array_equal(frames[i], bgr[:, :, ::-1],
+                                          err_msg=f"{key}, episode {ep}, item {i}")
+
+
 def psnr_db(a: np.ndarray, b: np.ndarray) -> float:
     mse = np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2)
     return float("inf") if mse == 0 else 10 * np.log10(255.0**2 / mse)

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 from conftest import free_port, missing, wait_until
 from lerobot_env import BUILD_TIMEOUT_S, PROBE, SideEnvError, ensure
-from readers import decode_at, load_episodes, load_frames
+from readers import assert_video_matches_pyav, load_episodes, load_frames
 
 from app.client import HandsFree
 
@@ -93,17 +93,8 @@ def test_lerobot_reads_the_apps_recordings(tmp_path):
     assert meta["tasks"] == [tasks[e] for e in ours["episode_index"]]
 
     # every frame LeRobot decoded is PyAV's frame of the same video at the same time
-    for _, row in episodes.iterrows():
-        ep = int(row["episode_index"])
-        video = root / "videos" / CAMERA / (
-            f"chunk-{int(row[f'videos/{CAMERA}/chunk_index']):03d}/"
-            f"file-{int(row[f'videos/{CAMERA}/file_index']):03d}.mp4")
-        rows = np.flatnonzero(got["episode_index"] == ep)
-        times = [float(row[f"videos/{CAMERA}/from_timestamp"]) + got["timestamp"][i]
-                 for i in rows]
-        for i, bgr in zip(rows, decode_at(video, times)):
-            np.testing.assert_array_equal(got["frames"][i], bgr[:, :, ::-1],
-                                          err_msg=f"episode {ep}, item {i}")
+    assert_video_matches_pyav(root, episodes, CAMERA, got["frames"], got["episode_index"],
+                              got["timestamp"])
 
     # a forked two-worker DataLoader returns every item once, frames intact
     item_hash = [_digest(f) for f in got["frames"]]
