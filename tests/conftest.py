@@ -192,7 +192,7 @@ def demo_app(request):
     """The app on the demo source, one per test module: ``apphelpers.make_app(**kwargs)``
     with the module's ``DEMO_APP_KWARGS`` (e.g. ``{"robot_shapes": True}``; none: as a
     user runs it). Tests that change its settings (mode, Enable, e-stop) put them back."""
-    from apphelpers import make_app  # tests/app/apphelpers.py
+    from apphelpers import make_app  # tests/apphelpers.py
 
     app = make_app(**getattr(request.module, "DEMO_APP_KWARGS", {}))
     yield app

@@ -1,6 +1,6 @@
 """One calibration, headless: capture views, refuse bad ones, fit, assemble the profile.
 
-The rules a calibration must follow live here, so the wizard (``app/ui/wizard_*.py``) and
+The rules a calibration must follow live here, so the wizard (``app/ui/wizard/``) and
 ``handsfree calibrate …`` (``app/geometry/cli.py``) apply the same ones with the same
 words:
 

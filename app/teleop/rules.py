@@ -16,7 +16,7 @@ Every command of the page, the HTTP API and the keyboard reaches the robot throu
   arming gesture (:class:`app.teleop.operator.Teleop`).
 - **Losing control** drops the deadman (``TeleopSession.control_lost``).
 
-No viser or tornado here: the safety table (``tests/app/test_safety_table.py``) runs it
+No viser or tornado here: the safety table (``tests/teleop/test_safety_table.py``) runs it
 headless.
 """
 

@@ -1,11 +1,11 @@
 """The teleoperation app: viser page, HTTP API, pipeline and robot, started and stopped
 together.
 
-Page layout (viser GUI): each viewer's safety bar (``app.ui.safety_bar``) on top, then a
-tab group with **Teleop** (HUD, controls, the Record folder; ``app.ui.operator_page``;
+Page layout (viser GUI): each viewer's safety bar (``app.ui.page.safety_bar``) on top, then a
+tab group with **Teleop** (HUD, controls, the Record folder; ``app.ui.page.operator_page``;
 the camera view is a panel docked left of the 3-D view) and **Calibration** (the wizard
-of ``app.ui.wizard``, mounted in that tab, under each viewer's view-only veil of
-``app.ui.view_only``). The scene holds the robot, W with the live camera image on it, the
+of ``app.ui.wizard.calibration_wizard``, mounted in that tab, under each viewer's view-only veil of
+``app.ui.wizard.view_only``). The scene holds the robot, W with the live camera image on it, the
 target, the reached point, the mapped hand and the camera.
 """
 
@@ -32,11 +32,11 @@ from app.security.viser_gate import NEEDS_CONTROL, ViserGate
 from app.security.viser_guard import start_viser
 from app.sources import FrameRecorder, FrameSource, PushSource
 from app.teleop.session import TeleopSession
-from app.ui.api import ApiServer
-from app.ui.demo_board import DemoBoard
-from app.ui.operator_page import OperatorPage
-from app.ui.scene import SceneGeometry, SceneView
-from app.ui.view_only import ViewOnlyVeil
+from app.ui.http.server import ApiServer
+from app.ui.wizard.demo_board import DemoBoard
+from app.ui.page.operator_page import OperatorPage
+from app.ui.page.scene import SceneGeometry, SceneView
+from app.ui.wizard.view_only import ViewOnlyVeil
 from app.worker import Worker
 
 RECORDING_OFF = ("**Recording is off.** To record demonstrations, start the app with "
@@ -46,7 +46,7 @@ RECORDING_OFF = ("**Recording is off.** To record demonstrations, start the app 
 
 if TYPE_CHECKING:
     from app.record.recorder import Recorder
-    from app.ui.record_panel import RecordPanel
+    from app.ui.page.record_panel import RecordPanel
 
 _log = logging.getLogger(__name__)
 
@@ -254,7 +254,7 @@ class TeleopApp:
                                      self._estop,
                                      let=self.viser_gate.let)
             if self.session.episode_recorder is not None:
-                from app.ui.record_panel import RecordPanel
+                from app.ui.page.record_panel import RecordPanel
 
                 record_panel = RecordPanel(self.session.episode_recorder, self.gate)
                 self.page.viewers.add_part(server.gui.add_folder("Record"),
@@ -278,7 +278,7 @@ class TeleopApp:
         """With ``--bridge mujoco``: the scene's objects in the 3-D view and the Scene folder."""
         if self.session.physics is None:
             return None
-        from app.ui.physics_panel import PhysicsPanel, PhysicsSceneView
+        from app.ui.page.physics_panel import PhysicsPanel, PhysicsSceneView
 
         self.physics_view = PhysicsSceneView(server, self.session.physics.world.scene)
         panel = PhysicsPanel(self.session, self.gate)
@@ -293,8 +293,8 @@ class TeleopApp:
     def _mount_wizard(self, server: viser.ViserServer):
         try:
             from app.robot.tool_links import ControllerTool, JointStateTool, PausingTool, ToolLink
-            from app.ui.wizard import CalibrationWizard
-            from app.ui.wizard_robot import default_markers_w
+            from app.ui.wizard.calibration_wizard import CalibrationWizard
+            from app.ui.wizard.robot import default_markers_w
         except ImportError as exc:
             server.gui.add_markdown(f"The calibration wizard is not available: {md_text(exc)}")
             return None

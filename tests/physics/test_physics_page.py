@@ -4,16 +4,12 @@ holds and the success; only the viewer in control may start a new episode."""
 
 from __future__ import annotations
 
-import sys
 import time
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parents[1] / "app"))
-from apphelpers import free_port  # noqa: E402
+from apphelpers import free_port  # noqa: E402 (tests/apphelpers.py)
 
 from app.config import AppConfig, ServerConfig, SourceConfig  # noqa: E402
 

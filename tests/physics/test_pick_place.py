@@ -129,7 +129,7 @@ def test_a_pinch_without_the_deadman_does_nothing(rig):
 def test_the_hud_shows_the_phase_and_the_physical_gripper():
     from app.seam.snapshot import GestureReport, StateSnapshot
     from app.teleop.session import TeleopSession
-    from app.ui.hud import Hud
+    from app.ui.page.hud import Hud
 
     session = SimpleNamespace(
         physics=SimpleNamespace(state=lambda: SimpleNamespace(arm_q=np.ones(7),

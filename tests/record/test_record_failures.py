@@ -51,7 +51,7 @@ def test_a_failed_save_drops_the_episode_and_the_next_one_records(tmp_path, test
     assert status.episode_index == 1 and not status.recording
     assert info(root)["total_episodes"] == 1 and len(load_frames(root)) == 6
     assert not (root / ".staging").exists()
-    from app.ui.record_panel import RecordPanel
+    from app.ui.page.record_panel import RecordPanel
 
     shown = RecordPanel(recorder, gate=None).view.text  # what every viewer's Record folder says
     assert "1 lost to a failed save" in shown and "UnicodeEncodeError" in shown

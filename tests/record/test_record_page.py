@@ -17,7 +17,7 @@ _wait = partial(wait_until, timeout_s=20.0, poll_s=0.1)
 def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, browser):
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
-    from app.ui.record_panel import RecordControls
+    from app.ui.page.record_panel import RecordControls
 
     root = tmp_path / "ds"
     with without_robot_meshes():  # the panel is under test, not the meshes

@@ -1,0 +1,305 @@
+"""Wizard step 4, Save: tune H → W live, name the profile, write it, switch to it.
+
+The H → W map (the paper's scale K_s, a rotation and an offset) is edited here (an affine
+map of the active profile is replaced by the similarity once edited); every change
+redraws the operator's hand mapped through the draft chain into the scene, so the user
+sees where the hand would drive the robot before committing. Save assembles the
+profile from this session's steps (falling back to the active profile for a step not
+redone), writes it atomically with a ``.bak`` of the previous file
+(:meth:`CalibrationProfile.save`) and hands it to ``on_save`` so the running pipeline
+switches to it. Nothing is written before Save.
+"""
+
+from __future__ import annotations
+
+import re
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from app.errors import HandsFreeError
+from app.geometry.calibration_session import centred_offset
+from app.geometry.mapper import HandMapper
+from app.geometry.profile import CalibrationProfile
+from app.geometry.workspace_map import WorkspaceMap
+from app.types import HAND_CONNECTIONS
+from app.ui.wizard.hand import HandHistory
+from app.ui.wizard.state import StepMessage, WizardDraft
+
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+HAND_RGB = (200, 80, 220)
+"""Colour of the hand drawn through the draft chain (distinct from the live AR hand)."""
+
+
+def assemble_profile(draft: WizardDraft, active: CalibrationProfile | None,
+                     name: str) -> CalibrationProfile:
+    """The profile this session would save (:meth:`CalibrationSession.assemble`: the
+    draft's parts, else the active profile's; the rules are geometry's)."""
+    return draft.assemble(active, name)
+
+
+@dataclass
+class SaveStepGui:
+    """GUI handles of the Save step."""
+
+    folder: viser.GuiFolderHandle
+    scale: viser.GuiNumberHandle
+    rotation_deg: viser.GuiNumberHandle
+    offset_mm: viser.GuiVector2Handle
+    summary: viser.GuiMarkdownHandle
+    centre: viser.GuiButtonHandle
+    name: viser.GuiTextHandle
+    save: viser.GuiButtonHandle
+
+
+class SaveStep:
+    """Step 4.
+
+    profile_dir: folder the profile is written to, as ``<name>.yaml``.
+    get_active: returns the profile the pipeline uses now (or None).
+    on_save: called with the saved profile; switches the running pipeline to it.
+    on_preview: optional, called with the draft profile after each H → W edit.
+    scene_root: scene node of the robot frame R, where the mapped hand is drawn.
+    centre_w: (2,) W's centre [m]; with it, a table plane new in this session starts with
+        the offset that centres the camera's view on W, and *Centre the hand in W* works.
+    workspace_size_m: W's width and height [m]; with it, a red warning says when the
+        previewed hand falls outside W.
+    """
+
+    title = "4 Save"
+
+    def __init__(self, server: viser.ViserServer, draft: WizardDraft, profile_dir: Path,
+                 get_active: Callable[[], CalibrationProfile | None],
+                 on_save: Callable[[CalibrationProfile], None] | None,
+                 on_preview: Callable[[CalibrationProfile], None] | None = None,
+                 scene_root: str = "/calibration", default_name: str = "my_setup",
+                 centre_w: np.ndarray | None = None,
+                 workspace_size_m: tuple[float, float] | None = None) -> None:
+        self._size_w = workspace_size_m
+        self._centre_w = None if centre_w is None else np.asarray(centre_w, float).reshape(2)
+        self._server = server
+        self._draft = draft
+        self.profile_dir = Path(profile_dir)
+        self._get_active = get_active
+        self._on_save = on_save
+        self._on_preview = on_preview
+        self._hand_node = f"{scene_root}/mapped_hand"
+        self.saved_path: Path | None = None
+        self._hand_px: np.ndarray | None = None
+        self.hands = HandHistory()
+        """The previewed hand's recent centres (``app.ui.wizard.hand``)."""
+        self._lock = threading.Lock()  # concurrent GUI callbacks: one edit or save at a time
+        self._draw_lock = threading.Lock()
+        self._hand_handle: viser.LineSegmentsHandle | None = None
+        self.mapped_hand_R: np.ndarray | None = None
+        """(21, 3) the last hand drawn, mapped into R [m] through the draft chain."""
+        base = self._base_map()
+        gui = server.gui
+        folder = gui.add_folder("Step 4: save the profile", visible=False)
+        with folder:
+            gui.add_markdown("Adjust how the table maps onto the robot's workspace (the hand "
+                             "in the 3-D view follows), name the profile and press **Save "
+                             "profile**. The app switches to it at once.")
+            scale = gui.add_number("K_s (W per H)", round(base.scale, 6), min=0.01, max=100.0,
+                                   step=0.01)
+            rotation = gui.add_number("H→W rotation [deg]",
+                                      round(float(np.degrees(base.rotation_rad)), 4),
+                                      min=-180.0, max=180.0, step=0.5)
+            offset = gui.add_vector2("H→W offset [mm]",
+                                     (round(base.offset_m[0] * 1e3, 3),
+                                      round(base.offset_m[1] * 1e3, 3)), step=1.0)
+            centre = gui.add_button("Centre the hand in W",
+                                    hint="Sets the offset so the hand (or, without one, the "
+                                         "middle of the camera image) maps to W's centre",
+                                    visible=self._centre_w is not None)
+            self.outside = gui.add_html("", visible=False)
+            summary = gui.add_markdown(" ")
+            name = gui.add_text("Profile name", default_name)
+            save = gui.add_button("Save profile")
+            self.message = StepMessage(server)
+        self.gui = SaveStepGui(folder, scale, rotation, offset, summary, centre, name, save)
+
+        def centre_on_hand(_event) -> None:
+            self.centre(use_hand=True)
+
+        centre.on_click(centre_on_hand)
+        for handle in (scale, rotation, offset):
+            handle.on_update(lambda _e: self._map_changed())
+        def on_save_click(_e: object) -> None:
+            self.save()
+
+        save.on_click(on_save_click)
+
+    def _base_map(self) -> WorkspaceMap:
+        if self._draft.mapping is not None:
+            return self._draft.mapping
+        active = self._get_active()
+        return active.workspace if active is not None else WorkspaceMap()
+
+    def _map_changed(self) -> None:
+        with self._lock:
+            self._apply_map()
+
+    def _apply_map(self) -> None:
+        try:
+            self._draft.mapping = self._base_map().replace(
+                scale=float(self.gui.scale.value),
+                rotation_rad=float(np.radians(self.gui.rotation_deg.value)),
+                offset_m=tuple(float(v) / 1e3 for v in self.gui.offset_mm.value),
+                affine=None)
+        except HandsFreeError as exc:
+            self.message.error(str(exc))
+            return
+        self.draw_hand(self._hand_px)
+        if self._on_preview is not None:
+            try:
+                self._on_preview(assemble_profile(self._draft, self._get_active(), "preview"))
+            except HandsFreeError:
+                pass
+
+    def centre(self, use_hand: bool) -> tuple[float, float] | None:
+        """Set the offset so the hand (``use_hand`` and a hand seen in the last few
+        seconds: the median of its recent centres, where it works, not where it happens
+        to be this instant) or the image centre maps to W's centre; returns the offset
+        [m], None when it cannot."""
+        if self._centre_w is None:
+            return None
+        try:
+            profile = assemble_profile(self._draft, self._get_active(), "preview")
+            recent = self.hands.median(time.monotonic()) if use_hand else None
+            if recent is not None:
+                uv, what = recent[0], "the hand"
+                how = f" (where it was over the last {recent[1]} views, the median)"
+            else:
+                how = ""
+                uv, what = np.asarray(profile.camera.image_size, float) / 2, \
+                    "the middle of the camera image"
+            offset = centred_offset(profile, uv, self._centre_w)
+        except HandsFreeError as exc:
+            self.message.error(f"cannot centre: {exc}")
+            return None
+        # (assigning the value runs the widget's callback, which applies the map)
+        offset_mm = (round(float(offset[0]) * 1e3, 3), round(float(offset[1]) * 1e3, 3))
+        self.gui.offset_mm.value = offset_mm  # type: ignore[misc]  # viser's handle types hide the value setter
+        self._map_changed()
+        self.message.ok(f"offset set: {what} now maps to W's centre{how}")
+        return offset
+
+    def clipped(self) -> tuple[int, int] | None:
+        """(outside, of) the hand's recent positions mapped outside W through the draft
+        chain, or None (no W size, no hand seen, or no chain yet)."""
+        if self._size_w is None:
+            return None
+        try:
+            mapper = HandMapper(assemble_profile(self._draft, self._get_active(), "preview"))
+        except HandsFreeError:
+            return None
+        outside, of = self.hands.share_outside(mapper.pixel_to_workspace, self._size_w,
+                                               time.monotonic())
+        return (outside, of) if of else None
+
+    def _warn_outside(self) -> None:
+        """Show the red warning while most of the hand's recent positions map outside W
+        (where every target would be clipped); the step's message says the same."""
+        share = self.clipped()
+        most = share is not None and 2 * share[0] > share[1]
+        if self.outside.visible == most:
+            return
+        self.outside.content = "" if not most else (
+            '<div style="color:#c81e1e;font-weight:700;padding:0 12px">The hand maps outside '
+            "the robot's workspace W: its targets would be clipped. Press <i>Centre the "
+            "hand in W</i> or change the offset.</div>")
+        self.outside.visible = most
+        if most and self.message.text.startswith("Done: offset set"):
+            self.message.error("after centring, the hand moved to where it maps outside W; "
+                               "centre again with the hand over the middle of the table.")
+
+    def on_enter(self) -> None:
+        """Say which parts are new and which come from the active profile; a table plane
+        new in this session starts centred on W (its origin is wherever the board lay)."""
+        d = self._draft
+        if d.plane is not None and d.mapping is None:
+            self.centre(use_hand=False)
+        active = self._get_active()
+        parts = [("camera", d.camera, "step 1"), ("table plane", d.plane, "step 2"),
+                 ("W → R", d.robot_fit, "step 3")]
+        lines = []
+        for what, new, step in parts:
+            if new is not None:
+                lines.append(f"- {what}: new, from {step}")
+            elif active is not None:
+                lines.append(f"- {what}: kept from the active profile")
+            else:
+                lines.append(f"- {what}: **missing**, do {step}")
+        self.gui.summary.content = "\n".join(lines)
+
+    def save(self) -> Path | None:
+        """Write the profile and switch the pipeline to it; returns the path written."""
+        with self._lock:
+            return self._save()
+
+    def _save(self) -> Path | None:
+        name = str(self.gui.name.value).strip()
+        if not NAME_PATTERN.fullmatch(name):
+            self.message.error(f"the name {name!r} cannot be used; use 1–64 letters, digits, "
+                               "'_', '-' or '.', starting with a letter or digit.")
+            return None
+        try:
+            profile = assemble_profile(self._draft, self._get_active(), name)
+        except HandsFreeError as exc:
+            self.message.error(f"{exc}, then save again. Nothing was written.")
+            return None
+        path = self.profile_dir / f"{name}.yaml"
+        try:
+            profile.save(path)
+        except (HandsFreeError, OSError) as exc:
+            self.message.error(f"could not write {path}: {exc}. The active profile is "
+                               "unchanged.")
+            return None
+        self.saved_path = path
+        if self._on_save is not None:
+            try:
+                self._on_save(profile)
+            except HandsFreeError as exc:
+                self.message.error(f"saved to {path}, but the app could not switch to it: "
+                                   f"{exc}. It still uses the previous profile.")
+                return path
+        share = self.clipped()
+        if share is not None and 2 * share[0] > share[1]:
+            self.message.error(f"saved to {path}; the app now uses profile {name!r}, but "
+                               f"{share[0]} of the hand's last {share[1]} positions map "
+                               "outside W, so most targets would be clipped: not ready. "
+                               "Press Centre the hand in W, then save again.")
+            return path
+        self.message.ok(f"saved to {path}; the app now uses profile {name!r}. "
+                        "Teleoperation is ready: take control and tick Enable (deadman) "
+                        "to move.")
+        return path
+
+    def draw_hand(self, hand_px: np.ndarray | None) -> None:
+        """Draw the hand keypoints (21, 2) [px] mapped through the draft chain into R."""
+        if hand_px is None:
+            return
+        self._hand_px = np.asarray(hand_px, dtype=np.float64).reshape(-1, 2)
+        self.hands.add(self._hand_px, time.monotonic())
+        try:
+            mapper = HandMapper(assemble_profile(self._draft, self._get_active(), "preview"))
+        except HandsFreeError:
+            return
+        pts = mapper.pixel_to_robot(self._hand_px)
+        if not np.all(np.isfinite(pts)):
+            return
+        self._warn_outside()
+        segments = np.array([[pts[a], pts[b]] for a, b in HAND_CONNECTIONS], dtype=np.float32)
+        with self._draw_lock:  # the live-view thread and GUI edits both draw
+            self.mapped_hand_R = pts
+            if self._hand_handle is None:
+                self._hand_handle = self._server.scene.add_line_segments(
+                    self._hand_node, segments, colors=HAND_RGB, thickness=0.006)
+            else:
+                self._hand_handle.points = segments
