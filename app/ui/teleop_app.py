@@ -33,9 +33,9 @@ from app.security.viser_guard import start_viser
 from app.sources import FrameRecorder, FrameSource, PushSource
 from app.teleop.session import TeleopSession
 from app.ui.http.server import ApiServer
-from app.ui.wizard.demo_board import DemoBoard
 from app.ui.page.operator_page import OperatorPage
 from app.ui.page.scene import SceneGeometry, SceneView
+from app.ui.wizard.demo_board import DemoBoard
 from app.ui.wizard.view_only import ViewOnlyVeil
 from app.worker import Worker
 

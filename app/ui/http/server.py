@@ -45,8 +45,8 @@ from app.sources import PushSource
 from app.teleop.control_arbiter import ControlArbiter
 from app.teleop.loop import Pipeline
 from app.teleop.rules import CommandRules
-from app.ui.http.handler import ApiHandler, NotFound
 from app.ui.commands import commands_from_json
+from app.ui.http.handler import ApiHandler, NotFound
 from app.ui.http.preview import preview_reply
 from app.ui.http.record import record_request, record_status
 

@@ -35,9 +35,9 @@ from app.geometry.camera import CameraCalibrationConfig
 from app.geometry.master import WorkspaceMaster
 from app.geometry.profile import CalibrationProfile
 from app.robot.tool_links import ToolLink
-from app.ui.wizard.demo_board import DemoBoard
 from app.ui.wizard.camera import CameraStep
 from app.ui.wizard.demo import DemoBoardSwitches
+from app.ui.wizard.demo_board import DemoBoard
 from app.ui.wizard.jog import JogControls
 from app.ui.wizard.plane import PlaneStep
 from app.ui.wizard.robot import RobotStep

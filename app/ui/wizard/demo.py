@@ -12,8 +12,8 @@ from collections.abc import Callable
 import viser
 
 from app.geometry.board import Board
-from app.ui.wizard.demo_board import DemoBoard
 from app.ui.wizard.camera import CameraStep
+from app.ui.wizard.demo_board import DemoBoard
 from app.ui.wizard.plane import PlaneStep
 
 
