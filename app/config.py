@@ -31,6 +31,9 @@ class ServerConfig:
     api_port: TCP port of the HTTP API, the browser-capture page and its frame websocket;
         ``None`` means the port viser got + 1 (viser moves up when its port is taken);
         0 lets the OS choose.
+    estop_port: TCP port of the e-stop port (``POST /api/estop``, served by a process of its
+        own so that a connection flood cannot delay it); ``None`` means the API's port + 1
+        (0 when the API's is 0); 0 lets the OS choose.
     ui_rate_hz: most UI refreshes per second in [Hz] (the UI never blocks the pipeline).
     control_lease_s: an HTTP controller that sends nothing for this long in [s] loses
         control and the robot holds.
@@ -47,6 +50,7 @@ class ServerConfig:
     host: str = "127.0.0.1"
     port: int = 8080
     api_port: int | None = None
+    estop_port: int | None = None
     ui_rate_hz: float = 30.0
     control_lease_s: float = 5.0
     allow_hosts: tuple[str, ...] = ()
@@ -60,6 +64,7 @@ class ServerConfig:
         check_ranges(self, {
             "port": Bound(0, 65535, integer=True),
             "api_port": Bound(0, 65535, integer=True, optional=True),
+            "estop_port": Bound(0, 65535, integer=True, optional=True),
             "ui_rate_hz": Bound(0.0, 30.0, low_open=True, unit="Hz"),
             "control_lease_s": Bound(0.0, low_open=True, unit="s"),
         })

@@ -1,19 +1,23 @@
-"""``handsfree bench flood``: the e-stop under a connection flood, the memory under big
-viewer messages; with the app's limits and with the defaults it had before, in one run.
+"""``handsfree bench flood``: the e-stop under a connection flood and under half-open
+connections, the memory under big viewer messages; with the app's limits and with the
+defaults it had before, in one run.
 
 One app (demo source) runs in this process. The attackers run in a child process (so
 their buffers and their Python threads are not counted as the server's): *flood* opens
-``--idle`` connections to each port that send nothing, then opens and resets connections
-to both ports as fast as its threads can for ``--seconds``; *big* connects ``--viewers``
-viewers (no control) that send ``--mb`` MB viser messages until ``--seconds`` are up.
-Meanwhile a probe in this process presses e-stops every 0.1 s: the HTTP e-stop (a fresh
-connection, ``POST /api/command {"estop": true}``, until its answer) and a viewer's
-E-STOP (its own websocket, opened before the attack, until the latch is engaged), the
-latch reset in between. Memory is this process's RSS [MB]: before, the peak during, and
-3 s after the attackers left. ``--limits defaults`` runs with the settings before
-:mod:`app.security.limits` (50 MB messages, 16 buffered, listen backlog 100 on the viewer port
-and 128 on the API's, asyncio's 100 accepts per turn). Loopback
-only; every loop ends by itself.
+``--idle`` connections to each port (page, API, e-stop port) that send nothing, then opens
+and resets connections to the three ports in turn as fast as its threads can for
+``--seconds``; *half-open* holds ``--half-open`` connections on each port that sent the
+start of a request and never its end (one closed by the server is opened again); *big*
+connects ``--viewers`` viewers (no control) that send ``--mb`` MB viser messages until
+``--seconds`` are up. Meanwhile a probe in this process presses e-stops every 0.1 s, each
+on a fresh connection until its answer: the HTTP e-stop as before the e-stop port
+(``POST /api/command {"estop": true}`` on the API port), the e-stop port's (``POST
+/api/estop``, its own process), and a viewer's E-STOP (its own websocket, opened before
+the attack, until the latch is engaged), the latch reset in between. Memory is this
+process's RSS [MB]: before, the peak during, and 3 s after the attackers left.
+``--limits defaults`` runs with the settings before :mod:`app.security.limits` (50 MB
+messages, 16 buffered, listen backlog 100 on the viewer port and 128 on the API's,
+asyncio's 100 accepts per turn). Loopback only; every loop ends by itself.
 """
 
 from __future__ import annotations
@@ -113,6 +117,7 @@ class _Probe:
     def __init__(self, app, viewer: _Viewer) -> None:
         self.app, self.viewer = app, viewer
         self.http_s: list[float | None] = []
+        self.port_s: list[float | None] = []
         self.viewer_s: list[float | None] = []
         self.peak_mb = _rss_mb()
         self._stop = threading.Event()
@@ -129,13 +134,13 @@ class _Probe:
     def _latched(self) -> bool:
         return self.app.teleop.settings()["estop"]
 
-    def _http(self) -> float | None:
+    def _http(self, port: int, path: str) -> float | None:
         t0 = time.perf_counter()
         try:
-            conn = http.client.HTTPConnection("127.0.0.1", self.app.api.port, timeout=10)
-            conn.request("POST", "/api/command", b'{"estop": true}',
+            conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+            conn.request("POST", path, b'{"estop": true}',
                          {"Content-Type": "application/json"})
-            ok = conn.getresponse().status == 200
+            ok = conn.getresponse().status == 200 and self._latched()
             conn.close()
         except OSError:
             return None
@@ -153,18 +158,56 @@ class _Probe:
     def _run(self) -> None:
         while not self._stop.is_set():
             self.app.teleop.reset()
-            self.http_s.append(self._http())
+            self.http_s.append(self._http(self.app.api.port, "/api/command"))
+            self.app.teleop.reset()
+            self.port_s.append(self._http(self.app.estop_port.port, "/api/estop"))
             self.app.teleop.reset()
             self.viewer_s.append(self._viewer())
             self.peak_mb = max(self.peak_mb, _rss_mb())
             self._stop.wait(0.1)
 
 
+def _half_open(ports: list[int], count: int, deadline: float) -> int:
+    """Hold ``count`` connections on each port that sent half a request, until
+    ``deadline``; returns how many were opened (those the server closed are reopened)."""
+    import selectors
+
+    sel = selectors.DefaultSelector()
+    opened = 0
+
+    def open_one(port: int) -> None:
+        nonlocal opened
+        with contextlib.suppress(OSError):
+            s = socket.create_connection(("127.0.0.1", port), timeout=5)
+            s.sendall(b"POST /api/estop HTTP/1.1\r\nHost: 127.0.0.1\r\n")  # never ends
+            s.setblocking(False)
+            sel.register(s, selectors.EVENT_READ, port)
+            opened += 1
+
+    for port in ports:
+        for _ in range(count):
+            open_one(port)
+    while time.monotonic() < deadline:
+        for key, _ in sel.select(0.2):
+            sock = key.fileobj
+            with contextlib.suppress(OSError):
+                if sock.recv(4096):     # type: ignore[union-attr]
+                    continue            # an answer (408, 400): the close follows
+            sel.unregister(sock)
+            sock.close()                # type: ignore[union-attr]
+            open_one(key.data)
+    return opened
+
+
 def _attack(mode: str, ports: list[int], seconds: float, idle: int, viewers: int,
             mb: float) -> None:
-    """The child process: ``flood`` or ``big`` against ``ports`` (viewer, API)."""
+    """The child process: ``flood``, ``half-open`` or ``big`` against ``ports`` (viewer,
+    API, e-stop port)."""
     deadline = time.monotonic() + seconds
     opened = [0]
+    if mode == "half-open":
+        print(json.dumps({"count": _half_open(ports, idle, deadline)}))
+        return
     if mode == "flood":
         held = []
         for port in ports:
@@ -179,7 +222,7 @@ def _attack(mode: str, ports: list[int], seconds: float, idle: int, viewers: int
                 s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, linger)  # RST on close
                 s.settimeout(1.0)
                 with contextlib.suppress(OSError):
-                    s.connect(("127.0.0.1", ports[k % 2]))
+                    s.connect(("127.0.0.1", ports[k % len(ports)]))
                     opened[0] += 1
                 s.close()
                 k += 1
@@ -238,15 +281,17 @@ def _run(name: str, args) -> list[list[object]]:
     try:
         viewer = _Viewer(app)
         time.sleep(2.0)
-        for mode in ("none", "flood", "big"):
+        for mode in ("none", "flood", "half-open", "big"):
             gc.collect()
             before_mb = _rss_mb()
             child = None
             if mode != "none":
                 child = subprocess.Popen(
                     [sys.executable, "-m", "app.bench.flood", "--attack", mode,
-                     "--ports", f"{app.server.get_port()},{app.api.port}",
-                     "--seconds", str(args.seconds), "--idle", str(args.idle),
+                     "--ports", f"{app.server.get_port()},{app.api.port},"
+                                f"{app.estop_port.port}",
+                     "--seconds", str(args.seconds),
+                     "--idle", str(args.half_open if mode == "half-open" else args.idle),
                      "--viewers", str(args.viewers), "--mb", str(args.mb)],
                     stdout=subprocess.PIPE, text=True)
             with _Probe(app, viewer) as probe:
@@ -262,9 +307,12 @@ def _run(name: str, args) -> list[list[object]]:
             what = {"none": "no attack",
                     "flood": f"flood: {count} connections in {args.seconds:.0f} s, "
                              f"{args.idle} idle per port",
+                    "half-open": f"{args.half_open} half-open requests per port "
+                                 f"({count} opened)",
                     "big": f"{args.viewers} viewers sending {args.mb:.0f} MB messages "
                            f"({count} sent)"}[mode]
-            rows.append([name, what, *_ms(probe.http_s), *_ms(probe.viewer_s)[:3],
+            rows.append([name, what, *_ms(probe.http_s), *_ms(probe.port_s),
+                         *_ms(probe.viewer_s)[:3],
                          f"{before_mb:.0f} / {probe.peak_mb:.0f} / {after_mb:.0f}",
                          f"{os.getloadavg()[0]:.2f}"])
             app.teleop.reset()
@@ -279,10 +327,13 @@ def cli(argv: list[str]) -> int:
     parser.add_argument("--seconds", type=float, default=8.0, help="each attack [s]")
     parser.add_argument("--idle", type=int, default=300,
                         help="idle connections held open on each port during the flood")
+    parser.add_argument("--half-open", type=int, default=300,
+                        help="half-open requests held on each port in the half-open attack")
     parser.add_argument("--viewers", type=int, default=8, help="viewers sending big messages")
     parser.add_argument("--mb", type=float, default=45.0, help="size of their messages [MB]")
     parser.add_argument("--limits", choices=("both", "app", "defaults"), default="both")
-    parser.add_argument("--attack", choices=("flood", "big"), help=argparse.SUPPRESS)
+    parser.add_argument("--attack", choices=("flood", "half-open", "big"),
+                        help=argparse.SUPPRESS)
     parser.add_argument("--ports", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.attack is not None:
@@ -296,7 +347,8 @@ def cli(argv: list[str]) -> int:
         rows += _run(name, args)
     load_after = os.getloadavg()
     print(markdown_table(
-        ["limits", "attack", "HTTP e-stop median ms", "p99 ms", "max ms", "unanswered",
+        ["limits", "attack", "API-port e-stop (before) median ms", "p99 ms", "max ms",
+         "unanswered", "e-stop port (after) median ms", "p99 ms", "max ms", "unanswered",
          "viewer E-STOP median ms", "p99 ms", "max ms", "RSS before / peak / after MB",
          "load (1 min)"], rows))
     print(load_line("after", load_after))

@@ -1,7 +1,8 @@
 """``handsfree client …``: the Python client from the command line.
 
     handsfree client state [--watch HZ] [--count N]   the snapshot (JSON), or a line per one
-    handsfree client estop                            latch the e-stop (no control needed)
+    handsfree client estop                            latch the e-stop (no control needed;
+                                                      the e-stop port first)
     handsfree client reset | enable | disable         take control, command, release it
     handsfree client record TASK --seconds S          take control, record S s, save
 """
@@ -24,6 +25,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f"the app's API (the page's port + 1); default {DEFAULT_URL}")
     parser.add_argument("--key", default=None,
                         help="the launch key printed at start (needed with --host)")
+    parser.add_argument("--estop-url", default=None,
+                        help="the e-stop port, tried first by 'estop' (default: --url's "
+                             "port + 1)")
     sub = parser.add_subparsers(dest="action", required=True)
     state = sub.add_parser("state", help="print the newest snapshot as JSON")
     state.add_argument("--watch", type=float, default=None, metavar="HZ",
@@ -52,7 +56,7 @@ def cli(argv: list[str]) -> int:
     if args.action == "record" and not args.seconds > 0:
         print("handsfree client: --seconds must be > 0", file=sys.stderr)
         return 2
-    client = HandsFree(args.url, key=args.key, take_control=False)
+    client = HandsFree(args.url, key=args.key, take_control=False, estop_url=args.estop_url)
     if args.action == "state":
         if args.watch is None:
             print(json.dumps(dict(client.state().raw), indent=2))

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import sys
 import time
+import urllib.parse
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -27,6 +28,7 @@ from app.client.errors import (
     FrameRejectedError,
     NotInControlError,
     RecordingError,
+    ServerUnreachableError,
 )
 from app.client.lease import LeaseKeeper
 from app.client.results import FrameResult, RecordStatus, Settings, State
@@ -36,7 +38,26 @@ from app.errors import ConfigError
 DEFAULT_URL = "http://127.0.0.1:8081"
 """``handsfree serve``'s API on this machine (page port 8080 + 1)."""
 
+ESTOP_PORT_TIMEOUT_S = 2.0
+"""Longest wait for the e-stop port's answer before :meth:`HandsFree.estop` tries the API
+port [s]."""
+
 _CONTROLLED = {403: NotInControlError}
+
+
+def next_port_url(url: str) -> str:
+    """``url`` with its port + 1: where ``handsfree serve`` puts the e-stop port by default
+    (the page's port + 2)."""
+    parts = urllib.parse.urlsplit(url)
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if port is None:
+        raise ConfigError(f"the server URL must name its port (http://HOST:PORT), got {url!r}")
+    host = parts.hostname or ""
+    host = f"[{host}]" if ":" in host else host
+    return f"{parts.scheme}://{host}:{port + 1}"
 
 
 def _warn(reason: str) -> None:
@@ -51,12 +72,18 @@ class HandsFree:
     on_lost: called once with the reason when held control is lost (default: a line on
         stderr), on the lease thread or on the thread whose request learnt it first.
     timeout_s: per request [s].
+    estop_url: the e-stop port (``handsfree serve --estop-port``), which :meth:`estop`
+        tries first; default: ``url``'s port + 1, trusted only when its answer names
+        ``url``'s port as its app's API port.
     """
 
     def __init__(self, url: str = DEFAULT_URL, key: str | None = None,
                  take_control: bool = True, on_lost: Callable[[str], None] = _warn,
-                 timeout_s: float = 5.0) -> None:
+                 timeout_s: float = 5.0, estop_url: str | None = None) -> None:
         self._http = Transport(url, key, timeout_s)
+        self._estop_http = Transport(estop_url or next_port_url(url), key,
+                                     min(timeout_s, ESTOP_PORT_TIMEOUT_S))
+        self._estop_port_guessed = estop_url is None
         self._take_on_enter = take_control
         self._on_lost = on_lost
         self._lease: LeaseKeeper | None = None
@@ -175,8 +202,22 @@ class HandsFree:
         return self.command(enable=False)
 
     def estop(self) -> Settings:
-        """Latch the e-stop (allowed with or without control; never refused for that)."""
+        """Latch the e-stop (allowed with or without control; never refused for that).
+
+        First ``POST /api/estop`` on the e-stop port, served by a process of its own that a
+        connection flood cannot delay; when that port gives no confirmed answer, ``POST
+        /api/command {"estop": true}`` on the API port."""
         token = self._lease.token if self.in_control and self._lease else None
+        try:
+            status, body = self._estop_http.request("POST", "/api/estop",
+                                                    body={"estop": True}, token=token)
+        except ServerUnreachableError:
+            status, body = 0, {}
+        # a guessed port must name our API's port: another app there is not ours to stop
+        ours = not self._estop_port_guessed or \
+            body.get("api_port") == urllib.parse.urlsplit(self._http.base_url).port
+        if status == 200 and body.get("estop") is True and "settings" in body and ours:
+            return Settings.from_json(body["settings"])
         status, body = self._http.request("POST", "/api/command", body={"estop": True},
                                           token=token)
         raise_for(status, body, "e-stop")

@@ -8,7 +8,7 @@ from app.security import strict_json
 from app.security.launch_key import NEEDS_KEY_PAGE
 from app.security.policy import RequestFacts, WebPolicy
 
-JSON_ONLY = frozenset({"/api/control", "/api/command", "/api/record"})
+JSON_ONLY = frozenset({"/api/control", "/api/command", "/api/estop", "/api/record"})
 """Paths whose POST bodies must be ``application/json``: a cross-site "simple" request
 (``text/plain``, a form) cannot carry that type without a CORS preflight, which we never
 grant."""

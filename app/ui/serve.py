@@ -33,6 +33,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=8080, help="port of the viser page (8080)")
     p.add_argument("--api-port", type=int, default=None,
                    help="port of the HTTP API and browser-camera page (default: port + 1)")
+    p.add_argument("--estop-port", type=int, default=None,
+                   help="port of the flood-proof e-stop, POST /api/estop, served by a process "
+                        "of its own (default: API port + 1)")
     p.add_argument("--allow-host", action="append", default=[], metavar="NAME",
                    help="serve requests whose Host is NAME too (repeatable); loopback names "
                         "and the bind address are always served")
@@ -84,6 +87,7 @@ def config_from_args(args: argparse.Namespace) -> AppConfig:
                           f"{args.source!r} (a live source is never paused for the pipeline)")
     return AppConfig(
         server=ServerConfig(host=args.host, port=args.port, api_port=args.api_port,
+                            estop_port=args.estop_port,
                             allow_hosts=tuple(args.allow_host),
                             allow_origins=tuple(args.allow_origin),
                             scene_quality=args.scene_quality),
@@ -135,6 +139,7 @@ def cli(argv: list[str]) -> int:
     key = app.key_query
     print(f"Hands-Free is running{demo}:\n  page        {app.url}/{key}\n"
           f"  camera/API  {app.api_url}   (browser camera page at {app.api_url}/{key})\n"
+          f"  e-stop      POST {app.estop_url}/api/estop   (its own process)\n"
           f"  {exposure_message(config.server.host, key)}\n"
           "Press Ctrl-C to stop.", flush=True)
     done = threading.Event()

@@ -25,13 +25,14 @@ from app.errors import ConfigError
 from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
 from app.robot.display import load_display_robot
-from app.seam.commands import EStop, PageViewer
+from app.seam.commands import EStop, HttpClient, PageViewer
 from app.security.page_text import md_text, plain
 from app.security.policy import WebPolicy
 from app.security.viser_gate import NEEDS_CONTROL, ViserGate
 from app.security.viser_guard import start_viser
 from app.sources import FrameRecorder, FrameSource, PushSource
 from app.teleop.session import TeleopSession
+from app.ui.http.estop_port import EStopPort
 from app.ui.http.server import ApiServer
 from app.ui.page.operator_page import OperatorPage
 from app.ui.page.scene import SceneGeometry, SceneView
@@ -91,6 +92,7 @@ class TeleopApp:
         session.on_control_released(self._control_lost)
         self.server: viser.ViserServer | None = None
         self.api: ApiServer | None = None
+        self.estop_port: EStopPort | None = None
         self.tabs: AppTabs | None = None
         self.wizard = None
         self.demo_board: DemoBoard | None = None  # the demo source's boards for the wizard
@@ -116,6 +118,12 @@ class TeleopApp:
         """The HTTP API's base URL (also serves the capture page at ``/``)."""
         assert self.api is not None
         return f"http://{_display_host(self.config.server.host)}:{self.api.port}"
+
+    @property
+    def estop_url(self) -> str:
+        """The e-stop port's base URL (``POST /api/estop``)."""
+        assert self.estop_port is not None
+        return f"http://{_display_host(self.config.server.host)}:{self.estop_port.port}"
 
     @property
     def key_query(self) -> str:
@@ -164,6 +172,7 @@ class TeleopApp:
             self.stop()
             raise ConfigError(f"cannot serve the HTTP API on {cfg.host}:{api_port} ({exc}); "
                               "choose another with --api-port") from None
+        self._start_estop_port()
         self._ui.start()
         if self.config.record is not None:
             self.session.start_recording(Path(self.config.record))
@@ -180,8 +189,27 @@ class TeleopApp:
         None."""
         return self.session.episode_recorder
 
+    def _start_estop_port(self) -> None:
+        """The flood-proof e-stop on its own port and process (``ui/http/estop_port.py``)."""
+        cfg = self.config.server
+        assert self.api is not None
+        port = cfg.estop_port if cfg.estop_port is not None else (
+            0 if self.api.port == 0 or cfg.api_port == 0 else self.api.port + 1)
+        self.estop_port = EStopPort(
+            lambda by: self.session.apply(EStop(by), HttpClient(None)), self.policy,
+            cfg.host, port, self.api.port)
+        try:
+            self.estop_port.start()
+        except OSError as exc:
+            self.estop_port = None
+            self.stop()
+            raise ConfigError(f"cannot serve the e-stop port on {cfg.host}:{port} ({exc}); "
+                              "choose another with --estop-port") from None
+
     def stop(self) -> None:
         """Stop everything; the robot holds."""
+        if self.estop_port is not None:
+            self.estop_port.stop()
         self._ui.stop(timeout_s=3.0)
         if self.wizard is not None and hasattr(self.wizard, "close"):
             self.wizard.close()

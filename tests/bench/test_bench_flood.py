@@ -11,11 +11,14 @@ pytestmark = pytest.mark.slow
 def test_the_flood_bench_prints_a_row_per_attack_and_stops(capsys) -> None:
     from app.bench.flood import cli
 
-    assert cli(["--seconds", "1", "--limits", "app", "--idle", "5", "--viewers", "1",
-                "--mb", "1"]) == 0
+    assert cli(["--seconds", "1", "--limits", "app", "--idle", "5", "--half-open", "5",
+                "--viewers", "1", "--mb", "1"]) == 0
     out = capsys.readouterr().out
     rows = [line for line in out.splitlines() if line.startswith("| app |")]
-    assert len(rows) == 3, out
-    assert "no attack" in rows[0] and "flood:" in rows[1] and "1 viewers sending" in rows[2]
-    assert all(line.split("|")[6].strip() == "0" for line in rows), "an e-stop got no answer"
+    assert len(rows) == 4, out
+    assert "no attack" in rows[0] and "flood:" in rows[1] and "half-open" in rows[2]
+    assert "1 viewers sending" in rows[3]
+    for line in rows:   # the API port's e-stop and the e-stop port's, all answered
+        cells = line.split("|")
+        assert cells[6].strip() == "0" and cells[10].strip() == "0", line
     assert "load average before" in out and "load average after" in out

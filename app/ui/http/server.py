@@ -13,6 +13,8 @@ thread and event loop:
   estop, reset, home; without the controller's token → 403 (with ``control_lost``, the
   reason, when the token lost control), except a bare ``{"estop": true}``, which anyone
   may send (stopping is never refused); Enable while the e-stop is latched → 409;
+- ``POST /api/estop`` (no body, or ``{"estop": true}``): the e-stop, from anyone; the
+  e-stop port (``estop_port.py``) serves the same route from a process of its own;
 - ``POST /api/frame`` (a JPEG body, ``Content-Type: image/jpeg``) and the same-origin
   websocket ``/ws/frames`` (binary JPEG messages,
   one JSON acknowledgement per frame) feed the ``browser`` source;
@@ -35,7 +37,7 @@ import tornado.web
 import tornado.websocket
 
 from app.errors import EStopLatchedError, InvalidInputError, NotInControlError
-from app.seam.commands import HttpClient
+from app.seam.commands import EStop, HttpClient
 from app.security import limits, strict_json
 from app.security.gate import COMMAND, action_of
 from app.security.image_header import ImageTooLargeError
@@ -122,6 +124,23 @@ class _Command(ApiHandler):
             self.reply(400, {"error": str(exc)})
             return
         self.reply(200, {"ok": True, "settings": settings})
+
+
+class _EStop(ApiHandler):
+    """``POST /api/estop``: the e-stop alone, from anyone (as a bare ``{"estop": true}``);
+    the same route as the e-stop port's, which a flood cannot delay."""
+
+    def post(self) -> None:
+        try:
+            body = self.json_body()
+        except InvalidInputError as exc:
+            self.reply(400, {"error": str(exc)})
+            return
+        if body is not None and (not isinstance(body, dict) or body.get("estop", True) is not True):
+            self.reply(400, {"error": 'the body, if any, is a JSON object such as {"estop": true}'})
+            return
+        settings = self.api.controls.apply(EStop(), HttpClient(self.token()))
+        self.reply(200, {"ok": True, "estop": True, "settings": settings})
 
 
 class _Frame(ApiHandler):
@@ -310,6 +329,7 @@ class ApiServer:
             (r"/api/state", _State, args),
             (r"/api/control", _Control, args),
             (r"/api/command", _Command, args),
+            (r"/api/estop", _EStop, args),
             (r"/api/frame", _Frame, args),
             (r"/api/record", _Record, args),
             (r"/api/preview.jpg", _Preview, args),
