@@ -255,3 +255,51 @@ def test_a_bad_server_url_is_refused_before_any_request() -> None:
             HandsFree(url)
     with pytest.raises(ConfigError, match="timeout_s"):
         HandsFree("http://127.0.0.1:8081", timeout_s=0)
+
+
+def test_estop_goes_to_the_estop_port_first_and_else_to_the_api(app) -> None:
+    """``estop()`` uses the flood-proof e-stop port (the API's port + 1 by default); with
+    that port unreachable it still latches through the API."""
+    from app.client.handsfree import next_port_url
+
+    assert app.estop_url == next_port_url(app.api_url)
+    before = app.estop_port.latches
+    try:
+        assert HandsFree(app.api_url, take_control=False).estop().estop
+        assert app.estop_port.latches == before + 1 and app.teleop.settings()["estop"]
+        app.teleop.reset()
+        elsewhere = f"http://127.0.0.1:{free_port()}"
+        assert HandsFree(app.api_url, take_control=False, estop_url=elsewhere).estop().estop
+        assert app.estop_port.latches == before + 1 and app.teleop.settings()["estop"]
+    finally:
+        app.teleop.reset()
+
+
+def test_a_guessed_estop_port_of_another_app_is_not_trusted() -> None:
+    """At the API's port + 1 answers a server that names another API port: its "latched"
+    is not ours, so the client goes on to its own API (here: unreachable, and says so)."""
+    import http.server
+
+    class Stranger(http.server.BaseHTTPRequestHandler):
+        def do_POST(self) -> None:  # noqa: N802 - the http.server hook
+            body = json.dumps({"ok": True, "estop": True, "api_port": 1,
+                               "settings": {"mode": "discrete", "frames_to_pick": 7,
+                                            "scale": 2.0, "enabled": False,
+                                            "estop": True}}).encode()
+            self.send_response(200)
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args) -> None:
+            pass
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), Stranger)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        api = f"http://127.0.0.1:{server.server_address[1] - 1}"
+        with pytest.raises(ServerUnreachableError):
+            HandsFree(api, take_control=False, timeout_s=2).estop()
+    finally:
+        server.shutdown()
+        server.server_close()

@@ -54,6 +54,8 @@ class EStopPort:
         self._channel: socket.socket | None = None
         self._stopping = threading.Event()
         self._thread: threading.Thread | None = None
+        self.latches = 0
+        """E-stops latched for the server's clients."""
         self.restarts = 0
         """How often the server process ended and was started again."""
         self.last_exit: str = ""
@@ -160,6 +162,7 @@ class EStopPort:
                 try:
                     reply = {"seq": seq, "ok": True, "api_port": self._api_port,
                              "settings": self._latch("an HTTP client (e-stop port)")}
+                    self.latches += 1
                 except Exception as exc:  # noqa: BLE001 - told to the client, never lost
                     reply = {"seq": seq, "ok": False, "error": f"the app could not latch "
                              f"the e-stop ({exc}); stop the robot by other means"}
