@@ -179,3 +179,21 @@ def test_the_apps_estop_port_answers_while_both_event_loops_are_blocked(demo_app
         assert api_answer and api_answer[0] > 2.0  # the old path waited for its loop
     finally:
         app.teleop.reset()
+
+
+def test_the_app_latches_when_its_estop_process_dies(demo_app) -> None:
+    app = demo_app
+    app.teleop.reset()
+    first = app.estop_port.pid
+    try:
+        os.kill(first, signal.SIGKILL)
+        deadline = time.monotonic() + 15.0
+        while not app.teleop.settings()["estop"] and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert app.teleop.settings()["estop"] is True, "a dead e-stop process left it free"
+        while app.estop_port.pid in (None, first) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        app.teleop.reset()
+        assert _post(app.estop_port.port)[0] == 200 and app.teleop.settings()["estop"]
+    finally:
+        app.teleop.reset()
