@@ -277,7 +277,7 @@ def _run(name: str, args) -> list[list[object]]:
         app = TeleopApp(AppConfig(server=ServerConfig(port=0, api_port=0),
                                   source=SourceConfig(spec="demo")))
         app.start()
-    assert app.server is not None and app.api is not None
+    assert app.server is not None and app.api is not None and app.estop_port is not None
     try:
         viewer = _Viewer(app)
         time.sleep(2.0)
