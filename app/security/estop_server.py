@@ -152,6 +152,7 @@ class _Conn:
     data: bytes = b""
     seq: int | None = None  # handed to the app, waiting for its confirmation
     deadline_s: float = field(default=0.0)
+    reading: bool = True    # registered with the selector
 
 
 class EStopServer:
@@ -239,6 +240,10 @@ class EStopServer:
         except OSError:
             self._close(conn)
             return
+        if not chunk and conn.seq is not None:
+            self._sel.unregister(conn.sock)  # it stopped sending: the answer still goes out
+            conn.reading = False
+            return
         if not chunk:
             self._close(conn)
             return
@@ -309,7 +314,7 @@ class EStopServer:
         self._close(conn)
 
     def _close(self, conn: _Conn) -> None:
-        if self._conns.pop(conn.sock.fileno(), None) is not None:
+        if self._conns.pop(conn.sock.fileno(), None) is not None and conn.reading:
             self._sel.unregister(conn.sock)
         if conn.seq is not None:
             self._waiting.pop(conn.seq, None)

@@ -197,3 +197,16 @@ def test_the_app_latches_when_its_estop_process_dies(demo_app) -> None:
         assert _post(app.estop_port.port)[0] == 200 and app.teleop.settings()["estop"]
     finally:
         app.teleop.reset()
+
+
+def test_a_client_that_stops_sending_after_its_request_still_gets_the_answer(
+        port_and_latch) -> None:
+    port, latch = port_and_latch
+    with socket.create_connection(("127.0.0.1", port.port), timeout=10) as s:
+        s.sendall(b"POST /api/estop HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 0\r\n\r\n")
+        s.shutdown(socket.SHUT_WR)
+        answer = b""
+        while chunk := s.recv(4096):
+            answer += chunk
+    assert answer.startswith(b"HTTP/1.1 200 OK") and b'"estop": true' in answer
+    assert latch.by == ["an HTTP client (e-stop port)"]
