@@ -16,14 +16,17 @@ closes the channel, which ends the server; it is killed if it has not ended with
 from __future__ import annotations
 
 import json
+import os
 import pickle
 import socket
 import subprocess
 import sys
 import threading
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
+import app
 from app.security import limits
 from app.security.policy import WebPolicy
 
@@ -35,6 +38,15 @@ READY_S = 10.0
 
 Latch = Callable[[str], dict[str, Any]]
 """Latches the e-stop for ``by`` (who, in words) and returns the settings afterwards."""
+
+
+def _same_code_env() -> dict[str, str]:
+    """This environment with the folder this ``app`` package was imported from first on
+    ``PYTHONPATH``, so the server runs the same code as the app."""
+    root = str(Path(app.__file__).resolve().parent.parent)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+    return env
 
 
 class EStopPort:
@@ -100,7 +112,8 @@ class EStopPort:
         fds = (self._listen.fileno(), theirs.fileno())
         proc = subprocess.Popen(
             [sys.executable, "-m", "app.security.estop_server", "--listen-fd", str(fds[0]),
-             "--channel-fd", str(fds[1])], stdin=subprocess.PIPE, pass_fds=fds)
+             "--channel-fd", str(fds[1])], stdin=subprocess.PIPE, pass_fds=fds,
+            env=_same_code_env())
         theirs.close()
         assert proc.stdin is not None
         try:
