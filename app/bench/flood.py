@@ -14,7 +14,8 @@ on a fresh connection until its answer: the HTTP e-stop as before the e-stop por
 (``POST /api/command {"estop": true}`` on the API port), the e-stop port's (``POST
 /api/estop``, its own process), and a viewer's E-STOP (its own websocket, opened before
 the attack, until the latch is engaged), the latch reset in between. Memory is this
-process's RSS [MB]: before, the peak during, and 3 s after the attackers left.
+process's RSS [MB]: before, the peak during, and 3 s after the attackers left; *app
+CPU* the cores this process used meanwhile (CPU time / wall time, the probe's included).
 ``--limits defaults`` runs with the settings before :mod:`app.security.limits` (50 MB
 messages, 16 buffered, listen backlog 100 on the viewer port and 128 on the API's,
 asyncio's 100 accepts per turn). Loopback only; every loop ends by itself.
@@ -294,6 +295,7 @@ def _run(name: str, args) -> list[list[object]]:
                      "--idle", str(args.half_open if mode == "half-open" else args.idle),
                      "--viewers", str(args.viewers), "--mb", str(args.mb)],
                     stdout=subprocess.PIPE, text=True)
+            cpu0, wall0 = time.process_time(), time.perf_counter()
             with _Probe(app, viewer) as probe:
                 if child is None:
                     time.sleep(min(args.seconds, 3.0))
@@ -301,6 +303,7 @@ def _run(name: str, args) -> list[list[object]]:
                 else:
                     out, _ = child.communicate(timeout=args.seconds + 60)
                     count = json.loads(out.strip().splitlines()[-1])["count"]
+            cpu_share = (time.process_time() - cpu0) / (time.perf_counter() - wall0)
             time.sleep(3.0)
             gc.collect()
             after_mb = _rss_mb()
@@ -314,6 +317,7 @@ def _run(name: str, args) -> list[list[object]]:
             rows.append([name, what, *_ms(probe.http_s), *_ms(probe.port_s),
                          *_ms(probe.viewer_s)[:3],
                          f"{before_mb:.0f} / {probe.peak_mb:.0f} / {after_mb:.0f}",
+                         f"{cpu_share:.2f}",
                          f"{os.getloadavg()[0]:.2f}"])
             app.teleop.reset()
     finally:
@@ -350,6 +354,7 @@ def cli(argv: list[str]) -> int:
         ["limits", "attack", "API-port e-stop (before) median ms", "p99 ms", "max ms",
          "unanswered", "e-stop port (after) median ms", "p99 ms", "max ms", "unanswered",
          "viewer E-STOP median ms", "p99 ms", "max ms", "RSS before / peak / after MB",
+         "app CPU [cores]",
          "load (1 min)"], rows))
     print(load_line("after", load_after))
     print(quiet_verdict(load_before[0], load_after[0]))
