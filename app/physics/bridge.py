@@ -64,6 +64,7 @@ class MujocoBridge:
         self._target: np.ndarray | None = None
         self._gripper_closed = False
         self._reset_seed: int | None = None
+        self._new_scene = None
         self._publishing = False
         self._sent = 0
         self._wall0: float | None = None
@@ -131,6 +132,23 @@ class MujocoBridge:
             self._target = None
             self._gripper_closed = False
 
+    def replace_scene(self, scene, seed: int | None = None) -> None:
+        """Step ``scene`` (an :class:`app.physics.scene.Scene`, e.g. the table rebuilt on a
+        recalibrated W) from the next wake on, as a new episode drawn from ``seed`` (the
+        next seed by default). The controller must hold meanwhile."""
+        with self._lock:
+            self._new_scene = scene
+            self._reset_seed = self.world.state.seed + 1 if seed is None else int(seed)
+            self._target = None
+            self._gripper_closed = False
+
+    @property
+    def pending_scene(self):
+        """The scene :meth:`replace_scene` was given and the physics thread has not yet
+        taken, or None."""
+        with self._lock:
+            return self._new_scene
+
     def state(self) -> PhysicsState:
         """The scene's latest immutable snapshot."""
         return self.world.state
@@ -164,11 +182,14 @@ class MujocoBridge:
     def _run(self, n: int) -> PhysicsState:
         with self._lock:
             target, closed, seed = self._target, self._gripper_closed, self._reset_seed
+            scene, self._new_scene = self._new_scene, None
             self._reset_seed = None
             if seed is not None:
                 self._wall0 = None
         world = self.world
-        if seed is not None:
+        if scene is not None and seed is not None:
+            state = world.replace_scene(scene, seed)
+        elif seed is not None:
             state = world.reset(seed)
         else:
             if target is not None:

@@ -107,6 +107,8 @@ class SceneCamera:
 
     def _draw(self, state: PhysicsState) -> np.ndarray:
         t0 = time.perf_counter()
+        if state.scene is not self.scene:            # the table was rebuilt on a new W
+            self._use(state.scene)
         model, data, renderer = self.scene.model, self._data, self._renderer
         assert renderer is not None
         data.qpos[:] = state.qpos
@@ -122,6 +124,15 @@ class SceneCamera:
         self.renders += 1
         self.render_s = (self.render_s + [time.perf_counter() - t0])[-64:]
         return image
+
+    def _use(self, scene) -> None:
+        """Render ``scene`` from now on (on the thread that owns the renderer)."""
+        h, w = self.size
+        if self._renderer is not None:
+            self._renderer.close()
+        self.scene = scene
+        self._data = mujoco.MjData(scene.model)
+        self._renderer = mujoco.Renderer(scene.model, h, w)
 
     def _failed(self, exc: Exception) -> None:
         self.note = f"scene camera stopped: {type(exc).__name__}: {exc}"

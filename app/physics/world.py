@@ -9,7 +9,7 @@ where it was and the episode ends with that reason.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -49,6 +49,8 @@ class PhysicsState:
     success: the task's object rests in the bin (slower than ``RESTING_M_S``), released. fault: why the episode ended
     early (the robot holds), or None. episode: resets since the world was made. seed: the
     seed of this episode's poses. qpos / mocap_pos: the whole state's positions (to draw it).
+    scene: the compiled scene these are of (a new one after the table is rebuilt on a new
+    W, :meth:`PhysicsWorld.replace_scene`).
     """
 
     time_s: float
@@ -67,6 +69,7 @@ class PhysicsState:
     seed: int
     qpos: np.ndarray
     mocap_pos: np.ndarray
+    scene: Scene = field(repr=False, compare=False)
 
     def environment_state(self) -> np.ndarray:
         """(7 × objects,) float32: each object's p_R [m] and quaternion, in scene order
@@ -89,14 +92,19 @@ class PhysicsWorld:
     """
 
     def __init__(self, scene: Scene, home_q: np.ndarray) -> None:
+        self.home_q = np.asarray(home_q, dtype=np.float64).copy()
+        self._episode = -1
+        self._closed = False
+        self._fault: str | None = None
+        self.state = self.replace_scene(scene, scene.config.seed)
+
+    def replace_scene(self, scene: Scene, seed: int) -> PhysicsState:
+        """Step ``scene`` from now on (the table rebuilt on a new W: same robot, objects
+        and settings): a new episode drawn from ``seed``, arm at home, gripper open."""
         self.scene = scene
         self.model = scene.model
         self.data = mujoco.MjData(self.model)
-        self.home_q = np.asarray(home_q, dtype=np.float64).copy()
-        self._episode = -1
-        self._seed = scene.config.seed
-        self._closed = False
-        self._fault: str | None = None
+        self._seed = int(seed)
         adr = np.array(scene.object_qpos)
         self._object_pos = adr[:, None] + np.arange(3)
         self._object_quat = adr[:, None] + np.arange(3, 7)
@@ -105,7 +113,8 @@ class PhysicsWorld:
         self._geom_object = dict(zip(scene.object_geoms, scene.object_names))
         self._pad_side = {g: ("l" if "l_finger" in m.body(int(m.geom_bodyid[g])).name else "r")
                           for g in scene.pad_geoms}
-        self.state = self.reset(scene.config.seed)
+        self.state = self.reset(seed)
+        return self.state
 
     # -- inputs ----------------------------------------------------------------------------
     def set_arm_target(self, q: np.ndarray) -> None:
@@ -217,7 +226,7 @@ class PhysicsWorld:
             bin_R=bin_R, bin_W=bin_W, touching=tuple(sorted(touching)),
             grasped=next(iter(sorted(grasped)), None), gripper_closed=self._closed,
             success=success, fault=self._fault, episode=self._episode, seed=self._seed,
-            qpos=d.qpos.copy(), mocap_pos=d.mocap_pos.copy())
+            qpos=d.qpos.copy(), mocap_pos=d.mocap_pos.copy(), scene=sc)
 
 
 def _quat_W_yaw(R_W: np.ndarray, yaw: float) -> np.ndarray:

@@ -19,7 +19,7 @@ import numpy as np
 from app.config import AppConfig
 from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
-from app.robot import RobotController, RobotModel
+from app.robot import RobotController, RobotModel, Workspace
 from app.seam.commands import OperatorCommand, Sender
 from app.seam.snapshot import StateSnapshot
 from app.sim.demo_source import DemoSource
@@ -57,7 +57,9 @@ class TeleopSession:
         self.physics: MujocoBridge | None = bridge if config.bridge == "mujoco" else None  # type: ignore[assignment]
         """The physics scene's bridge with ``--bridge mujoco``, else None."""
         self.scene_note: str | None = None
-        """Physics only: why the scene no longer matches the profile, or None."""
+        """Physics only: why the table is not yet on the profile's W, or None."""
+        self._table_wanted: Workspace | None = None
+        """Physics: W the table moves to at the next episode (a recalibration waits)."""
         self.bridge = TimedBridge(bridge)
         self.controller = RobotController.for_robot(robot_cfg, self.bridge)
         self.mapper = HandMapper(profile)
@@ -111,6 +113,9 @@ class TeleopSession:
         """Physics only: the robot holds, the scene resets (objects drawn from the next
         seed, or ``seed``), any grasp or release is forgotten."""
         if self.physics is None or self.pick_place is None:
+            return
+        if self._table_wanted is not None:          # a recalibration waited for this
+            self._rebuild_table(self._table_wanted, seed)
             return
         self.robot.hold("new episode: the scene was reset")
         self.pick_place.new_episode()
@@ -216,17 +221,52 @@ class TeleopSession:
 
     def switch_profile(self, profile: CalibrationProfile) -> None:
         """The calibration wizard saved ``profile``: new mapping from the next frame on, the
-        robot holds; nothing restarts. With the physics the table stays where it was built:
-        when the new W lies elsewhere, :attr:`scene_note` says to restart."""
+        robot holds; nothing restarts. With the physics the table follows the new W
+        (:meth:`_follow_table`)."""
         self.teleop.switch_profile(profile, self.robot_model.config)
         if self.physics is not None:
-            from app.teleop.operator import workspace_for
+            self._follow_table(profile)
 
-            new_T = np.asarray(workspace_for(self.robot_model.config, profile).T_robot_workspace)
-            built_T = self.physics.world.scene.workspace.T_robot_workspace
-            self.scene_note = None if np.allclose(new_T, built_T, atol=1e-6) else (
-                "W was recalibrated: the physics table is still at the old W; restart "
-                "'handsfree serve' to build the scene on the new one")
+    def _follow_table(self, profile: CalibrationProfile) -> None:
+        """Physics only: rebuild the table (its top = the profile's W) with the objects and
+        the bin re-placed on it, as a new episode, the robot held. Not while the gripper
+        holds an object or a grasp or release runs: then :attr:`scene_note` says the table
+        moves at the next episode (*New episode*, or the scripted operator's next)."""
+        from app.teleop.operator import workspace_for
+
+        assert self.physics is not None and self.pick_place is not None
+        new = Workspace(workspace_for(self.robot_model.config, profile))
+        pending = self.physics.pending_scene
+        built = (pending if pending is not None else self.physics.world.scene).workspace
+        if np.allclose(new.T_robot_workspace, built.T_robot_workspace, atol=1e-6) \
+                and new.size_m == built.size_m:
+            self._table_wanted = None
+            self.scene_note = None
+            return
+        held = self.physics.state().grasped
+        if held is None and self.pick_place.state().action is None:
+            self._rebuild_table(new)
+            return
+        self._table_wanted = new
+        what = f"holds the {held.replace('_', ' ')}" if held else "is grasping or releasing"
+        self.scene_note = (f"W was recalibrated while the gripper {what}: the table moves "
+                           "to the new W at the next episode (press New episode)")
+
+    def _rebuild_table(self, workspace: Workspace, seed: int | None = None) -> None:
+        """Physics only: the robot holds, the scene is built on ``workspace`` (W in R) and
+        stepped from the next physics wake on, as a new episode (drawn from ``seed``, the
+        next seed by default)."""
+        from app.physics.scene import build_scene
+        from app.robot.description import cached_mjcf
+
+        assert self.physics is not None and self.pick_place is not None
+        self.robot.hold("the table is rebuilt on the recalibrated W")
+        scene = build_scene(cached_mjcf(self.robot_model.config.name), workspace,
+                            self.physics.world.scene.config)
+        self.pick_place.new_episode()
+        self.physics.replace_scene(scene, seed)
+        self._table_wanted = None
+        self.scene_note = None
 
     def pause_for_wizard(self) -> bool:
         """The wizard moves the arm: teleoperation lets go (deadman off) so the hand does

@@ -67,17 +67,42 @@ def test_only_the_viewer_in_control_starts_a_new_episode(physics_app):
     assert not app.session.physics.state().success
 
 
-def test_a_recalibrated_w_elsewhere_says_the_table_needs_a_restart(physics_app):
+def test_a_recalibrated_w_moves_the_drawn_table_bin_and_objects_onto_it(physics_app):
     from dataclasses import replace
+
+    import mujoco
 
     app = physics_app
     profile = app.mapper.profile
-    assert "recalibrated" not in app.physics_panel.view.text
-    app.session.switch_profile(profile)                # the same W: nothing to say
-    assert app.session.scene_note is None
+    old_scene = app.session.physics.world.scene
+    app.session.switch_profile(profile)                # the same W: nothing to rebuild
+    assert app.session.physics.pending_scene is None and app.session.scene_note is None
     T = np.array(profile.robot.T_robot_workspace, float)
-    T[:3, 3] += (0.0, 0.05, 0.0)                         # W 5 cm to the side
-    moved = replace(profile, robot=replace(profile.robot, T_robot_workspace=T))
-    app.session.switch_profile(moved)
-    time.sleep(0.3)
-    assert "restart" in app.physics_panel.view.text and "recalibrated" in app.session.scene_note
+    T[:3, 3] += (0.0, 0.05, 0.04)                        # W 5 cm aside and 4 cm up
+    app.session.robot.set_enabled(False)
+    app.session.switch_profile(replace(profile, robot=replace(profile.robot,
+                                                               T_robot_workspace=T)))
+    if app.session.scene_note:                          # the gripper held the cube just now
+        assert "next episode" in app.session.scene_note
+        app.session.new_episode()
+    _wait = time.monotonic() + 20
+    while app.physics_view.nodes.get("/physics/table") is None or \
+            app.session.physics.world.scene is old_scene:
+        assert time.monotonic() < _wait, "the table was not rebuilt"
+        time.sleep(0.05)
+    scene = app.session.physics.world.scene
+    data = mujoco.MjData(scene.model)
+    mujoco.mj_forward(scene.model, data)
+    table = data.geom_xpos[scene.table_geom]
+    deadline = time.monotonic() + 10
+    while not np.allclose(app.physics_view.nodes["/physics/table"].position, table, atol=1e-6):
+        assert time.monotonic() < deadline, "the page still draws the old table"
+        time.sleep(0.05)
+    assert np.allclose(table - old_scene.model.geom_pos[old_scene.table_geom], (0, 0.05, 0.04),
+                       atol=1e-6)
+    time.sleep(0.5)                                     # a few page updates later
+    state = app.session.physics.state()
+    for pose in state.objects:                           # the objects drawn on the new table
+        node = app.physics_view.nodes[f"/physics/{pose.name}_geom"]
+        assert np.allclose(node.position, pose.p_R, atol=3e-3)
+        assert abs(scene.workspace.to_workspace(pose.p_R)[2]) < 0.05

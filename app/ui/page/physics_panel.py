@@ -66,6 +66,15 @@ class PhysicsSceneView:
     """
 
     def __init__(self, server: viser.ViserServer, scene) -> None:
+        self._server = server
+        self.nodes: dict[str, viser.BoxHandle | viser.CylinderHandle] = {}
+        """The scene's nodes by name (``/physics/<geom>``)."""
+        self._build(scene)
+
+    def _build(self, scene) -> None:
+        """Draw ``scene``'s table, bin and objects (again, after the table was rebuilt)."""
+        for old in self.nodes.values():
+            old.remove()
         self._scene = scene
         model = scene.model
         data = mujoco.MjData(model)
@@ -73,8 +82,7 @@ class PhysicsSceneView:
         self._objects: dict[int, viser.BoxHandle | viser.CylinderHandle] = {}
         self._colors: dict[int, tuple[int, int, int]] = {}
         self._bin_nodes: dict[int, viser.BoxHandle | viser.CylinderHandle] = {}
-        self.nodes: dict[str, viser.BoxHandle | viser.CylinderHandle] = {}
-        """The scene's nodes by name (``/physics/<geom>``)."""
+        self.nodes = {}
         shown = {0, scene.bin_body, *scene.object_bodies}
         for g in range(model.ngeom):
             body = int(model.geom_bodyid[g])
@@ -86,11 +94,12 @@ class PhysicsSceneView:
             pose = dict(position=data.geom_xpos[g].copy(), wxyz=_wxyz(data.geom_xmat[g]))
             node: viser.BoxHandle | viser.CylinderHandle
             if kind == mujoco.mjtGeom.mjGEOM_BOX:
-                node = server.scene.add_box(name, color=color, dimensions=tuple(2 * size[:3]),
-                                            **pose)
+                node = self._server.scene.add_box(name, color=color,
+                                                  dimensions=tuple(2 * size[:3]), **pose)
             elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
-                node = server.scene.add_cylinder(name, radius=float(size[0]),
-                                                 height=float(2 * size[1]), color=color, **pose)
+                node = self._server.scene.add_cylinder(name, radius=float(size[0]),
+                                                       height=float(2 * size[1]), color=color,
+                                                       **pose)
             else:
                 continue
             self.nodes[name] = node
@@ -105,7 +114,9 @@ class PhysicsSceneView:
 
     def update(self, state: PhysicsState) -> None:
         """Move the objects (and the bin after a reset) to ``state``; the grasped object
-        turns green."""
+        turns green. A state of a rebuilt scene (the table on a new W) redraws it all."""
+        if state.scene is not self._scene:
+            self._build(state.scene)
         for body, pose in zip(self._scene.object_bodies, state.objects):
             node = self._objects.get(body)
             shown = self._shown.get(body)

@@ -12,6 +12,7 @@ from viser.extras import ViserUrdf
 from app.robot.display import DisplayRobot
 from app.seam.snapshot import StateSnapshot
 from app.types import HAND_CONNECTIONS
+from app.ui.page.view_camera import ViewFraming
 
 _EDGES = np.array(HAND_CONNECTIONS)
 
@@ -74,8 +75,7 @@ class SceneView:
         scene = server.scene
         scene.set_up_direction("+z")
         configure_lighting(scene, quality)
-        server.initial_camera.position = (2.2, -1.6, 1.2)
-        server.initial_camera.look_at = (0.5, 0.0, 0.15)
+        self.framing = ViewFraming(server)  # the initial camera frames W beside the panel
         scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.25, position=(0.0, 0.0, -0.9))
         self._robot = robot
         urdf = ViserUrdf(server, robot.urdf, root_node_name="/robot")
@@ -107,6 +107,7 @@ class SceneView:
         h.workspace.points = np.stack([c, np.roll(c, -1, axis=0)], axis=1)
         for marker, corner in zip(h.markers, c):
             marker.position = corner
+        self.framing.frame(c)
         mesh_faces = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
         self._server.scene.add_mesh_simple("/workspace/pane", c.astype(np.float32), mesh_faces,
                                            color=(120, 160, 240), opacity=0.25, side="double")
