@@ -90,7 +90,7 @@ def view_direction_R(corners_R: np.ndarray) -> np.ndarray:
     out = c.mean(axis=0) * np.array([1.0, 1.0, 0.0])           # robot base → W, horizontal
     out = out / np.linalg.norm(out) if np.linalg.norm(out) > 1e-6 else np.array([1.0, 0, 0])
     side = -np.cross(_UP_R, out)                                 # the robot's right
-    d = n + 0.55 * side + 0.45 * _UP_R
+    d = n + 0.9 * side + 0.5 * _UP_R
     return d / np.linalg.norm(d)
 
 
