@@ -53,6 +53,7 @@ def _corners_clear(page, camera, corners_R) -> bool:
     return all(canvas.contains(p, 4.0) and p[0] < panel.x for p in uv)
 
 
+@pytest.mark.timeout(900)  # a whole pick-and-place drawn in software WebGL, and a rebuild
 def test_objects_drawn_where_they_are_move_when_grasped_success_and_a_new_table(
         browser, sawyer_meshes, monkeypatch, tmp_path):
     from app.config import AppConfig, ServerConfig, SourceConfig

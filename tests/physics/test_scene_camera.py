@@ -46,3 +46,27 @@ def test_the_camera_sees_the_objects_move(scene, sawyer_model):
         camera.close()
     assert before.shape == (240, 320, 3) and before.std() > 5
     assert np.abs(after.astype(int) - before.astype(int)).sum(axis=2).astype(bool).mean() > 0.002
+
+
+def test_the_camera_follows_a_table_rebuilt_on_a_new_w(scene, sawyer_model, mjcf_dir):
+    from dataclasses import replace
+
+    from app.physics.scene import build_scene
+    from app.robot import Workspace
+
+    world = PhysicsWorld(scene, sawyer_model.home_q)
+    camera = SceneCamera(scene, lambda: world.state)
+    try:
+        before = camera.render_now(world.state)
+        if before is None:
+            pytest.skip(f"no offscreen OpenGL here: {camera.note}")
+        T = np.array(scene.workspace.T_robot_workspace)
+        T[:3, 3] += (0.0, 0.08, 0.06)
+        moved = Workspace(replace(scene.workspace.config, T_robot_workspace=tuple(
+            tuple(float(v) for v in row) for row in T)))
+        world.replace_scene(build_scene(mjcf_dir, moved, scene.config), world.state.seed)
+        after = camera.render_now(world.state)
+    finally:
+        camera.close()
+    assert camera.scene is world.scene and camera.scene is not scene
+    assert np.abs(after.astype(int) - before.astype(int)).sum(axis=2).astype(bool).mean() > 0.02

@@ -41,6 +41,7 @@ def clear_of_panel(page, uv: np.ndarray) -> bool:
                for p in uv)
 
 
+@pytest.mark.timeout(600)  # the page's first load in software WebGL
 @pytest.mark.parametrize("width, height", [(1600, 1000), (1280, 720), (390, 844)])
 def test_the_first_view_shows_w_and_the_objects_beside_the_panel(browser, physics_app,
                                                                   width, height, tmp_path):
