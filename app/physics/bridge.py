@@ -65,6 +65,7 @@ class MujocoBridge:
         self._gripper_closed = False
         self._reset_seed: int | None = None
         self._new_scene = None
+        self._scene_taken: Callable[[], None] | None = None
         self._publishing = False
         self._sent = 0
         self._wall0: float | None = None
@@ -132,12 +133,14 @@ class MujocoBridge:
             self._target = None
             self._gripper_closed = False
 
-    def replace_scene(self, scene, seed: int | None = None) -> None:
+    def replace_scene(self, scene, seed: int | None = None,
+                      taken: Callable[[], None] | None = None) -> None:
         """Step ``scene`` (an :class:`app.physics.scene.Scene`, e.g. the table rebuilt on a
         recalibrated W) from the next wake on, as a new episode drawn from ``seed`` (the
-        next seed by default). The controller must hold meanwhile."""
+        next seed by default); ``taken()`` is called on the physics thread once it steps
+        it. The controller must hold meanwhile."""
         with self._lock:
-            self._new_scene = scene
+            self._new_scene, self._scene_taken = scene, taken
             self._reset_seed = self.world.state.seed + 1 if seed is None else int(seed)
             self._target = None
             self._gripper_closed = False
@@ -183,12 +186,16 @@ class MujocoBridge:
         with self._lock:
             target, closed, seed = self._target, self._gripper_closed, self._reset_seed
             scene, self._new_scene = self._new_scene, None
+            taken, self._scene_taken = (self._scene_taken, None) if scene is not None \
+                else (None, self._scene_taken)
             self._reset_seed = None
             if seed is not None:
                 self._wall0 = None
         world = self.world
         if scene is not None and seed is not None:
             state = world.replace_scene(scene, seed)
+            if taken is not None:
+                taken()
         elif seed is not None:
             state = world.reset(seed)
         else:

@@ -76,6 +76,7 @@ class PickPlacePort:
         self._phase_t = 0.0
         self._xy_W: np.ndarray | None = None
         self._gripper_closed = False
+        self._paused: str | None = None
 
     # -- the gestures (GestureStage wrapper) -----------------------------------------------
     def on_command(self, command) -> None:
@@ -94,8 +95,28 @@ class PickPlacePort:
             self._abort("new episode")
             self._gripper_closed = False
 
+    def pause(self, reason: str) -> None:
+        """Hold the robot, whatever the targets, until :meth:`resume` (the scene is being
+        rebuilt); ``reason`` is what the page shows."""
+        with self._lock:
+            self._paused = reason
+        self.robot.hold(reason)
+
+    def resume(self) -> None:
+        """Follow the targets again after :meth:`pause`."""
+        with self._lock:
+            self._paused = None
+
     # -- RobotPort -------------------------------------------------------------------------
     def set_target(self, p_R: np.ndarray, timestamp_s: float) -> IkReport:
+        with self._lock:
+            paused = self._paused
+        if paused is not None:
+            self.robot.hold(paused)
+            state = self.robot.controller.state
+            q = state.ik_q if state.ik_q is not None else state.q
+            return IkReport(q=np.asarray(q), error_m=float(state.ik_error_m), reachable=True,
+                            clipped=False)
         with self._lock:
             goal = self._action_goal()
             if goal is None:

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from app.config import AppConfig
+from app.errors import RobotError
 from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 from app.robot import RobotController, RobotModel, Workspace
@@ -253,18 +254,24 @@ class TeleopSession:
                            "to the new W at the next episode (press New episode)")
 
     def _rebuild_table(self, workspace: Workspace, seed: int | None = None) -> None:
-        """Physics only: the robot holds, the scene is built on ``workspace`` (W in R) and
-        stepped from the next physics wake on, as a new episode (drawn from ``seed``, the
-        next seed by default)."""
+        """Physics only: the robot holds (whatever the targets) while the scene is built on
+        ``workspace`` (W in R) and until the physics thread steps it, as a new episode
+        (drawn from ``seed``, the next seed by default)."""
         from app.physics.scene import build_scene
         from app.robot.description import cached_mjcf
 
         assert self.physics is not None and self.pick_place is not None
-        self.robot.hold("the table is rebuilt on the recalibrated W")
-        scene = build_scene(cached_mjcf(self.robot_model.config.name), workspace,
-                            self.physics.world.scene.config)
+        self.pick_place.pause("the table is being rebuilt on the recalibrated W")
+        try:
+            scene = build_scene(cached_mjcf(self.robot_model.config.name), workspace,
+                                self.physics.world.scene.config)
+        except RobotError as exc:
+            self.pick_place.resume()
+            self.scene_note = (f"the table could not be rebuilt on the new W ({exc}); it "
+                               "stays at the old W until the app is restarted")
+            return
         self.pick_place.new_episode()
-        self.physics.replace_scene(scene, seed)
+        self.physics.replace_scene(scene, seed, taken=self.pick_place.resume)
         self._table_wanted = None
         self.scene_note = None
 

@@ -82,7 +82,12 @@ def test_a_new_w_rebuilds_the_table_there_with_the_objects_on_it(session):
     view = session.robot.view()
     assert view.holding and "rebuilt" in view.reason
     assert physics.pending_scene is not None and session.scene_note is None
+    # targets meanwhile are not followed: the robot holds until the physics has the table
+    session.pick_place.set_target(new_W.to_robot(np.array([0.2, 0.3, 0.12])), 0.0)
+    assert "rebuilt" in session.robot.view().reason
     state = settle(session)
+    session.pick_place.set_target(new_W.to_robot(np.array([0.2, 0.3, 0.12])), 0.0)
+    assert session.robot.view().reason == ""                   # followed again
     assert physics.pending_scene is None and state.scene is physics.world.scene
     assert state.scene is not old_scene and state.episode == before.episode + 1
     assert_table_on(state.scene, new_W)
