@@ -95,15 +95,19 @@ def test_objects_drawn_where_they_are_move_when_grasped_success_and_a_new_table(
 
             # 2. grasped and lifted: the operator's hand then stays open, the arm holds it up
             app.teleop.set_enabled(True)                       # the deadman, held by the test
-            _wait(lambda: physics.state().grasped == "red_cube", what="the cube grasped")
-            source.timing = OperatorTiming(open_s=600.0, done_s=float("inf"))
             ws = physics.world.scene.workspace
+            normal = OperatorTiming(done_s=float("inf"))
+            still = OperatorTiming(open_s=600.0, done_s=float("inf"))
 
             def lifted() -> bool:
                 s = physics.state()
+                idle = app.session.pick_place.state().action is None
                 up = ws.to_workspace(s.object("red_cube").p_R)[2] - ws.to_workspace(rest_R)[2]
-                return (s.grasped == "red_cube" and up > 0.03
-                        and app.session.pick_place.state().action is None)
+                if s.grasped == "red_cube":
+                    source.timing = still          # after the lift: no move towards the bin
+                elif idle:
+                    source.timing = normal         # not (or no longer) held: let it try again
+                return s.grasped == "red_cube" and idle and up > 0.03
             _wait(lifted, what="the cube lifted in the gripper")
 
             def drawn_up() -> bool:
@@ -116,7 +120,7 @@ def test_objects_drawn_where_they_are_move_when_grasped_success_and_a_new_table(
             assert physics.state().grasped == "red_cube"
 
             # 3. the place and the success
-            source.timing = OperatorTiming(done_s=float("inf"))
+            source.timing = normal
             page.get_by_text("Success", exact=False).first.wait_for(timeout=180000)
             in_bin_R = physics.state().object("red_cube").p_R
             _wait(lambda: _drawn(page, camera, in_bin_R, RED)[0] >= SEEN_PX // 2,
