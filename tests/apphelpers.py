@@ -134,15 +134,20 @@ class RawViewer:
             "position": [0.0, 0.0, 2.0], "fov": 1.0, "near": 0.01, "far": 100.0,
             "image_height": 480, "image_width": 640, "look_at": [0.0, 0.0, 0.0],
             "up_direction": [0.0, 0.0, 1.0]}))
-        deadline = time.monotonic() + timeout_s
-        parts = None
-        while parts is None and time.monotonic() < deadline:
+        viewers = app.page.viewers
+
+        def built():
+            """This viewer's widgets, once the app has built all of its panel's parts."""
             new = set(app.server.get_clients()) - before
-            parts = app.page.viewers.get(max(new)) if new else None
-            time.sleep(0.05)
-        if parts is None:
+            parts = viewers.get(max(new)) if new else None
+            return parts if parts is not None and len(parts.parts) == len(
+                viewers._builders) else None
+        try:
+            parts = wait_until(built, timeout_s, "the page's widgets built for the viewer")
+        except AssertionError:
             self.ws.close()
-            raise AssertionError("the page built no widgets for the viewer")
+            raise
+        self.client_id = max(set(app.server.get_clients()) - before)
         self.controls, self.bar = parts.controls.handles, parts.bar
 
     def set(self, handle, value) -> None:
@@ -152,22 +157,54 @@ class RawViewer:
                                              "updates": {"value": value}}))
 
     def received(self, for_s: float = 1.0) -> list[dict]:
-        """The messages viser sends this page over ``for_s`` [s], decoded from its wire
-        format (two 8-byte sizes, zstd-compressed msgpack, then the binary buffers)."""
+        """The messages viser sends this page over ``for_s`` [s] (for tests about what
+        arrives over a stretch of time; :meth:`received_until` waits for something)."""
         messages: list[dict] = []
-        unzip = zstandard.ZstdDecompressor()
         deadline = time.monotonic() + for_s
-        while (left := deadline - time.monotonic()) > 0:
-            try:
-                frame = self.ws.recv(timeout=left)
-            except TimeoutError:
-                break
-            if isinstance(frame, str):
-                continue
-            size = int.from_bytes(frame[8:16], "little")
-            inner = unzip.decompress(frame[16:16 + size])
-            messages.extend(msgspec.msgpack.decode(inner)["messages"])
+        while (left := deadline - time.monotonic()) > 0 and self._receive(messages, left):
+            pass
         return messages
+
+    def received_until(self, done, timeout_s: float = 15.0,
+                       what: str = "the messages awaited") -> list[dict]:
+        """The messages viser sends this page until ``done(messages)`` holds (checked on
+        all received so far); AssertionError naming ``what`` after ``timeout_s`` [s]."""
+        messages: list[dict] = []
+        deadline = time.monotonic() + timeout_s
+        while not done(messages):
+            left = deadline - time.monotonic()
+            if left <= 0 or not self._receive(messages, left):
+                raise AssertionError(f"{what} not received within {timeout_s} s")
+        return messages
+
+    def received_until_marker(self, app, timeout_s: float = 15.0) -> list[dict]:
+        """Everything the app had sent this page (to all viewers or to this one) when
+        called: received up to a marker the test sends behind it on both of viser's
+        streams (the marker nodes are removed again)."""
+        client = app.server.get_clients()[self.client_id]
+        marks = (f"/test_marker_{id(self)}_all", f"/test_marker_{id(self)}_own")
+        nodes = [scene.add_frame(mark, show_axes=False, visible=False)
+                 for scene, mark in zip((app.server.scene, client.scene), marks)]
+        messages = self.received_until(
+            lambda ms: {m.get("name") for m in ms} >= set(marks), timeout_s,
+            "the markers behind the app's messages")
+        for node in nodes:
+            node.remove()
+        return [m for m in messages if m.get("name") not in marks]
+
+    def _receive(self, messages: list[dict], timeout_s: float) -> bool:
+        """One websocket frame's messages appended to ``messages`` (decoded from viser's
+        wire format: two 8-byte sizes, zstd-compressed msgpack, then the binary buffers);
+        False when none came within ``timeout_s`` [s]."""
+        try:
+            frame = self.ws.recv(timeout=timeout_s)
+        except TimeoutError:
+            return False
+        if not isinstance(frame, str):
+            size = int.from_bytes(frame[8:16], "little")
+            inner = zstandard.ZstdDecompressor().decompress(frame[16:16 + size])
+            messages.extend(msgspec.msgpack.decode(inner)["messages"])
+        return True
 
     def close(self) -> None:
         self.ws.close()

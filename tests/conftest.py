@@ -264,7 +264,7 @@ def settled_box(measure, still_s: float = 0.5, timeout_s: float = 20.0) -> dict:
     boxes: list = [None]
 
     def still():
-        time.sleep(still_s)
+        time.sleep(still_s)  # time passing: the box holds still for still_s
         boxes.append(measure())
         return boxes[-1] if boxes[-1] is not None and boxes[-1] == boxes[-2] else None
     return wait_until(still, timeout_s=timeout_s, what="a box that holds still")

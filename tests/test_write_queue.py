@@ -10,16 +10,17 @@ from app.write_queue import WriteQueue
 
 
 def test_full_queue_refuses_frames_at_once_but_keeps_control_items_in_order():
-    gate = threading.Event()
+    gate, taken = threading.Event(), threading.Event()
     done: list = []
 
     def handle(item) -> None:
+        taken.set()
         gate.wait(5.0)
         done.append(item)
 
     queue = WriteQueue(handle, lambda exc: None, max_frames=2, name="test-queue")
     queue.offer("f0")  # taken by the worker, which waits on the gate
-    time.sleep(0.05)
+    assert taken.wait(5.0), "the worker never took the first frame"
     assert queue.offer("f1") and queue.offer("f2")
     t = time.perf_counter()
     assert not queue.offer("f3")  # full: refused, not waited for

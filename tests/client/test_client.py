@@ -64,7 +64,7 @@ def test_the_client_keeps_control_past_the_lease_and_gives_it_back(app) -> None:
     reasons, _, on_lost = _lost_collector()
     with HandsFree(app.api_url, on_lost=on_lost) as hf:
         assert hf.in_control and app.arbiter.holder.kind == "http"
-        time.sleep(3 * LEASE_S)                  # only the background renewal speaks
+        time.sleep(3 * LEASE_S)    # time passing: only the background renewal speaks
         assert hf.in_control and hf.state().control_held
         settings = hf.enable()
         assert settings.enabled and not settings.estop
@@ -82,7 +82,7 @@ def test_a_script_that_stops_renewing_learns_why_it_lost_control(app) -> None:
     hf = HandsFree(app.api_url, on_lost=on_lost)
     hf.take_control()
     hf._lease.stop()                               # the script hangs; the lease runs out
-    time.sleep(1.5 * LEASE_S)
+    wait_until(lambda: app.arbiter.holder is None, 3 * LEASE_S, "the lease run out")
     with pytest.raises(ControlLostError, match=f"sent nothing for {LEASE_S:.1f} s") as lost:
         hf.enable()
     assert lost.value.status == 403 and "take control again" in str(lost.value)
@@ -101,16 +101,18 @@ def test_control_taken_away_is_noticed_in_the_background_and_every_page_is_told(
     viewer = RawViewer(app)
     try:
         with HandsFree(app.api_url, on_lost=on_lost) as hf:
-            viewer.received(0.5)                   # the page's first build
+            viewer.received_until_marker(app)      # the page's first build
             app.arbiter.release_token(hf._lease.token)
             assert lost.wait(2 * LEASE_S), "the client did not notice the loss"
             assert "released control" in reasons[0] and not hf.in_control
             with pytest.raises(ControlLostError, match="released control"):
                 hf.enable()
-            toasts = [m for m in viewer.received(1.0) if m.get("type") == "NotificationShowMessage"
-                      and m.get("props", {}).get("title") == "Control released"]
-            assert toasts, "the page got no toast"
-            assert "robot holds" in toasts[0]["props"]["body"]
+
+            def toasts(messages: list[dict]) -> list[dict]:
+                return [m for m in messages if m.get("type") == "NotificationShowMessage"
+                        and m.get("props", {}).get("title") == "Control released"]
+            found = toasts(viewer.received_until(toasts, 5.0, "the page's toast"))
+            assert "robot holds" in found[0]["props"]["body"]
     finally:
         viewer.close()
 

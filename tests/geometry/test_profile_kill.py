@@ -60,7 +60,7 @@ def test_profile_and_bak_survive_kill_9_during_saves(tmp_path) -> None:
             forker.stdin.write("save\n")
             forker.stdin.flush()
             saver = int(forker.stdout.readline())
-            time.sleep(rng.uniform(0.0, 0.3))
+            time.sleep(rng.uniform(0.0, 0.3))  # time passing: killed at a random moment
             os.kill(saver, signal.SIGKILL)
             assert forker.stdout.readline().strip() == "gone"
             saver = None                                  # dead and reaped

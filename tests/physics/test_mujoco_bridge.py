@@ -91,7 +91,7 @@ def test_the_worker_keeps_simulated_time_with_the_wall_clock(scene, sawyer_model
     bridge.open()
     try:
         t0, sim0 = time.monotonic(), bridge.state().time_s
-        time.sleep(0.5)
+        time.sleep(0.5)  # time passing: the wall-clock stretch the simulation keeps to
         wall, sim = time.monotonic() - t0, bridge.state().time_s - sim0
     finally:
         bridge.close()

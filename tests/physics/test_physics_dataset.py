@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import wait_until
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "record"))
 from readers import decode_at, info, load_episodes, load_frames  # noqa: E402
@@ -26,12 +26,13 @@ pytestmark = pytest.mark.slow  # records a scripted pick-and-place in real time
 
 
 def _record_episode(session: TeleopSession, timeout_s: float = 180.0) -> None:
-    session.episode_recorder.start("put the red cube in the bin")
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline and not session.physics.state().success:
-        time.sleep(0.05)
-    time.sleep(0.5)                                      # a few frames of success
-    session.episode_recorder.stop()
+    recorder = session.episode_recorder
+    recorder.start("put the red cube in the bin")
+    wait_until(lambda: session.physics.state().success, timeout_s, "the task's success")
+    frames = recorder.status.frames
+    wait_until(lambda: recorder.status.frames >= frames + 5, 10.0,
+               "a few frames of success recorded")
+    recorder.stop()
     assert session.episode_recorder.drain(60)
 
 

@@ -16,7 +16,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +23,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
 sys.path.insert(0, str(Path(__file__).parents[1] / "record"))
-from conftest import missing  # noqa: E402
+from conftest import missing, wait_until  # noqa: E402
 from lerobot_env import BUILD_TIMEOUT_S, PROBE, SideEnvError, ensure  # noqa: E402
 from readers import assert_video_matches_pyav, info, load_episodes  # noqa: E402
 
@@ -54,10 +53,8 @@ def _record(root: Path) -> None:
         for task, seed, frames in EPISODES:
             session.new_episode(seed=seed)
             recorder.start(task)
-            deadline = time.monotonic() + 60
-            while recorder.status.frames < frames:
-                assert time.monotonic() < deadline, f"{frames} frames not recorded in 60 s"
-                time.sleep(0.02)
+            wait_until(lambda n=frames: recorder.status.frames >= n, 60.0,
+                       f"{frames} frames recorded", poll_s=0.02)
             recorder.stop()
         assert recorder.drain(60)
     finally:

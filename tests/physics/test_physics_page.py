@@ -9,7 +9,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from apphelpers import free_port  # noqa: E402 (tests/apphelpers.py)
+from apphelpers import free_port, wait_until  # noqa: E402 (tests/apphelpers.py)
 
 from app.config import AppConfig, ServerConfig, SourceConfig  # noqa: E402
 
@@ -38,18 +38,19 @@ def test_the_page_draws_the_scene_and_shows_the_task_succeed(physics_app):
     assert np.allclose(cube.position, start, atol=1e-3)
     assert "put the red cube in the bin" in app.physics_panel.view.text
     app.session.robot.set_enabled(True)                # the deadman, as the controller would
-    deadline = time.monotonic() + 180
-    held = False
-    while time.monotonic() < deadline and not app.physics_panel.view.success:
-        held |= "holding the red cube" in app.physics_panel.view.text
-        time.sleep(0.05)
-    assert app.physics_panel.view.success and "Success" in app.physics_panel.view.text
-    assert held                                         # the grasp indicator showed it
+    held = []
+
+    def succeeded() -> bool:
+        held.append("holding the red cube" in app.physics_panel.view.text)
+        return app.physics_panel.view.success
+    wait_until(succeeded, 180.0, "the scripted pick-and-place's success")
+    assert "Success" in app.physics_panel.view.text
+    assert any(held)                                    # the grasp indicator showed it
     now = app.session.physics.state().object("red_cube").p_R
     assert np.linalg.norm(now - start) > 0.05           # the drawn cube moved with it
-    time.sleep(0.3)                                     # a few page updates later
-    assert np.allclose(cube.position, app.session.physics.state().object("red_cube").p_R,
-                       atol=2e-3)
+    wait_until(lambda: np.allclose(                     # a few page updates later
+        cube.position, app.session.physics.state().object("red_cube").p_R, atol=2e-3),
+        5.0, "the drawn cube at the physics pose")
 
 
 def test_only_the_viewer_in_control_starts_a_new_episode(physics_app):
@@ -57,12 +58,10 @@ def test_only_the_viewer_in_control_starts_a_new_episode(physics_app):
     before = app.session.physics.state().episode
     app.arbiter.take_viewer(101)
     app.physics_panel.new_episode(SimpleNamespace(client_id=202, client=None))  # not in control
-    time.sleep(0.2)
+    time.sleep(0.2)  # time passing: nothing starts meanwhile
     assert app.session.physics.state().episode == before
     app.physics_panel.new_episode(SimpleNamespace(client_id=101, client=None))
-    deadline = time.monotonic() + 5
-    while app.session.physics.state().episode == before and time.monotonic() < deadline:
-        time.sleep(0.05)
+    wait_until(lambda: app.session.physics.state().episode != before, 5.0, "a new episode")
     assert app.session.physics.state().episode == before + 1
     assert not app.session.physics.state().success
 
@@ -85,24 +84,23 @@ def test_a_recalibrated_w_moves_the_drawn_table_bin_and_objects_onto_it(physics_
     if app.session.scene_note:                          # the gripper held the cube just now
         assert "next episode" in app.session.scene_note
         app.session.new_episode()
-    _wait = time.monotonic() + 20
-    while app.physics_view.nodes.get("/physics/table") is None or \
-            app.session.physics.world.scene is old_scene:
-        assert time.monotonic() < _wait, "the table was not rebuilt"
-        time.sleep(0.05)
+    wait_until(lambda: app.physics_view.nodes.get("/physics/table") is not None
+               and app.session.physics.world.scene is not old_scene, 20.0,
+               "the table rebuilt")
     scene = app.session.physics.world.scene
     data = mujoco.MjData(scene.model)
     mujoco.mj_forward(scene.model, data)
     table = data.geom_xpos[scene.table_geom]
-    deadline = time.monotonic() + 10
-    while not np.allclose(app.physics_view.nodes["/physics/table"].position, table, atol=1e-6):
-        assert time.monotonic() < deadline, "the page still draws the old table"
-        time.sleep(0.05)
+    wait_until(lambda: np.allclose(app.physics_view.nodes["/physics/table"].position, table,
+                                   atol=1e-6), 10.0, "the page drawing the new table")
     assert np.allclose(table - old_scene.model.geom_pos[old_scene.table_geom], (0, 0.05, 0.04),
                        atol=1e-6)
-    time.sleep(0.5)                                     # a few page updates later
+
+    def objects_drawn() -> bool:  # a few page updates later, on the new table
+        nodes = app.physics_view.nodes
+        return all(np.allclose(nodes[f"/physics/{pose.name}_geom"].position, pose.p_R, atol=3e-3)
+                   for pose in app.session.physics.state().objects)
+    wait_until(objects_drawn, 5.0, "the objects drawn at their physics poses")
     state = app.session.physics.state()
     for pose in state.objects:                           # the objects drawn on the new table
-        node = app.physics_view.nodes[f"/physics/{pose.name}_geom"]
-        assert np.allclose(node.position, pose.p_R, atol=3e-3)
         assert abs(scene.workspace.to_workspace(pose.p_R)[2]) < 0.05

@@ -4,9 +4,8 @@ pick-and-place, IK, controller, physics), headless, within 60 s of simulated tim
 
 from __future__ import annotations
 
-import time
-
 import pytest
+from conftest import wait_until
 
 from app.config import AppConfig, SourceConfig
 from app.physics.scripted_operator import PickPlaceOperatorSource
@@ -22,21 +21,20 @@ def test_the_scripted_operator_puts_the_cube_in_the_bin_within_60_s(sawyer_meshe
     session.new_episode(seed=3)
     session.robot.set_enabled(True)                      # the deadman, as a viewer would
     session.start()
-    phases, grasped_seen = set(), False
+    phases, grasped = set(), []
+
+    def over() -> bool:
+        state = session.physics.state()
+        phases.add(session.pick_place.state().phase)
+        grasped.append(state.grasped == "red_cube")
+        return state.success or state.time_s > 60 or state.fault is not None
     try:
-        deadline = time.monotonic() + 240
-        while time.monotonic() < deadline:
-            state = session.physics.state()
-            phases.add(session.pick_place.state().phase)
-            grasped_seen |= state.grasped == "red_cube"
-            if state.success or state.time_s > 60 or state.fault:
-                break
-            time.sleep(0.05)
+        wait_until(over, 240.0, "the episode's end (success, fault or 60 s simulated)")
     finally:
         session.stop()
     state = session.physics.state()
     assert state.fault is None, state.fault
     assert state.success, (state.object("red_cube").p_W, state.bin_W, phases)
     assert state.time_s <= 60.0 and source.attempts >= 1 and state.seed == 3
-    assert grasped_seen                                   # held by the two fingers' contact
+    assert any(grasped)                                   # held by the two fingers' contact
     assert {"grasp: descending", "grasp: closing", "release: opening"} <= phases

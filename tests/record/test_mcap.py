@@ -11,7 +11,7 @@ from collections import defaultdict
 import cv2
 import numpy as np
 import pytest
-from conftest import free_port
+from conftest import free_port, wait_until
 from mcap.reader import make_reader
 
 from app.record.mcap_schemas import CHANNELS
@@ -56,7 +56,9 @@ def test_demo_session_is_written_with_foxglove_schemas(tmp_path):
     app = _app("demo", mcap=path)
     app.start()
     try:
-        time.sleep(1.5)
+        seen = []  # frames processed, and one with a target picked by the demo hand
+        app.pipeline.add_listener(lambda snap: seen.append(snap.target_R is not None))
+        wait_until(lambda: len(seen) >= 15 and any(seen), 20.0, "frames with a target")
         view = app.record_panel.view  # what every viewer's Record folder shows
         assert f"Session → {md_text(path)}" in view.text and not view.buttons  # no buttons
     finally:
@@ -70,7 +72,7 @@ def test_demo_session_is_written_with_foxglove_schemas(tmp_path):
     assert schemas["/robot/tool_pose"][0] == "foxglove.PoseInFrame"
     assert {c.topic for c in summary.channels.values()} == set(CHANNELS)
     n = len(messages["/camera/image"])
-    assert n >= 10  # 1.5 s of a 30 fps demo, even on a busy machine
+    assert n >= 10  # of the 15 frames processed before the stop
     for topic in ("/camera/hand", "/robot/joint_states", "/tf", "/robot/tool_pose", "/hud"):
         assert len(messages[topic]) == n, topic
     assert 0 < len(messages["/robot/target_pose"]) <= n  # the demo hand picks targets
@@ -115,9 +117,7 @@ def test_replaying_the_mcap_through_the_pipeline_gives_the_same_gestures(
                                        [h.keypoints_px for h in s.hands]).reshape(-1, 21, 2))))
         app.start()
         try:
-            end = time.monotonic() + 40
-            while time.monotonic() < end and len(gestures) < len(photos):
-                time.sleep(0.1)
+            wait_until(lambda: len(gestures) >= len(photos), 40.0, "every photo's gesture")
         finally:
             app.stop()
         return gestures, hands

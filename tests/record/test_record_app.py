@@ -9,14 +9,13 @@ import os
 import signal
 import subprocess
 import sys
-import time
 import urllib.error
 import urllib.request
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import free_port
+from conftest import free_port, wait_until
 from readers import decode_at, info, load_episodes, load_frames, load_tasks, psnr_db
 
 REPO = Path(__file__).resolve().parents[2]
@@ -39,12 +38,7 @@ def _http(method: str, url: str, body=None, token=None, headers=None):
 
 
 def _wait(cond, timeout=20.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return
-        time.sleep(0.05)
-    raise AssertionError("timed out")
+    wait_until(cond, timeout)
 
 
 def _episode(api, token, task, frames):

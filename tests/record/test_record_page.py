@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 from functools import partial
 
 import pytest
@@ -61,7 +60,8 @@ def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, brows
 
             page.get_by_role("button", name="Record", exact=True).click()
             _wait(lambda: app.episode_recorder.status.recording, what="recording again")
-            time.sleep(0.5)
+            _wait(lambda: app.episode_recorder.status.frames >= 3 and buttons[2].is_enabled(),
+                  what="frames to discard, and Discard enabled")
             page.get_by_role("button", name="Discard").click()
             _wait(lambda: not app.episode_recorder.status.recording, what="discarded")
             assert app.episode_recorder.drain(20)

@@ -29,7 +29,7 @@ class SlowWriter(LeRobotWriter):
     """The real writer, made slower than the camera (a slow disk)."""
 
     def add(self, sample) -> None:
-        time.sleep(0.02)
+        time.sleep(0.02)  # time passing: a disk slower than the camera
         super().add(sample)
 
 

@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import wait_until
 
 from app.errors import SafetyError
 from app.robot import RobotController
@@ -163,7 +164,7 @@ def test_loop_thread_runs_at_100_hz_and_follows(model, workspace):
         t0 = time.monotonic()
         while time.monotonic() - t0 < 1.5:           # a producer at the camera's 30 Hz
             controller.set_target(target)
-            time.sleep(1 / 30)
+            time.sleep(1 / 30)  # time passing: a producer at the camera's 30 Hz
         elapsed = time.monotonic() - t0
         s = controller.state
     rate = (s.tick - start) / elapsed
@@ -294,15 +295,12 @@ def test_the_loop_thread_outlives_a_failure_outside_the_tick_handler(model, work
     controller = RobotController(model, workspace, bridge)
     controller.start()
     try:
-        time.sleep(0.1)
+        wait_until(lambda: controller.state.tick > 0, 2.0, "the control loop running")
         bridge.fail = True
-        deadline = time.monotonic() + 2.0
-        while bridge.fail and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert not bridge.fail, "the loop never reached the failing call"
+        wait_until(lambda: not bridge.fail, 2.0, "the loop reaching the failing call")
         tick = controller.state.tick
-        time.sleep(0.2)
-        assert controller.state.tick > tick, "the control loop died"
+        wait_until(lambda: controller.state.tick > tick, 2.0,
+                   "the control loop ticking on after the failure")
         assert "status read failed" in controller.state.error
     finally:
         controller.stop()

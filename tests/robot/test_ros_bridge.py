@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import wait_until
 
 from app.errors import ConfigError
 from app.robot import RobotController
@@ -16,13 +17,13 @@ from .conftest import PacedReference
 COMMAND_TOPIC = "/robot/limb/right/joint_command"
 
 
-def _wait(predicate, timeout_s=5.0):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.01)
-    return False
+def _wait(predicate, timeout_s=5.0) -> bool:
+    """True once ``predicate()`` holds (polled every 10 ms); False after ``timeout_s`` [s]."""
+    try:
+        wait_until(predicate, timeout_s, poll_s=0.01)
+    except AssertionError:
+        return False
+    return True
 
 
 def _stream(controller, target, seconds):
@@ -32,7 +33,7 @@ def _stream(controller, target, seconds):
     while time.monotonic() - t0 < seconds:
         controller.set_target(target)
         last_wall = time.time()
-        time.sleep(1 / 30)
+        time.sleep(1 / 30)  # time passing: a producer at the camera's 30 Hz
     return last_wall
 
 
@@ -83,13 +84,13 @@ def test_sawyer_joint_commands_content_and_rate(sawyer_link, sawyer, workspace):
 def test_watchdog_silences_the_link_within_300_ms(sawyer_link, workspace):
     server, bridge, controller = sawyer_link
     t_last = _stream(controller, workspace.center_R, 0.5)
-    time.sleep(0.6)
+    time.sleep(0.6)  # time passing: the 0.3 s watchdog fires and what it let through lands
     sent = server.ops("publish", COMMAND_TOPIC)
     # The last command left the bridge (its header stamp) within 0.3 s of the last target…
     assert sent and 0.1 < _stamp(sent[-1]) - t_last <= 0.3
     assert controller.state.watchdog_stale and not controller.state.bridge.publishing
     # …and the link stays silent.
-    time.sleep(0.3)
+    time.sleep(0.3)  # time passing: nothing more is sent meanwhile
     assert len(server.ops("publish", COMMAND_TOPIC)) == len(sent)
 
 
@@ -105,8 +106,8 @@ def test_reconnects_after_the_server_restarts(sawyer_link, workspace):
     server.start()
     assert _wait(lambda: bridge.connections == 2, 10.0), "no reconnection"
     assert _wait(lambda: server.ops("advertise", COMMAND_TOPIC), 2.0)   # re-advertised
-    time.sleep(0.3)
-    assert not server.ops("publish", COMMAND_TOPIC)               # no replay of old commands
+    time.sleep(0.3)  # time passing: no replay of old commands meanwhile
+    assert not server.ops("publish", COMMAND_TOPIC)
     assert _wait(lambda: server.ops("subscribe", "/robot/joint_states"), 2.0)
     assert _wait(lambda: bridge.measured_q() is not None, 2.0)
     _stream(controller, workspace.center_R, 0.5)
@@ -173,7 +174,8 @@ def test_no_server_means_not_connected_and_nothing_sent(sawyer):
                                                            connect_timeout_s=0.3))
     bridge.open()
     try:
-        time.sleep(0.5)
+        assert _wait(lambda: "no rosbridge" in (bridge.status().error or ""), 5.0), \
+            "the failed connection was not reported"
         bridge.send(np.zeros(7), np.zeros(7))
         status = bridge.status()
         assert not status.connected and status.commands_sent == 0

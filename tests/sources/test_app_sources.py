@@ -93,16 +93,13 @@ def test_a_camera_that_disappears_is_reopened_with_backoff(tmp_path: Path) -> No
     source.open_once()
     source.start()
     try:
-        deadline = time.monotonic() + 5.0
-        while source.stats.reopen_attempts < 2 and time.monotonic() < deadline:
-            time.sleep(0.02)
+        wait_until(lambda: source.stats.reopen_attempts >= 2, 5.0, "two reopens", poll_s=0.02)
         assert source.stats.frames >= 10  # frames came again after a reopen
         video.unlink()
-        time.sleep(0.8)
-        stats = source.stats
-        assert stats.status == "reopening" and "unavailable" in stats.last_error
+        stats = wait_until(lambda: (s := source.stats).status == "reopening"
+                           and "unavailable" in s.last_error and s, 5.0, "reopening, unavailable")
         attempts = stats.reopen_attempts
-        time.sleep(0.5)
+        time.sleep(0.5)  # time passing: the tries over 0.5 s
         # capped back-off: a few more tries in 0.5 s, not hundreds
         assert 1 <= source.stats.reopen_attempts - attempts <= 6
     finally:
@@ -173,9 +170,7 @@ def test_folder_source_plays_images_and_counts_unreadable_ones(tmp_path: Path) -
     source.start()
     try:
         _ = source.wait_newer(-1, 2.0)
-        deadline = time.monotonic() + 3.0
-        while source.stats.status != "ended" and time.monotonic() < deadline:
-            time.sleep(0.02)
+        wait_until(lambda: source.stats.status == "ended", 3.0, "the folder's end", poll_s=0.02)
         stats = source.stats
         assert (stats.frames, stats.dropped, stats.status) == (2, 1, "ended")
         assert "2.jpg" in stats.last_error

@@ -27,7 +27,7 @@ def _q_span_over(app, token, seconds: float, enough: float = np.inf) -> float:
     span = 0.0
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline and span <= enough:
-        time.sleep(0.1)
+        time.sleep(0.1)  # time passing: a sample every 0.1 s of the watched stretch
         span = max(span, float(np.abs(np.asarray(_state(app, token)["robot"]["q"]) - first).max()))
     return span
 
@@ -41,7 +41,7 @@ def test_after_estop_and_reset_the_robot_holds_until_enabled_and_rearmed(app) ->
         assert _q_span_over(app, token, 10.0, enough=1e-3) > 1e-3  # the demo operator drives it
         status, body = http("POST", api, {"estop": True})      # anyone may stop it
         assert status == 200 and body["settings"]["estop"] and not body["settings"]["enabled"]
-        time.sleep(1.5)                                        # the gestures go on meanwhile
+        time.sleep(1.5)                         # time passing: the gestures go on meanwhile
         status, body = http("POST", api, {"enable": True}, token=token)
         assert status == 409 and "reset" in body["error"]      # Enable refused while latched
         assert http("POST", api, {"reset": True}, token=token)[0] == 200
@@ -64,7 +64,7 @@ def test_estop_and_reset_in_one_body_stays_latched(app) -> None:
         status, body = http("POST", api, {"estop": True, "reset": True, "enable": True},
                             token=token)
         assert status == 200 and body["settings"]["estop"] and not body["settings"]["enabled"]
-        time.sleep(0.2)
+        time.sleep(0.2)  # time passing: it stays latched
         assert _state(app, token)["robot"]["estop"]
     finally:
         http("POST", api, {"reset": True}, token=token)

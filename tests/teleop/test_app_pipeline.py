@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from apphelpers import PixelMapper, RecordingRobot
+from apphelpers import PixelMapper, RecordingRobot, wait_until
 
 from app.config import SourceConfig
 from app.gestures.commander import Commander
@@ -55,9 +55,7 @@ def test_switching_source_is_no_stall():
     pipeline.add_listener(snaps.append)
     pipeline.start()
     try:
-        deadline = time.monotonic() + 5.0
-        while not snaps and time.monotonic() < deadline:
-            time.sleep(0.01)
+        wait_until(lambda: snaps, 5.0, "a first snapshot", poll_s=0.01)
         new = DemoSource(config)
         new.name = "demo (new)"
         got_new = threading.Event()

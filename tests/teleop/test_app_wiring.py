@@ -70,7 +70,7 @@ def test_control_is_released_once_however_many_threads_see_it_lapse():
     released = []
     arbiter = ControlArbiter(0.05, released.append)
     assert arbiter.take_http() is not None
-    time.sleep(0.1)
+    time.sleep(0.1)  # time passing: the 0.05 s lease lapses, unseen until the threads look
     threads = [threading.Thread(target=lambda: arbiter.holder) for _ in range(8)]
     for t in threads:
         t.start()

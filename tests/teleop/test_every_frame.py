@@ -56,7 +56,7 @@ def test_every_frame_reaches_a_slow_reader_in_order_without_waiting_for_the_reco
                                                               every_frame=True))
     source.start()
     try:
-        time.sleep(0.2)
+        time.sleep(0.2)  # time passing: nothing comes unasked meanwhile
         assert source.stats.frames == 0, "nothing is handed over before a reader asks"
         values, last, t0 = [], -1, time.monotonic()
         while len(values) < N_FRAMES:
@@ -65,7 +65,7 @@ def test_every_frame_reaches_a_slow_reader_in_order_without_waiting_for_the_reco
             assert frame.index == last + 1, "a frame was skipped"
             last = frame.index
             values.append(int(frame.image_bgr[0, 0, 0]))
-            time.sleep(0.03)  # a reader slower than the source could read the files
+            time.sleep(0.03)  # time passing: a reader slower than the source reads files
         elapsed_s = time.monotonic() - t0
         stats = source.stats
     finally:

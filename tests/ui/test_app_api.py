@@ -60,7 +60,7 @@ def test_server_sockets_are_on_loopback(app) -> None:
 @pytest.mark.slow
 def test_the_robot_moves_only_while_someone_holds_control_with_enable_on(app) -> None:
     first = http("GET", app.api_url + "/api/state")[1]
-    time.sleep(1.5)                                   # the demo operator points meanwhile
+    time.sleep(1.5)                    # time passing: the demo operator points meanwhile
     later = http("GET", app.api_url + "/api/state")[1]
     assert not later["control"]["held"] and not later["robot"]["enabled"]
     np.testing.assert_allclose(first["robot"]["q"], later["robot"]["q"], atol=1e-9)
@@ -115,7 +115,7 @@ def test_control_lapses_when_its_client_goes_away(app) -> None:
     api = app.api_url
     token = http("POST", api + "/api/control")[1]["token"]
     assert http("GET", api + "/api/state")[1]["control"]["held"]
-    time.sleep(1.3)  # lease is 1.0 s: the client vanished
+    _wait(lambda: app.arbiter.holder is None, what="the 1.0 s lease lapsed")  # it vanished
     assert http("POST", api + "/api/command", {"home": True}, token=token)[0] == 403
     state = http("GET", api + "/api/state")[1]
     assert not state["control"]["held"]
@@ -129,7 +129,7 @@ def test_control_lapses_when_its_client_goes_away(app) -> None:
     with HandsFree(api) as hf:
         assert hf.enable().enabled
         assert _wait(lambda: not hf.state().robot.holding)
-        time.sleep(1.5)
+        time.sleep(1.5)  # time passing: past the 1.0 s lease
         state = hf.state()
         assert state.control_held and state.robot.enabled and hf.in_control
 
@@ -166,7 +166,7 @@ def test_wizard_moves_the_apps_arm_and_pauses_teleoperation(app) -> None:
     reached = app.wizard_tool.move_tool_to(target)
     assert np.linalg.norm(reached - target) < 2e-3
     assert not app.teleop.settings()["enabled"]  # the demo hand no longer drives the arm
-    time.sleep(0.5)
+    time.sleep(0.5)  # time passing: the arm stays where the wizard put it
     np.testing.assert_allclose(app.controller.state.tool_position, reached, atol=1e-3)
 
 
@@ -283,9 +283,8 @@ def test_ros_bridge_starts_disabled_and_holds_without_a_robot() -> None:
     app.start()
     try:
         # a real arm never moves before someone holds the deadman
-        time.sleep(1.0)
-        state = http("GET", app.api_url + "/api/state")[1]
-        assert not state["robot"]["enabled"] and state["robot"]["holding"]
-        assert "deadman" in state["robot"]["reason"]
+        state = _wait(lambda: (s := http("GET", app.api_url + "/api/state")[1])["robot"][
+            "holding"] and "deadman" in s["robot"]["reason"] and s, what="holding: deadman")
+        assert not state["robot"]["enabled"]
     finally:
         app.stop()

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-import time
 from functools import partial
 from pathlib import Path
 
@@ -35,7 +34,7 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         page.get_by_text("Gesture", exact=False).first.wait_for(timeout=30000)
         canvas = page.locator("canvas").first
         canvas.wait_for(timeout=30000)
-        time.sleep(2.0)
+        _wait(lambda: _png(canvas.screenshot()).std() > 10.0, what="the 3-D view drawn")
         # without control, Home is shown disabled (nobody moves the robot)
         home = page.get_by_role("button", name="Home")
         assert home.is_disabled()
@@ -49,10 +48,12 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         q0 = np.array(demo_app.pipeline.snapshot().robot.q)
         _wait(lambda: np.abs(np.array(demo_app.pipeline.snapshot().robot.q) - q0).max() > 0.05,
               what="robot moved")
-        time.sleep(0.5)
-        second = _png(canvas.screenshot())
-        changed = np.abs(first.astype(int) - second.astype(int)).max(axis=2) > 30
-        assert changed.mean() > 0.002, "the rendered robot did not move"
+
+        def drawn_moved() -> bool:
+            second = _png(canvas.screenshot())
+            return (np.abs(first.astype(int) - second.astype(int)).max(axis=2) > 30).mean() \
+                > 0.002
+        _wait(drawn_moved, what="the rendered robot moved")
         Path("/tmp/handsfree_demo_page.png").write_bytes(page.screenshot())
 
         # the controller switches the mode from the page

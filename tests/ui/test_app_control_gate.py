@@ -5,7 +5,6 @@ the calibration wizard's over viser's websocket; nothing reaches the app but the
 from __future__ import annotations
 
 import shutil
-import time
 
 import msgspec
 import pytest
@@ -36,9 +35,7 @@ def _handles(app, label: str) -> list:
 
 
 def _viewer(app) -> RawViewer:
-    viewer = RawViewer(app)
-    time.sleep(0.3)  # let the app finish building the viewer's panel
-    return viewer
+    return RawViewer(app)  # returns once the app has built the viewer's whole panel
 
 
 @pytest.mark.slow

@@ -65,7 +65,7 @@ def test_bombs_get_413_fast_and_estop_is_answered_under_a_frame_flood() -> None:
             status, _ = request("POST", api + "/api/command", {"estop": True})
             times_ms.append((time.perf_counter() - t0) * 1e3)
             assert status == 200
-            time.sleep(0.1)
+            time.sleep(0.1)  # time passing: the presses spread over the flood
         stop.set()
         for p in pushers:
             p.join(timeout=30)

@@ -8,7 +8,6 @@ from __future__ import annotations
 import http.client as httpc
 import json
 import math
-import time
 from dataclasses import replace
 from pathlib import Path
 from urllib.parse import urlparse
@@ -182,7 +181,7 @@ def test_a_big_viewer_message_closes_only_that_connection(app) -> None:
         if token is not None:
             http("POST", f"{app.api_url}/api/command", {"reset": True}, token=token)
             app.arbiter.release_token(token)
-        time.sleep(0.1)
+            wait_until(lambda: not app.teleop.settings()["estop"], 5.0, "the reset")
 
 
 def _listen_queue(port: int) -> int:

@@ -51,7 +51,7 @@ def _sources(read, seconds: float = 2.5) -> list[str]:
     seen = []
     for _ in range(int(seconds / 0.1)):
         seen.append(read())
-        time.sleep(0.1)
+        time.sleep(0.1)  # time passing: how often the picture changes over ``seconds``
     return seen
 
 
@@ -161,7 +161,8 @@ def test_on_a_desktop_the_camera_is_the_large_docked_view(demo_app, browser, wid
             page.set_viewport_size({"width": 560, "height": 320})
             _wait(lambda: page.locator(PHONE_IMAGE).is_visible(), what="the phone copy")
             _wait(lambda: camera.layout is Layout.DESKTOP, what="the page judged a desktop")
-            time.sleep(1.0)  # the images sent before the judgement land first
+            judged = camera.sent_images["phone"]  # the images sent before land first
+            _wait(lambda: camera.sent_images["phone"] > judged, what="a copy sent since")
             assert _changes(_sources(lambda: _phone_source(page), seconds=3.5)) >= 1, \
                 "the phone copy of a misjudged page is frozen"
             # ... and back at a desktop's size, the docked image again
@@ -178,17 +179,13 @@ def _received(image) -> bytes:
     """The image the page shows in ``image`` (an ``<img>`` locator) at its own resolution,
     as PNG: the pixels this viewer received, copied out of the decoded ``<img>`` (read
     again while it is caught between two frames, not yet decoded)."""
-    data = ""
-    for _ in range(20):
-        data = image.evaluate("""e => { if (!e.complete || !e.naturalWidth) return '';
+    data = wait_until(lambda: image.evaluate("""e => {
+            if (!e.complete || !e.naturalWidth) return '';
             const c = document.createElement('canvas');
             c.width = e.naturalWidth; c.height = e.naturalHeight;
             c.getContext('2d').drawImage(e, 0, 0);
-            return c.toDataURL('image/png').split(',')[1] || ''; }""")
-        if data:
-            break
-        time.sleep(0.05)
-    assert data, "the camera image never finished loading"
+            return c.toDataURL('image/png').split(',')[1] || ''; }"""), 1.0,
+        "the camera image loaded")
     return base64.b64decode(data)
 
 
@@ -238,9 +235,8 @@ def test_each_viewer_switches_its_own_overlays(demo_app, browser) -> None:
             "the legend box is not only on the first viewer's image"
         # two overlay sets: each frame drawn at most twice, however many viewers look
         renders, seq = app.page.camera.frames.renders, app.pipeline.snapshot().seq
-        time.sleep(2.0)
+        _wait(lambda: app.pipeline.snapshot().seq - seq > 3, what="frames processed")
         frames = app.pipeline.snapshot().seq - seq
-        assert frames > 3
         assert app.page.camera.frames.renders - renders <= 2 * (frames + 1)
     finally:
         if app.arbiter.holder is not None:

@@ -3,11 +3,9 @@ camera sees it, warped through the calibrated chain."""
 
 from __future__ import annotations
 
-import time
-
 import cv2
 import numpy as np
-from apphelpers import make_app
+from apphelpers import make_app, wait_until
 
 from app.config import DEFAULT_PROFILE
 from app.geometry.mapper import HandMapper
@@ -38,22 +36,20 @@ def test_the_w_texture_sent_to_the_page_is_the_warped_camera_image() -> None:
     app = make_app()
     try:
         image = app.page.scene_image
-        deadline = time.monotonic() + 20.0
-        while image.frames_shown < 3 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert image.frames_shown >= 3, "no camera frame reached the W image"
+        wait_until(lambda: image.frames_shown >= 3, 20.0, "camera frames on the W image")
         # stop the operator so the frame and the texture are the same picture, and put a
         # red disc on the table where W's point (0.10, 0.55) m lies (top left of W)
         mark_w = np.array([[0.10, 0.55]])
         mark_px = app.mapper.workspace_to_pixel(mark_w)[0]
         app.pipeline.source.add_overlay(lambda img, _rig: cv2.circle(
             img, tuple(int(round(c)) for c in mark_px), 14, (0, 0, 255), -1))
-        app.pipeline.source.show_hand = False
-        time.sleep(1.0)
+        source = app.pipeline.source
+        source.show_hand = False
+        # the frame after the next one is drawn without the hand, whenever the flag is read
+        assert source.wait_newer(source.latest().index + 1, 5.0) is not None
         shown = image.frames_shown
-        while image.frames_shown < shown + 2 and time.monotonic() < deadline + 10:
-            time.sleep(0.05)
-        frame = app.pipeline.source.latest().image_bgr
+        wait_until(lambda: image.frames_shown >= shown + 2, 10.0, "the new frames on W")
+        frame = source.latest().image_bgr
         sent = _sent_texture(image.handle).astype(int)
         size_m = app.robot_model.config.workspace.size_m
         expected = _expected(app.mapper, size_m, frame, sent.shape[:2]).astype(int)

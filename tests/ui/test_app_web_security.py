@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import http.client
 import socket
-import time
 from urllib.parse import urlparse
 
 import pytest
 from apphelpers import RawViewer, make_app
-from conftest import free_port
+from conftest import free_port, wait_until
 from websockets.exceptions import InvalidStatus
 from websockets.sync.client import connect
 
@@ -49,10 +48,7 @@ def _press(app, origin: str):
     viewer = RawViewer(app, origin=origin, timeout_s=5.0)
     try:
         viewer.set(viewer.bar.take, True)
-        deadline = time.monotonic() + 3.0
-        while app.arbiter.holder is None and time.monotonic() < deadline:
-            time.sleep(0.05)
-        return app.arbiter.holder
+        return wait_until(lambda: app.arbiter.holder, 3.0, "control taken by the press")
     finally:
         viewer.close()
 
@@ -78,9 +74,8 @@ def test_a_foreign_origin_cannot_open_vis_websocket_nor_press_anything(app) -> N
     assert app.arbiter.holder is None                         # no GUI event reached the app
     holder = _press(app, "http://dashboard.lab:9000")          # --allow-origin
     assert holder is not None and holder.kind == "viser"      # the same press, allowed
-    deadline = time.monotonic() + 3.0                         # its disconnect releases it
-    while app.arbiter.holder is not None and time.monotonic() < deadline:
-        time.sleep(0.05)
+    wait_until(lambda: app.arbiter.holder is None, 3.0,       # its disconnect releases it
+               "control released by the disconnect")
     own = _press(app, f"http://127.0.0.1:{_port(app.url)}")
     assert own is not None and own.kind == "viser"            # the page's own origin
 

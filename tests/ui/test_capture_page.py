@@ -33,7 +33,7 @@ def _accepted_fps(app, page, seconds: float) -> tuple[float, dict]:
     while not samples or time.monotonic() - t0 < seconds:
         s = page.evaluate("window.handsfreeCapture")
         samples.append((time.monotonic(), source.stats.frames, s))
-        time.sleep(0.2)
+        time.sleep(0.2)  # time passing: a sample every 0.2 s of the measured stretch
     (ta, fa, sa), (tb, fb, sb) = samples[0], samples[-1]
     tw, fw, _ = next(x for x in samples if x[0] >= tb - 2.0)
     return (fb - fa) / (tb - ta), {
@@ -70,7 +70,7 @@ def test_capture_page_streams_at_the_cameras_rate_and_tells_the_servers_figures(
     assert page.locator("#viewer").is_hidden()
     wait_until(lambda: app.pipeline.source.stats.frames >= 10, timeout_s=60,
                what="frames accepted by the app")
-    time.sleep(2.0)
+    time.sleep(2.0)  # time passing: the rate settles before it is measured
     fps, seen = _accepted_fps(app, page, MEASURE_S)
     shown = page.evaluate("window.handsfreeCapture")
     print(f"\ncapture page → server, default page: {fps:.1f} frames/s accepted, round trip "
@@ -112,7 +112,7 @@ def test_capture_page_streams_at_the_cameras_rate_and_tells_the_servers_figures(
     # the full view is one click away; in software WebGL it slows the camera (recorded)
     page.get_by_role("button", name="Show the robot view here").click()
     assert page.locator("#viewer").is_visible()
-    time.sleep(4.0)
+    time.sleep(4.0)  # time passing: the rate with the 3-D view settles (shaders compiled)
     with_viewer, _ = _accepted_fps(app, page, MEASURE_S)
     print(f"capture page → server, with the 3-D view shown: {with_viewer:.1f} frames/s")
     toggle = page.locator("#show-viewer")

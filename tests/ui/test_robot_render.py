@@ -37,7 +37,7 @@ def _screenshot(browser, url: str) -> np.ndarray:
         # streamed and drawn, however busy the machine
         previous, deadline = None, time.monotonic() + 30.0
         while True:
-            time.sleep(1.0)
+            time.sleep(1.0)  # time passing: the view holds still for 1 s
             image = cv2.imdecode(np.frombuffer(page.screenshot(), np.uint8),
                                  cv2.IMREAD_COLOR)[:, :-420].astype(int)
             if previous is not None:

@@ -15,7 +15,7 @@ from app.ui.serve import build_parser, config_from_args
 def _lighting(app) -> dict[str, dict]:
     viewer = RawViewer(app)
     try:
-        return {m["type"]: m for m in viewer.received(for_s=2.0)
+        return {m["type"]: m for m in viewer.received_until_marker(app)
                 if m.get("type") in ("EnableLightsMessage", "EnvironmentMapMessage")}
     finally:
         viewer.close()

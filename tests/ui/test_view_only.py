@@ -78,12 +78,14 @@ def test_a_viewer_without_control_is_sent_no_drag_gizmo() -> None:
         (gizmo,) = app.wizard.robot.scene_controls
         viewer = RawViewer(app)
         try:
-            own = [m for m in viewer.received(for_s=2.0)
+            own = [m for m in viewer.received_until_marker(app)
                    if m.get("name") == gizmo and m.get("owner") not in ("", None)]
             assert [m["type"] for m in own] == ["FrameMessage", "SetSceneNodeVisibilityMessage"]
             assert own[1]["visible"] is False
             assert app.arbiter.take_viewer(int(own[0]["owner"]))
-            lifted = [m for m in viewer.received(for_s=1.5) if m.get("name") == gizmo]
+            lifted = [m for m in viewer.received_until(lambda ms: any(
+                m.get("name") == gizmo and m["type"] == "RemoveSceneNodeMessage" for m in ms),
+                what="the viewer's own gizmo node removed") if m.get("name") == gizmo]
             assert [m["type"] for m in lifted] == ["RemoveSceneNodeMessage"]
             assert lifted[0]["owner"] == own[0]["owner"]
         finally:

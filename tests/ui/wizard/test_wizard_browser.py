@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import new_page
+from conftest import new_page, wait_until
 from playwright.sync_api import expect
 
 from app.config import REPO_ROOT, SourceConfig
@@ -114,22 +114,22 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
                     except AssertionError:
                         if attempt == tries - 1:
                             raise
-                        time.sleep(0.5)
+                        time.sleep(0.5)  # time passing: the demo's hand moves on
 
             def type_into(box, text: str, taken) -> None:
                 """Type like a user: enter the value, then wait until the app has it
                 (``taken()``) before the next field. Edits sent faster than the page's
                 round trip can be overwritten by the echo of the previous one, so an
                 edit that did not arrive is typed again."""
-                for _ in range(3):
+                for attempt in range(3):
                     box.fill(text)
                     box.press("Enter")
-                    deadline = time.monotonic() + 3.0
-                    while time.monotonic() < deadline:
-                        if taken():
-                            return
-                        time.sleep(0.05)
-                raise AssertionError(f"the page never delivered {text!r}")
+                    try:
+                        wait_until(taken, 3.0, f"the page delivering {text!r}")
+                        return
+                    except AssertionError:
+                        if attempt == 2:
+                            raise
 
             def set_number(label: str, value: float, handle) -> None:
                 type_into(page.get_by_label(label, exact=True), f"{value:g}",
@@ -224,11 +224,9 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
             k_s = state["active"].workspace.scale
             name = inputs_of("Profile name").first
             type_into(name, "demo_wizard", lambda: wizard.save.gui.name.value == "demo_wizard")
-            deadline = time.monotonic() + 10
-            while wizard.draft.mapping is None or not np.allclose(
-                    wizard.draft.mapping.offset_m, (k_s * x0, k_s * y0), atol=0.004):
-                assert time.monotonic() < deadline, "the offset did not reach the wizard"
-                time.sleep(0.1)
+            wait_until(lambda: wizard.draft.mapping is not None and np.allclose(
+                wizard.draft.mapping.offset_m, (k_s * x0, k_s * y0), atol=0.004),
+                10.0, "the offset reaching the wizard")
             click("Save profile")
             shows("Done: saved to")
             shows("Teleoperation is ready")

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import shutil
-import time
 
 import numpy as np
 import pytest
-from conftest import free_port
+from conftest import free_port, wait_until
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
 from app.geometry import CalibrationProfile
@@ -44,11 +43,9 @@ def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_
         assert active.read_bytes() == before_bytes, "the profile the app started with changed"
 
         seq = app.pipeline.snapshot().seq
-        deadline = time.monotonic() + 5.0
-        while app.pipeline.snapshot().seq <= seq + 3 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert app.pipeline.running and app.pipeline.snapshot().seq > seq + 3, \
-            "the pipeline must keep running after the switch"
+        wait_until(lambda: app.pipeline.snapshot().seq > seq + 3, 5.0,
+                   "the pipeline running on after the switch")
+        assert app.pipeline.running
     finally:
         app.stop()
 
@@ -127,9 +124,8 @@ def test_save_step_previews_the_hand_that_drives():
     app = TeleopApp(config)
     app.start()
     try:
-        deadline = time.monotonic() + 5.0
-        while app.pipeline.snapshot().fingertip_px is None and time.monotonic() < deadline:
-            time.sleep(0.05)
+        wait_until(lambda: app.pipeline.snapshot().fingertip_px is not None, 5.0,
+                   "the demo's hand tracked")
         hand = app.wizard._get_hand_px()
         assert hand is not None and hand.shape == (21, 2)
         app.wizard.save.draw_hand(hand)

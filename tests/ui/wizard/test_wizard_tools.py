@@ -3,11 +3,11 @@ joint state."""
 
 from __future__ import annotations
 
-import time
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import wait_until
 
 from app.errors import CalibrationError
 from app.robot.bridges.sim import SimBridge
@@ -29,10 +29,8 @@ def test_controller_tool_moves_the_arm_through_the_running_control_loop(sawyer):
         reached = tool.move_tool_to(marker)
         assert np.linalg.norm(reached - marker) < 1e-3
         assert np.linalg.norm(controller.state.measured_q - controller.state.q) < 1e-9
-        deadline = time.monotonic() + 1.0
-        while controller.state.mode is Mode.FOLLOW and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert controller.state.mode is not Mode.FOLLOW, "the wizard must release the arm"
+        wait_until(lambda: controller.state.mode is not Mode.FOLLOW, 1.0,
+                   "the wizard releasing the arm")
     finally:
         controller.stop()
 
@@ -45,15 +43,13 @@ def test_controller_tool_is_not_fooled_by_the_arm_resting_at_an_earlier_target(s
     controller = RobotController(model, workspace, SimBridge())
     controller.start()
     try:
-        deadline = time.monotonic() + 15.0
-        while time.monotonic() < deadline:
-            controller.set_target(markers[4])
+
+        def settled_at_first_marker() -> bool:
+            controller.set_target(markers[4])  # a target streamed as teleoperation does
             state = controller.state
-            if state.at_rest and np.linalg.norm(state.tool_position - markers[4]) < 5e-4:
-                break
-            time.sleep(0.02)
-        else:
-            pytest.fail("the arm never settled at the first marker")
+            return state.at_rest and np.linalg.norm(state.tool_position - markers[4]) < 5e-4
+        wait_until(settled_at_first_marker, 15.0, "the arm settled at the first marker",
+                   poll_s=0.02)
         reached = ControllerTool(controller, timeout_s=15.0).move_tool_to(markers[0])
         assert np.linalg.norm(reached - markers[0]) < 1e-3
     finally:
