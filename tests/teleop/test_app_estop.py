@@ -11,7 +11,7 @@ from apphelpers import http, make_app, wait_until
 
 @pytest.fixture(scope="module")
 def app():
-    app = make_app()
+    app = make_app(robot_shapes=True)  # the e-stop is under test, not the meshes
     yield app
     app.stop()
 

@@ -36,7 +36,7 @@ class FailOnce:
 
 @pytest.fixture(scope="module")
 def app():
-    app = make_app(control_lease_s=1.0)
+    app = make_app(control_lease_s=1.0, robot_shapes=True)  # the API, not the meshes
     yield app
     app.stop()
 
@@ -194,7 +194,8 @@ def test_stalled_source_holds_the_robot_and_bad_uploads_are_counted() -> None:
     from app.config import SourceConfig
     from app.sources import PushSource
 
-    app = make_app(source=PushSource(SourceConfig(max_width=800, max_height=600)))
+    app = make_app(source=PushSource(SourceConfig(max_width=800, max_height=600)),
+                   robot_shapes=True)
     try:
         api = app.api_url
         state = _wait(lambda: (s := http("GET", api + "/api/state")[1])["errors"] and s)

@@ -9,7 +9,7 @@ import shutil
 import msgspec
 import pytest
 from apphelpers import RawViewer, http
-from conftest import free_port, wait_until
+from conftest import free_port, wait_until, without_robot_meshes
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
 
@@ -21,10 +21,11 @@ def app(tmp_path_factory):
     folder = tmp_path_factory.mktemp("profiles")
     profile = folder / "default.yaml"
     shutil.copy(DEFAULT_PROFILE, profile)
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
-                                                  control_lease_s=60.0),  # a loaded machine
-                              source=SourceConfig(spec="demo"), profile=profile))
-    app.start()
+    with without_robot_meshes():  # the gate is under test, not the meshes
+        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+                                                      control_lease_s=60.0),  # a loaded machine
+                                  source=SourceConfig(spec="demo"), profile=profile))
+        app.start()
     yield app
     app.stop()
 

@@ -13,7 +13,7 @@ _wait = partial(wait_until, timeout_s=15.0)
 
 
 def test_switching_source_clears_the_panel_and_says_what_to_do() -> None:
-    app = make_app()
+    app = make_app(robot_shapes=True)
     try:
         camera = app.page.camera
         _wait(lambda: camera.empty is None and "DEMO" in camera.state.banner,
@@ -49,7 +49,7 @@ def test_an_exposed_server_offers_a_qr_code_of_the_capture_page() -> None:
 
     if lan_address() is None:
         pytest.skip("this machine has no local-network address")
-    app = make_app()
+    app = make_app(robot_shapes=True)
     try:
         app.page.set_api(app.api_url, app.api.port)
         app.switch_source("browser")

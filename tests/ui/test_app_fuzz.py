@@ -17,7 +17,7 @@ ENDPOINTS = ("/api/health", "/api/state", "/api/control", "/api/command", "/api/
 
 @pytest.fixture(scope="module")
 def app():
-    app = make_app()
+    app = make_app(robot_shapes=True)  # the HTTP API is under test, not the meshes
     yield app
     app.stop()
 

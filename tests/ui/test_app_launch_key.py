@@ -18,7 +18,7 @@ from websockets.sync.client import connect
 
 @pytest.fixture(scope="module")
 def app():
-    app = make_app(host="127.0.0.2")
+    app = make_app(host="127.0.0.2", robot_shapes=True)  # the key is under test
     yield app
     app.stop()
 

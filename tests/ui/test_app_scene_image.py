@@ -33,7 +33,7 @@ def _expected(mapper, size_m, image_bgr, shape) -> np.ndarray:
 
 
 def test_the_w_texture_sent_to_the_page_is_the_warped_camera_image() -> None:
-    app = make_app()
+    app = make_app(robot_shapes=True)  # the W image is under test, not the meshes
     try:
         image = app.page.scene_image
         wait_until(lambda: image.frames_shown >= 3, 20.0, "camera frames on the W image")

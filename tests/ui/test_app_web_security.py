@@ -20,7 +20,8 @@ EVIL = "http://evil.example:8000"
 
 @pytest.fixture(scope="module")
 def app():
-    app = make_app(allow_hosts=("robot.lab",), allow_origins=("http://dashboard.lab:9000",))
+    app = make_app(allow_hosts=("robot.lab",), allow_origins=("http://dashboard.lab:9000",),
+                   robot_shapes=True)
     yield app
     app.stop()
 

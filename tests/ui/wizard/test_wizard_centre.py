@@ -6,7 +6,7 @@ from __future__ import annotations
 import shutil
 
 import numpy as np
-from conftest import free_port
+from conftest import free_port, without_robot_meshes
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
 from app.ui import TeleopApp
@@ -77,9 +77,10 @@ def test_centring_takes_where_the_hand_works_and_ready_needs_it_inside_w(rig):  
 def test_saving_in_the_app_never_changes_enable(tmp_path):
     active = tmp_path / "default.yaml"
     shutil.copy(DEFAULT_PROFILE, active)
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=0),
-                              source=SourceConfig(spec="demo", fps=10.0), profile=active))
-    app.start()
+    with without_robot_meshes():  # the wizard is under test, not the meshes
+        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=0),
+                                  source=SourceConfig(spec="demo", fps=10.0), profile=active))
+        app.start()
     try:
         for enabled in (True, False):
             app.teleop.set_enabled(enabled)
@@ -92,9 +93,10 @@ def test_saving_in_the_app_never_changes_enable(tmp_path):
 
 
 def test_step_4_warns_in_red_while_the_hand_maps_outside_w():
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=0),
-                              source=SourceConfig(spec="demo", fps=10.0)))
-    app.start()
+    with without_robot_meshes():  # the wizard is under test, not the meshes
+        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=0),
+                                  source=SourceConfig(spec="demo", fps=10.0)))
+        app.start()
     try:
         save = app.wizard.save
         app.wizard.show_step(3)

@@ -6,7 +6,7 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import free_port, wait_until
+from conftest import free_port, wait_until, without_robot_meshes
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
 from app.geometry import CalibrationProfile
@@ -21,8 +21,9 @@ def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_
     before_bytes = active.read_bytes()
     config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
                        source=SourceConfig(spec="demo", fps=10.0), profile=active)
-    app = TeleopApp(config)
-    app.start()
+    with without_robot_meshes():  # the wizard is under test, not the meshes
+        app = TeleopApp(config)
+        app.start()
     try:
         wizard = app.wizard
         assert wizard is not None, "the app did not mount the calibration wizard"
@@ -55,8 +56,9 @@ def test_demo_board_follows_a_new_demo_source():
     board of step 1 must draw into that one, not the stopped source it was built with."""
     config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
                        source=SourceConfig(spec="demo", fps=10.0))
-    app = TeleopApp(config)
-    app.start()
+    with without_robot_meshes():  # the wizard is under test, not the meshes
+        app = TeleopApp(config)
+        app.start()
     try:
         first = app.pipeline.source
         app.wizard.show_step(0)
@@ -81,8 +83,9 @@ def test_the_demo_board_switches_live_in_the_steps_that_use_them():
 
     config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
                        source=SourceConfig(spec="demo", fps=10.0))
-    app = TeleopApp(config)
-    app.start()
+    with without_robot_meshes():  # the wizard is under test, not the meshes
+        app = TeleopApp(config)
+        app.start()
     try:
         wizard, source = app.wizard, app.pipeline.source
         demo = wizard.demo
@@ -121,8 +124,9 @@ def test_the_demo_board_switches_live_in_the_steps_that_use_them():
 def test_save_step_previews_the_hand_that_drives():
     config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
                        source=SourceConfig(spec="demo", fps=10.0))
-    app = TeleopApp(config)
-    app.start()
+    with without_robot_meshes():  # the wizard is under test, not the meshes
+        app = TeleopApp(config)
+        app.start()
     try:
         wait_until(lambda: app.pipeline.snapshot().fingertip_px is not None, 5.0,
                    "the demo's hand tracked")
