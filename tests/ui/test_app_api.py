@@ -51,7 +51,6 @@ def test_binds_to_localhost_unless_asked() -> None:
         "0.0.0.0"
 
 
-@pytest.mark.slow
 def test_server_sockets_are_on_loopback(app) -> None:
     assert app.server.get_host() == "127.0.0.1"
     assert app.url.startswith("http://127.0.0.1:") and app.api_url.startswith("http://127.0.0.1:")

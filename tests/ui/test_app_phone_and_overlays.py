@@ -46,11 +46,14 @@ def _phone_source(page) -> str:
     return page.evaluate(f"s => ({_FINGERPRINT})(document.querySelector(s))", PHONE_IMAGE)
 
 
-def _sources(read, seconds: float = 2.5) -> list[str]:
-    """What an image shows (``read()``: its fingerprint), sampled every 0.1 s."""
-    seen = []
+def _sources(read, seconds: float = 2.5, enough: int | None = None) -> list[str]:
+    """What an image shows (``read()``: its fingerprint), sampled every 0.1 s for
+    ``seconds`` [s], or until it has changed ``enough`` times."""
+    seen: list[str] = []
     for _ in range(int(seconds / 0.1)):
         seen.append(read())
+        if enough is not None and _changes(seen) >= enough:
+            break
         time.sleep(0.1)  # time passing: how often the picture changes over ``seconds``
     return seen
 
@@ -154,7 +157,7 @@ def test_on_a_desktop_the_camera_is_the_large_docked_view(demo_app, browser, wid
             # turned to a phone's size, the page gets the phone copy live within a moment ...
             page.set_viewport_size({"width": 390, "height": 844})
             _wait(lambda: page.locator(PHONE_IMAGE).is_visible(), what="the phone copy")
-            assert _changes(_sources(lambda: _phone_source(page))) >= 3, \
+            assert _changes(_sources(lambda: _phone_source(page), enough=3)) >= 3, \
                 "the phone copy is stale"
             # ... a tiny landscape window (judged a desktop, shown the phone copy by the
             # page's CSS) still has a live picture in it, if a slow one ...
@@ -163,7 +166,7 @@ def test_on_a_desktop_the_camera_is_the_large_docked_view(demo_app, browser, wid
             _wait(lambda: camera.layout is Layout.DESKTOP, what="the page judged a desktop")
             judged = camera.sent_images["phone"]  # the images sent before land first
             _wait(lambda: camera.sent_images["phone"] > judged, what="a copy sent since")
-            assert _changes(_sources(lambda: _phone_source(page), seconds=3.5)) >= 1, \
+            assert _changes(_sources(lambda: _phone_source(page), 3.5, enough=1)) >= 1, \
                 "the phone copy of a misjudged page is frozen"
             # ... and back at a desktop's size, the docked image again
             page.set_viewport_size({"width": width, "height": height})
