@@ -44,7 +44,8 @@ def _wait(cond, timeout=20.0):
 def _episode(api, token, task, frames):
     status, body = _http("POST", f"{api}/api/record", {"action": "start", "task": task}, token)
     assert status == 200 and body["recording"], body
-    _wait(lambda: _http("GET", f"{api}/api/record")[1]["frames"] >= frames)
+    # read with the token, which renews the control lease as a client's requests do
+    _wait(lambda: _http("GET", f"{api}/api/record", token=token)[1]["frames"] >= frames)
 
 
 @pytest.mark.slow
@@ -126,8 +127,8 @@ def test_sigkill_mid_episode_keeps_the_saved_episodes(tmp_path):
     try:
         _episode(api, token, "kept", 10)
         _http("POST", f"{api}/api/record", {"action": "stop"}, token)
-        _wait(lambda: (root / "meta" / "info.json").is_file()
-              and info(root)["total_episodes"] == 1)
+        _wait(lambda: _http("GET", f"{api}/api/record", token=token)[0] == 200  # the lease
+              and (root / "meta" / "info.json").is_file() and info(root)["total_episodes"] == 1)
         _episode(api, token, "killed", 20)
         assert (root / ".staging" / "video.mp4").is_file()
     finally:
