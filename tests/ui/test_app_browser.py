@@ -34,7 +34,8 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         page.get_by_text("Gesture", exact=False).first.wait_for(timeout=30000)
         canvas = page.locator("canvas").first
         canvas.wait_for(timeout=30000)
-        _wait(lambda: _png(canvas.screenshot()).std() > 10.0, what="the 3-D view drawn")
+        wait_until(lambda: _png(canvas.screenshot()).std() > 10.0, 90.0,  # shaders compile
+                   "the 3-D view drawn")
         # without control, Home is shown disabled (nobody moves the robot)
         home = page.get_by_role("button", name="Home")
         assert home.is_disabled()
