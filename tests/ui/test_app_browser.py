@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 from apphelpers import PANEL_APP, hand_frames, http, make_app, write_y4m
-from conftest import CHROMIUM_ARGS, new_context, new_page, wait_until
+from conftest import CHROMIUM_ARGS, new_context, new_page, settled_box, wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -34,6 +34,7 @@ def test_demo_page_renders_the_moving_robot_and_controls_work(demo_app, browser)
         page.get_by_text("Gesture", exact=False).first.wait_for(timeout=30000)
         canvas = page.locator("canvas").first
         canvas.wait_for(timeout=30000)
+        settled_box(canvas.bounding_box, timeout_s=60.0)  # the page's widgets streamed in
         wait_until(lambda: _png(canvas.screenshot()).std() > 10.0, 90.0,  # shaders compile
                    "the 3-D view drawn")
         # without control, Home is shown disabled (nobody moves the robot)
