@@ -181,7 +181,8 @@ def test_a_big_viewer_message_closes_only_that_connection(app) -> None:
         if token is not None:
             http("POST", f"{app.api_url}/api/command", {"reset": True}, token=token)
             app.arbiter.release_token(token)
-            wait_until(lambda: not app.teleop.settings()["estop"], 5.0, "the reset")
+        wait_until(lambda: not {big.client_id, other.client_id} & set(app.server.get_clients()),
+                   10.0, "the two viewers gone from the server")
 
 
 def _listen_queue(port: int) -> int:
