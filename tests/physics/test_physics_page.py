@@ -91,14 +91,16 @@ def test_a_recalibrated_w_moves_the_drawn_table_bin_and_objects_onto_it(physics_
     data = mujoco.MjData(scene.model)
     mujoco.mj_forward(scene.model, data)
     table = data.geom_xpos[scene.table_geom]
-    wait_until(lambda: np.allclose(app.physics_view.nodes["/physics/table"].position, table,
-                                   atol=1e-6), 10.0, "the page drawing the new table")
+    wait_until(lambda: (node := app.physics_view.nodes.get("/physics/table")) is not None
+               and np.allclose(node.position, table, atol=1e-6), 10.0,
+               "the page drawing the new table")  # its nodes are replaced meanwhile
     assert np.allclose(table - old_scene.model.geom_pos[old_scene.table_geom], (0, 0.05, 0.04),
                        atol=1e-6)
 
     def objects_drawn() -> bool:  # a few page updates later, on the new table
         nodes = app.physics_view.nodes
-        return all(np.allclose(nodes[f"/physics/{pose.name}_geom"].position, pose.p_R, atol=3e-3)
+        return all((node := nodes.get(f"/physics/{pose.name}_geom")) is not None
+                   and np.allclose(node.position, pose.p_R, atol=3e-3)
                    for pose in app.session.physics.state().objects)
     wait_until(objects_drawn, 5.0, "the objects drawn at their physics poses")
     state = app.session.physics.state()
