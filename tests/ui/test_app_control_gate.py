@@ -5,12 +5,11 @@ the calibration wizard's over viser's websocket; nothing reaches the app but the
 from __future__ import annotations
 
 import shutil
-import time
 
 import msgspec
 import pytest
 from apphelpers import RawViewer, http
-from conftest import free_port, wait_until
+from conftest import free_port, wait_until, without_robot_meshes
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
 
@@ -22,10 +21,11 @@ def app(tmp_path_factory):
     folder = tmp_path_factory.mktemp("profiles")
     profile = folder / "default.yaml"
     shutil.copy(DEFAULT_PROFILE, profile)
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
-                                                  control_lease_s=60.0),  # a loaded machine
-                              source=SourceConfig(spec="demo"), profile=profile))
-    app.start()
+    with without_robot_meshes():  # the gate is under test, not the meshes
+        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+                                                      control_lease_s=60.0),  # a loaded machine
+                                  source=SourceConfig(spec="demo"), profile=profile))
+        app.start()
     yield app
     app.stop()
 
@@ -36,9 +36,7 @@ def _handles(app, label: str) -> list:
 
 
 def _viewer(app) -> RawViewer:
-    viewer = RawViewer(app)
-    time.sleep(0.3)  # let the app finish building the viewer's panel
-    return viewer
+    return RawViewer(app)  # returns once the app has built the viewer's whole panel
 
 
 @pytest.mark.slow

@@ -8,7 +8,6 @@ from __future__ import annotations
 import http.client as httpc
 import json
 import math
-import time
 from dataclasses import replace
 from pathlib import Path
 from urllib.parse import urlparse
@@ -182,7 +181,8 @@ def test_a_big_viewer_message_closes_only_that_connection(app) -> None:
         if token is not None:
             http("POST", f"{app.api_url}/api/command", {"reset": True}, token=token)
             app.arbiter.release_token(token)
-        time.sleep(0.1)
+        wait_until(lambda: not {big.client_id, other.client_id} & set(app.server.get_clients()),
+                   10.0, "the two viewers gone from the server")
 
 
 def _listen_queue(port: int) -> int:
