@@ -88,21 +88,35 @@ def tilt_deg(plane: WorkspacePlane, reference: WorkspacePlane) -> float:
     return float(np.degrees(np.arccos(np.clip(abs(n_new @ n_ref), 0.0, 1.0))))
 
 
+RANGE_PERCENTILES = (5.0, 95.0)
+"""The part of a set of table points whose middle :func:`centred_offset` centres [%]: a
+few stray positions (a hand coming into view, a tracking glitch) do not move it."""
+
+
 def centred_offset(profile: CalibrationProfile, uv_px: np.ndarray,
                    centre_w: np.ndarray) -> tuple[float, float]:
-    """The H → W offset [m] that puts the table point under pixel ``uv_px`` (2,) at
-    ``centre_w`` (2,) [m] on W, keeping the profile's K_s and rotation.
+    """The H → W offset [m] that puts the middle of the table points under the pixels
+    ``uv_px`` (2,) or (N, 2) [px] at ``centre_w`` (2,) [m] on W, keeping the profile's K_s
+    and rotation (pixels that see no table point are left out). The middle of several
+    points is that of their range on W (between the :data:`RANGE_PERCENTILES`, per axis),
+    not their mean or median: as many of them as can fit then lie inside W, wherever they
+    dwell most.
 
     A table plane from a board puts H's origin at the board's corner, wherever the board
     lay; with the previous offset the hand can then map far outside W. Centring what the
-    camera sees (or the hand) on W's centre gives a chain that drives inside W.
+    camera sees (or where the fingertip went) on W's centre gives a chain that drives
+    inside W.
     """
-    xy_h = profile.plane.pixel_to_plane(np.asarray(uv_px, float).reshape(1, 2))[:, :2]
-    if not np.all(np.isfinite(xy_h)):
+    uv = np.asarray(uv_px, float).reshape(-1, 2)
+    xy_h = profile.plane.pixel_to_plane(uv)[:, :2]
+    xy_h = xy_h[np.all(np.isfinite(xy_h), axis=1)]  # pixels above the horizon: no point
+    if len(xy_h) == 0:
         raise CalibrationError("that pixel does not look at the table; point the camera at it")
     unshifted = profile.workspace.replace(offset_m=(0.0, 0.0), affine=None)
-    xy_w = unshifted.plane_to_workspace(xy_h)[0]
-    return (float(centre_w[0] - xy_w[0]), float(centre_w[1] - xy_w[1]))
+    xy_w = unshifted.plane_to_workspace(xy_h)
+    low, high = np.percentile(xy_w, RANGE_PERCENTILES, axis=0)
+    middle = (low + high) / 2
+    return (float(centre_w[0] - middle[0]), float(centre_w[1] - middle[1]))
 
 
 def same_intrinsics(a: CameraCalibration, b: CameraCalibration) -> bool:

@@ -8,6 +8,12 @@ from app.errors import InvalidInputError
 from app.robot.config import WorkspaceConfig
 from app.transform import Transform
 
+CLIPPED_BEYOND_M = 1e-3
+"""A target is reported clipped only when clipping moved it further than this [m]: a W
+calibrated by the wizard lies within a fraction of a millimetre of the robot's configured
+one, so a target on the calibrated pane may sit microns below this one's floor (z_W = 0).
+It is still moved into the box; only the report ignores such a move."""
+
 
 class Workspace:
     """W's frame, bounds and the conversions between W and R.
@@ -80,8 +86,11 @@ class Workspace:
         return bool(np.all(p >= self.lower_W - 1e-12) and np.all(p <= self.upper_W + 1e-12))
 
     def clip(self, p_R: np.ndarray) -> tuple[np.ndarray, bool]:
-        """Clip a point of R (3,) in [m] into the allowed box; returns (point (3,), clipped)."""
+        """Clip a point of R (3,) in [m] into the allowed box; returns (point (3,), clipped):
+        the point always lies in the box, ``clipped`` says it was moved more than
+        :data:`CLIPPED_BEYOND_M`."""
         p = self.to_workspace(p_R)
         q = np.clip(p, self.lower_W, self.upper_W)
-        clipped = bool(np.any(np.abs(q - p) > 1e-12))
-        return (self.to_robot(q) if clipped else np.asarray(p_R, dtype=np.float64).copy()), clipped
+        moved = float(np.max(np.abs(q - p)))
+        inside = self.to_robot(q) if moved > 1e-12 else np.asarray(p_R, dtype=np.float64).copy()
+        return inside, moved > CLIPPED_BEYOND_M

@@ -23,11 +23,13 @@ def test_targets_are_clipped_into_w_plus_margin(workspace):
         (0.2, 0.3, -0.1): (0.2, 0.3, lo),            # behind the pane: never through it
         (w + 1, -1, 9): (w + m, -m, hi),              # out on every axis
         (w + m / 2, 0.3, 0.0): (w + m / 2, 0.3, 0.0),  # within the margin: untouched
+        (0.2, 0.3, -2e-6): (0.2, 0.3, lo),           # on a calibrated pane microns below
     }
     for asked, expected in cases.items():
         out = stage.check(workspace.to_robot(asked))
         assert np.allclose(workspace.to_workspace(out.position), expected, atol=1e-12)
-        assert out.clipped == (asked != expected)
+        # moved into the box always; reported clipped only beyond a calibration's error
+        assert out.clipped == (asked != expected and asked[2] != -2e-6)
         assert np.allclose(out.requested, workspace.to_robot(asked))
 
 

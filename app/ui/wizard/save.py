@@ -102,9 +102,12 @@ class SaveStep:
         gui = server.gui
         folder = gui.add_folder("Step 4: save the profile", visible=False)
         with folder:
-            gui.add_markdown("Adjust how the table maps onto the robot's workspace (the hand "
-                             "in the 3-D view follows), name the profile and press **Save "
-                             "profile**. The app switches to it at once.")
+            gui.add_markdown("Move your hand over the part of the table you will work in for "
+                             "a few seconds (or hold it over its middle), then press **Centre "
+                             "the hand in W**. Adjust how the table maps onto the robot's "
+                             "workspace if you like (the hand in the 3-D view follows), name "
+                             "the profile and press **Save profile**. The app switches to it "
+                             "at once.")
             scale = gui.add_number("K_s (W per H)", round(base.scale, 6), min=0.01, max=100.0,
                                    step=0.01)
             rotation = gui.add_number("H→W rotation [deg]",
@@ -114,8 +117,9 @@ class SaveStep:
                                      (round(base.offset_m[0] * 1e3, 3),
                                       round(base.offset_m[1] * 1e3, 3)), step=1.0)
             centre = gui.add_button("Centre the hand in W",
-                                    hint="Sets the offset so the hand (or, without one, the "
-                                         "middle of the camera image) maps to W's centre",
+                                    hint="Sets the offset so the middle of where your "
+                                         "fingertip went in the last 15 s (without a hand: "
+                                         "the middle of the camera image) maps to W's centre",
                                     visible=self._centre_w is not None)
             self.outside = gui.add_html("", visible=False)
             summary = gui.add_markdown(" ")
@@ -163,22 +167,23 @@ class SaveStep:
                 pass
 
     def centre(self, use_hand: bool) -> tuple[float, float] | None:
-        """Set the offset so the hand (``use_hand`` and a hand seen in the last few
-        seconds: the median of its recent centres, where it works, not where it happens
-        to be this instant) or the image centre maps to W's centre; returns the offset
-        [m], None when it cannot."""
+        """Set the offset so that where the fingertip went (``use_hand`` and a hand seen in
+        the last :data:`~app.ui.wizard.hand.WINDOW_S`: the middle of its range there, so a
+        hand held still is centred where it is and a hand that works over an area is
+        centred on that area) or, else, the image centre maps to W's centre; returns the
+        offset [m], None when it cannot."""
         if self._centre_w is None:
             return None
+        now = time.monotonic()
         try:
             profile = assemble_profile(self._draft, self._get_active(), "preview")
-            recent = self.hands.median(time.monotonic()) if use_hand else None
-            if recent is not None:
-                uv, what = recent[0], "the hand"
-                how = f" (where it was over the last {recent[1]} views, the median)"
+            tips = self.hands.fingertips(now) if use_hand else np.zeros((0, 2))
+            if len(tips):
+                uv, what = tips, (f"the middle of where the fingertip went over the last "
+                                  f"{self.hands.span_s(now):.0f} s ({len(tips)} views)")
             else:
-                how = ""
-                uv, what = np.asarray(profile.camera.image_size, float) / 2, \
-                    "the middle of the camera image"
+                uv = np.asarray(profile.camera.image_size, float) / 2
+                what = "the middle of the camera image"
             offset = centred_offset(profile, uv, self._centre_w)
         except HandsFreeError as exc:
             self.message.error(f"cannot centre: {exc}")
@@ -187,7 +192,17 @@ class SaveStep:
         offset_mm = (round(float(offset[0]) * 1e3, 3), round(float(offset[1]) * 1e3, 3))
         self.gui.offset_mm.value = offset_mm  # type: ignore[misc]  # viser's handle types hide the value setter
         self._map_changed()
-        self.message.ok(f"offset set: {what} now maps to W's centre{how}")
+        share = self.clipped() if len(tips) else None
+        if share is not None and 2 * share[0] > share[1]:
+            self.message.error(f"{what} now maps to W's centre, but only "
+                               f"{share[1] - share[0]} of those {share[1]} positions map "
+                               "inside W: the hand's range is larger than W. Lower K_s, "
+                               "then centre again.")
+        else:
+            inside = "" if share is None else (f"; {share[1] - share[0]} of those "
+                                               f"{share[1]} positions map inside W")
+            self.message.ok(f"offset set: {what} now maps to W's centre{inside}.")
+        self._warn_outside()
         return offset
 
     def clipped(self) -> tuple[int, int] | None:
@@ -217,7 +232,7 @@ class SaveStep:
         self.outside.visible = most
         if most and self.message.text.startswith("Done: offset set"):
             self.message.error("after centring, the hand moved to where it maps outside W; "
-                               "centre again with the hand over the middle of the table.")
+                               "move it over the area you will work in, then centre again.")
 
     def on_enter(self) -> None:
         """Say which parts are new and which come from the active profile; a table plane
@@ -276,9 +291,12 @@ class SaveStep:
                                "outside W, so most targets would be clipped: not ready. "
                                "Press Centre the hand in W, then save again.")
             return path
+        edge = "" if share is None or share[0] == 0 else (
+            f" ({share[0]} of the hand's last {share[1]} positions map outside W: those "
+            "targets stop at its edge.)")
         self.message.ok(f"saved to {path}; the app now uses profile {name!r}. "
                         "Teleoperation is ready: take control and tick Enable (deadman) "
-                        "to move.")
+                        f"to move.{edge}")
         return path
 
     def draw_hand(self, hand_px: np.ndarray | None) -> None:
