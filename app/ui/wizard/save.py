@@ -159,7 +159,7 @@ class SaveStep:
         except HandsFreeError as exc:
             self.message.error(str(exc))
             return
-        self.draw_hand(self._hand_px)
+        self._redraw_hand()
         if self._on_preview is not None:
             try:
                 self._on_preview(assemble_profile(self._draft, self._get_active(), "preview"))
@@ -300,11 +300,18 @@ class SaveStep:
         return path
 
     def draw_hand(self, hand_px: np.ndarray | None) -> None:
-        """Draw the hand keypoints (21, 2) [px] mapped through the draft chain into R."""
+        """A new view of the hand, keypoints (21, 2) [px]: kept in :attr:`hands` and drawn
+        mapped through the draft chain into R."""
         if hand_px is None:
             return
         self._hand_px = np.asarray(hand_px, dtype=np.float64).reshape(-1, 2)
         self.hands.add(self._hand_px, time.monotonic())
+        self._redraw_hand()
+
+    def _redraw_hand(self) -> None:
+        """Draw the last hand through the draft chain as it is now (after an edit)."""
+        if self._hand_px is None:
+            return
         try:
             mapper = HandMapper(assemble_profile(self._draft, self._get_active(), "preview"))
         except HandsFreeError:

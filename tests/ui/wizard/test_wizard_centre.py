@@ -9,6 +9,7 @@ import numpy as np
 from conftest import free_port
 
 from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
+from app.types import INDEX_TIP
 from app.ui import TeleopApp
 
 from .test_wizard_steps import N_VIEWS, rig, scene_poses  # noqa: F401 - fixtures
@@ -31,9 +32,9 @@ def test_a_new_plane_starts_centred_on_w_and_the_hand_can_be_centred(rig):  # no
     hand_px = np.array([[120.0 + 2 * k, 90.0 + 3 * k] for k in range(21)])
     wizard.save.draw_hand(hand_px)
     offset = wizard.save.centre(use_hand=True)
-    assert offset is not None and "the hand now maps" in wizard.save.message.text
+    assert offset is not None and "where the fingertip went" in wizard.save.message.text
     mapper = wizard.save._draft.mapping
-    hand_h = plane.pixel_to_plane(hand_px.mean(axis=0, keepdims=True))[:, :2]
+    hand_h = plane.pixel_to_plane(hand_px[INDEX_TIP:INDEX_TIP + 1])[:, :2]  # targets' point
     np.testing.assert_allclose(mapper.plane_to_workspace(hand_h)[0], centre_w, atol=1e-5)
     path = wizard.save.save()
     assert path is not None and "Teleoperation is ready" in wizard.save.message.text
@@ -47,22 +48,23 @@ def test_centring_takes_where_the_hand_works_and_ready_needs_it_inside_w(rig):  
     step, plane = wizard.save, wizard.draft.plane
     markers = wizard.robot.markers_w
     centre_w = (markers.min(axis=0) + markers.max(axis=0)) / 2
-    shape = np.array([[2.0 * k, 3.0 * k] for k in range(21)]) - [20.0, 30.0]  # centred
+    shape = np.array([[2.0 * k, 3.0 * k] for k in range(21)]) - [16.0, 24.0]  # tip at 0
     works_at = np.array([320.0, 240.0])
-    for angle in np.linspace(0.0, 2 * np.pi, 12, endpoint=False):  # a hand moving around
+    # a hand that works around a point, dwelling on one side (where a median would go)
+    angles = list(np.linspace(0.0, 2 * np.pi, 12, endpoint=False)) + [0.0] * 12
+    for angle in angles:
         step.draw_hand(shape + works_at + 80.0 * np.array([np.cos(angle), np.sin(angle)]))
     assert step.centre(use_hand=True) is not None
-    assert "median" in step.message.text, step.message.text
+    assert "the middle of where the fingertip went" in step.message.text, step.message.text
     mapping = wizard.draft.mapping
 
     def to_w(uv_px):
         return mapping.plane_to_workspace(plane.pixel_to_plane(np.reshape(uv_px, (1, 2)))[:, :2])[0]
-    np.testing.assert_allclose(to_w(works_at), centre_w, atol=2e-3)
-    last = shape.mean(axis=0) + works_at + 80.0 * np.array([np.cos(11 * np.pi / 6),
-                                                           np.sin(11 * np.pi / 6)])
-    assert np.linalg.norm(to_w(last) - centre_w) > 5e-3, "centred on the last instant only"
+    np.testing.assert_allclose(to_w(works_at), centre_w, atol=5e-3)  # 5–95 % of 24 views
+    assert np.linalg.norm(to_w(works_at + [80.0, 0.0]) - centre_w) > 5e-3, \
+        "centred where the hand dwelt (and was last), not on the middle of its range"
     outside, of = step.clipped()
-    assert outside == 0 and of >= 12, (outside, of)
+    assert outside == 0 and of == len(angles), (outside, of)
     # the offset pushed far off: most targets clipped, so saving does not say "ready"
     step.gui.offset_mm.value = (3000.0, 3000.0)
     step.draw_hand(shape + works_at)
