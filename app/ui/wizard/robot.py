@@ -22,6 +22,7 @@ from app.geometry.robot_fit import FIT_METHODS, RobotFit, fit_robot_workspace
 from app.robot.tool_links import ToolLink
 from app.transform import Transform
 from app.ui.wizard.state import StepMessage, WizardDraft, mm
+from app.ui.wizard.step_view import bring_into_view
 
 MARKER_RGB = (250, 200, 40)
 RECORDED_RGB = (60, 140, 250)
@@ -168,6 +169,9 @@ class RobotStep:
             self.gui.target_mm.value = _xyz(np.round(p_R * 1e3, 1))  # type: ignore[misc]  # viser's handle types hide the value setter
             if self._gizmo is not None:
                 self._gizmo.position = _xyz(p_R)
+        # what the user is asked to drag, beside the control panel, not behind it
+        node = self._gizmo if self._gizmo is not None else self._tool_node
+        bring_into_view(self._server, np.asarray(node.position, float))
 
     def set_visible(self, visible: bool) -> None:
         """Show or hide this step's scene nodes (the gizmo only while the step is open)."""
