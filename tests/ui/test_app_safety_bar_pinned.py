@@ -104,3 +104,41 @@ def test_estop_and_chip_stay_on_screen_and_clickable(demo_app, browser, viewport
         app.teleop.reset()
         app.wizard.show_step(0)
         page.close()
+
+
+def test_on_a_phone_estop_take_control_and_enable_are_in_reach_together(demo_app,
+                                                                         browser) -> None:
+    """At 390×844 (touch), as opened and without any scrolling: the panel spans the
+    phone's width, and E-STOP, Take control and Enable (deadman) are all inside the screen
+    and on top; tapped where they are, Take control and Enable work and E-STOP stays."""
+    app = demo_app
+    page = open_page(browser, app, PHONE, touch=True)
+    try:
+        take = page.get_by_role("button", name="Take control")
+        enable = page.get_by_role("checkbox", name="Enable (deadman)")
+        estop = assert_in_view_and_on_top(page, PHONE, "as opened")
+        assert estop["width"] >= 0.85 * PHONE["width"], f"the panel is narrow: {estop}"
+        boxes = {}
+        for name, locator in (("Take control", take), ("Enable", enable)):
+            box = locator.evaluate(_ON_TOP)
+            assert 0 <= box["y"] and box["y"] + box["height"] <= PHONE["height"], (name, box)
+            assert 0 <= box["x"] and box["x"] + box["width"] <= PHONE["width"], (name, box)
+            boxes[name] = box
+        assert boxes["Take control"]["onTop"], f"something covers Take control: {boxes}"
+        assert page.evaluate("window.scrollY") == 0
+        page.touchscreen.tap(boxes["Take control"]["x"] + boxes["Take control"]["width"] / 2,
+                             boxes["Take control"]["y"] + boxes["Take control"]["height"] / 2)
+        wait_until(lambda: app.arbiter.holder is not None, timeout_s=20, what="control taken")
+        enable.wait_for(timeout=20000)
+        wait_until(lambda: enable.is_enabled(), timeout_s=20, what="Enable usable")
+        box = settled_box(lambda: enable.evaluate(_ON_TOP))
+        assert box["onTop"] and box["y"] + box["height"] <= PHONE["height"], box
+        page.touchscreen.tap(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+        wait_until(lambda: app.robot.enabled, timeout_s=20, what="Enable ticked by a tap")
+        assert page.evaluate("window.scrollY") == 0
+        assert_in_view_and_on_top(page, PHONE, "in control, enabled")
+    finally:
+        app.teleop.set_enabled(False)
+        if app.arbiter.holder is not None:
+            app.arbiter.release_viewer(int(app.arbiter.holder.ident), "test over")
+        page.close()
