@@ -79,11 +79,18 @@ def test_the_demo_wizard_walk_leaves_teleoperation_inside_w(app, browser, tmp_pa
         index = source.latest().index
         wait_until(lambda: source.latest().index >= index + n, 30, "new demo frames")
 
-    def press(button: str, calls: list[int]) -> None:
-        """Press ``button`` and wait until the app has handled the press."""
+    def press(button: str, calls: list[int], tries: int = 3) -> None:
+        """Press ``button`` until the app has handled a press (a press the busy page
+        lost is pressed again, as a user would)."""
         before = len(calls)
-        click(button)
-        wait_until(lambda: len(calls) > before, 90, f"{button!r} handled")
+        for attempt in range(tries):
+            click(button)
+            try:
+                wait_until(lambda: len(calls) > before, 45, f"{button!r} handled")
+                return
+            except AssertionError:
+                if attempt == tries - 1:
+                    raise
 
     try:
         page.set_default_timeout(90000)  # the first page compiles the 3-D view in software
@@ -127,16 +134,16 @@ def test_the_demo_wizard_walk_leaves_teleoperation_inside_w(app, browser, tmp_pa
         click("3 Robot W→R")
         wait_until(lambda: wizard.step == 2, 30, "step 3 open")
         jog = wizard.jog
+        snaps = calls_of(jog, "snap_to_marker")
         for i in range(len(wizard.robot.markers_w)):
             label = wizard.robot.label(i)
             page.get_by_label("Marker", exact=True).click()
             page.get_by_role("option", name=label, exact=True).click()
             wait_until(lambda lab=label: wizard.robot.gui.marker.value == lab, 30,
                        f"{label} chosen")
-            click("Snap tool to this marker")
-            wait_until(lambda k=i: np.linalg.norm(app.wizard_tool.tool_position_R()
-                                                  - jog.marker_R(k)) < 1e-3,
-                       90, f"the tool at {label}")
+            press("Snap tool to this marker", snaps)
+            gap_m = np.linalg.norm(app.wizard_tool.tool_position_R() - jog.marker_R(i))
+            assert gap_m < 1e-3, (label, gap_m, wizard.robot.message.text)
             click("Record tool at marker")
             shows(f"Recorded {label}")
         click("Fit W → R")
