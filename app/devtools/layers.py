@@ -53,16 +53,6 @@ ALLOWED_LONG_INITS: dict[str, str] = {
     "(hold, noise, background) (8); to take a camera value and a look value",
     "app.teleop.loop.Pipeline": "source, tracker, commander, mapper, robot port, config and "
     "clock (7): each stage a port the tests swap; to take a stages value",
-    "app.ui.http.server.ApiServer": "the session's parts and the bind one by one (10); to take the "
-    "session and the server config (ui/ as a viser app, issue 20 item 4)",
-    "app.ui.page.operator_page.OperatorPage": "scene, mapper, controls, arbiter, sources and "
-    "callbacks one by one (11); to take the session (issue 20 item 4)",
-    "app.ui.page.viewers.Viewers": "one callback per viewer part (12); to take a page context "
-    "and the panel protocol (issue 20 item 4)",
-    "app.ui.wizard.calibration_wizard.CalibrationWizard": "the wizard's hooks one by one (17); to take a "
-    "headless calibration session (issue 20 item 5)",
-    "app.ui.wizard.save.SaveStep": "the wizard's hooks one by one (10); to take the "
-    "calibration session (issue 20 item 5)",
 }
 """Classes whose ``__init__`` takes more than :data:`MAX_INIT_PARAMS` parameters today,
 with the reason and where it is meant to go. Entries that no longer apply are reported."""

@@ -9,9 +9,11 @@ a mode not in ``COMMANDER_MODES``, N or K_s out of :data:`COMMAND_BOUNDS` raise
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from app.checks import Bound, check_value
 from app.errors import InvalidInputError, choices_message
+from app.geometry.profile import CalibrationProfile
 from app.gestures.config import COMMANDER_MODES
 
 COMMAND_BOUNDS = {
@@ -83,6 +85,60 @@ class SetScale:
         check_value("scale", self.k_s, COMMAND_BOUNDS["scale"], InvalidInputError)
 
 
+MAX_SPEC_CHARS = 1000
+"""Longest source spec a command carries [characters]."""
+
+
+@dataclass(frozen=True)
+class SwitchSource:
+    """Feed the pipeline from ``spec`` (``camera:0``, ``browser``, ``demo``, a URL or a
+    file: ``app.sources.VALID_FORMS``); the robot moves nothing on its own for it."""
+
+    spec: str
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.spec, str) or not self.spec.strip() \
+                or len(self.spec) > MAX_SPEC_CHARS:
+            raise InvalidInputError(f"command 'source' must be a source spec such as "
+                                    f"'camera:0' or 'demo' (1 to {MAX_SPEC_CHARS} "
+                                    f"characters), got {str(self.spec)[:80]!r}")
+
+
+RECORD_ACTIONS = ("start", "stop", "discard")
+"""What :class:`Record` may ask of the episode recorder."""
+
+
+@dataclass(frozen=True)
+class Record:
+    """Start an episode of ``task`` (``start``), end and save it (``stop``) or end and
+    remove it (``discard``); needs ``--dataset``."""
+
+    action: str
+    task: str = ""
+
+    def __post_init__(self) -> None:
+        if self.action not in RECORD_ACTIONS:
+            raise InvalidInputError(choices_message("record action", self.action,
+                                                    RECORD_ACTIONS))
+        if not isinstance(self.task, str):
+            raise InvalidInputError("'start' needs 'task', a sentence saying what you "
+                                    "demonstrate")
+
+
+@dataclass(frozen=True)
+class SaveCalibration:
+    """Write ``profile`` to ``path`` (crash-safe, the previous file kept as ``.bak``) and
+    switch the running pipeline to it; the robot holds, Enable is kept (the wizard's Save)."""
+
+    profile: CalibrationProfile
+    path: Path
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.profile, CalibrationProfile) or not isinstance(self.path, Path):
+            raise InvalidInputError("a calibration save needs a CalibrationProfile and the "
+                                    "Path to write it to")
+
+
 @dataclass(frozen=True)
 class TakeControl:
     """Ask for control (granted when nobody else holds it)."""
@@ -94,12 +150,16 @@ class ReleaseControl:
 
 
 OperatorCommand = (EStop | ResetEStop | SetEnabled | Home | SetMode | SetFramesToPick
-                   | SetScale | TakeControl | ReleaseControl)
+                   | SetScale | SwitchSource | Record | SaveCalibration | TakeControl
+                   | ReleaseControl)
 """Every command the session takes."""
 
 ROBOT_ORDER: tuple[type, ...] = (EStop, ResetEStop, SetMode, SetFramesToPick, SetScale,
                                  SetEnabled, Home)
 """The order the commands of one request take effect in: stopping first, moving last."""
+
+ALONE: tuple[type, ...] = (SwitchSource, Record, SaveCalibration, TakeControl, ReleaseControl)
+"""The commands sent in a request of their own."""
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,10 @@ Every command of the page, the HTTP API and the keyboard reaches the robot throu
 - **Latched.** While the e-stop is latched, Enable on and Home are refused ("reset it
   first"); Reset leaves the deadman off, so the robot holds until Enable and a fresh
   arming gesture (:class:`app.teleop.operator.Teleop`).
+- **Alone.** :class:`SwitchSource`, :class:`Record` and :class:`SaveCalibration` (like
+  taking and giving back control) come in a request of their own; they need control, and
+  none is refused while latched or with the deadman off (they move nothing; a new profile
+  makes the robot hold).
 - **Losing control** drops the deadman (``TeleopSession.control_lost``).
 
 No viser or tornado here: the safety table (``tests/teleop/test_safety_table.py``) runs it
@@ -27,19 +31,23 @@ from typing import Any, Protocol
 
 from app.errors import EStopLatchedError, InvalidInputError, NotInControlError
 from app.seam.commands import (
+    ALONE,
     ROBOT_ORDER,
     EStop,
     Home,
     HttpClient,
     OperatorCommand,
     PageViewer,
+    Record,
     ReleaseControl,
     ResetEStop,
+    SaveCalibration,
     Sender,
     SetEnabled,
     SetFramesToPick,
     SetMode,
     SetScale,
+    SwitchSource,
     TakeControl,
 )
 from app.security.gate import COMMAND, ESTOP, RELEASE_CONTROL, TAKE_CONTROL, ControlGate
@@ -69,6 +77,17 @@ class TeleopControls(Protocol):
     def settings(self) -> dict[str, Any]: ...
 
 
+class SessionActions(Protocol):
+    """What the session does for the commands beside the robot's (implemented by
+    :class:`app.teleop.session.TeleopSession`)."""
+
+    def switch_source(self, spec: str) -> object: ...
+
+    def record(self, command: Record) -> dict[str, Any]: ...
+
+    def save_profile(self, command: SaveCalibration) -> None: ...
+
+
 def action_of(commands: Sequence[OperatorCommand]) -> str:
     """The gate's action for one request: the e-stop when it holds e-stops only, taking or
     giving back control when it is that alone, else a command (which needs control)."""
@@ -83,8 +102,12 @@ def action_of(commands: Sequence[OperatorCommand]) -> str:
 
 def in_order(commands: Sequence[OperatorCommand]) -> list[OperatorCommand]:
     """The robot commands of one request in the order they take effect (stopping wins)."""
-    if any(isinstance(c, (TakeControl, ReleaseControl)) for c in commands):
-        raise InvalidInputError("take or release control in a request of its own")
+    alone = [c for c in commands if isinstance(c, ALONE)]
+    if alone:
+        names = {TakeControl: "take or release control", ReleaseControl:
+                 "take or release control", SwitchSource: "switch the source",
+                 Record: "record", SaveCalibration: "save a calibration"}
+        raise InvalidInputError(f"{names[type(alone[0])]} in a request of its own")
     if any(isinstance(c, EStop) for c in commands):
         commands = [c for c in commands if not isinstance(c, (ResetEStop, SetEnabled, Home))]
     return sorted(commands, key=lambda c: ROBOT_ORDER.index(type(c)))
@@ -119,12 +142,15 @@ def apply_to(controls: TeleopControls, commands: Sequence[OperatorCommand]) -> d
 class CommandRules:
     """The rules over one session's controls and its arbiter.
 
-    controls: what robot commands act on; arbiter: who holds control.
+    controls: what robot commands act on; arbiter: who holds control;
+    session: what switches the source and records (None: those commands are refused).
     """
 
-    def __init__(self, controls: TeleopControls, arbiter: ControlArbiter) -> None:
+    def __init__(self, controls: TeleopControls, arbiter: ControlArbiter,
+                 session: SessionActions | None = None) -> None:
         self.controls = controls
         self.arbiter = arbiter
+        self._session = session
         self.gate = ControlGate(arbiter)
         """Asked by every page event (``app.security.viser_gate``) and HTTP route."""
 
@@ -137,7 +163,8 @@ class CommandRules:
 
     def apply(self, commands: OperatorCommand | Sequence[OperatorCommand],
               sender: Sender) -> dict[str, Any]:
-        """Check who sent ``commands``, then apply them in order; returns the settings.
+        """Check who sent ``commands``, then apply them in order; returns the settings
+        (for :class:`Record`: the recorder's status).
 
         Raises :class:`NotInControlError` (nothing applied) when ``sender`` may not, and
         :class:`InvalidInputError` for a command refused by the state (latched, …).
@@ -150,8 +177,23 @@ class CommandRules:
             self._take(sender)
         elif action == RELEASE_CONTROL:
             self._release(sender)
+        elif len(batch) == 1 and isinstance(batch[0], (SwitchSource, Record, SaveCalibration)):
+            return self._session_command(batch[0])
         else:
             return apply_to(self.controls, batch)
+        return self.controls.settings()
+
+    def _session_command(self, command: SwitchSource | Record | SaveCalibration
+                         ) -> dict[str, Any]:
+        if self._session is None:
+            raise InvalidInputError("this session cannot switch sources, record or save a "
+                                    "calibration")
+        if isinstance(command, Record):
+            return self._session.record(command)
+        if isinstance(command, SaveCalibration):
+            self._session.save_profile(command)
+        else:
+            self._session.switch_source(command.spec)
         return self.controls.settings()
 
     def settings(self) -> dict[str, Any]:

@@ -17,10 +17,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from app.config import AppConfig
+from app.errors import HandsFreeError
 from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 from app.robot import RobotController, RobotModel
-from app.seam.commands import OperatorCommand, Sender
+from app.seam.commands import OperatorCommand, Record, SaveCalibration, Sender
 from app.seam.snapshot import StateSnapshot
 from app.sim.demo_source import DemoSource
 from app.sources import FrameRecorder, FrameSource
@@ -66,8 +67,9 @@ class TeleopSession:
         self.robot = RobotAdapter(self.controller, enabled=False, bridge=self.bridge)
         self.teleop = Teleop(self.mapper, self.gestures, self.robot)
         self._released: list[Callable[[str], None]] = []
+        self._switched: list[Callable[[FrameSource], None]] = []
         self.arbiter = ControlArbiter(config.server.control_lease_s, self._control_released)
-        self.rules = CommandRules(self.teleop, self.arbiter)
+        self.rules = CommandRules(self.teleop, self.arbiter, self)
         self.gate = self.rules.gate
         """Who may do what; the page asks ``gate.viewer_may(client_id, action)``."""
         port, stage, self.pick_place = self._pick_and_place()
@@ -208,11 +210,25 @@ class TeleopSession:
         self.robot.set_enabled(False)
         self.robot.hold(f"{reason}; take control and tick 'Enable' to move")
 
+    def on_source_switched(self, callback: Callable[[FrameSource], None]) -> None:
+        """Call ``callback(source)`` after the pipeline switched to ``source``."""
+        self._switched.append(callback)
+
     def switch_source(self, spec: str) -> FrameSource:
-        """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
+        """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened).
+        An operator's switch comes through :meth:`apply` (``SwitchSource``)."""
         source = self._open_source(spec)
         self.pipeline.switch_source(source)
+        for callback in list(self._switched):
+            callback(source)
         return source
+
+    def record(self, command: Record) -> dict[str, Any]:
+        """Run ``command`` on the episode recorder (``--dataset``); returns its status.
+        An operator's comes through :meth:`apply`."""
+        from app.record.commands import apply_record
+
+        return apply_record(self.episode_recorder, command)
 
     def switch_profile(self, profile: CalibrationProfile) -> None:
         """The calibration wizard saved ``profile``: new mapping from the next frame on, the
@@ -227,6 +243,21 @@ class TeleopSession:
             self.scene_note = None if np.allclose(new_T, built_T, atol=1e-6) else (
                 "W was recalibrated: the physics table is still at the old W; restart "
                 "'handsfree serve' to build the scene on the new one")
+
+    def save_profile(self, command: SaveCalibration) -> None:
+        """Write the command's profile to its path, then switch to it
+        (:meth:`switch_profile`); a failed write switches nothing. An operator's save
+        comes through :meth:`apply`."""
+        try:
+            command.profile.save(command.path)
+        except (HandsFreeError, OSError) as exc:
+            raise HandsFreeError(f"could not write {command.path}: {exc}; the active "
+                                 "profile is unchanged") from exc
+        try:
+            self.switch_profile(command.profile)
+        except HandsFreeError as exc:
+            raise HandsFreeError(f"saved to {command.path}, but the app could not switch "
+                                 f"to it: {exc}; it still uses the previous profile") from exc
 
     def pause_for_wizard(self) -> bool:
         """The wizard moves the arm: teleoperation lets go (deadman off) so the hand does

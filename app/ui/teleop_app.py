@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -25,28 +26,26 @@ from app.errors import ConfigError
 from app.geometry.camera_in_robot import camera_pose_R, workspace_corners_R
 from app.geometry.profile import CalibrationProfile
 from app.robot.display import load_display_robot
-from app.seam.commands import EStop, PageViewer
+from app.seam.commands import PageViewer, SaveCalibration
 from app.security.page_text import md_text, plain
 from app.security.policy import WebPolicy
 from app.security.viser_gate import NEEDS_CONTROL, ViserGate
 from app.security.viser_guard import start_viser
 from app.sources import FrameRecorder, FrameSource, PushSource
 from app.teleop.session import TeleopSession
-from app.ui.http.server import ApiServer
-from app.ui.page.operator_page import OperatorPage
+from app.ui.http.server import ApiBind, ApiServer
+from app.ui.page.operator_page import OperatorPage, PageContext
+from app.ui.page.panel import PageSnapshot
 from app.ui.page.scene import SceneGeometry, SceneView
 from app.ui.wizard.demo_board import DemoBoard
-from app.ui.wizard.view_only import ViewOnlyVeil
 from app.worker import Worker
-
-RECORDING_OFF = ("**Recording is off.** To record demonstrations, start the app with "
-                 "`handsfree serve --dataset DIR` (a LeRobot dataset; `--mcap FILE.mcap` "
-                 "records the whole session); a *Record* folder then shows here.")
-"""The Teleop tab's line where the *Record* folder would be, without --dataset / --mcap."""
 
 if TYPE_CHECKING:
     from app.record.recorder import Recorder
+    from app.robot.tool_links import ToolLink
+    from app.ui.page.physics_panel import PhysicsPanel, PhysicsSceneView
     from app.ui.page.record_panel import RecordPanel
+    from app.ui.wizard.calibration_wizard import CalibrationWizard
 
 _log = logging.getLogger(__name__)
 
@@ -89,13 +88,18 @@ class TeleopApp:
         self.arbiter = session.arbiter
         self.gate = session.gate
         session.on_control_released(self._control_lost)
+        session.on_source_switched(lambda _source: self._attach_demo_board())
         self.server: viser.ViserServer | None = None
+        self.policy: WebPolicy | None = None
+        self.viser_gate: ViserGate | None = None
         self.api: ApiServer | None = None
         self.tabs: AppTabs | None = None
-        self.wizard = None
+        self.scene: SceneView | None = None
+        self.page: OperatorPage | None = None
+        self.robot_note: viser.GuiMarkdownHandle | None = None
+        self.wizard: CalibrationWizard | None = None
+        self.wizard_tool: ToolLink | None = None
         self.demo_board: DemoBoard | None = None  # the demo source's boards for the wizard
-        self.record_panel: RecordPanel | None = None  # with --dataset / --mcap
-        self.physics_panel = None  # with --bridge mujoco
         self._ui = Worker("ui", self._ui_step, period_s=1.0 / config.server.ui_rate_hz,
                           on_error=self._ui_failed)
         self._last_seq = -1
@@ -121,7 +125,7 @@ class TeleopApp:
     def key_query(self) -> str:
         """``?key=…`` to open the pages with when the server needs its launch key, else
         ``""``."""
-        key = self.policy.key
+        key = None if self.policy is None else self.policy.key
         return "" if key is None else f"?key={key.secret}"
 
     @property
@@ -134,29 +138,30 @@ class TeleopApp:
         the UI thread."""
         cfg = self.config.server
         self.session.start()
-        self.policy = WebPolicy.for_bind(cfg.host, cfg.port, cfg.allow_hosts, cfg.allow_origins)
+        self.policy = policy = WebPolicy.for_bind(cfg.host, cfg.port, cfg.allow_hosts,
+                                                  cfg.allow_origins)
         try:
-            self.server = start_viser(self.policy, cfg.host, cfg.port, label="Hands-Free",
-                                      verbose=False)
+            self.server = server = start_viser(policy, cfg.host, cfg.port, label="Hands-Free",
+                                               verbose=False)
         except ConfigError:
             self.session.stop()
             raise
-        self.server.on_client_disconnect(
+        server.on_client_disconnect(
             lambda client: self.arbiter.release_viewer(
                 client.client_id, f"viewer #{client.client_id} disconnected"))
-        self.viser_gate = ViserGate(self.server, self.gate, self._refused)
+        self.viser_gate = ViserGate(server, self.gate, self._refused)
         self.viser_gate.install()                    # before any page event is handled
         self._build_page()  # each viewer's E-STOP and Take control are let through the gate
         # the API's port follows the viewer's unless given (a busy viewer port is an error)
         api_port = cfg.api_port if cfg.api_port is not None else (
-            0 if cfg.port == 0 else self.server.get_port() + 1)
-        self.api = ApiServer(self.pipeline, self.session.rules, self.arbiter, FRONTEND_DIR, cfg.host,
-                             api_port, self.url + (f"/{self.key_query}" if self.key_query
-                                                   else ""), cfg.control_lease_s, self.policy,
-                             recorder=self.session.episode_recorder)
+            0 if cfg.port == 0 else server.get_port() + 1)
+        self.api = ApiServer(self.session, ApiBind(
+            cfg.host, api_port, policy,
+            self.url + (f"/{self.key_query}" if self.key_query else ""), FRONTEND_DIR))
         try:
             self.api.start()
             exposed = cfg.host not in ("127.0.0.1", "localhost", "::1")
+            assert self.page is not None
             self.page.set_api(self.api_url, self.api.port if exposed else None,
                               self.key_query)
         except OSError as exc:
@@ -175,6 +180,22 @@ class TeleopApp:
         return self.session.frame_recorder
 
     @property
+    def record_panel(self) -> RecordPanel | None:
+        """The page's *Record* folder (with --dataset / --mcap), or None."""
+        return None if self.page is None else self.page.record_panel
+
+    @property
+    def physics_panel(self) -> PhysicsPanel | None:
+        """The page's *Scene* folder (with --bridge mujoco), or None."""
+        return None if self.page is None else self.page.physics_panel
+
+    @property
+    def physics_view(self) -> PhysicsSceneView | None:
+        """The physics scene's objects in the 3-D view (with --bridge mujoco), or None."""
+        objects = None if self.page is None else self.page.physics_view
+        return None if objects is None else objects.view
+
+    @property
     def episode_recorder(self) -> Recorder | None:
         """The episode recorder of ``--dataset`` / ``--mcap`` (built by :meth:`start`), or
         None."""
@@ -183,7 +204,7 @@ class TeleopApp:
     def stop(self) -> None:
         """Stop everything; the robot holds."""
         self._ui.stop(timeout_s=3.0)
-        if self.wizard is not None and hasattr(self.wizard, "close"):
+        if self.wizard is not None:
             self.wizard.close()
         self.session.stop()
         if self.api is not None:
@@ -193,19 +214,13 @@ class TeleopApp:
 
     def _control_lost(self, reason: str) -> None:
         """Control was released or its client went away (the session made the robot
-        hold, :meth:`TeleopSession.control_lost`): the controls show it."""
-        page = getattr(self, "page", None)
-        if page is not None:
-            page.viewers.sync()
+        hold, :meth:`TeleopSession.control_lost`): every viewer is told (the controls
+        follow at the next tick)."""
         why = reason.removeprefix("control released: ")
         for client in (self.server.get_clients().values() if self.server else ()):
             client.add_notification("Control released", f"{why[:1].upper()}{why[1:]}. The "
                                     "robot holds until someone takes control and enables "
                                     "it.", auto_close_seconds=8.0, color="yellow")
-
-    def _estop(self, by: str) -> None:
-        """A viewer's E-STOP or Space key: anyone may, so the sender need not be known."""
-        self.session.apply(EStop(by), PageViewer(None))
 
     def _refused(self, client_id: int, why: str = NEEDS_CONTROL) -> None:
         """A viewer's widget message was refused: tell it how to get control, or what was
@@ -222,8 +237,13 @@ class TeleopApp:
                                     color="red")
 
     def switch_source(self, spec: str) -> None:
-        """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened)."""
+        """Open ``spec`` and feed the pipeline from it (raises when it cannot be opened);
+        for tools and tests: an operator's switch is a ``SwitchSource`` through
+        ``TeleopSession.apply``."""
         self.session.switch_source(spec)
+
+    def _attach_demo_board(self) -> None:
+        """The source switched: the wizard's demo board draws into a new demo source."""
         demo = self.session.demo_source
         if self.demo_board is not None and demo is not None:
             self.demo_board.attach(demo)
@@ -235,8 +255,8 @@ class TeleopApp:
 
     # -- page ----------------------------------------------------------------------------
     def _build_page(self) -> None:
-        server = self.server
-        assert server is not None
+        server, gate = self.server, self.viser_gate
+        assert server is not None and gate is not None
         display = load_display_robot(self.robot_model)
         geometry = scene_geometry(self.mapper.profile, self.robot_model.config.workspace.size_m)
         self.scene = SceneView(server, display, geometry,
@@ -247,23 +267,6 @@ class TeleopApp:
         self.tabs = AppTabs(teleop, calibration)
         sources = tuple(dict.fromkeys((self._source_spec(), "demo", "browser", "camera:0",
                                        "camera:1")))
-        with teleop:
-            self.page = OperatorPage(server, self.scene, self.mapper,
-                                     self.robot_model.config.workspace.size_m, self.session.rules,
-                                     self.arbiter, sources, self.switch_source,
-                                     self._estop,
-                                     let=self.viser_gate.let)
-            if self.session.episode_recorder is not None:
-                from app.ui.page.record_panel import RecordPanel
-
-                record_panel = RecordPanel(self.session.episode_recorder, self.gate)
-                self.page.viewers.add_part(server.gui.add_folder("Record"),
-                                           record_panel.controls)
-                self.record_panel = record_panel
-            else:
-                server.gui.add_markdown(RECORDING_OFF)
-            self.physics_panel = self._mount_physics(server)
-            self.robot_note = server.gui.add_markdown(md_text(display.note))
         with calibration:
             demo = self.session.demo_source
             if demo is not None:
@@ -271,30 +274,23 @@ class TeleopApp:
             self.wizard = self._mount_wizard(server)
         # the wizard is shared by every viewer: each viewer without control sees it veiled
         scene_controls = () if self.wizard is None else self.wizard.robot.scene_controls
-        self.page.viewers.add_part(calibration, lambda client: ViewOnlyVeil(
-            client, self.arbiter, scene_controls))
-
-    def _mount_physics(self, server: viser.ViserServer):
-        """With ``--bridge mujoco``: the scene's objects in the 3-D view and the Scene folder."""
-        if self.session.physics is None:
-            return None
-        from app.ui.page.physics_panel import PhysicsPanel, PhysicsSceneView
-
-        self.physics_view = PhysicsSceneView(server, self.session.physics.world.scene)
-        panel = PhysicsPanel(self.session, self.gate)
-        self.page.viewers.add_part(server.gui.add_folder("Scene"), panel.controls)
-        return panel
+        self.page = OperatorPage(PageContext(server, self.session, self.scene, teleop,
+                                             calibration, sources, gate.let, scene_controls))
+        with teleop:
+            self.robot_note = server.gui.add_markdown(md_text(display.note))
+        self.page.open()  # each viewer's E-STOP and Take control are let through the gate
 
     def _source_spec(self) -> str:
         source = self.pipeline.source
         return "demo" if source.is_demo else "browser" if isinstance(source, PushSource) \
             else source.name
 
-    def _mount_wizard(self, server: viser.ViserServer):
+    def _mount_wizard(self, server: viser.ViserServer) -> CalibrationWizard | None:
         try:
-            from app.robot.tool_links import ControllerTool, JointStateTool, PausingTool, ToolLink
+            from app.robot.tool_links import ControllerTool, JointStateTool, PausingTool
             from app.ui.wizard.calibration_wizard import CalibrationWizard
             from app.ui.wizard.robot import default_markers_w
+            from app.ui.wizard.state import WizardLinks, WizardWorkspace
         except ImportError as exc:
             server.gui.add_markdown(f"The calibration wizard is not available: {md_text(exc)}")
             return None
@@ -308,42 +304,41 @@ class TeleopApp:
             tool = JointStateTool(self.robot_model, lambda: self.controller.state.measured_q)
         self.wizard_tool = tool
         ws = self.robot_model.config.workspace
-        return CalibrationWizard(server, latest_frame, tool=tool, get_hand_px=self.session.hand_px,
-                                 get_profile=lambda: self.mapper.profile,
-                                 on_save=self.switch_profile,
-                                 profile_dir=Path(self.config.profile).parent,
-                                 markers_w=default_markers_w(ws.size_m),
-                                 workspace_size_m=ws.size_m,
-                                 T_robot_workspace_shown=np.asarray(
-                                     self.mapper.profile.robot.T_robot_workspace, float),
-                                 demo_board=self.demo_board)
+        links = WizardLinks(latest_frame, tool, get_profile=lambda: self.mapper.profile,
+                            on_save=self._save_profile,
+                            profile_dir=Path(self.config.profile).parent,
+                            get_hand_px=self.session.hand_px, demo_board=self.demo_board)
+        return CalibrationWizard(server, links, WizardWorkspace(
+            default_markers_w(ws.size_m),
+            T_robot_workspace_shown=np.asarray(self.mapper.profile.robot.T_robot_workspace,
+                                               float),
+            size_m=ws.size_m))
+
+    def _save_profile(self, profile: CalibrationProfile, path: Path,
+                      client_id: int | None) -> None:
+        """The wizard's Save, pressed by viewer ``client_id``: a ``SaveCalibration``
+        through ``TeleopSession.apply`` (who may; the file written, then switched to)."""
+        self.session.apply(SaveCalibration(profile, path), PageViewer(client_id))
 
     def _pause_teleop(self) -> None:
-        """The wizard moves the arm: teleoperation lets go (deadman off); the controls show it."""
-        if self.session.pause_for_wizard():
-            self.page.viewers.sync()
+        """The wizard moves the arm: teleoperation lets go (deadman off); the controls
+        follow at the next tick."""
+        self.session.pause_for_wizard()
 
     def _ui_step(self) -> None:
         """One refresh of the page from the newest snapshot (the UI worker, ≤ ui_rate_hz)."""
+        server, page, scene = self.server, self.page, self.scene
+        assert server is not None and page is not None and scene is not None
         snap = self.pipeline.snapshot()
         if self._geometry_dirty.is_set():
             self._geometry_dirty.clear()
-            self.scene.set_geometry(scene_geometry(
+            scene.set_geometry(scene_geometry(
                 self.mapper.profile, self.robot_model.config.workspace.size_m))
-            self.page.set_geometry()
-            self.page.viewers.sync()
-        assert self.server is not None
-        if self.record_panel is not None:
-            self.record_panel.refresh()  # read once; each viewer's Record folder shows it
-        if self.physics_panel is not None:
-            self.physics_panel.refresh()
-            snap = self.session.physical(snap)
-        with self.server.atomic():
-            if self.physics_panel is not None:
-                self.physics_view.update(self.session.physics.state())
-            self.scene.update(snap)
-            self.page.update(snap, self.pipeline.source, self._source_spec(),
-                             snap.seq != self._last_seq)
+            page.set_geometry()
+        shown = PageSnapshot(self.session.physical(snap), self.pipeline.source,
+                             self._source_spec(), snap.seq != self._last_seq, time.monotonic())
+        with server.atomic():
+            page.refresh(shown)
         self._last_seq = snap.seq
         self._ui_updates += 1
 

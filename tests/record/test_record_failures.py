@@ -19,7 +19,7 @@ from test_recorder import _image, _snap
 from app.errors import ConfigError, InvalidInputError, RecordingError
 from app.record import LeRobotWriter, Recorder, dataset_folder
 from app.record import lerobot_writer as writer_module
-from app.record.commands import apply_record_command
+from app.record.commands import apply_record, record_from_json
 
 
 def _episode(recorder: Recorder, image: np.ndarray, task: str, n: int = 6, t0: float = 0.0):
@@ -51,9 +51,9 @@ def test_a_failed_save_drops_the_episode_and_the_next_one_records(tmp_path, test
     assert status.episode_index == 1 and not status.recording
     assert info(root)["total_episodes"] == 1 and len(load_frames(root)) == 6
     assert not (root / ".staging").exists()
-    from app.ui.page.record_panel import RecordPanel
+    from app.ui.page.record_panel import record_view
 
-    shown = RecordPanel(recorder, gate=None).view.text  # what every viewer's Record folder says
+    shown = record_view(recorder).text  # what every viewer's Record folder says
     assert "1 lost to a failed save" in shown and "UnicodeEncodeError" in shown
 
     recorder.dataset.__class__ = LeRobotWriter
@@ -125,7 +125,7 @@ def _snap_sample(image):
 def test_a_task_is_refused_with_the_reason(tmp_path, task, why):
     recorder = Recorder(LeRobotWriter(tmp_path / "ds"))
     with pytest.raises(InvalidInputError, match=why):
-        apply_record_command(recorder, {"action": "start", "task": task})
+        apply_record(recorder, record_from_json({"action": "start", "task": task}))
     assert not recorder.status.recording
     recorder.close()
 

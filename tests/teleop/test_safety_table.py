@@ -1,29 +1,35 @@
 """The safety table: every operator command × (in control / not in control / e-stop latched /
 deadman off), for a viewer and for an HTTP client, through ``TeleopSession.apply`` — the one
 entry the page, the API and the keyboard use — on the real session (controller, commander,
-mapper, arbiter), headless: no viser, no tornado."""
+mapper, arbiter, source, episode recorder), headless: no viser, no tornado."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
-from app.config import AppConfig, SourceConfig
+from app.config import DEFAULT_PROFILE, AppConfig, SourceConfig
 from app.errors import InvalidInputError, NotInControlError
+from app.geometry.profile import CalibrationProfile
+from app.record import LeRobotWriter, Recorder
 from app.seam.commands import (
     EStop,
     Home,
     HttpClient,
     PageViewer,
+    Record,
     ReleaseControl,
     ResetEStop,
+    SaveCalibration,
     SetEnabled,
     SetFramesToPick,
     SetMode,
     SetScale,
+    SwitchSource,
     TakeControl,
 )
 from app.sim import DemoSource
@@ -42,6 +48,12 @@ COMMANDS = {
     "mode": SetMode("continuous"),
     "N": SetFramesToPick(9),
     "K_s": SetScale(3.0),
+    "source": SwitchSource("browser"),
+    "record start": Record("start", "pick the cube"),
+    "record stop": Record("stop"),
+    "record discard": Record("discard"),
+    "save calibration": SaveCalibration(
+        replace(CalibrationProfile.load(DEFAULT_PROFILE), name="saved"), Path("saved.yaml")),
     "take control": TakeControl(),
     "release control": ReleaseControl(),
     "estop with enable, reset, home": (SetEnabled(True), Home(), ResetEStop(), EStop("the test")),
@@ -51,6 +63,12 @@ E_ON = {"estop": True, "enabled": False}
 """The e-stop latched and the deadman dropped."""
 FREE = {"held": False, "enabled": False}
 """Control given back: nobody holds it and the deadman dropped."""
+BROWSER = {"source": "browser"}
+ON, OFF = {"recording": True}, {"recording": False}
+RECORDING = ("record stop", "record discard")
+"""The commands whose cases start with an episode being recorded."""
+SAVED = {"profile": "saved", "written": True}
+"""The profile written and the pipeline switched to it."""
 
 TABLE = {
     # command:            in control,          not in control, e-stop latched,      deadman off
@@ -62,6 +80,11 @@ TABLE = {
     "mode":               ({"mode": "continuous"}, REFUSED,      {"mode": "continuous"}, {"mode": "continuous"}),
     "N":                  ({"frames_to_pick": 9}, REFUSED,       {"frames_to_pick": 9}, {"frames_to_pick": 9}),
     "K_s":                ({"scale": 3.0},       REFUSED,        {"scale": 3.0},      {"scale": 3.0}),
+    "source":             (BROWSER,              REFUSED,        BROWSER,             BROWSER),
+    "record start":       (ON,                   REFUSED,        ON,                  ON),
+    "record stop":        (OFF,                  REFUSED,        OFF,                 OFF),
+    "record discard":     (OFF,                  REFUSED,        OFF,                 OFF),
+    "save calibration":   (SAVED,                REFUSED,        SAVED,               SAVED),
     "take control":       ({},                   REFUSED,        {},                  {}),
     "release control":    (FREE,                 {},             FREE,                FREE),
     "estop with enable, reset, home": (E_ON,     REFUSED,        E_ON,                E_ON),
@@ -72,17 +95,27 @@ an HTTP client takes control with ``POST /api/control`` (below)."""
 
 
 @pytest.fixture(scope="module")
-def session():
-    return TeleopSession(AppConfig(), source=DemoSource(SourceConfig()))
+def session(tmp_path_factory):
+    session = TeleopSession(AppConfig(), source=DemoSource(SourceConfig()))
+    # what start() builds with --dataset, without starting the loop
+    session.episode_recorder = Recorder(LeRobotWriter(tmp_path_factory.mktemp("ds") / "ds"))
+    yield session
+    session.episode_recorder.close()
+    session.pipeline.source.stop()
 
 
-def _state(session) -> dict:
-    return {**session.rules.settings(), "held": session.arbiter.holder is not None}
+def _state(session, saved_to: Path | None = None) -> dict:
+    return {**session.rules.settings(), "held": session.arbiter.holder is not None,
+            "source": session.pipeline.source.name,
+            "recording": session.episode_recorder.status.recording,
+            "profile": session.mapper.profile.name,
+            "written": saved_to is not None and saved_to.exists()}
 
 
-def _prepare(session, condition: str, kind: str):
+def _prepare(session, condition: str, kind: str, name: str = ""):
     """Start state: control held by the sender ('viewer' #1 or an 'http' client) or, for
-    'not in control', by viewer #1 while viewer #2 / a stranger's token sends."""
+    'not in control', by viewer #1 while viewer #2 / a stranger's token sends; the demo
+    source; an episode being recorded for the commands that end one, else none."""
     holder = session.arbiter.holder
     if holder is not None:
         if holder.kind == "http":
@@ -90,6 +123,15 @@ def _prepare(session, condition: str, kind: str):
         else:
             session.arbiter.release_viewer(int(holder.ident), "the next case")
     session.controller.reset()
+    if session.mapper.profile.name == "saved":
+        session.switch_profile(CalibrationProfile.load(DEFAULT_PROFILE))
+    if session.pipeline.source.name != "demo":
+        session.switch_source("demo")
+    recorder = session.episode_recorder
+    if recorder.status.recording and name not in RECORDING:
+        recorder.discard()
+    elif not recorder.status.recording and name in RECORDING:
+        recorder.start("the test")
     session.teleop.set_mode("discrete")
     session.teleop.set_frames_to_pick(7)
     session.teleop.set_scale(2.0)
@@ -111,9 +153,13 @@ CASES = [(name, condition, kind) for name in COMMANDS for condition in CONDITION
 
 
 @pytest.mark.parametrize("name,condition,kind", CASES)
-def test_safety_table(session, name, condition, kind):
-    sender = _prepare(session, condition, kind)
-    before = _state(session)
+def test_safety_table(session, name, condition, kind, tmp_path):
+    sender = _prepare(session, condition, kind, name)
+    command, saved_to = COMMANDS[name], None
+    if isinstance(command, SaveCalibration):  # written into this case's own folder
+        command = replace(command, path=tmp_path / command.path)
+        saved_to = command.path
+    before = _state(session, saved_to)
     expected = TABLE[name][CONDITIONS.index(condition)]
     if kind == "http" and name == "take control":
         expected = InvalidInputError  # an HTTP client takes control with POST /api/control
@@ -121,11 +167,11 @@ def test_safety_table(session, name, condition, kind):
         expected = REFUSED            # a stranger's token holds nothing to give back
     if isinstance(expected, type):
         with pytest.raises(expected):
-            session.apply(COMMANDS[name], sender)
-        assert _state(session) == before, "a refused command changed something"
+            session.apply(command, sender)
+        assert _state(session, saved_to) == before, "a refused command changed something"
         return
-    session.apply(COMMANDS[name], sender)
-    assert _state(session) == {**before, **expected}
+    session.apply(command, sender)
+    assert _state(session, saved_to) == {**before, **expected}
 
 
 def test_the_table_covers_every_command_the_session_takes():
@@ -135,6 +181,27 @@ def test_the_table_covers_every_command_the_session_takes():
     declared = set(module.OperatorCommand.__args__)
     assert kinds == declared
     assert set(TABLE) == set(COMMANDS)
+
+
+@pytest.mark.parametrize("batch", [(SwitchSource("browser"), SetMode("continuous")),
+                                   (Record("start", "pick"), EStop("the test"))])
+def test_a_source_switch_or_a_recording_comes_alone(session, batch):
+    sender = _prepare(session, "in control", "viewer")
+    before = _state(session)
+    with pytest.raises(InvalidInputError, match="in a request of its own"):
+        session.apply(batch, sender)
+    assert _state(session) == before
+
+
+@pytest.mark.parametrize("command,message", [
+    (lambda: SwitchSource(""), "command 'source' must be a source spec"),
+    (lambda: SwitchSource(7), "command 'source' must be a source spec"),
+    (lambda: Record("erase"), "unknown record action 'erase'"),
+    (lambda: Record("start", None), "'start' needs 'task'"),
+])
+def test_a_hostile_source_or_record_never_becomes_a_command(command, message):
+    with pytest.raises(InvalidInputError, match=message):
+        command()
 
 
 def test_a_reset_leaves_the_robot_holding_until_enable(session):

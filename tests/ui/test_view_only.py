@@ -4,11 +4,15 @@ still refused by the control gate (real recorder, real arbiter and gate)."""
 
 from __future__ import annotations
 
+from contextlib import nullcontext
+
 import viser
 
+from app.config import AppConfig, SourceConfig
 from app.record import LeRobotWriter, Recorder
-from app.security.gate import ControlGate
-from app.teleop.control_arbiter import ControlArbiter, Controller
+from app.sim import DemoSource
+from app.teleop.control_arbiter import Controller
+from app.teleop.session import TeleopSession
 from app.ui.page.record_panel import RecordEnabled, RecordPanel, RecordView, record_enabled
 from app.ui.wizard.view_only import VEIL_TESTID, veil_html, veil_text
 
@@ -42,8 +46,10 @@ def test_record_widgets_follow_control_and_the_recording() -> None:
 
 def test_a_record_press_without_control_is_refused(tmp_path) -> None:
     recorder = Recorder(LeRobotWriter(tmp_path / "ds"))
-    arbiter = ControlArbiter(lease_s=60.0)
-    panel = RecordPanel(recorder, ControlGate(arbiter))
+    session = TeleopSession(AppConfig(), source=DemoSource(SourceConfig()))
+    session.episode_recorder = recorder       # what start() builds with --dataset
+    arbiter = session.arbiter
+    panel = RecordPanel(session, nullcontext())
     try:
         assert panel.view == RecordView("Not recording. Episodes saved this session: 0",
                                         False, True)
@@ -90,3 +96,14 @@ def test_a_viewer_without_control_is_sent_no_drag_gizmo() -> None:
             viewer.close()
     finally:
         app.stop()
+
+
+def test_every_control_is_disabled_together() -> None:
+    """``ControlHandles.all`` lists every field, so a viewer without control gets each
+    widget disabled (a field added to the dataclass and not to the list would stay live)."""
+    from dataclasses import fields
+
+    from app.ui.page.controls_panel import ControlHandles
+
+    handles = ControlHandles(*(object() for _ in fields(ControlHandles)))
+    assert handles.all() == [getattr(handles, f.name) for f in fields(ControlHandles)]

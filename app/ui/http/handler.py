@@ -24,11 +24,13 @@ if TYPE_CHECKING:
     from app.teleop.control_arbiter import ControlArbiter
     from app.teleop.loop import Pipeline
     from app.teleop.rules import CommandRules
+    from app.teleop.session import TeleopSession
 
 
 class ApiContext(Protocol):
     """What the handlers read of the server (:class:`app.ui.http.server.ApiServer`)."""
 
+    session: TeleopSession
     policy: WebPolicy
     gate: ControlGate
     pipeline: Pipeline

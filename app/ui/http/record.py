@@ -1,6 +1,7 @@
 """``/api/record``: ``GET`` the recording status (anyone), ``POST`` ``{"action":
 "start"|"stop"|"discard", "task": ...}`` as ``application/json`` (the controller's token
-only: :class:`app.security.gate.ControlGate` decides, as for ``/api/command``).
+only): a :class:`~app.seam.commands.Record` through ``TeleopSession.apply``, whose rules
+decide, as for ``/api/command``.
 
 The route's answers, as (HTTP status, JSON body); ``app.ui.http.server`` serves them.
 """
@@ -10,14 +11,19 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from app.errors import HandsFreeError, InvalidInputError
-from app.record.commands import apply_record_command
+from app.errors import HandsFreeError, InvalidInputError, NotInControlError
+from app.record.commands import record_from_json
+from app.seam.commands import HttpClient
 
 if TYPE_CHECKING:
     from app.record.recorder import Recorder
+    from app.teleop.session import TeleopSession
 
 Reply = tuple[int, dict[str, Any]]
 """An HTTP status and the JSON body to answer with."""
+
+NEEDS_TOKEN = ("recording needs the controller's token (POST /api/control, then "
+               "'Authorization: Bearer TOKEN')")
 
 
 def record_status(recorder: Recorder | None) -> Reply:
@@ -27,14 +33,17 @@ def record_status(recorder: Recorder | None) -> Reply:
     return 200, {"enabled": True, **recorder.status.to_json()}
 
 
-def record_request(recorder: Recorder | None, may: bool, read_body: Callable[[], Any]) -> Reply:
-    """``POST /api/record``: ``may`` is the control gate's verdict on the sender;
-    ``read_body`` parses the request's JSON (raising :class:`InvalidInputError`)."""
-    if not may:
-        return 403, {"error": "recording needs the controller's token (POST /api/control, "
-                              "then 'Authorization: Bearer TOKEN')"}
+def record_request(session: TeleopSession, sender: HttpClient,
+                   read_body: Callable[[], Any]) -> Reply:
+    """``POST /api/record`` from ``sender``: refused before its body is read unless it
+    holds control; ``read_body`` parses the request's JSON (raising
+    :class:`InvalidInputError`)."""
+    if not session.rules.may(sender):
+        return 403, {"error": NEEDS_TOKEN}
     try:
-        status = apply_record_command(recorder, read_body())
+        status = session.apply(record_from_json(read_body()), sender)
+    except NotInControlError:
+        return 403, {"error": NEEDS_TOKEN}
     except InvalidInputError as exc:
         return 400, {"error": str(exc)}
     except HandsFreeError as exc:

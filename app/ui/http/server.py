@@ -27,6 +27,7 @@ import asyncio
 import concurrent.futures
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import tornado.httpserver
@@ -37,18 +38,17 @@ import tornado.websocket
 from app.errors import EStopLatchedError, InvalidInputError, NotInControlError
 from app.seam.commands import HttpClient
 from app.security import limits, strict_json
-from app.security.gate import COMMAND, action_of
+from app.security.gate import action_of
 from app.security.image_header import ImageTooLargeError
 from app.security.policy import WebPolicy
 from app.security.tornado_guard import enforce
 from app.sources import PushSource
-from app.teleop.control_arbiter import ControlArbiter
-from app.teleop.loop import Pipeline
-from app.teleop.rules import CommandRules
+from app.teleop.session import TeleopSession
 from app.ui.commands import commands_from_json
 from app.ui.http.handler import ApiHandler, NotFound
 from app.ui.http.preview import preview_reply
 from app.ui.http.record import record_request, record_status
+from app.worker import Worker
 
 MAX_FRAME_BYTES = 8 * 1024 * 1024
 """Largest accepted frame upload in [bytes]."""
@@ -219,8 +219,7 @@ class _Record(ApiHandler):
         self.reply(*record_status(self.api.recorder))
 
     def post(self) -> None:
-        may = self.api.gate.http_may(self.token(), COMMAND)
-        self.reply(*record_request(self.api.recorder, may, self.json_body))
+        self.reply(*record_request(self.api.session, HttpClient(self.token()), self.json_body))
 
 
 class _Preview(ApiHandler):
@@ -239,36 +238,48 @@ class _Preview(ApiHandler):
         self.finish(body)
 
 
+@dataclass(frozen=True)
+class ApiBind:
+    """Where and how the API serves.
+
+    host, port: bind address and port (0: the OS chooses; see :attr:`ApiServer.port`).
+    policy: the Host / key / Origin checks every request goes through first.
+    viewer_url: the viser page's URL, shown by the capture page.
+    assets_dir: the ``frontend_assets`` folder.
+    """
+
+    host: str
+    port: int
+    policy: WebPolicy
+    viewer_url: str
+    assets_dir: Path
+
+
 class ApiServer:
     """The tornado server in its own thread.
 
-    pipeline: read for state and health.
-    controls: the session's command rules (who may, in which order; ``TeleopSession.rules``).
-    arbiter: who may command.
-    assets_dir: the ``frontend_assets`` folder.
-    host, port: bind address and port (0: the OS chooses; see :attr:`port` after start).
-    viewer_url: the viser page's URL, shown by the capture page.
-    lease_s: the arbiter's control lease in [s], told to a client that takes control.
-    policy: the Host / key / Origin checks every request goes through first.
-    recorder: the episode recorder ``/api/record`` drives (``app.record.Recorder``), or None.
+    session: what the routes read (its pipeline, arbiter, episode recorder, control lease)
+        and command (``TeleopSession.apply``: who may, in which order).
+    bind: where and how to serve.
     """
 
-    def __init__(self, pipeline: Pipeline, controls: CommandRules, arbiter: ControlArbiter,
-                 assets_dir: Path, host: str, port: int, viewer_url: str, lease_s: float,
-                 policy: WebPolicy, recorder=None) -> None:
-        self.policy = policy
-        self.gate = controls.gate
-        self.pipeline = pipeline
-        self.controls = controls
-        self.arbiter = arbiter
-        self.viewer_url = viewer_url
-        self.lease_s = lease_s
-        self.recorder = recorder
-        self._assets = assets_dir
-        self._host = host
-        self._port = port
+    def __init__(self, session: TeleopSession, bind: ApiBind) -> None:
+        self.session = session
+        self.policy = bind.policy
+        self.gate = session.gate
+        self.pipeline = session.pipeline
+        self.controls = session.rules
+        self.arbiter = session.arbiter
+        self.viewer_url = bind.viewer_url
+        self.lease_s = session.config.server.control_lease_s
+        self.recorder = session.episode_recorder
+        self._assets = bind.assets_dir
+        self._host = bind.host
+        self._port = bind.port
         self._loop: asyncio.AbstractEventLoop | None = None
-        self._thread: threading.Thread | None = None
+        self._sockets: list = []
+        self._ready = threading.Event()
+        self._worker = Worker("api-server", self._serve)
         self._server: tornado.httpserver.HTTPServer | None = None
         self._decoder = concurrent.futures.ThreadPoolExecutor(2, "frame-decode")
 
@@ -293,13 +304,14 @@ class ApiServer:
         sockets = tornado.netutil.bind_sockets(self._port, address=self._host,
                                                backlog=limits.API_BACKLOG)
         self._port = sockets[0].getsockname()[1]
-        ready = threading.Event()
-        self._thread = threading.Thread(target=self._serve, args=(sockets, ready),
-                                        name="api-server", daemon=True)
-        self._thread.start()
-        ready.wait(5.0)
+        self._sockets = sockets
+        self._worker.start()
+        self._ready.wait(5.0)
 
-    def _serve(self, sockets, ready: threading.Event) -> None:
+    def _serve(self) -> None:
+        """The worker's one step: serve until :meth:`stop` (then the worker ends)."""
+        self._worker.request_stop()  # one run: the loop below returns only when stopped
+        sockets, ready = self._sockets, self._ready
         loop = asyncio.new_event_loop()
         asyncio.set_event_loop(loop)
         self._loop = loop
@@ -340,6 +352,5 @@ class ApiServer:
             loop.stop()
 
         loop.call_soon_threadsafe(_halt)
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
+        self._worker.join(timeout_s=5.0)
         self._decoder.shutdown(wait=False, cancel_futures=True)

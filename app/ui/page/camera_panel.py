@@ -1,9 +1,11 @@
 """The camera panel's content: the HUD and honest empty states (what the page waits for
-and what to do about it), shared by every viewer; each viewer's own image and overlay
-switches are ``app.ui.page.camera_view``."""
+and what to do about it), shared by every viewer (:class:`CameraPanel`); each viewer's own
+image and overlay switches are ``app.ui.page.camera_view``; :class:`CameraViewPanel` is the
+page's panel of both."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import cv2
@@ -14,9 +16,13 @@ from app.geometry.mapper import HandMapper
 from app.seam.snapshot import GestureReport, StateSnapshot
 from app.security.page_text import md_text
 from app.sources import FrameSource, PushSource
-from app.ui.page.camera_view import CameraState
+from app.teleop.control_arbiter import ControlArbiter
+from app.ui.page.camera_overlays import OverlayOptions
+from app.ui.page.camera_view import PHONE_WIDTH_PX, CameraState, CameraView
 from app.ui.page.hud import Hud
 from app.ui.page.overlay_frames import OverlayFrames, encode_jpeg
+from app.ui.page.panel import PageSnapshot
+from app.ui.page.scene_image import WorkspaceImage
 
 _EMPTY_IMAGE_SIZE = (480, 360)
 
@@ -140,3 +146,84 @@ class CameraPanel:
             if self.errors.content != errors:
                 self.errors.content = errors
         return empty is None
+
+
+@dataclass(frozen=True)
+class CameraLinks:
+    """The capture page's address (``capture``) and the QR code's (``qr``), or None."""
+
+    capture: str | None = None
+    qr: str | None = None
+
+
+class ViewerCamera:
+    """One viewer's part of the camera panel: its :class:`CameraView` (``view``)."""
+
+    def __init__(self, panel: CameraViewPanel, view: CameraView, client_id: int) -> None:
+        self._panel = panel
+        self.view = view
+        self.client_id = client_id
+
+    def refresh(self, page: PageSnapshot) -> None:
+        """The shared switch follows control and the value in force; with a new snapshot,
+        the shared state and the frame with this viewer's overlays (else the empty
+        state's placeholder), each image drawn and sent only when its page shows it
+        (``CameraView.wanted``)."""
+        panel, view = self._panel, self.view
+        view.allow_shared(panel.arbiter.is_viewer_controller(self.client_id))
+        view.show_scene_image(panel.scene_image.visible)
+        if not page.new:
+            return
+        docked, phone = view.wanted(page.now_s)
+        jpeg = panel.image(page.snap, panel.content.width_px, view.options) if docked else None
+        phone_jpeg = panel.image(page.snap, PHONE_WIDTH_PX, view.options) if phone else None
+        view.show(panel.content.state, jpeg, phone_jpeg, page.now_s)
+
+
+class CameraViewPanel:
+    """The page's camera panel: the shared content (``content``: the HUD, built in the
+    current GUI container, and the empty states) and each viewer's docked view, phone
+    copy and *Show* switches.
+
+    content: the shared content; arbiter: who holds control (the shared switch);
+    show_container: where each viewer's *Show* switches go;
+    scene_image: the camera image on W, which the controller's switch shows or hides;
+    let: ``let(handle, action)`` of the control gate (the overlays anyone may switch);
+    width_px: width of the docked panel [px].
+    """
+
+    def __init__(self, content: CameraPanel, arbiter: ControlArbiter, show_container,
+                 scene_image: WorkspaceImage, let: Callable[[object, str], None],
+                 width_px: int) -> None:
+        self.content = content
+        self.arbiter = arbiter
+        self.scene_image = scene_image
+        self.links = CameraLinks()
+        self.live = False
+        """The newest snapshot shows a live frame of the running source."""
+        self._show_container = show_container
+        self._let = let
+        self._width_px = width_px
+
+    def build(self, client: viser.ClientHandle) -> ViewerCamera:
+        """Viewer ``client``'s camera view and *Show* switches."""
+        view = CameraView(client, self._show_container, self._width_px,
+                          self._scene_image_switched, self._let)
+        view.show_scene_image(self.scene_image.visible)
+        return ViewerCamera(self, view, client.client_id)
+
+    def _scene_image_switched(self, visible: bool) -> None:
+        self.scene_image.set_visible(visible)   # every viewer's switch follows
+
+    def image(self, snap: StateSnapshot, width_px: int, options: OverlayOptions) -> bytes | None:
+        """``snap``'s frame ``width_px`` wide with ``options``' overlays while live, else
+        the empty state's placeholder (each encoded once a tick for all viewers)."""
+        if self.live:
+            return self.content.frames.jpeg(snap, options, width_px)
+        return self.content.placeholder_jpeg(width_px)
+
+    def refresh(self, page: PageSnapshot) -> None:
+        """With a new snapshot: the shared state, the HUD and whether the frame is live."""
+        if page.new:
+            self.live = self.content.update(page.snap, page.source, self.links.capture,
+                                            self.links.qr, page.now_s)

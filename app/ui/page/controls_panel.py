@@ -5,22 +5,25 @@ Every viewer gets its own widgets (viser's per-client GUI), so a viewer who does
 control sees them disabled instead of being refused after the fact. A command that still
 arrives from a viewer without control (a race with a release) is refused with a
 notification and the widget snaps back. E-STOP and Take control live in the safety bar
-(``app.ui.page.safety_bar``).
+(``app.ui.page.safety_bar``). :class:`ControlsFolder` is the page's panel that builds each
+viewer's set. Every change goes to ``TeleopSession.apply`` (the source too:
+:class:`~app.seam.commands.SwitchSource`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import viser
 
 from app.errors import HandsFreeError
 from app.gestures.config import COMMANDER_MODES
-from app.seam.commands import PageViewer
-from app.teleop.rules import CommandRules
+from app.seam.commands import PageViewer, SwitchSource
+from app.teleop.session import TeleopSession
 from app.ui.commands import commands_from_json
+from app.ui.page.panel import PageSnapshot
+from app.ui.page.safety_bar import ENABLE_ORDER
 
 
 @dataclass
@@ -37,7 +40,8 @@ class ControlHandles:
 
     def all(self) -> list:
         """Every handle, in field order."""
-        return [getattr(self, f.name) for f in fields(self)]
+        return [self.enable, self.reset, self.home, self.mode, self.frames_to_pick, self.scale,
+                self.source]
 
 
 def add_enable(gui, enabled: bool, order: float) -> viser.GuiCheckboxHandle:
@@ -51,22 +55,20 @@ class ControlsPanel:
     """Builds one viewer's controls in the current GUI container.
 
     gui: that viewer's GUI (``client.gui``); client_id: the viewer.
-    controls: the session's command rules (``TeleopSession.rules``; its arbiter says who
-        may command).
+    session: what the commands go to (``TeleopSession.apply``; its arbiter says who may
+        command).
     sources: source specs offered in the dropdown (the current one first).
-    on_source: called with a spec when the controller picks another source; raises a
-        :class:`HandsFreeError` when it cannot be opened.
     enable: the viewer's Enable (deadman) checkbox, built in its safety bar
         (:func:`add_enable`), so it is on screen with E-STOP and Take control.
     """
 
-    def __init__(self, gui, client_id: int, controls: CommandRules, sources: tuple[str, ...],
-                 on_source: Callable[[str], None], enable: viser.GuiCheckboxHandle) -> None:
+    def __init__(self, gui, client_id: int, session: TeleopSession, sources: tuple[str, ...],
+                 enable: viser.GuiCheckboxHandle) -> None:
         self.client_id = client_id
-        self._controls = controls
-        self._arbiter = controls.arbiter
-        self._on_source = on_source
-        s = controls.settings()
+        self._session = session
+        self._controls = session.rules
+        self._arbiter = session.arbiter
+        s = self._controls.settings()
         self.handles = h = ControlHandles(
             enable=enable,
             reset=gui.add_button("Reset e-stop", hint="Clears a latched e-stop; moves nothing"),
@@ -95,29 +97,31 @@ class ControlsPanel:
         h.source.on_update(self._source)
         self._last_source = sources[0]
         self._enabled_for: bool | None = None
-        self._deadman_seen = bool(s["enabled"])
+        self._settings_seen = dict(s)
 
-    def refresh(self, source: str | None = None) -> None:
-        """Enable the widgets only while this viewer holds control; show ``source``; tick
-        or untick Enable as soon as the deadman changes on the server (an e-stop, a
-        release or the wizard drops it), not only after this viewer's next command."""
+    def refresh(self, page: PageSnapshot) -> None:
+        """Enable the widgets only while this viewer holds control; show the running
+        source; follow the settings as soon as they change on the server (an e-stop, a
+        release or the wizard drops the deadman; a new profile brings its K_s), not only
+        after this viewer's next command."""
         mine = self._arbiter.is_viewer_controller(self.client_id)
         if mine != self._enabled_for:
             for handle in self.handles.all():
                 handle.disabled = not mine
             self._enabled_for = mine
         h = self.handles
-        deadman = bool(self._controls.settings()["enabled"])
-        if deadman != self._deadman_seen:  # the server changed it (e-stop, release, wizard)
-            self._deadman_seen = deadman
-            h.enable.value = deadman  # type: ignore[misc]  # viser's handle types hide the value setter
-        if source is not None and source != self._last_source and source in h.source.options:
+        settings = self._controls.settings()
+        if settings != self._settings_seen:  # the server changed them
+            self.sync()
+        source = page.source_spec
+        if source != self._last_source and source in h.source.options:
             h.source.value = source  # type: ignore[misc]  # viser's handle types hide the value setter
             self._last_source = source
 
     def sync(self) -> None:
         """Put the widgets back to the settings in force."""
         s = self._controls.settings()
+        self._settings_seen = dict(s)
         h = self.handles
         h.enable.value = bool(s["enabled"])  # type: ignore[misc]  # viser's handle types hide the value setter
         h.mode.value = s["mode"]  # type: ignore[misc]  # viser's handle types hide the value setter
@@ -137,7 +141,7 @@ class ControlsPanel:
             self.sync()
             return
         try:
-            self._controls.apply(commands_from_json(body), PageViewer(event.client_id))
+            self._session.apply(commands_from_json(body), PageViewer(event.client_id))
         except HandsFreeError as exc:
             self._notify(event, "Command refused", str(exc))
         self.sync()
@@ -151,9 +155,34 @@ class ControlsPanel:
             h.source.value = self._last_source  # type: ignore[misc]  # viser's handle types hide the value setter
             return
         try:
-            self._on_source(h.source.value)
+            self._session.apply(SwitchSource(h.source.value), PageViewer(event.client_id))
         except HandsFreeError as exc:
             self._notify(event, "Source not available", str(exc))
             h.source.value = self._last_source  # type: ignore[misc]  # viser's handle types hide the value setter
             return
         self._last_source = h.source.value
+
+
+class ControlsFolder:
+    """The page's panel of controls: the *Controls* folder, built in the current GUI
+    container, with one :class:`ControlsPanel` per viewer in it (its Enable in the bar).
+
+    gui: the shared GUI (``server.gui``); session: what the commands go to;
+    sources: the source dropdown's choices (the current one first).
+    """
+
+    def __init__(self, gui, session: TeleopSession, sources: tuple[str, ...]) -> None:
+        self.folder = gui.add_folder("Controls")
+        self._session = session
+        self._sources = sources
+
+    def build(self, client: viser.ClientHandle) -> ControlsPanel:
+        """Viewer ``client``'s controls, in the folder; its Enable in its safety bar."""
+        enabled = bool(self._session.rules.settings()["enabled"])
+        enable = add_enable(client.gui, enabled, order=ENABLE_ORDER)
+        with self.folder:
+            return ControlsPanel(client.gui, client.client_id, self._session, self._sources,
+                                 enable)
+
+    def refresh(self, page: PageSnapshot) -> None:
+        """Nothing shared: each viewer's controls follow the tick."""

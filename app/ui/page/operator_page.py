@@ -1,28 +1,38 @@
-"""The operator's page as laid out: the safety bar on top of every viewer's panel, each
-viewer's camera view and overlay switches, the HUD, the per-viewer controls, and the live
-camera image on W in the 3-D scene.
+"""The operator's page as laid out: its panels (``app.ui.page.panel``), listed once, in
+page order, in :attr:`OperatorPage.panels`: the safety bar on top of every viewer's panel,
+each viewer's camera view with the HUD, the controls, the Record and Scene folders, the
+3-D scene (the live camera image on W in it) and the Calibration tab's veil.
 
-The UI thread calls :meth:`OperatorPage.update` with each snapshot; everything it draws
-comes from that snapshot, the arbiter and the live calibration.
+The UI thread calls :meth:`OperatorPage.refresh` with each tick's snapshot; everything
+drawn comes from that snapshot, the arbiter and the live calibration.
 """
 
 from __future__ import annotations
 
 import socket
-import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import viser
 
-from app.geometry.mapper import HandMapper
-from app.seam.snapshot import StateSnapshot
-from app.sources import FrameSource
-from app.teleop.control_arbiter import ControlArbiter
-from app.teleop.rules import CommandRules
-from app.ui.page.camera_panel import CameraPanel
+from app.teleop.session import TeleopSession
+from app.ui.page.camera_panel import CameraLinks, CameraPanel, CameraViewPanel
+from app.ui.page.controls_panel import ControlsFolder
+from app.ui.page.panel import PageSnapshot, Panel
+from app.ui.page.safety_bar import BarPanel
 from app.ui.page.scene import SceneView
 from app.ui.page.scene_image import WorkspaceImage
+from app.ui.page.scene_panel import PhysicsObjects, ScenePanel
 from app.ui.page.viewers import Viewers
+from app.ui.wizard.view_only import VeilPanel
+
+RECORDING_OFF = ("**Recording is off.** To record demonstrations, start the app with "
+                 "`handsfree serve --dataset DIR` (a LeRobot dataset; `--mcap FILE.mcap` "
+                 "records the whole session); a *Record* folder then shows here.")
+"""The Teleop tab's line where the *Record* folder would be, without --dataset / --mcap."""
+
+CAMERA_WIDTH_PX = 520
+"""Width of the camera view, docked left of the 3-D view [px]."""
 
 
 def lan_address() -> str | None:
@@ -36,47 +46,96 @@ def lan_address() -> str | None:
     return None if address.startswith("127.") else address
 
 
-class OperatorPage:
-    """Builds the Teleop tab's contents (inside the current container) and updates them.
+@dataclass(frozen=True)
+class PageContext:
+    """What the page is built from.
 
-    server: the viser server; scene: the 3-D scene; mapper: the live calibration;
-    size_m: W's size [m]; teleop: what commands act on; arbiter: who may command;
-    sources: the source dropdown's choices; on_source: switches the source;
-    estop: called with who pressed E-STOP.
-    camera_width_px: width of the camera view, docked left of the 3-D view [px].
-    let: ``let(handle, action)`` tells the control gate what a widget's press is (each
-        viewer's E-STOP, Space command and Take control button), or None.
+    server: the viser server; session: what the page shows and commands;
+    scene: the 3-D scene; teleop, calibration: the page's two tabs;
+    sources: the source dropdown's choices (the current one first);
+    let: ``let(handle, action)`` of the control gate (``app.security.viser_gate``): the
+        presses every viewer may make (E-STOP, Space, Take control, its own overlays);
+    scene_controls: the wizard's scene nodes that are controls (veiled per viewer).
     """
 
-    def __init__(self, server: viser.ViserServer, scene: SceneView, mapper: HandMapper,
-                 size_m: tuple[float, float], teleop: CommandRules,
-                 arbiter: ControlArbiter, sources: tuple[str, ...],
-                 on_source: Callable[[str], None], estop: Callable[[str], None],
-                 camera_width_px: int = 520, let=None) -> None:
-        self._scene = scene
-        self._mapper = mapper
-        self._size_m = size_m
+    server: viser.ViserServer
+    session: TeleopSession
+    scene: SceneView
+    teleop: viser.GuiTabHandle
+    calibration: viser.GuiTabHandle
+    sources: tuple[str, ...]
+    let: Callable[[object, str], None]
+    scene_controls: tuple[str, ...] = ()
+
+
+class OperatorPage:
+    """Builds the Teleop tab's contents (in ``ctx.teleop``) and the page's panels; no
+    viewer gets its parts before :meth:`open`."""
+
+    def __init__(self, ctx: PageContext) -> None:
+        server, session = ctx.server, ctx.session
         gui = server.gui
-        self.camera = CameraPanel(mapper, size_m)
-        self.camera.add_hud(gui)
-        self.controls_folder = gui.add_folder("Controls")
-        self.show_folder = gui.add_folder("Show", expand_by_default=False)
-        self.api_note = gui.add_markdown("")
+        self._session = session
+        self._size_m = session.robot_model.config.workspace.size_m
+        self.camera = CameraPanel(session.mapper, self._size_m)
+        with ctx.teleop:
+            self.camera.add_hud(gui)
+            controls = ControlsFolder(gui, session, ctx.sources)
+            self.controls_folder = controls.folder
+            self.show_folder = gui.add_folder("Show", expand_by_default=False)
+            self.api_note = gui.add_markdown("")
+            self.record_panel = self._record_panel(gui)
+            self.physics_panel = self._physics_panel(gui)
         self.scene_image = WorkspaceImage(server)
-        self.scene_image.set_geometry(mapper, size_m)
-        self.viewers = Viewers(server, self.controls_folder, teleop, arbiter, sources,
-                               on_source, estop, camera=self.camera,
-                               show_container=self.show_folder,
-                               camera_width_px=camera_width_px,
-                               on_scene_image=self.scene_image.set_visible, let=let)
-        self.gripper = server.scene.add_icosphere("/gripper_state", radius=0.022,
-                                                  color=(200, 200, 200), opacity=0.6)
-        self.gripper_label = server.scene.add_label("/gripper_state/label", "gripper open",
-                                                    position=(0.0, 0.0, 0.05))
-        self._gripper_closed: bool | None = None
+        self.scene_image.set_geometry(session.mapper, self._size_m)
+        self.camera_views = CameraViewPanel(self.camera, session.arbiter, self.show_folder,
+                                            self.scene_image, ctx.let, CAMERA_WIDTH_PX)
+        self.scene = ScenePanel(server, ctx.scene, self.scene_image, self.camera_views)
+        self.physics_view = self._physics_view(server)
+        self.panels: tuple[Panel, ...] = tuple(panel for panel in (
+            BarPanel(session, ctx.let),
+            self.camera_views,
+            controls,
+            self.record_panel,
+            self.physics_panel,
+            self.physics_view,
+            self.scene,
+            VeilPanel(ctx.calibration, session.arbiter, ctx.scene_controls),
+        ) if panel is not None)
+        """Every panel of the page, in page order (the UI thread refreshes them so)."""
+        self.viewers = Viewers(server, self.panels)
         self.capture_url: str | None = None
         self.qr_url: str | None = None
-        self._last_frame = -1
+
+    def _record_panel(self, gui):
+        """With --dataset / --mcap the *Record* folder, else a line saying how to record."""
+        if self._session.episode_recorder is None:
+            gui.add_markdown(RECORDING_OFF)
+            return None
+        from app.ui.page.record_panel import RecordPanel
+
+        return RecordPanel(self._session, gui.add_folder("Record"))
+
+    def _physics_panel(self, gui):
+        """With ``--bridge mujoco``: the *Scene* folder."""
+        if self._session.physics is None:
+            return None
+        from app.ui.page.physics_panel import PhysicsPanel
+
+        return PhysicsPanel(self._session, gui.add_folder("Scene"))
+
+    def _physics_view(self, server: viser.ViserServer) -> PhysicsObjects | None:
+        """With ``--bridge mujoco``: the scene's objects in the 3-D view."""
+        physics = self._session.physics
+        if physics is None:
+            return None
+        from app.ui.page.physics_panel import PhysicsSceneView
+
+        return PhysicsObjects(PhysicsSceneView(server, physics.world.scene), physics.state)
+
+    def open(self) -> None:
+        """Give every viewer, connected now or later, its parts of every panel."""
+        self.viewers.open()
 
     def set_api(self, api_url: str, exposed_port: int | None, key_query: str = "") -> None:
         """Link the capture page (``key_query``: ``?key=…`` when the server needs its
@@ -87,30 +146,12 @@ class OperatorPage:
                                  f"[{api_url}]({self.capture_url})")
         lan = lan_address() if exposed_port is not None else None
         self.qr_url = None if lan is None else f"http://{lan}:{exposed_port}/{key_query}"
+        self.camera_views.links = CameraLinks(self.capture_url, self.qr_url)
 
     def set_geometry(self) -> None:
         """Redraw what depends on the calibration (after a profile switch or K_s change)."""
-        self.scene_image.set_geometry(self._mapper, self._size_m)
-        self._last_frame = -1
+        self.scene.set_geometry(self._session.mapper, self._size_m)
 
-    def update(self, snap: StateSnapshot, source: FrameSource, source_spec: str,
-               new_snapshot: bool) -> None:
-        """Show ``snap`` (of ``source``): the bars and controls every call, the camera
-        and the W image when the snapshot is new."""
-        self.viewers.refresh(snap.robot, source_spec)
-        self.gripper.position = snap.robot.tool_R
-        if not new_snapshot:
-            return
-        closed = snap.gesture.gripper_closed
-        if closed != self._gripper_closed:
-            self._gripper_closed = closed
-            self.gripper.color = (230, 120, 20) if closed else (200, 200, 200)
-            self.gripper_label.text = "gripper closed" if closed else "gripper open"
-        live = self.camera.update(snap, source, self.capture_url, self.qr_url,
-                                  time.monotonic())
-        self.viewers.show_camera(snap, live)
-        frame = snap.frame
-        if live and frame is not None and frame.index != self._last_frame:
-            self._last_frame = frame.index
-            self.scene_image.show(frame.image_bgr)
-            self.scene_image.show_in_frustum(self._scene.handles.frustum, frame.image_bgr)
+    def refresh(self, page: PageSnapshot) -> None:
+        """Every panel, then every viewer's parts, from ``page``."""
+        self.viewers.refresh(page)

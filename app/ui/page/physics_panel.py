@@ -10,6 +10,7 @@ refuses it for others before any callback, and the callback asks again).
 
 from __future__ import annotations
 
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 
 import mujoco
@@ -17,7 +18,8 @@ import numpy as np
 import viser
 
 from app.physics.world import PhysicsState
-from app.security.gate import COMMAND, ControlGate
+from app.security.gate import COMMAND
+from app.ui.page.panel import PageSnapshot
 
 _GRASPED_RGB = (40, 200, 80)
 
@@ -148,7 +150,7 @@ class SceneControls:
         self._shown = panel.view.text
         self._enabled = False
 
-    def refresh(self) -> None:
+    def refresh(self, page: PageSnapshot) -> None:
         """Show the panel's text; enable *New episode* for the viewer in control."""
         view = self._panel.view
         if view.text != self._shown:
@@ -161,21 +163,25 @@ class SceneControls:
 
 
 class PhysicsPanel:
-    """The Scene folder's logic shared by every viewer's :class:`SceneControls`.
+    """The page's Scene folder panel: the logic shared by every viewer's
+    :class:`SceneControls`, built in ``container``.
 
-    session: the :class:`app.teleop.session.TeleopSession` (its ``physics`` and
-    ``pick_place``); gate: who may start a new episode.
+    session: the :class:`app.teleop.session.TeleopSession` (its ``physics``,
+    ``pick_place`` and ``gate``: who may start a new episode).
+    container: where each viewer's widgets go (the shared *Scene* folder).
     """
 
-    def __init__(self, session, gate: ControlGate) -> None:
+    def __init__(self, session, container: AbstractContextManager) -> None:
         self._session = session
-        self.gate = gate
+        self._container = container
+        self.gate = session.gate
         self.task = session.physics.world.scene.config.task
         self.view = self._view()
 
-    def controls(self, client: viser.ClientHandle) -> SceneControls:
-        """Viewer ``client``'s widgets, built in the current GUI container."""
-        return SceneControls(client.gui, client.client_id, self)
+    def build(self, client: viser.ClientHandle) -> SceneControls:
+        """Viewer ``client``'s widgets, in the Scene folder."""
+        with self._container:
+            return SceneControls(client.gui, client.client_id, self)
 
     def new_episode(self, event: viser.GuiEvent) -> None:
         """Reset the scene for the viewer in control."""
@@ -186,7 +192,7 @@ class PhysicsPanel:
             return
         self._session.new_episode()
 
-    def refresh(self) -> None:
+    def refresh(self, page: PageSnapshot) -> None:
         """Read the physics state into :attr:`view` (the UI loop, before the viewers)."""
         self.view = self._view()
 

@@ -5,20 +5,22 @@ Every viewer gets its own set (viser's per-client GUI, built inside the shared *
 folder by :class:`app.ui.page.viewers.Viewers`), drawn disabled unless that viewer holds
 control, so a viewer learns it may not record before pressing anything. A press that
 still arrives from a viewer without control (a race with a release) is refused twice:
-:class:`app.security.viser_gate.ViserGate` keeps it from any callback, and each callback
-asks the same :class:`~app.security.gate.ControlGate` again.
+:class:`app.security.viser_gate.ViserGate` keeps it from any callback, and each press is a
+:class:`~app.seam.commands.Record` through ``TeleopSession.apply``, whose rules ask again.
 """
 
 from __future__ import annotations
 
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 
 import viser
 
-from app.errors import HandsFreeError
-from app.record.commands import apply_record_command
-from app.security.gate import COMMAND, ControlGate
+from app.errors import ConfigError, HandsFreeError, NotInControlError
+from app.seam.commands import PageViewer, Record
 from app.security.page_text import md_text
+from app.teleop.session import TeleopSession
+from app.ui.page.panel import PageSnapshot
 
 
 @dataclass(frozen=True)
@@ -79,15 +81,19 @@ class RecordControls:
         self.record.on_click(lambda e: panel.act(e, "start", self.task.value))
         self.stop.on_click(lambda e: panel.act(e, "stop"))
         self.discard.on_click(lambda e: panel.act(e, "discard"))
-        self.refresh()
+        self.show()
 
-    def refresh(self) -> None:
+    def refresh(self, page: PageSnapshot) -> None:
+        """Follow the panel's status (read once a tick for every viewer)."""
+        self.show()
+
+    def show(self) -> None:
         """Show the panel's status; enable what this viewer may use (sends only changes)."""
         view = self._panel.view
         if view.text != self._shown_text:
             self.status.content = view.text
             self._shown_text = view.text
-        enabled = record_enabled(view, self._panel.gate.viewer_may(self.client_id, COMMAND))
+        enabled = record_enabled(view, self._panel.may(self.client_id))
         if enabled != self._enabled:
             self.task.disabled = not enabled.task
             self.record.disabled = not enabled.record
@@ -96,59 +102,77 @@ class RecordControls:
 
 
 class RecordPanel:
-    """The recording logic shared by every viewer's :class:`RecordControls`.
+    """The page's panel of recording controls: the logic shared by every viewer's
+    :class:`RecordControls`, built in ``container``.
 
-    recorder: the episode recorder (``app.record.Recorder``); gate: who may record.
+    session: the session with its episode recorder (``--dataset`` / ``--mcap``), which the
+        presses go to (``TeleopSession.apply``).
+    container: where each viewer's widgets go (the shared *Record* folder).
     """
 
-    def __init__(self, recorder, gate: ControlGate) -> None:
+    def __init__(self, session: TeleopSession, container: AbstractContextManager) -> None:
+        recorder = session.episode_recorder
+        if recorder is None:
+            raise ConfigError("the Record folder needs the episode recorder: start the "
+                              "session with --dataset or --mcap first")
+        self._session = session
         self._recorder = recorder
-        self.gate = gate
+        self._container = container
         self._mcap = "" if recorder.mcap is None else f"Session → {md_text(recorder.mcap.path)}. "
-        self.view = self._view()
+        self.view = record_view(recorder, self._mcap)
 
-    def controls(self, client: viser.ClientHandle) -> RecordControls:
-        """Viewer ``client``'s widgets, built in the current GUI container."""
-        return RecordControls(client.gui, client.client_id, self)
+    def build(self, client: viser.ClientHandle) -> RecordControls:
+        """Viewer ``client``'s widgets, in the Record folder."""
+        with self._container:
+            return RecordControls(client.gui, client.client_id, self)
+
+    def may(self, client_id: int | None) -> bool:
+        """Whether viewer ``client_id`` may record now."""
+        return self._session.rules.may(PageViewer(client_id))
 
     def act(self, event: viser.GuiEvent, action: str, task: str = "") -> None:
         """Run ``action`` (``start`` with ``task``, ``stop``, ``discard``) for the viewer
         that pressed it, when it holds control."""
-        if not self.gate.viewer_may(event.client_id, COMMAND):
+        if not self.may(event.client_id):
             self._notify(event, "View only", "Take control to record episodes.")
             return
-        body = {"action": action, **({"task": task} if action == "start" else {})}
         try:
-            apply_record_command(self._recorder, body)
+            self._session.apply(Record(action, task if action == "start" else ""),
+                                PageViewer(event.client_id))
+        except NotInControlError:          # control went meanwhile
+            self._notify(event, "View only", "Take control to record episodes.")
+            return
         except HandsFreeError as exc:
             self._notify(event, "Recording", str(exc))
-        self.refresh()
+        self.view = record_view(self._recorder, self._mcap)
 
     @staticmethod
     def _notify(event: viser.GuiEvent, title: str, body: str) -> None:
         if event.client is not None:
             event.client.add_notification(title, body, auto_close_seconds=4.0, color="red")
 
-    def refresh(self) -> None:
-        """Read the recorder's status into :attr:`view` (call from the UI loop, before
-        the viewers' refresh)."""
-        self.view = self._view()
+    def refresh(self, page: PageSnapshot) -> None:
+        """Read the recorder's status into :attr:`view` (before the viewers' parts)."""
+        self.view = record_view(self._recorder, self._mcap)
 
-    def _view(self) -> RecordView:
-        s = self._recorder.status
-        episodes = self._recorder.dataset is not None
-        if s.recording:
-            text = self._mcap + (f"**● Recording episode {s.episode_index}** "
-                                 f"({s.elapsed_s():.1f} s, {s.frames} frames): {md_text(s.task)}")
-        elif not episodes:
-            text = self._mcap
-        else:
-            text = f"Not recording. Episodes saved this session: {s.saved}"
-            if s.failed:
-                text += f"; **{s.failed} lost to a failed save**"
-        if s.dropped:
-            text += (f"\n\n**{s.dropped} frames dropped from the recording** (the writer fell "
-                     "behind; the robot was not slowed)")
-        if s.last_error:
-            text += f"\n\n{md_text(s.last_error)}"
-        return RecordView(text, bool(s.recording), episodes)
+
+def record_view(recorder, mcap: str = "") -> RecordView:
+    """What the Record folder shows for ``recorder``'s status (``mcap``: the line naming
+    the session's MCAP file, or "")."""
+    s = recorder.status
+    episodes = recorder.dataset is not None
+    if s.recording:
+        text = mcap + (f"**● Recording episode {s.episode_index}** "
+                       f"({s.elapsed_s():.1f} s, {s.frames} frames): {md_text(s.task)}")
+    elif not episodes:
+        text = mcap
+    else:
+        text = f"Not recording. Episodes saved this session: {s.saved}"
+        if s.failed:
+            text += f"; **{s.failed} lost to a failed save**"
+    if s.dropped:
+        text += (f"\n\n**{s.dropped} frames dropped from the recording** (the writer fell "
+                 "behind; the robot was not slowed)")
+    if s.last_error:
+        text += f"\n\n{md_text(s.last_error)}"
+    return RecordView(text, bool(s.recording), episodes)

@@ -9,21 +9,28 @@ said (a toggle pressed twice in quick succession gave control back and took it a
 Every row has a fixed height, so nothing above or inside the bar rewraps and E-STOP never
 moves; :mod:`app.ui.page.bar_style` pins the rows on screen.
 
-The bar shows the control arbiter's state; its E-STOP goes to ``TeleopSession.apply``.
+The bar shows the control arbiter's state; its E-STOP, Take and Release control go to
+``TeleopSession.apply``. :class:`BarPanel` is the page's panel that builds each bar.
 The rules of who may command live in :mod:`app.teleop.rules` and the arbiter, not here.
 """
 
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import viser
 
+from app.errors import NotInControlError
+from app.seam.commands import EStop, PageViewer, ReleaseControl, TakeControl
 from app.seam.snapshot import RobotView
+from app.security.gate import ESTOP, RELEASE_CONTROL, TAKE_CONTROL
 from app.security.page_text import html_text
-from app.teleop.control_arbiter import ControlArbiter, Controller, ControlRequest
+from app.teleop.control_arbiter import Controller, ControlRequest
+from app.teleop.session import TeleopSession
 from app.ui.page.bar_style import CHIP_ROW_PX, CONTROL_ROW_PX, bar_stylesheet
+from app.ui.page.panel import PageSnapshot
 
 BAR_ORDER = -100.0
 """GUI order of the bar's first row: below every default order, so it is the panel's top."""
@@ -112,15 +119,14 @@ class SafetyBar:
     """One viewer's safety bar, built at the top of its panel.
 
     client: the viewer.
-    arbiter: who holds control.
-    estop: called with who pressed it ("viewer #3") when this viewer presses E-STOP or
-        Space.
+    session: what its presses go to (``TeleopSession.apply``) and who holds control.
     """
 
-    def __init__(self, client: viser.ClientHandle, arbiter: ControlArbiter, estop) -> None:
+    def __init__(self, client: viser.ClientHandle, session: TeleopSession) -> None:
         self.client_id = client.client_id
-        self._arbiter = arbiter
-        self._estop = estop
+        self._session = session
+        self._arbiter = session.arbiter
+        self._sender = PageViewer(client.client_id)
         gui = client.gui
         self.style = gui.add_html(bar_stylesheet(), order=BAR_ORDER - 1)
         self.estop_button = gui.add_button(
@@ -144,18 +150,24 @@ class SafetyBar:
         self._shown: BarState | None = None
 
     def _press(self) -> None:
-        self._estop(f"viewer #{self.client_id}")
+        self._session.apply(EStop(f"viewer #{self.client_id}"), self._sender)
 
     def _take(self) -> None:
         """Take control, or ask for it while someone else holds it. Never a toggle: a
         second press that arrives after the label changed does not undo the first."""
-        if not self._arbiter.take_viewer(self.client_id):
+        try:
+            self._session.apply(TakeControl(), self._sender)
+        except NotInControlError:
             self._arbiter.request_viewer(self.client_id)
 
     def _release(self) -> None:
-        self._arbiter.release_viewer(self.client_id, f"viewer #{self.client_id} let go")
+        self._session.apply(ReleaseControl(), self._sender)
 
-    def refresh(self, robot: RobotView) -> BarState:
+    def refresh(self, page: PageSnapshot) -> None:
+        """Show the tick's robot and the arbiter's controller."""
+        self.show(page.snap.robot)
+
+    def show(self, robot: RobotView) -> BarState:
         """Show ``robot`` and the arbiter's controller; sends only what changed."""
         state = bar_state(robot, self._arbiter.holder, self.client_id, self._arbiter.request)
         old = self._shown
@@ -169,3 +181,27 @@ class SafetyBar:
             self.release.visible = state.in_control
         self._shown = state
         return state
+
+
+class BarPanel:
+    """The page's panel of safety bars: one :class:`SafetyBar` per viewer.
+
+    session: what the bars' presses go to.
+    let: ``let(handle, action)`` of the control gate (``app.security.viser_gate``): each
+        bar's E-STOP, Space key, Take and Release control are let through for anyone.
+    """
+
+    def __init__(self, session: TeleopSession, let: Callable[[object, str], None]) -> None:
+        self._session = session
+        self._let = let
+
+    def build(self, client: viser.ClientHandle) -> SafetyBar:
+        """Viewer ``client``'s bar, at the top of its panel."""
+        bar = SafetyBar(client, self._session)
+        for handle, action in ((bar.estop_button, ESTOP), (bar.hotkey, ESTOP),
+                               (bar.take, TAKE_CONTROL), (bar.release, RELEASE_CONTROL)):
+            self._let(handle, action)
+        return bar
+
+    def refresh(self, page: PageSnapshot) -> None:
+        """Nothing shared: each bar follows the tick."""

@@ -9,12 +9,14 @@ GUI; tests do the same with their own frame callable.
 Use::
 
     with tab:                          # any viser GUI container
-        wizard = CalibrationWizard(server, source.latest, tool=ControllerTool(controller),
-                                   get_profile=lambda: mapper.profile,
-                                   on_save=switch_profile,   # e.g. mapper.profile = p
-                                   profile_dir=Path("calibration"),
-                                   markers_w=default_markers_w(workspace.size_m),
-                                   T_robot_workspace_shown=workspace.T_robot_workspace)
+        wizard = CalibrationWizard(
+            server,
+            WizardLinks(source.latest, ControllerTool(controller),
+                        get_profile=lambda: mapper.profile,
+                        on_save=save_profile,   # (profile, path, client_id): write, switch
+                        profile_dir=Path("calibration")),
+            WizardWorkspace(default_markers_w(workspace.size_m),
+                            T_robot_workspace_shown=workspace.T_robot_workspace))
     ...
     wizard.close()
 """
@@ -22,9 +24,7 @@ Use::
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -33,16 +33,15 @@ import viser
 from app.geometry.board import Board
 from app.geometry.camera import CameraCalibrationConfig
 from app.geometry.master import WorkspaceMaster
-from app.geometry.profile import CalibrationProfile
-from app.robot.tool_links import ToolLink
+from app.sources import ScriptedFrame
 from app.ui.wizard.camera import CameraStep
 from app.ui.wizard.demo import DemoBoardSwitches
-from app.ui.wizard.demo_board import DemoBoard
 from app.ui.wizard.jog import JogControls
 from app.ui.wizard.plane import PlaneStep
 from app.ui.wizard.robot import RobotStep
 from app.ui.wizard.save import SaveStep
-from app.ui.wizard.state import FrameGetter, WizardDraft, frame_image
+from app.ui.wizard.state import WizardDraft, WizardLinks, WizardWorkspace, frame_image
+from app.worker import Worker
 
 STEP_TITLES = (CameraStep.title, PlaneStep.title, RobotStep.title, SaveStep.title)
 
@@ -56,6 +55,9 @@ class WizardConfig:
     folder_label: label of the wizard's GUI folder.
     profile_name: default name of the profile to save.
     camera: thresholds of the camera calibration (``min_views`` …).
+    board: the board selected at start (None: the default).
+    master: the printed workspace master step 2 can use instead of the board (None: the
+        paper's 13 markers).
     """
 
     rate_hz: float = 4.0
@@ -63,6 +65,8 @@ class WizardConfig:
     folder_label: str = "Calibration wizard"
     profile_name: str = "my_setup"
     camera: CameraCalibrationConfig = CameraCalibrationConfig()
+    board: Board | None = None
+    master: WorkspaceMaster | None = None
 
 
 @dataclass
@@ -76,7 +80,7 @@ class WizardGui:
 
 def _hand_from_frame(item) -> np.ndarray | None:
     """Keypoints (21, 2) [px] of the first hand a frame carries (the demo's), else None."""
-    hands = getattr(item, "hands", None)
+    hands = item.hands if isinstance(item, ScriptedFrame) else ()
     if hands:
         return np.asarray(hands[0].keypoints_px, dtype=np.float64)
     return None
@@ -85,77 +89,45 @@ def _hand_from_frame(item) -> np.ndarray | None:
 class CalibrationWizard:
     """The wizard, mounted in ``server``'s GUI (inside the caller's current GUI container).
 
-    get_frame: returns the newest camera image (BGR array or :class:`app.types.Frame`).
-    tool: the robot's tool (:class:`~app.robot.tool_links.ControllerTool` for the app's
-        simulated arm, :class:`~app.sim.tool.SimTool` for a stand-alone one,
-        :class:`~app.robot.tool_links.JointStateTool` for a real arm jogged by hand), or
-        None when no robot is connected.
-    get_profile: returns the profile the pipeline uses now (None when it has none).
-    on_save: called with the saved profile; must switch the running pipeline to it.
-    profile_dir: folder profiles are saved to (``<name>.yaml``).
-    markers_w: (M, 2) markers of the robot workspace W in [m].
-    T_robot_workspace_shown: (4, 4) where W's markers are drawn in the scene (see
-        :class:`~app.ui.wizard.robot.RobotStep`).
-    get_hand_px: returns the operator's hand keypoints (21, 2) [px] for the live H → W
-        preview; by default taken from frames that carry hands (the demo's).
-    on_preview: called with the draft profile whenever K_s / rotation / offset change.
-    on_step: called with the step index (0 Camera … 3 Save) whenever a step opens, e.g. to
-        pause teleoperation while the Robot step (index 2) moves the arm.
-    board: the board selected at start.
-    master: the printed workspace master step 2 can use instead of the board (the
-        paper's 13 markers by default).
-    scene_root: scene node whose frame is the robot frame R.
-    demo_board: on the demo source, what draws a board into its image: steps 1 and 2 then
-        show switches that hold one up to the camera / lay one on the table.
+    links: how it reaches the app (the frames, the tool, the active profile, what to do on
+        save: :class:`~app.ui.wizard.state.WizardLinks`).
+    workspace: W's markers, where they are drawn and W's size
+        (:class:`~app.ui.wizard.state.WizardWorkspace`).
+    config: its settings (the live view's rate, the board, …).
     """
 
-    def __init__(self, server: viser.ViserServer, get_frame: FrameGetter, *,
-                 tool: ToolLink | None, get_profile: Callable[[], CalibrationProfile | None],
-                 on_save: Callable[[CalibrationProfile], None] | None, profile_dir: Path,
-                 markers_w: np.ndarray,
-                 T_robot_workspace_shown: np.ndarray | None = None,
-                 get_hand_px: Callable[[], np.ndarray | None] | None = None,
-                 on_preview: Callable[[CalibrationProfile], None] | None = None,
-                 on_step: Callable[[int], None] | None = None,
-                 board: Board | None = None, master: WorkspaceMaster | None = None,
-                 scene_root: str = "/calibration",
-                 config: WizardConfig | None = None,
-                 workspace_size_m: tuple[float, float] | None = None,
-                 demo_board: DemoBoard | None = None) -> None:
-        self.config = config or WizardConfig()
+    def __init__(self, server: viser.ViserServer, links: WizardLinks,
+                 workspace: WizardWorkspace, config: WizardConfig | None = None) -> None:
+        self.config = config = config or WizardConfig()
         self._server = server
-        self._get_frame = get_frame
-        self._get_profile = get_profile
-        self._get_hand_px = get_hand_px
-        self._on_step = on_step
+        self._get_frame = links.get_frame
+        self._get_profile = links.get_profile
+        self._get_hand_px = links.get_hand_px
+        self._on_step = links.on_step
         self.draft = WizardDraft()
         # Every scene node of the wizard hangs below this frame (identity: R), so that
         # close() takes them all away.
-        self._scene_frame = server.scene.add_frame(scene_root, show_axes=False)
+        self._scene_frame = server.scene.add_frame(workspace.scene_root, show_axes=False)
         gui = server.gui
-        folder = gui.add_folder(self.config.folder_label)
+        folder = gui.add_folder(config.folder_label)
+        tool, shown = links.tool, workspace.T_robot_workspace_shown
         with folder:
             steps = gui.add_button_group("Step", STEP_TITLES)
             live = gui.add_image(np.zeros((48, 64, 3), np.uint8), label="Live view",
                                  format="jpeg", jpeg_quality=80)
-            self.camera = CameraStep(server, self.draft, get_frame, config=self.config.camera,
-                                     board=board)
-            self.plane = PlaneStep(server, self.draft, get_frame, self._camera_for_plane,
-                                   master=master, reference_plane=self._last_plane)
-            self.robot = RobotStep(server, self.draft, tool, markers_w,
-                                   T_robot_workspace_shown=T_robot_workspace_shown,
-                                   scene_root=scene_root)
+            self.camera = CameraStep(server, self.draft, links.get_frame, config=config.camera,
+                                     board=config.board)
+            self.plane = PlaneStep(server, self.draft, links.get_frame, self._camera_for_plane,
+                                   master=config.master, reference_plane=self._last_plane)
+            self.robot = RobotStep(server, self.draft, tool, workspace.markers_w,
+                                   T_robot_workspace_shown=shown,
+                                   scene_root=workspace.scene_root)
             self.jog = None
-            if tool is not None and tool.can_move and T_robot_workspace_shown is not None:
-                self.jog = JogControls(server, self.robot, T_robot_workspace_shown)
-            self.save = SaveStep(server, self.draft, profile_dir, get_profile, on_save,
-                                 on_preview, scene_root=scene_root,
-                                 default_name=self.config.profile_name,
-                                 centre_w=(np.min(markers_w, axis=0)
-                                           + np.max(markers_w, axis=0)) / 2
-                                 if workspace_size_m is None
-                                 else np.asarray(workspace_size_m, float) / 2,
-                                 workspace_size_m=workspace_size_m)
+            if tool is not None and tool.can_move and shown is not None:
+                self.jog = JogControls(server, self.robot, shown)
+            self.save = SaveStep(server, self.draft, links, workspace,
+                                 default_name=config.profile_name)
+            demo_board = links.demo_board
             self.demo = None if demo_board is None else DemoBoardSwitches(
                 server, demo_board, self.camera, self.plane, lambda: self.draft.board)
         self.gui = WizardGui(folder, steps, live)
@@ -163,12 +135,11 @@ class CalibrationWizard:
             self.camera, self.plane, self.robot, self.save)
         self.step = 0
         self._lock = threading.Lock()
+        self._live = Worker("calibration-wizard", self.refresh, period_s=1.0 / config.rate_hz,
+                            on_error=self._live_failed)
         steps.on_click(lambda event: self.show_step(STEP_TITLES.index(event.target.value)))
         self.show_step(0)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="calibration-wizard",
-                                        daemon=True)
-        self._thread.start()
+        self._live.start()
 
     def _last_plane(self):
         """The last table plane: this session's, else the active profile's, else None."""
@@ -225,17 +196,12 @@ class CalibrationWizard:
                                    interpolation=cv2.INTER_AREA)
             self.gui.live.image = image[:, :, ::-1]
 
-    def _run(self) -> None:
-        period = 1.0 / self.config.rate_hz
-        while not self._stop.wait(period):
-            try:
-                self.refresh()
-            except Exception as exc:  # noqa: BLE001 - a live-view glitch must not kill the loop
-                self._steps[self.step].message.error(f"live view failed: {exc}")
+    def _live_failed(self, exc: Exception) -> None:
+        """A live-view glitch: the open step says so, and the view goes on."""
+        self._steps[self.step].message.error(f"live view failed: {exc}")
 
     def close(self) -> None:
         """Stop the live view and remove the wizard's GUI and scene nodes."""
-        self._stop.set()
-        self._thread.join(timeout=2.0)
+        self._live.stop(timeout_s=2.0)
         self.gui.folder.remove()
         self._scene_frame.remove()

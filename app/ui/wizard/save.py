@@ -5,9 +5,11 @@ map of the active profile is replaced by the similarity once edited); every chan
 redraws the operator's hand mapped through the draft chain into the scene, so the user
 sees where the hand would drive the robot before committing. Save assembles the
 profile from this session's steps (falling back to the active profile for a step not
-redone), writes it atomically with a ``.bak`` of the previous file
-(:meth:`CalibrationProfile.save`) and hands it to ``on_save`` so the running pipeline
-switches to it. Nothing is written before Save.
+redone) and hands it to ``on_save``, which writes it atomically with a ``.bak`` of the
+previous file (:meth:`CalibrationProfile.save`) and switches the running pipeline to it
+(in the app a ``SaveCalibration`` through ``TeleopSession.apply``: only the viewer in
+control may); without ``on_save`` the step writes the file itself. Nothing is written
+before Save.
 """
 
 from __future__ import annotations
@@ -15,21 +17,20 @@ from __future__ import annotations
 import re
 import threading
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import viser
 
-from app.errors import HandsFreeError
+from app.errors import HandsFreeError, NotInControlError
 from app.geometry.calibration_session import centred_offset
 from app.geometry.mapper import HandMapper
 from app.geometry.profile import CalibrationProfile
 from app.geometry.workspace_map import WorkspaceMap
 from app.types import HAND_CONNECTIONS
 from app.ui.wizard.hand import HandHistory
-from app.ui.wizard.state import StepMessage, WizardDraft
+from app.ui.wizard.state import StepMessage, WizardDraft, WizardLinks, WizardWorkspace
 
 NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
 HAND_RGB = (200, 80, 220)
@@ -60,35 +61,29 @@ class SaveStepGui:
 class SaveStep:
     """Step 4.
 
-    profile_dir: folder the profile is written to, as ``<name>.yaml``.
-    get_active: returns the profile the pipeline uses now (or None).
-    on_save: called with the saved profile; switches the running pipeline to it.
-    on_preview: optional, called with the draft profile after each H → W edit.
-    scene_root: scene node of the robot frame R, where the mapped hand is drawn.
-    centre_w: (2,) W's centre [m]; with it, a table plane new in this session starts with
-        the offset that centres the camera's view on W, and *Centre the hand in W* works.
-    workspace_size_m: W's width and height [m]; with it, a red warning says when the
-        previewed hand falls outside W.
+    links: the profile folder (written to as ``<name>.yaml``), the active profile,
+        ``on_save`` (writes the profile and switches the running pipeline to it) and
+        ``on_preview``
+        (called with the draft profile after each H → W edit).
+    workspace: W (``scene_root``: where the mapped hand is drawn; its centre: a table plane
+        new in this session starts with the offset that centres the camera's view on W,
+        and *Centre the hand in W* works; with its size, a red warning says when the
+        previewed hand falls outside W).
     """
 
     title = "4 Save"
 
-    def __init__(self, server: viser.ViserServer, draft: WizardDraft, profile_dir: Path,
-                 get_active: Callable[[], CalibrationProfile | None],
-                 on_save: Callable[[CalibrationProfile], None] | None,
-                 on_preview: Callable[[CalibrationProfile], None] | None = None,
-                 scene_root: str = "/calibration", default_name: str = "my_setup",
-                 centre_w: np.ndarray | None = None,
-                 workspace_size_m: tuple[float, float] | None = None) -> None:
-        self._size_w = workspace_size_m
-        self._centre_w = None if centre_w is None else np.asarray(centre_w, float).reshape(2)
+    def __init__(self, server: viser.ViserServer, draft: WizardDraft, links: WizardLinks,
+                 workspace: WizardWorkspace, default_name: str = "my_setup") -> None:
+        self._size_w = workspace.size_m
+        self._centre_w: np.ndarray | None = workspace.centre_w().reshape(2)
         self._server = server
         self._draft = draft
-        self.profile_dir = Path(profile_dir)
-        self._get_active = get_active
-        self._on_save = on_save
-        self._on_preview = on_preview
-        self._hand_node = f"{scene_root}/mapped_hand"
+        self.profile_dir = Path(links.profile_dir)
+        self._get_active = links.get_profile
+        self._on_save = links.on_save
+        self._on_preview = links.on_preview
+        self._hand_node = f"{workspace.scene_root}/mapped_hand"
         self.saved_path: Path | None = None
         self._hand_px: np.ndarray | None = None
         self.hands = HandHistory()
@@ -130,8 +125,8 @@ class SaveStep:
         centre.on_click(centre_on_hand)
         for handle in (scale, rotation, offset):
             handle.on_update(lambda _e: self._map_changed())
-        def on_save_click(_e: object) -> None:
-            self.save()
+        def on_save_click(event: viser.GuiEvent) -> None:
+            self.save(event.client_id)
 
         save.on_click(on_save_click)
 
@@ -238,12 +233,13 @@ class SaveStep:
                 lines.append(f"- {what}: **missing**, do {step}")
         self.gui.summary.content = "\n".join(lines)
 
-    def save(self) -> Path | None:
-        """Write the profile and switch the pipeline to it; returns the path written."""
+    def save(self, client_id: int | None = None) -> Path | None:
+        """Write the profile and switch the pipeline to it, for viewer ``client_id`` who
+        pressed Save (None: not a viewer's press); returns the path written."""
         with self._lock:
-            return self._save()
+            return self._save(client_id)
 
-    def _save(self) -> Path | None:
+    def _save(self, client_id: int | None) -> Path | None:
         name = str(self.gui.name.value).strip()
         if not NAME_PATTERN.fullmatch(name):
             self.message.error(f"the name {name!r} cannot be used; use 1–64 letters, digits, "
@@ -255,20 +251,23 @@ class SaveStep:
             self.message.error(f"{exc}, then save again. Nothing was written.")
             return None
         path = self.profile_dir / f"{name}.yaml"
-        try:
-            profile.save(path)
-        except (HandsFreeError, OSError) as exc:
-            self.message.error(f"could not write {path}: {exc}. The active profile is "
-                               "unchanged.")
-            return None
-        self.saved_path = path
         if self._on_save is not None:
             try:
-                self._on_save(profile)
-            except HandsFreeError as exc:
-                self.message.error(f"saved to {path}, but the app could not switch to it: "
-                                   f"{exc}. It still uses the previous profile.")
-                return path
+                self._on_save(profile, path, client_id)
+            except NotInControlError as exc:
+                self.message.error(f"{exc}. Nothing was written.")
+                return None
+            except HandsFreeError as exc:   # the app says what was written
+                self.message.error(f"{exc}.")
+                return None
+        else:
+            try:
+                profile.save(path)
+            except (HandsFreeError, OSError) as exc:
+                self.message.error(f"could not write {path}: {exc}. The active profile is "
+                                   "unchanged.")
+                return None
+        self.saved_path = path
         share = self.clipped()
         if share is not None and 2 * share[0] > share[1]:
             self.message.error(f"saved to {path}; the app now uses profile {name!r}, but "

@@ -8,12 +8,20 @@ active profile's part, so one step can be redone on its own.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from app.geometry.calibration_session import CalibrationSession
+from app.geometry.profile import CalibrationProfile
 from app.security.page_text import md_text
 from app.types import Frame
+
+if TYPE_CHECKING:
+    from app.robot.tool_links import ToolLink
+    from app.ui.wizard.demo_board import DemoBoard
 
 _MAX_CHARS = 2000
 """Longest step message shown [characters] (they quote errors, which may be long)."""
@@ -31,6 +39,64 @@ def frame_image(item: np.ndarray | Frame | None) -> np.ndarray | None:
     if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
         return None
     return image
+
+
+@dataclass(frozen=True)
+class WizardLinks:
+    """How the wizard reaches the app.
+
+    get_frame: returns the newest camera image (BGR array or :class:`app.types.Frame`).
+    tool: the robot's tool (:class:`~app.robot.tool_links.ControllerTool` for the app's
+        simulated arm, :class:`~app.sim.tool.SimTool` for a stand-alone one,
+        :class:`~app.robot.tool_links.JointStateTool` for a real arm jogged by hand), or
+        None when no robot is connected.
+    get_profile: returns the profile the pipeline uses now (None when it has none).
+    on_save: ``on_save(profile, path, client_id)`` writes the profile to ``path`` and
+        switches the running pipeline to it, for viewer ``client_id`` who pressed Save
+        (None: not a viewer's press); raises :class:`app.errors.HandsFreeError` when it
+        refuses or fails (in the app: a ``SaveCalibration`` through
+        ``TeleopSession.apply``). None: the wizard writes the file and switches nothing.
+    profile_dir: folder profiles are saved to (``<name>.yaml``).
+    get_hand_px: returns the operator's hand keypoints (21, 2) [px] for the live H → W
+        preview; None: taken from frames that carry hands (the demo's).
+    on_preview: called with the draft profile whenever K_s / rotation / offset change.
+    on_step: called with the step index (0 Camera … 3 Save) whenever a step opens.
+    demo_board: on the demo source, what draws a board into its image: steps 1 and 2 then
+        show switches that hold one up to the camera / lay one on the table.
+    """
+
+    get_frame: FrameGetter
+    tool: ToolLink | None
+    get_profile: Callable[[], CalibrationProfile | None]
+    on_save: Callable[[CalibrationProfile, Path, int | None], None] | None
+    profile_dir: Path
+    get_hand_px: Callable[[], np.ndarray | None] | None = None
+    on_preview: Callable[[CalibrationProfile], None] | None = None
+    on_step: Callable[[int], None] | None = None
+    demo_board: DemoBoard | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class WizardWorkspace:
+    """The robot workspace W as the wizard draws and uses it.
+
+    markers_w: (M, 2) markers of W in [m] (step 3 brings the tool to each).
+    T_robot_workspace_shown: (4, 4) where W's markers are drawn in the scene, or None.
+    size_m: W's width and height [m], or None (then W's centre is the markers' middle).
+    scene_root: scene node whose frame is the robot frame R.
+    """
+
+    markers_w: np.ndarray
+    T_robot_workspace_shown: np.ndarray | None = None
+    size_m: tuple[float, float] | None = None
+    scene_root: str = "/calibration"
+
+    def centre_w(self) -> np.ndarray:
+        """(2,) W's centre [m]."""
+        if self.size_m is not None:
+            return np.asarray(self.size_m, float) / 2
+        markers = np.asarray(self.markers_w, float)
+        return (np.min(markers, axis=0) + np.max(markers, axis=0)) / 2
 
 
 WizardDraft = CalibrationSession

@@ -23,6 +23,7 @@ import viser
 
 from app.security.page_text import html_text
 from app.teleop.control_arbiter import ControlArbiter, Controller
+from app.ui.page.panel import PageSnapshot
 
 VEIL_TESTID = "hf-view-only"
 VEIL_ORDER = -1000.0
@@ -87,7 +88,7 @@ class ViewOnlyVeil:
                 node.remove()
             self._hiding = []
 
-    def refresh(self) -> None:
+    def refresh(self, page: PageSnapshot) -> None:
         """Follow the arbiter: shown with its line while this viewer lacks control
         (sends only a change)."""
         text = veil_text(self._arbiter.holder, self.client_id)
@@ -98,3 +99,22 @@ class ViewOnlyVeil:
         self.element.visible = text is not None
         self._hide_scene_controls(text is not None)
         self._shown = text
+
+
+class VeilPanel:
+    """The page's panel of veils: one :class:`ViewOnlyVeil` per viewer, first in ``tab``
+    (the Calibration tab); ``arbiter`` and ``scene_controls`` as there."""
+
+    def __init__(self, tab: viser.GuiTabHandle, arbiter: ControlArbiter,
+                 scene_controls: tuple[str, ...]) -> None:
+        self._tab = tab
+        self._arbiter = arbiter
+        self._scene_controls = scene_controls
+
+    def build(self, client: viser.ClientHandle) -> ViewOnlyVeil:
+        """Viewer ``client``'s veil over the wizard."""
+        with self._tab:
+            return ViewOnlyVeil(client, self._arbiter, self._scene_controls)
+
+    def refresh(self, page: PageSnapshot) -> None:
+        """Nothing shared: each veil follows the arbiter."""

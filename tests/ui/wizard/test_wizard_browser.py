@@ -27,6 +27,7 @@ from app.sim.tool import SimTool
 from app.ui.page.scene import configure_lighting
 from app.ui.wizard.calibration_wizard import CalibrationWizard
 from app.ui.wizard.robot import default_markers_w
+from app.ui.wizard.state import WizardLinks, WizardWorkspace
 
 from .conftest import BOARD, rotation_angle_deg
 
@@ -74,15 +75,17 @@ def test_a_user_calibrates_the_demo_rig_in_the_browser(server, demo, sawyer, ik,
     active_bytes = active_path.read_bytes()
     state = {"active": CalibrationProfile.load(active_path), "saved": []}
 
-    def on_save(profile):
+    def on_save(profile, path, _client_id):  # what the app does: write, then switch
+        profile.save(path)
         state["saved"].append(profile)
         state["active"] = profile
 
     configure_lighting(server.scene, "light")  # the wizard is under test, not the lighting
     wizard = CalibrationWizard(
-        server, demo.latest, tool=SimTool(model, ik), get_profile=lambda: state["active"],
-        on_save=on_save, profile_dir=tmp_path, markers_w=default_markers_w(config.workspace.size_m),
-        T_robot_workspace_shown=workspace.T_robot_workspace)
+        server, WizardLinks(demo.latest, SimTool(model, ik), get_profile=lambda: state["active"],
+                            on_save=on_save, profile_dir=tmp_path),
+        WizardWorkspace(default_markers_w(config.workspace.size_m),
+                        T_robot_workspace_shown=workspace.T_robot_workspace))
     holder = BoardHolder(demo)
     poses = calibration_poses(BOARD, rig.K, rig.image_size, N_VIEWS, seed=2)
     x0, y0 = BOARD_ORIGIN_TABLE_M

@@ -81,11 +81,12 @@ def test_saving_in_the_app_never_changes_enable(tmp_path):
                               source=SourceConfig(spec="demo", fps=10.0), profile=active))
     app.start()
     try:
+        assert app.arbiter.take_viewer(1)    # Save is viewer #1's, in control
         for enabled in (True, False):
             app.teleop.set_enabled(enabled)
             app.wizard.show_step(3)
             app.wizard.save.gui.name.value = f"kept_{enabled}"
-            assert app.wizard.save.save() is not None, app.wizard.save.message.text
+            assert app.wizard.save.save(client_id=1) is not None, app.wizard.save.message.text
             assert app.robot.enabled is enabled
     finally:
         app.stop()

@@ -32,7 +32,10 @@ def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_
         wizard.save.gui.offset_mm.value = (10.0, -5.0)
         assert app.mapper.profile is previous, "editing must not change the running profile"
         wizard.save.gui.name.value = "retuned"
-        path = wizard.save.save()
+        assert wizard.save.save() is None and "take control first" in wizard.save.message.text
+        assert not (tmp_path / "retuned.yaml").exists(), "written without control"
+        assert app.arbiter.take_viewer(1)    # as viewer #1 pressing Save in control
+        path = wizard.save.save(client_id=1)
         assert path == tmp_path / "retuned.yaml", wizard.save.message.text
 
         now = app.mapper.profile

@@ -14,10 +14,10 @@ from app.geometry.master import WorkspaceMaster
 from app.sim.board_poses import calibration_poses, table_pose
 from app.sim.board_render import BoardScene, master_texture, render_board
 from app.sim.tool import SimTool
-from app.ui.wizard.calibration_wizard import CalibrationWizard
+from app.ui.wizard.calibration_wizard import CalibrationWizard, WizardConfig
 from app.ui.wizard.plane import TARGETS, PlaneStep
 from app.ui.wizard.robot import default_markers_w
-from app.ui.wizard.state import WizardDraft
+from app.ui.wizard.state import WizardDraft, WizardLinks, WizardWorkspace
 
 from .conftest import BOARD, rotation_angle_deg
 
@@ -46,15 +46,18 @@ def rig(server, sawyer, ik, scene_poses, tmp_path):
     previous.save(active_path)
     state = {"active": CalibrationProfile.load(active_path), "saved": []}
 
-    def on_save(profile):
+    def on_save(profile, path, _client_id):  # what the app does: write, then switch
+        profile.save(path)
         state["saved"].append(profile)
         state["active"] = profile
 
     wizard = CalibrationWizard(
-        server, scene, tool=SimTool(model, ik), get_profile=lambda: state["active"],
-        on_save=on_save, profile_dir=tmp_path, markers_w=default_markers_w(config.workspace.size_m),
-        T_robot_workspace_shown=workspace.T_robot_workspace, board=BOARD,
-        workspace_size_m=config.workspace.size_m)
+        server, WizardLinks(scene, SimTool(model, ik), get_profile=lambda: state["active"],
+                            on_save=on_save, profile_dir=tmp_path),
+        WizardWorkspace(default_markers_w(config.workspace.size_m),
+                        T_robot_workspace_shown=workspace.T_robot_workspace,
+                        size_m=config.workspace.size_m),
+        WizardConfig(board=BOARD))
     yield wizard, scene, state, active_path, workspace
     wizard.close()
 

@@ -16,7 +16,7 @@ from app.robot.tool_links import ControllerTool, JointStateTool
 from app.sim.tool import SimTool
 from app.ui.wizard.calibration_wizard import CalibrationWizard
 from app.ui.wizard.robot import RobotStep, default_markers_w
-from app.ui.wizard.state import WizardDraft
+from app.ui.wizard.state import WizardDraft, WizardLinks, WizardWorkspace
 
 
 def test_controller_tool_moves_the_arm_through_the_running_control_loop(sawyer):
@@ -93,10 +93,11 @@ def test_dragging_the_gizmo_moves_the_sim_tool_and_snaps_the_gizmo_to_it(sawyer,
 
 def test_closing_the_wizard_removes_its_gui_and_scene_nodes(sawyer, ik, server, tmp_path):
     model, config, workspace = sawyer
-    wizard = CalibrationWizard(server, lambda: None, tool=SimTool(model, ik),
-                               get_profile=lambda: None, on_save=None, profile_dir=tmp_path,
-                               markers_w=default_markers_w(config.workspace.size_m),
-                               T_robot_workspace_shown=workspace.T_robot_workspace)
+    wizard = CalibrationWizard(
+        server, WizardLinks(lambda: None, SimTool(model, ik), get_profile=lambda: None,
+                            on_save=None, profile_dir=tmp_path),
+        WizardWorkspace(default_markers_w(config.workspace.size_m),
+                        T_robot_workspace_shown=workspace.T_robot_workspace))
     nodes = [wizard.robot._tool_node, wizard.robot._gizmo]
     wizard.close()
     for node in nodes:
