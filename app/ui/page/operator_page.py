@@ -1,7 +1,8 @@
 """The operator's page as laid out: its panels (``app.ui.page.panel``), listed once, in
-page order, in :attr:`OperatorPage.panels`: the safety bar on top of every viewer's panel,
-each viewer's camera view with the HUD, the controls, the Record and Scene folders, the
-3-D scene (the live camera image on W in it) and the Calibration tab's veil.
+page order, in :attr:`OperatorPage.panels`: the safety bar on top of every viewer's panel
+(its Enable built with the controls), the controls, each viewer's camera view with the
+HUD, the Record and Scene folders, the 3-D scene (the live camera image on W in it) and the
+Calibration tab's veil.
 
 The UI thread calls :meth:`OperatorPage.refresh` with each tick's snapshot; everything
 drawn comes from that snapshot, the arbiter and the live calibration.
@@ -94,8 +95,8 @@ class OperatorPage:
         self.physics_view = self._physics_view(server)
         self.panels: tuple[Panel, ...] = tuple(panel for panel in (
             BarPanel(session, ctx.let),
-            self.camera_views,
             controls,
+            self.camera_views,
             self.record_panel,
             self.physics_panel,
             self.physics_view,
