@@ -213,7 +213,7 @@ class TeleopApp:
     def _start_estop_port(self) -> None:
         """The flood-proof e-stop on its own port and process (``ui/http/estop_port.py``)."""
         cfg = self.config.server
-        assert self.api is not None
+        assert self.api is not None and self.policy is not None
         port = cfg.estop_port if cfg.estop_port is not None else (
             0 if self.api.port == 0 or cfg.api_port == 0 else self.api.port + 1)
         self.estop_port = EStopPort(
