@@ -74,7 +74,7 @@ def make_app(source=None, tracker=None, robot_shapes: bool = False, **server):
     from app.ui import TeleopApp
 
     port = free_port()
-    cfg = AppConfig(server=ServerConfig(port=port, api_port=free_port(), **server),
+    cfg = AppConfig(server=ServerConfig(port=port, api_port=free_port(), **{"estop_port": 0, **server}),
                     source=SourceConfig(spec="demo"))
     with without_robot_meshes(robot_shapes):
         app = TeleopApp(cfg, source=source, tracker=tracker)
@@ -139,9 +139,7 @@ class RawViewer:
         def built():
             """This viewer's widgets, once the app has built all of its panel's parts."""
             new = set(app.server.get_clients()) - before
-            parts = viewers.get(max(new)) if new else None
-            return parts if parts is not None and len(parts.parts) == len(
-                viewers._builders) else None
+            return viewers.get(max(new)) if new else None  # stored once all are built
         try:
             parts = wait_until(built, timeout_s, "the page's widgets built for the viewer")
         except AssertionError:

@@ -27,7 +27,7 @@ def test_the_scene_folder_shows_the_grasp_and_the_success_and_resets(browser, sa
     # the panel is under test, not Rethink's meshes (software WebGL draws them slowly): the
     # page draws the robot's shapes, while the physics loads its MJCF from the cache
     monkeypatch.setattr("app.robot.display.cached_description", lambda name: None)
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0,
                                                   scene_quality="light"),
                               source=SourceConfig(spec="demo"), bridge="mujoco"))
     app.start()

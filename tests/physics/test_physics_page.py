@@ -20,7 +20,7 @@ pytestmark = pytest.mark.slow  # a served app with the physics: about 20 s
 def physics_app(sawyer_meshes):
     from app.ui import TeleopApp
 
-    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0),
                     source=SourceConfig(spec="demo"), bridge="mujoco")
     app = TeleopApp(cfg)
     app.start()

@@ -62,7 +62,7 @@ def test_objects_drawn_where_they_are_move_when_grasped_success_and_a_new_table(
 
     # the scene is under test, not Rethink's meshes (software WebGL draws them slowly)
     monkeypatch.setattr("app.robot.display.cached_description", lambda name: None)
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0,
                                                   scene_quality="light"),
                               source=SourceConfig(spec="demo"), bridge="mujoco"))
     app.start()

@@ -38,7 +38,7 @@ def _record_with_app(root: Path, episodes: list[tuple[str, int]]) -> None:
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
 
-    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0),
                     source=SourceConfig(spec="demo"), dataset=root, dataset_repo_id=REPO_ID)
     app = TeleopApp(cfg)
     app.start()

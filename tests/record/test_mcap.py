@@ -22,7 +22,7 @@ def _app(source_spec, mcap=None, tracker=None, loop=True, every_frame=False):
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
 
-    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0),
                     source=SourceConfig(spec=source_spec, loop=loop, every_frame=every_frame),
                     mcap=mcap)
     return TeleopApp(cfg, tracker=tracker)

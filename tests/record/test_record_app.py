@@ -54,7 +54,7 @@ def test_demo_episodes_through_the_app_read_back(tmp_path):
     from app.ui import TeleopApp
 
     root = tmp_path / "ds"
-    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0),
                     source=SourceConfig(spec="demo"), dataset=root, dataset_repo_id="me/demo")
     app = TeleopApp(cfg)
     seen: dict[int, tuple[np.ndarray, np.ndarray]] = {}

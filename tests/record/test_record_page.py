@@ -20,7 +20,7 @@ def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, brows
 
     root = tmp_path / "ds"
     with without_robot_meshes():  # the panel is under test, not the meshes
-        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0,
                                                       scene_quality="light"),
                                   source=SourceConfig(spec="demo"), dataset=root))
         app.start()

@@ -31,7 +31,7 @@ def test_a_folder_that_is_no_dataset_is_refused_before_anything_starts(tmp_path)
     folder = tmp_path / "mine"
     folder.mkdir()
     (folder / "notes.txt").write_text("keep me")
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0),
                               source=SourceConfig(spec="demo"), dataset=folder))
     with pytest.raises(ConfigError, match="not empty"):
         app.start()

@@ -277,7 +277,7 @@ def test_ros_bridge_starts_disabled_and_holds_without_a_robot() -> None:
         rosbridge_config("http://robot")
     from conftest import free_port
 
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port()),
+    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0),
                               source=SourceConfig(spec="demo"), bridge="ros",
                               rosbridge_url=f"ws://127.0.0.1:{free_port()}"))
     app.start()

@@ -22,7 +22,7 @@ def app(tmp_path_factory):
     profile = folder / "default.yaml"
     shutil.copy(DEFAULT_PROFILE, profile)
     with without_robot_meshes():  # the gate is under test, not the meshes
-        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0,
                                                       control_lease_s=60.0),  # a loaded machine
                                   source=SourceConfig(spec="demo"), profile=profile))
         app.start()

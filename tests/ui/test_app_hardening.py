@@ -28,7 +28,7 @@ def app(tmp_path_factory):
     from app.ui import TeleopApp
 
     dataset = Path(tmp_path_factory.mktemp("hardening")) / "ds"
-    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0,
                                         scene_quality=PANEL_APP["scene_quality"]),
                     source=SourceConfig(spec="demo"), dataset=dataset)
     with without_robot_meshes(True):

@@ -27,7 +27,7 @@ def test_hostile_task_and_error_text_stay_text_and_estop_stays_usable(tmp_path, 
     from app.ui import TeleopApp
 
     with without_robot_meshes():
-        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0,
                                                       scene_quality="light"),
                                   source=SourceConfig(spec="demo"), dataset=tmp_path / "ds"))
         app.start()

@@ -114,7 +114,7 @@ def test_a_busy_viewer_port_is_an_error_naming_the_option() -> None:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        app = TeleopApp(AppConfig(server=ServerConfig(port=port, api_port=free_port()),
+        app = TeleopApp(AppConfig(server=ServerConfig(port=port, api_port=free_port(), estop_port=0),
                                   source=SourceConfig(spec="demo")))
         with pytest.raises(ConfigError, match="--port"):
             app.start()

@@ -24,7 +24,7 @@ def physics_app(sawyer_meshes):
     with pytest.MonkeyPatch.context() as mp:
         # the framing is under test, not Rethink's meshes (software WebGL draws them slowly)
         mp.setattr("app.robot.display.cached_description", lambda name: None)
-        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+        app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0,
                                                       scene_quality="light"),
                                   source=SourceConfig(spec="demo"), bridge="mujoco"))
         app.start()

@@ -39,7 +39,7 @@ def app(tmp_path):
     """The demo app (simple robot shapes, light scene) on a copy of the default profile,
     so the wizard saves into ``tmp_path``."""
     shutil.copy(DEFAULT_PROFILE, tmp_path / "default.yaml")
-    config = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+    config = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0,
                                            scene_quality="light"),
                        source=SourceConfig(spec="demo"), profile=tmp_path / "default.yaml")
     with without_robot_meshes(True):
