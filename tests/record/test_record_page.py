@@ -42,7 +42,7 @@ def test_record_buttons_save_and_discard_for_the_controller_only(tmp_path, brows
             _wait(lambda: task.is_enabled() and buttons[0].is_enabled(), what="Record enabled")
             assert buttons[1].is_disabled() and buttons[2].is_disabled()  # nothing to stop
             viewer = app.page.viewers.get(int(app.arbiter.holder.ident))
-            (mine,) = [p for p in viewer.parts.values() if isinstance(p, RecordControls)]
+            mine = viewer.part(RecordControls)
             task.fill("pick the red cube")
             task.press("Enter")
             _wait(lambda: mine.task.value == "pick the red cube", what="task set")
