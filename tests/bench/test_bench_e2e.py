@@ -10,7 +10,7 @@ from app.cli import main
 @pytest.mark.slow
 def test_bench_times_the_real_tracker_through_to_robot_commands(testdata, model_paths,
                                                                 capsys):
-    assert main(["bench", "e2e", "--duration", "1.5", "--warmup", "2", "--viewers", "2",
+    assert main(["bench", "e2e", "--duration", "4", "--warmup", "2", "--viewers", "2",
                  "--photos", str(testdata / "hands"), "--no-recording"]) == 0
     out = capsys.readouterr().out
     lines = [line for line in out.splitlines() if line.startswith("| ")]

@@ -136,6 +136,14 @@ def test_on_a_phone_estop_take_control_and_enable_are_in_reach_together(demo_app
         page.touchscreen.tap(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
         wait_until(lambda: app.robot.enabled, timeout_s=20, what="Enable ticked by a tap")
         assert page.evaluate("window.scrollY") == 0
+
+        def in_reach() -> bool:  # the chip is redrawn as its state changes: let it settle
+            try:
+                assert_in_view_and_on_top(page, PHONE, "in control, enabled")
+            except AssertionError:
+                return False
+            return True
+        wait_until(in_reach, timeout_s=10, what="E-STOP and the chip in reach once enabled")
         assert_in_view_and_on_top(page, PHONE, "in control, enabled")
     finally:
         app.teleop.set_enabled(False)
