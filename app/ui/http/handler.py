@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import tornado.web
 
+from app.errors import InvalidInputError
 from app.security import strict_json
 from app.security.json_body import parse_json_body
 from app.security.policy import WebPolicy
@@ -23,7 +24,6 @@ if TYPE_CHECKING:
     from app.sources import PushSource
     from app.teleop.control_arbiter import ControlArbiter
     from app.teleop.loop import Pipeline
-    from app.teleop.rules import CommandRules
     from app.teleop.session import TeleopSession
 
 
@@ -34,7 +34,6 @@ class ApiContext(Protocol):
     policy: WebPolicy
     gate: ControlGate
     pipeline: Pipeline
-    controls: CommandRules
     arbiter: ControlArbiter
     viewer_url: str
     lease_s: float
@@ -81,7 +80,13 @@ class ApiHandler(tornado.web.RequestHandler):
         return self.request.headers.get("X-Control-Token")
 
     def json_body(self) -> Any:
-        return parse_json_body(self.request.body)
+        """The request's JSON body (None when empty); a malformed one is answered 400 here
+        and ends the request (``tornado.web.Finish``), so a handler never sees it."""
+        try:
+            return parse_json_body(self.request.body)
+        except InvalidInputError as exc:
+            self.reply(400, {"error": str(exc)})
+            raise tornado.web.Finish() from exc
 
     def refuse_control(self, message: str) -> None:
         """403 for a request that needs control; when its token lost control, the

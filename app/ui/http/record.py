@@ -36,8 +36,8 @@ def record_status(recorder: Recorder | None) -> Reply:
 def record_request(session: TeleopSession, sender: HttpClient,
                    read_body: Callable[[], Any]) -> Reply:
     """``POST /api/record`` from ``sender``: refused before its body is read unless it
-    holds control; ``read_body`` parses the request's JSON (raising
-    :class:`InvalidInputError`)."""
+    holds control; ``read_body`` gives the request's JSON (the handler's
+    ``json_body``, which answers a malformed body 400 itself)."""
     if not session.rules.may(sender):
         return 403, {"error": NEEDS_TOKEN}
     try:

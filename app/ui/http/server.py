@@ -72,7 +72,7 @@ class _State(ApiHandler):
         holder = self.api.arbiter.holder
         body["control"] = {"held": holder is not None,
                            "by": None if holder is None else holder.label}
-        body["settings"] = self.api.controls.settings()
+        body["settings"] = self.api.session.rules.settings()
         self.reply(200, body)
 
 
@@ -102,18 +102,15 @@ class _Control(ApiHandler):
 
 class _Command(ApiHandler):
     def post(self) -> None:
-        try:
-            body = self.json_body()
-        except InvalidInputError as exc:
-            self.reply(400, {"error": str(exc)})
-            return
+        body = self.json_body()
         if not self.api.gate.http_may(self.token(), action_of(body)):
             self.refuse_control("commands need the controller's token (POST /api/control to "
                                 "take control; send it as 'Authorization: Bearer TOKEN'); "
                                 "only a bare estop is accepted from anyone")
             return
         try:
-            settings = self.api.controls.apply(commands_from_json(body), HttpClient(self.token()))
+            settings = self.api.session.apply(commands_from_json(body),
+                                              HttpClient(self.token()))
         except NotInControlError as exc:
             self.reply(403, {"error": str(exc)})
             return
@@ -131,15 +128,11 @@ class _EStop(ApiHandler):
     the same route as the e-stop port's, which a flood cannot delay."""
 
     def post(self) -> None:
-        try:
-            body = self.json_body()
-        except InvalidInputError as exc:
-            self.reply(400, {"error": str(exc)})
-            return
+        body = self.json_body()
         if body is not None and (not isinstance(body, dict) or body.get("estop", True) is not True):
             self.reply(400, {"error": 'the body, if any, is a JSON object such as {"estop": true}'})
             return
-        settings = self.api.controls.apply(EStop(), HttpClient(self.token()))
+        settings = self.api.session.apply(EStop(), HttpClient(self.token()))
         self.reply(200, {"ok": True, "estop": True, "settings": settings})
 
 
@@ -287,7 +280,6 @@ class ApiServer:
         self.policy = bind.policy
         self.gate = session.gate
         self.pipeline = session.pipeline
-        self.controls = session.rules
         self.arbiter = session.arbiter
         self.viewer_url = bind.viewer_url
         self.lease_s = session.config.server.control_lease_s
