@@ -6,12 +6,12 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import free_port, wait_until, without_robot_meshes
+from apphelpers import make_app
+from conftest import wait_until
 
-from app.config import DEFAULT_PROFILE, AppConfig, ServerConfig, SourceConfig
+from app.config import DEFAULT_PROFILE
 from app.geometry import CalibrationProfile
 from app.geometry.mapper import HandMapper
-from app.ui import TeleopApp
 
 
 @pytest.mark.slow
@@ -19,11 +19,7 @@ def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_
     active = tmp_path / "default.yaml"
     shutil.copy(DEFAULT_PROFILE, active)
     before_bytes = active.read_bytes()
-    config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
-                       source=SourceConfig(spec="demo", fps=10.0), profile=active)
-    with without_robot_meshes():  # the wizard is under test, not the meshes
-        app = TeleopApp(config)
-        app.start()
+    app = make_app(robot_shapes=True, fps=10.0, profile=active)  # the wizard, not the meshes
     try:
         wizard = app.wizard
         assert wizard is not None, "the app did not mount the calibration wizard"
@@ -57,11 +53,7 @@ def test_saving_in_the_app_switches_the_running_pipeline_to_the_new_profile(tmp_
 def test_demo_board_follows_a_new_demo_source():
     """Switching the source away from the demo and back opens a new DemoSource; the demo
     board of step 1 must draw into that one, not the stopped source it was built with."""
-    config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
-                       source=SourceConfig(spec="demo", fps=10.0))
-    with without_robot_meshes():  # the wizard is under test, not the meshes
-        app = TeleopApp(config)
-        app.start()
+    app = make_app(robot_shapes=True, fps=10.0)  # the wizard is under test, not the meshes
     try:
         first = app.pipeline.source
         app.wizard.show_step(0)
@@ -84,11 +76,7 @@ def test_the_demo_board_switches_live_in_the_steps_that_use_them():
     table, both of step 1's board; leaving a step takes its board away."""
     from app.geometry.board import Board
 
-    config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
-                       source=SourceConfig(spec="demo", fps=10.0))
-    with without_robot_meshes():  # the wizard is under test, not the meshes
-        app = TeleopApp(config)
-        app.start()
+    app = make_app(robot_shapes=True, fps=10.0)  # the wizard is under test, not the meshes
     try:
         wizard, source = app.wizard, app.pipeline.source
         demo = wizard.demo
@@ -125,11 +113,7 @@ def test_the_demo_board_switches_live_in_the_steps_that_use_them():
 
 @pytest.mark.slow
 def test_save_step_previews_the_hand_that_drives():
-    config = AppConfig(server=ServerConfig(port=free_port(), api_port=0),
-                       source=SourceConfig(spec="demo", fps=10.0))
-    with without_robot_meshes():  # the wizard is under test, not the meshes
-        app = TeleopApp(config)
-        app.start()
+    app = make_app(robot_shapes=True, fps=10.0)  # the wizard is under test, not the meshes
     try:
         wait_until(lambda: app.pipeline.snapshot().fingertip_px is not None, 5.0,
                    "the demo's hand tracked")
