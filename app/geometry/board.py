@@ -221,7 +221,8 @@ class Board:
             if not ok:
                 return None
         corners = corners.reshape(-1, 2).astype(np.float64) / scale
-        return _refine(gray, corners, 0.45), np.arange(len(corners))
+        refined = _refine(gray, corners, 0.45)
+        return chessboard_order(gray, refined, self.corner_grid), np.arange(len(corners))
 
     def _detect_charuco(self, gray: np.ndarray):
         detector = cv2.aruco.CharucoDetector(self.cv_charuco_board())
@@ -234,6 +235,36 @@ class Board:
             return None
         # the window must stay off the markers, inset (square − marker) / 2 in each square
         return _refine(gray, corners, 0.9 * (1 - self.marker_m / self.square_m) / 2), ids
+
+
+def chessboard_order(gray: np.ndarray, corners_px: np.ndarray,
+                     grid: tuple[int, int]) -> np.ndarray:
+    """A chessboard's corners (N, 2) [px] in the one order that fixes the board frame.
+
+    OpenCV returns a row-major grid read from either end (a 180° turn of the board frame):
+    ``findChessboardCorners`` and ``findChessboardCornersSB`` read the same view from
+    opposite ends, and either turns with the view on a board that looks the same turned.
+    A board with ``nx + ny`` odd (OpenCV's 9 × 6) is not: its two end squares (each
+    between a grid end's first two rows and columns) differ in colour, and the first
+    corner is the one at the dark square, as ``findChessboardCorners`` reads it. On a
+    board with ``nx + ny`` even the first corner is the end nearer the image's top-left
+    (smaller u + v); ``WorkspacePlane.from_board(near=...)`` keeps a known orientation.
+    grid: the inner corners (nx, ny).
+    """
+    nx, ny = grid
+    c = np.asarray(corners_px, dtype=np.float64).reshape(ny, nx, 2)
+    if (nx + ny) % 2 == 1:
+        def shade(square: np.ndarray) -> float:
+            centre = square.reshape(-1, 2).mean(axis=0)
+            side = max(3, int(0.3 * np.linalg.norm(square[0, 0] - square[1, 1])))
+            patch = cv2.getRectSubPix(gray, (side, side), tuple(float(v) for v in centre))
+            return float(patch.mean())
+
+        reverse = shade(c[-2:, -2:]) < shade(c[:2, :2])
+    else:
+        reverse = float(c[-1, -1].sum()) < float(c[0, 0].sum())
+    flat = c.reshape(-1, 2)
+    return flat[::-1].copy() if reverse else flat
 
 
 def _refine(gray: np.ndarray, corners: np.ndarray, fraction: float) -> np.ndarray:

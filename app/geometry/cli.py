@@ -142,7 +142,8 @@ def _plane(args) -> int:
         if args.board is None:
             raise ConfigError("--image needs --board (e.g. --board charuco:7x5:40mm:30mm)")
         image = read_image(args.image)
-        plane = WorkspacePlane.from_board(camera, image, args.board, z_up=not args.board_frame)
+        plane = WorkspacePlane.from_board(camera, image, args.board, z_up=not args.board_frame,
+                                          near=None if args.camera_moved else reference)
         residual_lines: list[str] = []
     elif args.master_image is not None:
         master = WorkspaceMaster.paper(parse_length_m(args.master_marker))

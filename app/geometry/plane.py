@@ -82,14 +82,18 @@ class WorkspacePlane:
 
     @classmethod
     def from_board(cls, camera: CameraCalibration, image_bgr: np.ndarray, board: Board, *,
-                   z_up: bool = False, pixel_sigma_px: float | None = None) -> WorkspacePlane:
+                   z_up: bool = False, pixel_sigma_px: float | None = None,
+                   near: WorkspacePlane | None = None) -> WorkspacePlane:
         """The pose of a board lying at H's origin, from one image (PnP).
 
         H is the board frame (see :mod:`app.geometry.board`: z into the table); with
         ``z_up`` its y-axis is reversed instead, so that H is a right-handed table frame with
-        z up (as the workspace master's and the demo rig's are). A plain chessboard with an
-        even × odd corner grid can be found rotated by 180°; use ChArUco or marker points
-        (:meth:`from_points`) when the origin must be unambiguous.
+        z up (as the workspace master's and the demo rig's are). A plain chessboard can be
+        read from either end (H turned 180° about the table's normal): its corners come in
+        one fixed order (:func:`app.geometry.board.chessboard_order`), and with ``near``
+        (the table plane in use, the camera unmoved) H takes the one of the two readings
+        whose x-axis is nearer ``near``'s, so a new capture cannot turn W around.
+        ChArUco boards are read one way only (``near`` is not used).
         """
         h, w = image_bgr.shape[:2]
         if (w, h) != camera.image_size:
@@ -99,7 +103,12 @@ class WorkspacePlane:
         if det is None:
             raise CalibrationError(f"no {board.kind} {board.spec} found in the image")
         obj = det.object_m * ([1.0, -1.0, 1.0] if z_up else 1.0)
-        return cls._fit(camera, obj, det.image_px, pixel_sigma_px)
+        plane = cls._fit(camera, obj, det.image_px, pixel_sigma_px)
+        if board.kind == "chessboard" and near is not None \
+                and plane.T_camera_plane[:3, 0] @ near.T_camera_plane[:3, 0] < 0:
+            # the other end's reading: corner i is the board's corner N - 1 - i
+            plane = cls._fit(camera, obj, det.image_px[::-1], pixel_sigma_px)
+        return plane
 
     @classmethod
     def from_master(cls, camera: CameraCalibration, image_bgr: np.ndarray,

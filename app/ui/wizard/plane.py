@@ -11,6 +11,8 @@ frame itself has z *into* the table, so seen from above its y runs the other way
 than in a z-up table frame (the master's, the demo rig's, ``calibration/default.yaml``'s);
 an H → W similarity cannot undo that mirror. By default (*Standard axes: z up from the
 table*) y is therefore taken against the board's rows (``from_board(z_up=True)``).
+A plain chessboard reads from either end; H keeps the last table plane's axes
+(``from_board(near=...)``) unless *I moved the camera* is ticked.
 """
 
 from __future__ import annotations
@@ -124,7 +126,8 @@ class PlaneStep:
                 plane = WorkspacePlane.from_master(camera, image, self._master)
             else:
                 plane = WorkspacePlane.from_board(camera, image, self._draft.board,
-                                                  z_up=bool(self.gui.z_up.value))
+                                                  z_up=bool(self.gui.z_up.value),
+                                                  near=self._near_plane())
         except CalibrationError as exc:
             what = ("the master" if self.gui.target.value == TARGETS[1]
                     else f"the board ({self._draft.board.spec})")
@@ -147,6 +150,11 @@ class PlaneStep:
                         f"{plane.rms_px:.2f} px; the camera is {height:.3f} m from the table. "
                         "Check that the grid lies on the table, then go on to step 3.")
         return plane
+
+    def _near_plane(self) -> WorkspacePlane | None:
+        """The table plane whose axes a chessboard's H keeps (it reads either way round),
+        unless the camera moved."""
+        return None if self.camera_moved.value else self._reference_plane()
 
     def _axes(self) -> np.ndarray:
         """(2,) signs that turn board (x, y) into H (x, y)."""
