@@ -12,7 +12,7 @@ from app.robot.control_types import ControllerConfig, Mode, RobotState
 from app.robot.controller import RobotController
 from app.robot.ik import IKConfig, IKResult, IKSolver
 from app.robot.model import RobotModel
-from app.robot.motion import MotionLimiter, MotionLimiterConfig
+from app.robot.motion import JointLimits, MotionLimiter, MotionLimiterConfig
 from app.robot.safety import EStop, SafeTarget, SafetyConfig, SafetyStage, Watchdog
 from app.robot.urdf import filename_handler, find_package, resolve_uri
 from app.robot.workspace import Workspace
@@ -20,6 +20,6 @@ from app.robot.workspace import Workspace
 __all__ = [
     "ROBOTS_DIR", "RobotConfig", "WorkspaceConfig", "ControllerConfig", "Mode",
     "RobotController", "RobotState", "IKConfig", "IKResult", "IKSolver", "RobotModel",
-    "MotionLimiter", "MotionLimiterConfig", "EStop", "SafetyConfig", "SafetyStage",
+    "JointLimits", "MotionLimiter", "MotionLimiterConfig", "EStop", "SafetyConfig", "SafetyStage",
     "SafeTarget", "Watchdog", "filename_handler", "find_package", "resolve_uri", "Workspace",
 ]

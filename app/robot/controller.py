@@ -35,7 +35,7 @@ from app.robot.config import RobotConfig
 from app.robot.control_types import ControllerConfig, Mode, RobotState
 from app.robot.ik import IKSolver
 from app.robot.model import RobotModel
-from app.robot.motion import MotionLimiter
+from app.robot.motion import JointLimits, MotionLimiter
 from app.robot.safety import (
     EStop,
     SafeTarget,
@@ -76,8 +76,9 @@ class RobotController:
         dt = 1.0 / cfg.rate_hz
         vmax = np.asarray(model.config.velocity_limits) * cfg.motion.velocity_scale
         cap = cfg.motion.tool_speed_limit or model.config.tool_speed_limit
-        self.limiter = MotionLimiter(vmax, np.asarray(model.config.acceleration_limits), model.lower,
-                                     model.upper, self.ik.tool_jacobian, cap, dt)
+        limits = JointLimits(vmax, np.asarray(model.config.acceleration_limits), model.lower,
+                             model.upper)
+        self.limiter = MotionLimiter(limits, self.ik.tool_jacobian, cap, dt)
         self._clock = clock
         self._lock = threading.Lock()
         self._pending: tuple[SafeTarget, float] | None = None

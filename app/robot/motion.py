@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import InvalidInputError
+from app.types import readonly_copy
 
 
 @dataclass(frozen=True)
@@ -30,36 +31,54 @@ class MotionLimiterConfig:
     tool_speed_limit: float | None = None
 
 
+@dataclass(frozen=True, eq=False)
+class JointLimits:
+    """A robot's joint limits, each (n,) float64, read-only.
+
+    velocity: speed limits in [rad/s], > 0.
+    acceleration: acceleration limits in [rad/s^2], > 0.
+    lower, upper: position limits in [rad].
+    """
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = np.shape(self.velocity)[0] if np.ndim(self.velocity) == 1 else -1
+        for name in ("velocity", "acceleration", "lower", "upper"):
+            arr = np.asarray(getattr(self, name), dtype=np.float64)
+            if arr.shape != (n,):
+                raise InvalidInputError(f"joint limits: {name} must have the velocity "
+                                        f"limits' shape ({n},), got {arr.shape}")
+            object.__setattr__(self, name, readonly_copy(arr))
+        if not (np.all(self.velocity > 0) and np.all(self.acceleration > 0)):
+            raise InvalidInputError("velocity and acceleration limits must be positive")
+
+
 class MotionLimiter:
     """Joint position commands that respect velocity, acceleration and tool-speed limits.
 
-    velocity_limits: (n,) in [rad/s].
-    acceleration_limits: (n,) in [rad/s^2].
-    lower, upper: (n,) joint position limits in [rad]; goals are clipped into them.
+    limits: the joint limits; goals are clipped into lower..upper.
     tool_jacobian: q (n,) -> (3, n) tool-point Jacobian in [m/rad] in R, for the cap.
     tool_speed_limit: cap in [m/s] of |J(q) qd|.
     dt_s: control period in [s].
     """
 
-    def __init__(self, velocity_limits: np.ndarray, acceleration_limits: np.ndarray,
-                 lower: np.ndarray, upper: np.ndarray,
+    def __init__(self, limits: JointLimits,
                  tool_jacobian: Callable[[np.ndarray], np.ndarray] | None = None,
                  tool_speed_limit: float | None = None, dt_s: float = 0.01) -> None:
-        self.velocity_limits = np.asarray(velocity_limits, dtype=np.float64)
-        self.acceleration_limits = np.asarray(acceleration_limits, dtype=np.float64)
+        self.limits = limits
+        self.velocity_limits = limits.velocity
+        self.acceleration_limits = limits.acceleration
         n = self.velocity_limits.shape[0]
-        for name, arr in (("acceleration_limits", self.acceleration_limits),
-                          ("lower", lower), ("upper", upper)):
-            if np.shape(arr) != (n,):
-                raise InvalidInputError(f"{name} must have shape ({n},), got {np.shape(arr)}")
-        if np.any(self.velocity_limits <= 0) or np.any(self.acceleration_limits <= 0):
-            raise InvalidInputError("velocity and acceleration limits must be positive")
         if dt_s <= 0:
             raise InvalidInputError(f"dt_s must be > 0 [s], got {dt_s}")
         if tool_speed_limit is not None and tool_speed_limit <= 0:
             raise InvalidInputError(f"tool_speed_limit must be > 0 [m/s], got {tool_speed_limit}")
-        self.lower = np.asarray(lower, dtype=np.float64)
-        self.upper = np.asarray(upper, dtype=np.float64)
+        self.lower = limits.lower
+        self.upper = limits.upper
         self.tool_jacobian = tool_jacobian
         self.tool_speed_limit = tool_speed_limit
         self.dt_s = float(dt_s)

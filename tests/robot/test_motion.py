@@ -6,15 +6,16 @@ import numpy as np
 import pytest
 
 from app.errors import InvalidInputError
-from app.robot import MotionLimiter
+from app.robot import JointLimits, MotionLimiter
 
 DT = 0.01
 
 
 @pytest.fixture()
 def limiter(model, sawyer, ik):
-    lim = MotionLimiter(sawyer.velocity_limits, sawyer.acceleration_limits, model.lower,
-                        model.upper, ik.tool_jacobian, sawyer.tool_speed_limit, DT)
+    limits = JointLimits(sawyer.velocity_limits, sawyer.acceleration_limits, model.lower,
+                         model.upper)
+    lim = MotionLimiter(limits, ik.tool_jacobian, sawyer.tool_speed_limit, DT)
     lim.reset(model.home_q)
     return lim
 
@@ -90,3 +91,13 @@ def test_bad_goals_are_refused(limiter):
         limiter.step(np.full(7, np.nan))
     with pytest.raises(InvalidInputError):
         limiter.step(np.zeros(6))
+
+
+def test_joint_limits_of_another_shape_or_not_positive_are_refused(sawyer, model):
+    vel, acc = np.array(sawyer.velocity_limits), np.array(sawyer.acceleration_limits)
+    with pytest.raises(InvalidInputError, match="shape"):
+        JointLimits(vel, acc[:6], model.lower, model.upper)
+    with pytest.raises(InvalidInputError, match="positive"):
+        JointLimits(vel * 0, acc, model.lower, model.upper)
+    limits = JointLimits(vel, acc, model.lower, model.upper)
+    assert not limits.velocity.flags.writeable
