@@ -47,8 +47,6 @@ ALLOWED_UPWARD: dict[tuple[str, str], str] = {}
 """(importer, imported) module pairs allowed against the layer rule, with the reason."""
 
 ALLOWED_LONG_INITS: dict[str, str] = {
-    "app.sim.board_render.BoardScene": "the camera (K, dist, size), poses and the look "
-    "(hold, noise, background) (8); to take a camera value and a look value",
     "app.teleop.loop.Pipeline": "source, tracker, commander, mapper, robot port, config and "
     "clock (7): each stage a port the tests swap; to take a stages value",
 }

@@ -16,10 +16,11 @@ The demo source (:class:`app.sim.DemoSource`) draws it into its table image with
 
 Use::
 
-    from app.sim.board_render import render_board, BoardScene
+    from app.sim.board_render import render_board, BoardScene, SimCamera
     from app.sim.board_poses import look_at_board, calibration_poses
     image = render_board(board, K, dist, (1280, 720), look_at_board(board, eye_m=(0.1, 0.06, -0.6)))
-    scene = BoardScene(board, K, dist, (1280, 720), poses=calibration_poses(board, K, (1280, 720)))
+    scene = BoardScene(board, SimCamera(K, dist, (1280, 720)),
+                       calibration_poses(board, K, (1280, 720)))
     frame = scene()          # the newest BGR image, as a frame callable
 """
 
@@ -39,6 +40,8 @@ from app.transform import Transform
 __all__ = [
     "BoardTexture",
     "BoardScene",
+    "SceneLook",
+    "SimCamera",
     "board_texture",
     "render_board",
     "board_overlay",
@@ -232,21 +235,54 @@ def render_board(board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[in
     return layer.composite(bg, noise_std=noise_std, seed=seed)
 
 
+@dataclass(frozen=True, eq=False)
+class SimCamera:
+    """A simulated camera, checked on construction.
+
+    K: (3, 3) camera matrix in [px]. dist: OpenCV distortion (4, 5, 8, 12 or 14
+    coefficients). image_size: (width, height) in [px].
+    """
+
+    K: np.ndarray
+    dist: np.ndarray
+    image_size: tuple[int, int]
+
+    def __post_init__(self) -> None:
+        K, dist, size = check_camera(self.K, self.dist, self.image_size)
+        object.__setattr__(self, "K", K)
+        object.__setattr__(self, "dist", dist)
+        object.__setattr__(self, "image_size", size)
+
+
+@dataclass(frozen=True, eq=False)
+class SceneLook:
+    """How a :class:`BoardScene` looks.
+
+    hold_s: the board moves to the next pose by itself every ``hold_s`` [s]; None: only
+        when told. noise_std: Gaussian pixel noise in grey levels. background: (height,
+        width, 3) uint8 BGR image behind the board, a grey table if None.
+    """
+
+    hold_s: float | None = None
+    noise_std: float = 1.0
+    background: np.ndarray | None = None
+
+
 class BoardScene:
     """A frame callable: the board held at one of ``poses`` in front of a simulated camera.
 
     The pose shown is ``poses[pose_index]``; set ``pose_index`` (or call :meth:`advance`) to
-    move the board, or give ``hold_s`` to have it move by itself every ``hold_s`` seconds.
-    Images are rendered once per pose and cached. Thread safe.
+    move the board, or give ``look.hold_s`` to have it move by itself. Images are rendered
+    once per pose and cached. Thread safe.
 
-    board: an :class:`app.geometry.Board`. K: (3, 3) [px]. dist: OpenCV distortion.
-    image_size: (width, height) [px]. poses: list of (4, 4) T_camera_board.
+    board: an :class:`app.geometry.Board`. camera: the camera that sees it. poses: list of
+    (4, 4) T_camera_board. look: hold, noise and background (:class:`SceneLook`).
     """
 
-    def __init__(self, board, K: np.ndarray, dist: np.ndarray, image_size: Sequence[int],
-                 poses: Sequence[np.ndarray], *, hold_s: float | None = None,
-                 noise_std: float = 1.0, background: np.ndarray | None = None):
-        self.K, self.dist, self.image_size = check_camera(K, dist, image_size)
+    def __init__(self, board, camera: SimCamera, poses: Sequence[np.ndarray],
+                 look: SceneLook | None = None):
+        look = look or SceneLook()
+        self.K, self.dist, self.image_size = camera.K, camera.dist, camera.image_size
         if len(poses) == 0:
             raise InvalidInputError("BoardScene needs at least one pose")
         self.board = board
@@ -256,10 +292,10 @@ class BoardScene:
         self._cache: dict[int, np.ndarray] = {}
         self._lock = threading.Lock()
         self._index = 0
-        self._hold_s = hold_s
+        self._hold_s = look.hold_s
         self._t0 = time.monotonic()
-        self._noise_std = noise_std
-        self._background = background
+        self._noise_std = look.noise_std
+        self._background = look.background
         self.visible = True
 
     @property

@@ -9,7 +9,7 @@ import pytest
 from app.errors import InvalidInputError
 from app.geometry.board import Board
 from app.sim.board_poses import calibration_poses, look_at_board, table_pose
-from app.sim.board_render import BoardScene, render_board
+from app.sim.board_render import BoardScene, SimCamera, render_board
 
 K = np.array([[610.0, 0.0, 322.0], [0.0, 606.0, 236.0], [0.0, 0.0, 1.0]])
 DIST = np.array([-0.11, 0.05, 0.0008, -0.0006, 0.0])
@@ -28,7 +28,7 @@ def _projected(board: Board, T: np.ndarray, ids: np.ndarray) -> np.ndarray:
 @pytest.mark.slow
 def test_detected_corners_sit_where_the_known_camera_projects_them(board):
     poses = calibration_poses(board, K, SIZE, 4, dist=DIST, seed=3) + [table_pose(board, K, SIZE)]
-    scene = BoardScene(board, K, DIST, SIZE, poses)
+    scene = BoardScene(board, SimCamera(K, DIST, SIZE), poses)
     for i, T in enumerate(poses):
         scene.pose_index = i
         image = scene()
@@ -44,7 +44,7 @@ def test_detected_corners_sit_where_the_known_camera_projects_them(board):
 def test_views_of_the_renderer_calibrate_back_to_the_known_camera():
     board = Board.chessboard(9, 6, 0.025)
     poses = calibration_poses(board, K, SIZE, 10, dist=DIST, seed=1)
-    scene = BoardScene(board, K, DIST, SIZE, poses)
+    scene = BoardScene(board, SimCamera(K, DIST, SIZE), poses)
     obj, img = [], []
     for i in range(len(poses)):
         scene.pose_index = i
@@ -72,7 +72,7 @@ def test_board_behind_the_camera_or_out_of_view_leaves_the_background():
 
 def test_scene_hides_the_board_and_rejects_bad_input():
     board = Board.chessboard(9, 6, 0.025)
-    scene = BoardScene(board, K, DIST, SIZE, [table_pose(board, K, SIZE)])
+    scene = BoardScene(board, SimCamera(K, DIST, SIZE), [table_pose(board, K, SIZE)])
     scene.visible = False
     assert board.detect(scene()) is None
     with pytest.raises(InvalidInputError, match="pose_index"):

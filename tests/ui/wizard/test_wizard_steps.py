@@ -12,7 +12,7 @@ import pytest
 from app.geometry import CalibrationProfile, CameraCalibration, WorkspaceMap, look_at
 from app.geometry.master import WorkspaceMaster
 from app.sim.board_poses import calibration_poses, table_pose
-from app.sim.board_render import BoardScene, master_texture, render_board
+from app.sim.board_render import BoardScene, SimCamera, master_texture, render_board
 from app.sim.tool import SimTool
 from app.ui.wizard.calibration_wizard import CalibrationWizard, WizardConfig
 from app.ui.wizard.plane import TARGETS, PlaneStep
@@ -38,7 +38,7 @@ def rig(server, sawyer, ik, scene_poses, tmp_path):
     """A wizard on a board scene, the sim Sawyer and an active profile on disk."""
     model, config, workspace = sawyer
     poses, T_table = scene_poses
-    scene = BoardScene(BOARD, K, DIST, SIZE, poses + [T_table])
+    scene = BoardScene(BOARD, SimCamera(K, DIST, SIZE), poses + [T_table])
     active_path = tmp_path / "active.yaml"
     previous = CalibrationProfile.synthetic(
         np.array([[500.0, 0, 320], [0, 500.0, 240], [0, 0, 1]]), SIZE, T_table,
