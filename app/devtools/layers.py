@@ -46,10 +46,7 @@ MAX_MODULE_LINES = 400
 ALLOWED_UPWARD: dict[tuple[str, str], str] = {}
 """(importer, imported) module pairs allowed against the layer rule, with the reason."""
 
-ALLOWED_LONG_INITS: dict[str, str] = {
-    "app.teleop.loop.Pipeline": "source, tracker, commander, mapper, robot port, config and "
-    "clock (7): each stage a port the tests swap; to take a stages value",
-}
+ALLOWED_LONG_INITS: dict[str, str] = {}
 """Classes whose ``__init__`` takes more than :data:`MAX_INIT_PARAMS` parameters today,
 with the reason and where it is meant to go. Entries that no longer apply are reported."""
 

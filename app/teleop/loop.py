@@ -33,7 +33,7 @@ from app.config import PipelineConfig
 from app.gestures.command import Command
 from app.seam.snapshot import GestureReport, StateSnapshot
 from app.sources import FrameSource, ScriptedFrame
-from app.teleop.ports import GestureStage, Mapper, RobotPort, Tracker
+from app.teleop.ports import GestureStage, Mapper, RobotPort, Stages, Tracker
 from app.types import Frame, Hand
 from app.worker import Clock, Worker
 
@@ -42,24 +42,20 @@ class Pipeline:
     """The worker thread and its newest snapshot.
 
     source: where frames come from (it is started and stopped by the pipeline).
-    tracker: finds hands in real frames; demo frames bring their own.
-    gestures: classifier plus commander.
-    mapper: pixel → W → R.
-    robot: safety, IK and the control loop.
+    stages: tracker, gestures, mapper and robot (:class:`app.teleop.ports.Stages`).
     config: timing of the worker.
     clock: where the worker reads the time and waits (tests pass a fake one); frame
         timestamps must come from the same clock.
     """
 
-    def __init__(self, source: FrameSource, tracker: Tracker | None, gestures: GestureStage,
-                 mapper: Mapper, robot: RobotPort, config: PipelineConfig | None = None,
+    def __init__(self, source: FrameSource, stages: Stages, config: PipelineConfig | None = None,
                  clock: Clock | None = None) -> None:
         self.config = config or PipelineConfig()
         self._source = source
-        self._tracker = tracker
-        self._gestures = gestures
-        self._mapper = mapper
-        self._robot = robot
+        self._tracker: Tracker | None = stages.tracker
+        self._gestures: GestureStage = stages.gestures
+        self._mapper: Mapper = stages.mapper
+        self._robot: RobotPort = stages.robot
         self._lock = threading.Lock()
         self._snapshot = StateSnapshot(source=source.name, is_demo=source.is_demo)
         self._worker = Worker("pipeline-worker", self._run, on_error=self._failed, clock=clock)

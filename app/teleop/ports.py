@@ -4,6 +4,7 @@ each stage package, so that a test or a benchmark can wrap or fake one.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -56,3 +57,18 @@ class RobotPort(Protocol):
     def hold(self, reason: str) -> None: ...
 
     def view(self) -> RobotView: ...
+
+
+@dataclass(frozen=True)
+class Stages:
+    """The four stages a :class:`app.teleop.loop.Pipeline` runs on each frame.
+
+    tracker: finds hands in real frames (None: only frames that bring their own hands);
+    gestures: classifier plus commander; mapper: pixel → W → R; robot: safety, IK and the
+    control loop.
+    """
+
+    tracker: Tracker | None
+    gestures: GestureStage
+    mapper: Mapper
+    robot: RobotPort

@@ -29,6 +29,7 @@ from app.teleop.control_arbiter import ControlArbiter
 from app.teleop.loop import Pipeline
 from app.teleop.openers import open_app_source, open_bridge
 from app.teleop.operator import Teleop, robot_config_for
+from app.teleop.ports import Stages
 from app.teleop.robot_port import RobotAdapter, TimedBridge
 from app.teleop.rules import CommandRules
 from app.teleop.stages import LazyTracker, make_commander
@@ -76,9 +77,9 @@ class TeleopSession:
         """Who may do what; the page asks ``gate.viewer_may(client_id, action)``."""
         port, stage, self.pick_place = self._pick_and_place()
         src = source if source is not None else self._open_source(config.source.spec)
-        self.pipeline = Pipeline(src, tracker if tracker is not None else
-                                 LazyTracker(config.pipeline), stage, self.mapper,
-                                 port, config.pipeline)
+        stages = Stages(tracker if tracker is not None else LazyTracker(config.pipeline),
+                        stage, self.mapper, port)
+        self.pipeline = Pipeline(src, stages, config.pipeline)
         self.frame_recorder: FrameRecorder | None = None
         self.episode_recorder: Recorder | None = None  # with --dataset / --mcap, built by start()
         self.scene_recording: SceneRecording | None = None  # physics + --dataset

@@ -13,6 +13,7 @@ from app.gestures.config import CommanderConfig
 from app.sim import DemoSource
 from app.sources import ScriptedFrame, SourceStats
 from app.teleop.loop import Pipeline
+from app.teleop.ports import Stages
 from app.types import INDEX_TIP
 
 WAIT_S = 6.0
@@ -31,8 +32,8 @@ def test_snapshot_shows_the_hand_the_commander_drives():
     _, right = DemoSource(SourceConfig()).render(0.0)
     left = dataclasses.replace(right, keypoints_px=right.keypoints_px + np.float32(40.0),
                                handedness="Left", presence=0.6, track_id=1)
-    pipeline = Pipeline(_Source(), None, Commander(CommanderConfig(hand="Left")), PixelMapper(),
-                        RecordingRobot())
+    pipeline = Pipeline(_Source(), Stages(None, Commander(CommanderConfig(hand="Left")),
+                                          PixelMapper(), RecordingRobot()))
     frame = ScriptedFrame(image_bgr=np.zeros((480, 640, 3), np.uint8), timestamp_s=1.0,
                           index=0, hands=(right, left))
     snap = pipeline._process(frame, t_taken=1.0)
@@ -50,8 +51,9 @@ def test_switching_source_is_no_stall():
 
     config = SourceConfig(fps=30.0)
     snaps = []
-    pipeline = Pipeline(DemoSource(config), None, Commander(CommanderConfig()), PixelMapper(),
-                        RecordingRobot(), PipelineConfig(frame_wait_s=WAIT_S))
+    pipeline = Pipeline(DemoSource(config),
+                        Stages(None, Commander(CommanderConfig()), PixelMapper(), RecordingRobot()),
+                        PipelineConfig(frame_wait_s=WAIT_S))
     pipeline.add_listener(snaps.append)
     pipeline.start()
     try:

@@ -12,6 +12,7 @@ from app.gestures.commander import Commander
 from app.gestures.config import CommanderConfig
 from app.sources import ScriptedFrame, SourceStats
 from app.teleop.loop import Pipeline
+from app.teleop.ports import Stages
 from app.worker import Worker
 
 
@@ -66,7 +67,7 @@ def _frame(index: int, t_s: float) -> ScriptedFrame:
 
 def test_a_silent_source_is_reported_once_per_frame_wait_and_the_robot_holds():
     clock, robot = FakeClock(), RecordingRobot()
-    pipeline = Pipeline(_Source(), None, Commander(CommanderConfig()), PixelMapper(), robot,
+    pipeline = Pipeline(_Source(), Stages(None, Commander(CommanderConfig()), PixelMapper(), robot),
                         PipelineConfig(frame_wait_s=0.5), clock=clock)
     snaps = _run_until(pipeline, clock, lambda s: len(s) >= 3)
     stalls = [(t, s) for t, s in snaps if s.errors]
@@ -80,8 +81,9 @@ def test_a_silent_source_is_reported_once_per_frame_wait_and_the_robot_holds():
 def test_frames_older_than_stale_frame_s_are_skipped_not_processed():
     clock = FakeClock(t0_s=100.0)
     old, fresh = _frame(0, 100.0 - 0.5), _frame(1, 100.0 - 0.01)
-    pipeline = Pipeline(_Source([old, fresh]), None, Commander(CommanderConfig()), PixelMapper(),
-                        RecordingRobot(), PipelineConfig(stale_frame_s=0.2), clock=clock)
+    pipeline = Pipeline(_Source([old, fresh]),
+                        Stages(None, Commander(CommanderConfig()), PixelMapper(), RecordingRobot()),
+                        PipelineConfig(stale_frame_s=0.2), clock=clock)
     snaps = _frames(_run_until(pipeline, clock, lambda s: any(x.frame is not None for x in s)))
     processed = [s for s in snaps if s.frame is not None and not s.errors]
     assert [s.frame.index for s in processed] == [1]
@@ -102,7 +104,7 @@ def test_a_failing_stage_restarts_the_worker_after_the_backoff_on_its_clock():
             return super().update(hands, timestamp_s)
 
     frames = [_frame(0, 100.0), _frame(1, 100.0)]
-    pipeline = Pipeline(_Source(frames), None, _Failing(CommanderConfig()), PixelMapper(), robot,
+    pipeline = Pipeline(_Source(frames), Stages(None, _Failing(CommanderConfig()), PixelMapper(), robot),
                         PipelineConfig(restart_backoff_s=2.0, stale_frame_s=10.0), clock=clock)
     snaps = _run_until(pipeline, clock, lambda s: any(x.frame is not None for x in s))
     t_failed, failed = next((t, s) for t, s in snaps if s.errors)
