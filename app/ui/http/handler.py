@@ -1,8 +1,9 @@
 """The base of the HTTP API's handlers (``app/ui/http/server.py``): the checks every request goes
-through (Host, key, Origin, the control token's form and lease) and JSON answers.
+through (Host, key, Origin, the control token's form and lease), JSON bodies (a malformed one
+is answered 400 here) and JSON answers.
 
 The handlers read the server through :class:`ApiContext`, so this module needs nothing of
-``api.py`` (which imports it).
+``server.py`` (which imports it).
 """
 
 from __future__ import annotations
