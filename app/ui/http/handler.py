@@ -1,8 +1,9 @@
 """The base of the HTTP API's handlers (``app/ui/http/server.py``): the checks every request goes
-through (Host, key, Origin, the control token's form and lease) and JSON answers.
+through (Host, key, Origin, the control token's form and lease), JSON bodies (a malformed one
+is answered 400 here) and JSON answers.
 
 The handlers read the server through :class:`ApiContext`, so this module needs nothing of
-``api.py`` (which imports it).
+``server.py`` (which imports it).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import tornado.web
 
+from app.errors import InvalidInputError
 from app.security import strict_json
 from app.security.json_body import parse_json_body
 from app.security.policy import WebPolicy
@@ -23,7 +25,6 @@ if TYPE_CHECKING:
     from app.sources import PushSource
     from app.teleop.control_arbiter import ControlArbiter
     from app.teleop.loop import Pipeline
-    from app.teleop.rules import CommandRules
     from app.teleop.session import TeleopSession
 
 
@@ -34,7 +35,6 @@ class ApiContext(Protocol):
     policy: WebPolicy
     gate: ControlGate
     pipeline: Pipeline
-    controls: CommandRules
     arbiter: ControlArbiter
     viewer_url: str
     lease_s: float
@@ -81,7 +81,13 @@ class ApiHandler(tornado.web.RequestHandler):
         return self.request.headers.get("X-Control-Token")
 
     def json_body(self) -> Any:
-        return parse_json_body(self.request.body)
+        """The request's JSON body (None when empty); a malformed one is answered 400 here
+        and ends the request (``tornado.web.Finish``), so a handler never sees it."""
+        try:
+            return parse_json_body(self.request.body)
+        except InvalidInputError as exc:
+            self.reply(400, {"error": str(exc)})
+            raise tornado.web.Finish() from exc
 
     def refuse_control(self, message: str) -> None:
         """403 for a request that needs control; when its token lost control, the
