@@ -15,7 +15,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "serve": ("app.ui.serve", "start the web app (default when no command is given)"),
     "models": ("app.perception.weights", "fetch, locate or verify the MediaPipe model files"),
     "robots": ("app.robot.description", "fetch or verify a robot's meshes (the real Sawyer)"),
-    "bench": ("app.bench", "benchmarks: perception, ik, e2e, flood, sim"),
+    "bench": ("app.bench", "benchmarks: perception, ik, e2e, flood, sim, page"),
     "calibrate": ("app.geometry.cli", "calibration: camera, plane, robot, import-hands-free"),
     "board": ("app.geometry.boards", "write printable calibration boards and the workspace master"),
     "dataset": ("app.record.cli", "look into a recorded LeRobot dataset: info, check"),

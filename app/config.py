@@ -18,8 +18,8 @@ DEFAULT_PROFILE = REPO_ROOT / "calibration" / "default.yaml"
 FRONTEND_DIR = REPO_ROOT / "frontend_assets"
 
 
-SCENE_QUALITIES = ("full", "light")
-"""Lighting of the page's 3-D view (:class:`ServerConfig`'s ``scene_quality``)."""
+SCENE_QUALITIES = ("auto", "full", "light")
+"""How the page's 3-D view is drawn (:class:`ServerConfig`'s ``scene_quality``)."""
 
 
 @dataclass(frozen=True)
@@ -41,10 +41,12 @@ class ServerConfig:
         (``--allow-host``; see :mod:`app.security.hosts`).
     allow_origins: page origins (``scheme://host[:port]``) allowed to open the websockets
         and send commands besides the page's own (``--allow-origin``).
-    scene_quality: how the page's 3-D view is lit (``--scene-quality``, one of
-        ``SCENE_QUALITIES``): ``full``, viser's shadows and environment lighting; ``light``,
-        flat lights without either, for a browser that draws in software (no GPU, a VM, a
-        remote desktop), where it costs about a third of the CPU per frame.
+    scene_quality: how the page's 3-D view is drawn (``--scene-quality``, one of
+        ``SCENE_QUALITIES``): ``full``, viser's shadows and environment lighting and
+        Rethink's meshes as they are; ``light``, flat lights without either and the meshes
+        with fewer triangles, for a browser that draws in software (no GPU, a VM, a remote
+        desktop); ``auto``, light or full for each viewer from the renderer and the frame
+        rate its page reports (``app.ui.page.scene_quality``).
     """
 
     host: str = "127.0.0.1"
@@ -55,7 +57,7 @@ class ServerConfig:
     control_lease_s: float = 5.0
     allow_hosts: tuple[str, ...] = ()
     allow_origins: tuple[str, ...] = ()
-    scene_quality: str = "full"
+    scene_quality: str = "auto"
 
     def __post_init__(self) -> None:
         if self.scene_quality not in SCENE_QUALITIES:

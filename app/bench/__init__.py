@@ -1,4 +1,4 @@
-"""``handsfree bench perception|ik|e2e|flood|sim``: speed measurements, as medians and percentiles.
+"""``handsfree bench perception|ik|e2e|flood|sim|page``: speed measurements, as medians and percentiles.
 
 Each benchmark lives in its own module with ``cli(argv) -> int`` and prints a Markdown
 table that can be pasted into docs/performance.md as measured.
@@ -16,6 +16,7 @@ BENCHMARKS = {
     "e2e": "app.bench.e2e",
     "flood": "app.bench.flood",
     "sim": "app.bench.sim",
+    "page": "app.bench.page",
 }
 
 

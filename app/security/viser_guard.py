@@ -10,7 +10,9 @@ package is replaced by an overlay whose ``asyncio.server.serve`` wraps the
 ``process_request`` viser passes. Only viser's module sees the overlay, only during its
 start (under a lock), and the start fails loudly when viser did not go through it (a
 viser whose internals changed), so the page is never served unguarded. The viser range
-this relies on is pinned in ``pyproject.toml``.
+this relies on is pinned in ``pyproject.toml``. The same hook puts the app's own HTML
+(``page_head``: the boot script of ``app.ui.page.boot_script``) at the start of the page's
+``<head>``.
 
 The same overlay bounds what one viewer can make the server hold (message size, buffered
 messages) and lengthens the listen queue (:mod:`app.security.limits`). The same start
@@ -19,6 +21,7 @@ refuses a busy port: viser would silently try the next one.
 
 from __future__ import annotations
 
+import gzip
 import http
 import socket
 import threading
@@ -70,7 +73,47 @@ class _LongQueue:
         return getattr(self._inner, name)
 
 
-def _guarded_process_request(policy: WebPolicy, inner):
+class _PageHead:
+    """viser's page (its ``index.html``) with ``html`` put at the start of its ``<head>``,
+    made once per body viser serves (plain or gzip)."""
+
+    def __init__(self, html: str) -> None:
+        self._html = html.encode()
+        self._made: dict[bytes, bytes] = {}
+        self._lock = threading.Lock()
+
+    def applies(self, path: str) -> bool:
+        """Whether a request for ``path`` is answered with viser's page."""
+        return bool(self._html) and path.split("?", 1)[0] in ("/", "/index.html")
+
+    def rewrite(self, response) -> None:
+        """Put the html into ``response`` (websockets' Response of viser's page), in
+        place; a response that is not the page (an error, another type) is left as is."""
+        headers = response.headers
+        if response.status_code != 200 or \
+                not headers.get("Content-Type", "").startswith("text/html"):
+            return
+        with self._lock:
+            body = self._made.get(response.body)
+            if body is None:
+                body = self._made[response.body] = self._insert(
+                    response.body, headers.get("Content-Encoding") == "gzip")
+        response.body = body
+        del headers["Content-Length"]
+        headers["Content-Length"] = str(len(body))
+
+    def _insert(self, body: bytes, gzipped: bool) -> bytes:
+        page = gzip.decompress(body) if gzipped else body
+        at = page.find(b"<head>")
+        if at < 0:
+            raise RuntimeError("viser's page has no <head>: this viser version is not "
+                               "supported (see pyproject.toml)")
+        at += len(b"<head>")
+        page = page[:at] + self._html + page[at:]
+        return gzip.compress(page) if gzipped else page
+
+
+def _guarded_process_request(policy: WebPolicy, inner, head: _PageHead):
     from websockets.datastructures import Headers
     from websockets.http11 import Response
 
@@ -87,6 +130,8 @@ def _guarded_process_request(policy: WebPolicy, inner):
                     "Content-Length": str(len(body)), "Cache-Control": "no-store"}), body)
             return connection.respond(http.HTTPStatus(verdict.status), verdict.message + "\n")
         response = inner(connection, request) if inner is not None else None
+        if response is not None and not websocket and head.applies(request.path):
+            head.rewrite(response)
         if response is not None and verdict.set_cookie is not None:
             response.headers["Set-Cookie"] = verdict.set_cookie
         return response
@@ -108,9 +153,11 @@ def check_port_free(host: str, port: int, option: str) -> None:
                               f"choose another port with {option}") from None
 
 
-def start_viser(policy: WebPolicy, host: str, port: int, **kwargs: Any):
+def start_viser(policy: WebPolicy, host: str, port: int, page_head: str = "",
+                **kwargs: Any):
     """A started ``viser.ViserServer`` on exactly ``host:port`` whose every request and
-    websocket handshake goes through ``policy`` first.
+    websocket handshake goes through ``policy`` first; ``page_head`` (the app's own HTML,
+    never a request's) is put at the start of the page's ``<head>``.
 
     Raises ConfigError (naming ``--port``) when the port is taken, RuntimeError when this
     viser version could not be guarded.
@@ -121,9 +168,11 @@ def start_viser(policy: WebPolicy, host: str, port: int, **kwargs: Any):
     check_port_free(host, port, "--port")
     real = infra.websockets
     guarded: list[bool] = []
+    head = _PageHead(page_head)
 
     def serve(*args: Any, **kw: Any):
-        kw["process_request"] = _guarded_process_request(policy, kw.get("process_request"))
+        kw["process_request"] = _guarded_process_request(policy, kw.get("process_request"),
+                                                         head)
         kw["max_size"] = limits.MAX_VIEWER_MESSAGE_BYTES      # viser asks for 50 MB
         kw["max_queue"] = limits.VIEWER_QUEUE_MESSAGES
         kw["backlog"] = limits.ACCEPT_BATCH  # asyncio takes this many per turn of the loop

@@ -42,9 +42,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-origin", action="append", default=[], metavar="ORIGIN",
                    help="let pages from ORIGIN (http://host:port) use the websockets and "
                         "commands too (repeatable); the page's own origin always may")
-    p.add_argument("--scene-quality", default="full", choices=SCENE_QUALITIES,
-                   help="3-D view lighting: full (shadows, environment light) or light (for a "
-                        "browser without a GPU: about a third of the CPU per frame)")
+    p.add_argument("--scene-quality", default="auto", choices=SCENE_QUALITIES,
+                   help="3-D view: auto (default: light for each viewer whose browser draws "
+                        "in software or whose page runs under 20 frames/s, else full), full "
+                        "(shadows, environment light, the robot's meshes as they are) or light "
+                        "(none of those, the meshes with fewer triangles)")
     p.add_argument("--source", default="auto", help="frame source: " + ", ".join(VALID_FORMS))
     p.add_argument("--profile", type=Path, default=DEFAULT_PROFILE,
                    help="calibration profile (default calibration/default.yaml, the demo rig)")

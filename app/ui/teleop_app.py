@@ -35,6 +35,7 @@ from app.sources import FrameRecorder, FrameSource, PushSource
 from app.teleop.session import TeleopSession
 from app.ui.http.estop_port import EStopPort
 from app.ui.http.server import ApiBind, ApiServer
+from app.ui.page.boot_script import boot_html
 from app.ui.page.operator_page import OperatorPage, PageContext
 from app.ui.page.panel import PageSnapshot
 from app.ui.page.scene import SceneGeometry, SceneView
@@ -149,8 +150,9 @@ class TeleopApp:
         self.policy = policy = WebPolicy.for_bind(cfg.host, cfg.port, cfg.allow_hosts,
                                                   cfg.allow_origins)
         try:
-            self.server = server = start_viser(policy, cfg.host, cfg.port, label="Hands-Free",
-                                               verbose=False)
+            self.server = server = start_viser(policy, cfg.host, cfg.port,
+                                               page_head=boot_html(cfg.scene_quality),
+                                               label="Hands-Free", verbose=False)
         except ConfigError:
             self.session.stop()
             raise
@@ -303,7 +305,8 @@ class TeleopApp:
         # the wizard is shared by every viewer: each viewer without control sees it veiled
         scene_controls = () if self.wizard is None else self.wizard.robot.scene_controls
         self.page = OperatorPage(PageContext(server, self.session, self.scene, teleop,
-                                             calibration, sources, gate.let, scene_controls))
+                                             calibration, sources, gate.let, scene_controls,
+                                             self.config.server.scene_quality))
         with teleop:
             self.robot_note = server.gui.add_markdown(md_text(display.note))
         self.page.open()  # each viewer's E-STOP and Take control are let through the gate

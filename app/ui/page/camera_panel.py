@@ -171,6 +171,7 @@ class ViewerCamera:
         (``CameraView.wanted``)."""
         panel, view = self._panel, self.view
         view.allow_shared(panel.arbiter.is_viewer_controller(self.client_id))
+        view.image_period_s = panel.image_period_s(self.client_id)
         view.show_scene_image(panel.scene_image.visible)
         if not page.new:
             return
@@ -204,6 +205,9 @@ class CameraViewPanel:
         self._show_container = show_container
         self._let = let
         self._width_px = width_px
+        self.image_period_s: Callable[[int], float] = lambda _client_id: 0.0
+        """Least time between two images to a viewer (its client id) [s]; the page sets
+        it from the viewer's scene quality (``app.ui.page.quality_panel``)."""
 
     def build(self, client: viser.ClientHandle) -> ViewerCamera:
         """Viewer ``client``'s camera view and *Show* switches."""

@@ -115,6 +115,9 @@ class CameraView:
         self._phone_jpeg: bytes | None = None
         self._docked_at_s = -float("inf")
         self._phone_at_s = -float("inf")
+        self.image_period_s = 0.0
+        """Least time between two images this page shows [s] (0: every frame); a page on
+        the light scene gets fewer (``app.ui.page.scene_quality``)."""
         self.sent_images = {"docked": 0, "phone": 0}
         """Images handed to viser for this viewer, per image (a test counts them)."""
 
@@ -128,13 +131,16 @@ class CameraView:
         """Whether this frame should send (the docked image, the phone copy) to this
         viewer at monotonic time ``now_s`` [s]: what its page shows every frame, the other
         at most once per ``HIDDEN_IMAGE_PERIOD_S`` (a misjudged page is slow, not blank);
-        both every frame until it reports its size or while in doubt."""
+        both every frame until it reports its size or while in doubt; never two within
+        ``image_period_s``."""
         layout = self.layout
+        docked = now_s - self._docked_at_s >= self.image_period_s
+        phone = now_s - self._phone_at_s >= self.image_period_s
         if layout is Layout.DESKTOP:
-            return True, now_s - self._phone_at_s >= HIDDEN_IMAGE_PERIOD_S
+            return docked, now_s - self._phone_at_s >= HIDDEN_IMAGE_PERIOD_S
         if layout is Layout.PHONE:
-            return now_s - self._docked_at_s >= HIDDEN_IMAGE_PERIOD_S, True
-        return True, True
+            return now_s - self._docked_at_s >= HIDDEN_IMAGE_PERIOD_S, phone
+        return docked, phone
 
     def _options_changed(self) -> None:
         self.options = OverlayOptions(**{k: bool(h.value) for k, h in self.toggles.items()})

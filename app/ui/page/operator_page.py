@@ -20,6 +20,7 @@ from app.teleop.session import TeleopSession
 from app.ui.page.camera_panel import CameraLinks, CameraPanel, CameraViewPanel
 from app.ui.page.controls_panel import ControlsFolder
 from app.ui.page.panel import PageSnapshot, Panel
+from app.ui.page.quality_panel import QualityPanel
 from app.ui.page.safety_bar import BarPanel
 from app.ui.page.scene import SceneView
 from app.ui.page.scene_image import WorkspaceImage
@@ -56,7 +57,8 @@ class PageContext:
     sources: the source dropdown's choices (the current one first);
     let: ``let(handle, action)`` of the control gate (``app.security.viser_gate``): the
         presses every viewer may make (E-STOP, Space, Take control, its own overlays);
-    scene_controls: the wizard's scene nodes that are controls (veiled per viewer).
+    scene_controls: the wizard's scene nodes that are controls (veiled per viewer);
+    scene_quality: ``--scene-quality`` (``app.config.SCENE_QUALITIES``).
     """
 
     server: viser.ViserServer
@@ -67,6 +69,7 @@ class PageContext:
     sources: tuple[str, ...]
     let: Callable[[object, str], None]
     scene_controls: tuple[str, ...] = ()
+    scene_quality: str = "auto"
 
 
 class OperatorPage:
@@ -91,6 +94,10 @@ class OperatorPage:
         self.scene_image.set_geometry(session.mapper, self._size_m)
         self.camera_views = CameraViewPanel(self.camera, session.arbiter, self.show_folder,
                                             self.scene_image, ctx.let, CAMERA_WIDTH_PX)
+        self.quality = QualityPanel(server, ctx.teleop, ctx.scene_quality,
+                                    ctx.scene.full_robot if ctx.scene_quality == "auto" else (),
+                                    ctx.let)
+        self.camera_views.image_period_s = self.quality.image_period_s
         self.scene = ScenePanel(server, ctx.scene, self.scene_image, self.camera_views)
         self.physics_view = self._physics_view(server)
         self.panels: tuple[Panel, ...] = tuple(panel for panel in (
@@ -101,6 +108,7 @@ class OperatorPage:
             self.physics_panel,
             self.physics_view,
             self.scene,
+            self.quality,
             VeilPanel(ctx.calibration, session.arbiter, ctx.scene_controls),
         ) if panel is not None)
         """Every panel of the page, in page order (the UI thread refreshes them so)."""

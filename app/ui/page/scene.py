@@ -12,18 +12,11 @@ from viser.extras import ViserUrdf
 from app.robot.display import DisplayRobot
 from app.seam.snapshot import StateSnapshot
 from app.types import HAND_CONNECTIONS
+from app.ui.page.light_robot import MeshNode, full_mesh_nodes, light_urdf
+from app.ui.page.scene_quality import configure_lighting
 from app.ui.page.view_camera import ViewFraming
 
 _EDGES = np.array(HAND_CONNECTIONS)
-
-
-def configure_lighting(scene: viser.SceneApi, quality: str) -> None:
-    """Light ``scene`` for ``quality`` (``app.config.SCENE_QUALITIES``): ``full`` keeps
-    viser's default lights with shadows and its environment map; ``light`` keeps the lights
-    and drops the shadows and the environment map."""
-    if quality == "light":
-        scene.configure_default_lights(enabled=True, cast_shadow=False)
-        scene.configure_environment_map(hdri=None)
 
 
 @dataclass(frozen=True)
@@ -64,9 +57,12 @@ class SceneView:
     robot: the robot to draw (app.robot.display: Rethink's meshes or simple shapes, and
         the gripper's fingers).
     geometry: W and the camera in R.
-    quality: lighting, ``full`` or ``light`` (``app.config.SCENE_QUALITIES``): light turns
-        off the shadows and the environment map, which cost a browser that draws in
-        software most of each frame.
+    quality: ``--scene-quality`` (``app.config.SCENE_QUALITIES``): ``full`` keeps viser's
+        lights, shadows and environment map and the robot's meshes as they are; ``light``
+        and ``auto`` draw the shared scene light (no shadows, no environment map, the
+        meshes with fewer triangles: ``app.ui.page.light_robot``), which a viewer of
+        ``auto`` swaps for the full one when its page can draw it
+        (``app.ui.page.scene_quality``).
     """
 
     def __init__(self, server: viser.ViserServer, robot: DisplayRobot,
@@ -74,11 +70,16 @@ class SceneView:
         self._server = server
         scene = server.scene
         scene.set_up_direction("+z")
-        configure_lighting(scene, quality)
+        self.shared_quality = "full" if quality == "full" else "light"
+        if self.shared_quality == "light":
+            configure_lighting(scene, "light")
         self.framing = ViewFraming(server)  # the initial camera frames W beside the panel
         scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.25, position=(0.0, 0.0, -0.9))
         self._robot = robot
-        urdf = ViserUrdf(server, robot.urdf, root_node_name="/robot")
+        light = self.shared_quality == "light" and robot.real_meshes
+        urdf = ViserUrdf(server, light_urdf(robot.urdf) if light else robot.urdf,
+                         root_node_name="/robot")
+        self._full_robot: tuple[MeshNode, ...] | None = None if light else ()
         dummy = np.zeros((1, 2, 3))
         self.handles = SceneHandles(
             urdf=urdf,
@@ -99,6 +100,15 @@ class SceneView:
         self._joint_count = len(robot.arm_joints)
         self._cfg_shown: np.ndarray | None = None  # skip the URDF's FK while the arm rests
         self.set_geometry(geometry)
+
+    @property
+    def full_robot(self) -> tuple[MeshNode, ...]:
+        """The robot's full meshes as scene nodes of the shared robot's names, for a viewer
+        that draws the full scene over the light shared one (empty when the shared robot
+        is already full or has no meshes to simplify)."""
+        if self._full_robot is None:
+            self._full_robot = full_mesh_nodes(self._robot.urdf)
+        return self._full_robot
 
     def set_geometry(self, geometry: SceneGeometry) -> None:
         """Redraw W and the camera (after a profile switch or a K_s change)."""

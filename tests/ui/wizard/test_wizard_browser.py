@@ -24,7 +24,7 @@ from app.sim import DemoSource
 from app.sim.board_poses import calibration_poses
 from app.sim.board_render import board_overlay
 from app.sim.tool import SimTool
-from app.ui.page.scene import configure_lighting
+from app.ui.page.scene_quality import configure_lighting
 from app.ui.wizard.calibration_wizard import CalibrationWizard
 from app.ui.wizard.robot import default_markers_w
 from app.ui.wizard.state import WizardLinks, WizardWorkspace
