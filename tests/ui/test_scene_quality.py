@@ -174,8 +174,9 @@ def test_a_viewer_without_control_reports_and_only_its_own_scene_changes() -> No
         # the light viewer is sent fewer camera images, the full one every frame
         camera = {part: app.page.viewers.get(part.client_id).camera
                   for part in (soft_part, gpu_part)}
-        assert camera[soft_part].image_period_s == LIGHT_IMAGE_PERIOD_S
-        assert camera[gpu_part].image_period_s == 0.0
+        wait_until(lambda: camera[soft_part].image_period_s == LIGHT_IMAGE_PERIOD_S
+                   and camera[gpu_part].image_period_s == 0.0,
+                   what="each camera view following its viewer's choice (the next UI tick)")
         sent, start_s = dict(camera[soft_part].sent_images), time.monotonic()
         time.sleep(2.0)
         now, elapsed_s = camera[soft_part].sent_images, time.monotonic() - start_s
@@ -193,7 +194,8 @@ def test_a_viewer_without_control_reports_and_only_its_own_scene_changes() -> No
         for seq in (2, 3):
             gpu.set(gpu_part.field, json.dumps({"renderer": GPU, "fps": 4.0, "seq": seq}))
         wait_until(lambda: gpu_part.choice.quality == "light", what="slow viewer made light")
-        assert camera[gpu_part].image_period_s == LIGHT_IMAGE_PERIOD_S
+        wait_until(lambda: camera[gpu_part].image_period_s == LIGHT_IMAGE_PERIOD_S,
+                   what="the slow viewer's camera images at the light scene's rate")
         back = _until(gpu, lambda got: names <= _nodes(got, "RemoveSceneNodeMessage"))
         assert _lighting(back)["EnableLightsMessage"]["cast_shadow"] is False
         # a report that is not one changes nothing
