@@ -2,7 +2,8 @@
 
 Run from the repository root: ``python tests/ui/page_screenshots.py docs/img``. Starts the
 demo app on free loopback ports and drives Debian's Chromium; each PNG is scaled to half
-size so the files stay small.
+size so the files stay small. The 3-D view is drawn as a browser with a GPU draws it
+(``--scene-quality full``: headless Chromium's software WebGL would get the light scene).
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ def main(out: Path) -> None:
     from playwright.sync_api import sync_playwright
 
     out.mkdir(parents=True, exist_ok=True)
-    app = make_app()
+    app = make_app(scene_quality="full")
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
