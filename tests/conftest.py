@@ -13,6 +13,7 @@ import json
 import os
 import shlex
 import shutil
+import signal
 import socket
 import subprocess
 import tempfile
@@ -277,17 +278,80 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def ctrl_c_reaches_it() -> None:
+    """``preexec_fn`` of a child that a test stops with SIGINT (Ctrl-C): SIGINT back at its
+    default, as a terminal's foreground command has it. A shell starts a background job
+    (``pytest … &``) with SIGINT ignored and every child inherits that; Python then installs
+    no KeyboardInterrupt, and the child never hears the test's Ctrl-C."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 MYPY_RUN = pytest.StashKey[subprocess.Popen]()
 """The background type check the session started (``tests/typecheck.py``)."""
 
 
 def pytest_collection_finish(session) -> None:
     """Start the type check now when the session will run it: it then uses the core the
-    other tests leave idle, and its test only collects the verdict."""
+    other tests leave idle, and its test only collects the verdict. Not in a pytest-xdist
+    worker: there the controller starts it, once for all workers."""
     from typecheck import TEST_ID, start_mypy
 
+    if hasattr(session.config, "workerinput"):
+        return
     if any(item.nodeid == TEST_ID for item in session.items):
         session.config.stash[MYPY_RUN] = start_mypy(IN_CI)
+
+
+XDIST_MAX_WORKERS = 4
+"""``-n auto``'s most workers (pyproject's addopts; measured on 2 cores only): each worker
+drives its own Chromium, whose software WebGL takes cores of its own, beside the app under
+test and a Python holding torch and the hand models."""
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_auto_num_workers(config) -> int:
+    """``-n auto``: one worker per core this process may use, at most
+    ``XDIST_MAX_WORKERS``; ``PYTEST_XDIST_AUTO_NUM_WORKERS`` (a number) chooses instead."""
+    chosen = os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS", "")
+    if chosen.isdigit():
+        return int(chosen)
+    return max(1, min(len(os.sched_getaffinity(0)), XDIST_MAX_WORKERS))
+
+
+MYPY_FOLDER = pytest.StashKey[Path]()
+"""The folder of the xdist controller's type check (``typecheck.start_mypy_into``)."""
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_configure_node(node) -> None:
+    """In the xdist controller, before each worker starts: tell it where the type check's
+    verdict will be."""
+    config = node.config
+    if MYPY_FOLDER not in config.stash:
+        config.stash[MYPY_FOLDER] = Path(tempfile.mkdtemp(prefix="handsfree-mypy-"))
+    from typecheck import WORKER_INPUT_KEY
+
+    node.workerinput[WORKER_INPUT_KEY] = str(config.stash[MYPY_FOLDER])
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_node_collection_finished(node, ids) -> None:
+    """In the xdist controller: start the type check once, when the first worker that
+    collected its test says so (every worker collects every test)."""
+    from typecheck import TEST_ID, start_mypy_into
+
+    config = node.config
+    if MYPY_RUN not in config.stash and TEST_ID in ids:
+        config.stash[MYPY_RUN] = start_mypy_into(config.stash[MYPY_FOLDER], IN_CI)
+
+
+def pytest_unconfigure(config) -> None:
+    """Stop a type check still running and remove the controller's verdict folder."""
+    if MYPY_RUN in config.stash and config.stash[MYPY_RUN].poll() is None:
+        config.stash[MYPY_RUN].kill()
+        config.stash[MYPY_RUN].wait()
+    if MYPY_FOLDER in config.stash:
+        shutil.rmtree(config.stash[MYPY_FOLDER], ignore_errors=True)
 
 
 def pytest_collection_modifyitems(config, items) -> None:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import free_port, wait_until
+from conftest import ctrl_c_reaches_it, free_port, wait_until
 from readers import decode_at, info, load_episodes, load_frames, load_tasks, psnr_db
 
 REPO = Path(__file__).resolve().parents[2]
@@ -153,7 +153,7 @@ def test_ctrl_c_mid_episode_saves_the_open_episode(tmp_path):
     try:
         _episode(api, token, "open at Ctrl-C", 15)
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(60) == 0, proc.stderr.read().decode() if proc.stderr else ""
+        assert proc.wait(60) == 0, _said(root)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -173,22 +173,38 @@ def test_ctrl_c_mid_episode_saves_the_open_episode(tmp_path):
 def _serve_demo(root: Path):
     """``handsfree serve --source demo --dataset root`` in a child process, once its API
     answers; returns the dataset folder, the process, the API's URL and a control token."""
-    port, api_port = free_port(), free_port()
+    port, api_port, estop_port = free_port(), free_port(), free_port()
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--source", "demo", "--host", "127.0.0.1",
-         "--port", str(port), "--api-port", str(api_port), "--dataset", str(root),
-         "--bridge", "sim"],  # the kinematic arm: these tests are about the recording
-        cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    with open(_stderr_file(root), "wb") as err:  # a file: a full pipe would block the child
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "app.cli", "serve", "--source", "demo", "--host",
+             "127.0.0.1", "--port", str(port), "--api-port", str(api_port), "--estop-port",
+             str(estop_port), "--dataset", str(root),
+             "--bridge", "sim"],  # the kinematic arm: these tests are about the recording
+            cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=err,
+            preexec_fn=ctrl_c_reaches_it)
     api = f"http://127.0.0.1:{api_port}"
+
+    def up() -> bool:
+        assert proc.poll() is None, f"serve exited ({proc.returncode}) unasked:\n{_said(root)}"
+        return _reachable(api)
     try:
-        _wait(lambda: _reachable(api), timeout=90)
+        _wait(up, timeout=90)
         token = _http("POST", f"{api}/api/control")[1]["token"]
     except (AssertionError, OSError, KeyError):
         proc.kill()
         proc.wait(10)
         raise
     return root, proc, api, token
+
+
+def _stderr_file(root: Path) -> Path:
+    return root.parent / f"{root.name}.serve-stderr.txt"
+
+
+def _said(root: Path) -> str:
+    """What the child of ``_serve_demo(root)`` wrote to stderr so far."""
+    return _stderr_file(root).read_text(errors="replace")
 
 
 def _reachable(api: str) -> bool:

@@ -66,10 +66,11 @@ def test_the_printed_url_sets_a_cookie_that_opens_both_ports(app) -> None:
 
 @pytest.mark.slow
 def test_the_start_up_message_says_who_can_reach_it_and_prints_the_key() -> None:
-    port, api_port = free_port(), free_port()
+    port, api_port, estop_port = free_port(), free_port(), free_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "app.cli", "--host", "127.0.0.2", "--port", str(port),
-         "--api-port", str(api_port), "--source", "demo"], cwd=REPO_ROOT,
+         "--api-port", str(api_port), "--estop-port", str(estop_port), "--source", "demo"],
+        cwd=REPO_ROOT,
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         lines = []

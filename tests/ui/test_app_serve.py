@@ -11,17 +11,18 @@ import time
 
 import pytest
 from apphelpers import http
-from conftest import REPO_ROOT, free_port, wait_until
+from conftest import REPO_ROOT, ctrl_c_reaches_it, free_port, wait_until
 
 
 @pytest.mark.slow
 def test_serve_prints_the_url_serves_and_stops_on_ctrl_c(tmp_path) -> None:
-    port, api_port = free_port(), free_port()
+    port, api_port, estop_port = free_port(), free_port(), free_port()
     record = tmp_path / "session"
     proc = subprocess.Popen(
         [sys.executable, "-m", "app.cli", "--port", str(port), "--api-port", str(api_port),
-         "--source", "demo", "--record", str(record)], cwd=REPO_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-        text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+         "--estop-port", str(estop_port), "--source", "demo", "--record", str(record)],
+        cwd=REPO_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"}, preexec_fn=ctrl_c_reaches_it)
     try:
         lines = []
         deadline = time.monotonic() + 60
