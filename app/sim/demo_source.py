@@ -96,6 +96,15 @@ class DemoSource(ThreadedSource):
         with self._lock:
             self._overlays.remove(overlay)
 
+    def replace_overlay(self, old: Overlay | None, new: Overlay | None) -> None:
+        """Draw ``new`` instead of ``old`` from the next frame on, in one step: no frame
+        has neither (None: nothing to stop drawing, or nothing new to draw)."""
+        with self._lock:
+            if old is not None:
+                self._overlays.remove(old)
+            if new is not None:
+                self._overlays.append(new)
+
     def start(self) -> None:
         self._t0 = time.monotonic()
         super().start()

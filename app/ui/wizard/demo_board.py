@@ -65,17 +65,16 @@ class DemoBoard:
         if mode not in CHOICES:
             raise ValueError(f"demo board mode {mode!r} is not one of {CHOICES}")
         self.mode, self.board = mode, board
-        if self._overlay is not None:
-            self._source.remove_overlay(self._overlay)
-            self._overlay = None
+        shown: Overlay | None = None
+        if mode != "off" and board is not None:
+            rig = self._source.rig
+            if mode == "on the table":
+                T = table_board_pose(self._source, (0.0, rig.workspace_m[1]))
+            else:
+                poses = calibration_poses(board, rig.K, rig.image_size, n=12)
+                T = poses[self._view % len(poses)]
+            shown = board_overlay(board, T)
+        # built first, then swapped in one step: no frame in between lacks the board
+        self._source.replace_overlay(self._overlay, shown)
+        self._overlay = shown
         self._source.show_hand = mode != "camera views"
-        if mode == "off" or board is None:
-            return
-        rig = self._source.rig
-        if mode == "on the table":
-            T = table_board_pose(self._source, (0.0, rig.workspace_m[1]))
-        else:
-            poses = calibration_poses(board, rig.K, rig.image_size, n=12)
-            T = poses[self._view % len(poses)]
-        self._overlay = board_overlay(board, T)
-        self._source.add_overlay(self._overlay)

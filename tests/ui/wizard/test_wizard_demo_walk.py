@@ -108,9 +108,10 @@ def test_the_demo_wizard_walk_leaves_teleoperation_inside_w(app, browser, tmp_pa
                 break
             new_frames()
             press("Capture view", captures)
-            pose = app.demo_board._view
+            shown = app.demo_board._overlay  # the board drawn now: the next pose replaces it
             click("Demo: next board pose")
-            wait_until(lambda p=pose: app.demo_board._view > p, 60, "the next board pose")
+            wait_until(lambda s=shown: app.demo_board._overlay is not s, 60,
+                       "the next board pose drawn")
         assert len(wizard.camera.views) >= N_VIEWS, wizard.camera.message.text
         shows(f"Views: {N_VIEWS}")
         click("Compute camera")

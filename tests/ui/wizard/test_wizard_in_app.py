@@ -78,6 +78,37 @@ def test_demo_board_follows_a_new_demo_source():
         app.stop()
 
 
+def test_no_frame_lacks_the_board_while_it_moves_to_the_next_pose():
+    """The next board pose replaces the board drawn in one step: a frame rendered while
+    the new pose is being worked out shows the old board, never none (the demo walk's
+    captures said "no board found" on such frames on a loaded machine)."""
+    from app.geometry.board import Board
+    from app.sim import DemoSource
+    from app.ui.wizard.demo_board import DemoBoard
+
+    source = DemoSource(SourceConfig(spec="demo"))
+    demo = DemoBoard(source)
+    demo.show("camera views", Board.parse("chessboard:9x6:25mm"))
+    seen: list[int] = []  # the boards a frame could draw: counted as each change lets go
+
+    class Watched:
+        def __init__(self, lock) -> None:
+            self._lock = lock
+
+        def __enter__(self):
+            return self._lock.__enter__()
+
+        def __exit__(self, *exc):
+            seen.append(len(source._overlays))
+            return self._lock.__exit__(*exc)
+    source._lock = Watched(source._lock)
+    for _ in range(3):
+        demo.next_view()
+    assert seen and seen == [1] * len(seen), seen
+    demo.show("off", None)
+    assert source._overlays == [] and source.show_hand
+
+
 @pytest.mark.slow
 def test_the_demo_board_switches_live_in_the_steps_that_use_them():
     """On the demo, step 1 holds a board up (the hand steps away), step 2 lays it on the
