@@ -296,7 +296,7 @@ def pytest_collection_finish(session) -> None:
     worker: there the controller starts it, once for all workers."""
     from typecheck import TEST_ID, start_mypy
 
-    if hasattr(session.config, "workerinput"):
+    if hasattr(session.config, "workerinput") or session.config.option.collectonly:
         return
     if any(item.nodeid == TEST_ID for item in session.items):
         session.config.stash[MYPY_RUN] = start_mypy(IN_CI)
@@ -341,7 +341,7 @@ def pytest_xdist_node_collection_finished(node, ids) -> None:
     from typecheck import TEST_ID, start_mypy_into
 
     config = node.config
-    if MYPY_RUN not in config.stash and TEST_ID in ids:
+    if MYPY_RUN not in config.stash and TEST_ID in ids and not config.option.collectonly:
         config.stash[MYPY_RUN] = start_mypy_into(config.stash[MYPY_FOLDER], IN_CI)
 
 
