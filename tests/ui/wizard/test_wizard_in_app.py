@@ -9,7 +9,7 @@ import pytest
 from apphelpers import make_app
 from conftest import wait_until
 
-from app.config import DEFAULT_PROFILE
+from app.config import DEFAULT_PROFILE, SourceConfig
 from app.geometry import CalibrationProfile
 from app.geometry.mapper import HandMapper
 
