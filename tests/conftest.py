@@ -355,7 +355,12 @@ def pytest_unconfigure(config) -> None:
 
 
 def pytest_collection_modifyitems(config, items) -> None:
-    """Every browser test is also ``slow``, so ``-m "not slow"`` stays the quick loop."""
+    """Every browser test is also ``slow``, so ``-m "not slow"`` stays the quick loop; the
+    files with browser tests, the longest, run first (each file's tests in their order),
+    so xdist's workers do not end on one long file while the other waits."""
+    browser_files = set()
     for item in items:
         if item.get_closest_marker("browser") is not None:
             item.add_marker(pytest.mark.slow)
+            browser_files.add(item.path)
+    items.sort(key=lambda item: item.path not in browser_files)
