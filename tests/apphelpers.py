@@ -65,22 +65,24 @@ simple shapes and the light scene cost headless Chromium's software WebGL least.
 
 
 def make_app(source=None, tracker=None, robot_shapes: bool = False, *,
-             fps: float | None = None, profile=None, **server):
+             fps: float | None = None, profile=None, bridge: str | None = None, **server):
     """A started TeleopApp on free ports (demo source unless given).
 
     robot_shapes: draw the robot's simple shapes, not Rethink's meshes
         (``conftest.without_robot_meshes``: for tests of the panel).
     fps: the demo's frame rate in [Hz] (SourceConfig's default if None).
     profile: the calibration profile's path (the default profile if None).
+    bridge: the robot bridge (``--bridge``, e.g. ``mujoco``; AppConfig's default if None).
     """
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
 
     port = free_port()
     fps_kw = {} if fps is None else {"fps": fps}
-    profile_kw = {} if profile is None else {"profile": profile}
+    app_kw = {key: value for key, value in (("profile", profile), ("bridge", bridge))
+              if value is not None}
     cfg = AppConfig(server=ServerConfig(port=port, api_port=free_port(), **{"estop_port": 0, **server}),
-                    source=SourceConfig(spec="demo", **fps_kw), **profile_kw)
+                    source=SourceConfig(spec="demo", **fps_kw), **app_kw)
     with without_robot_meshes(robot_shapes):
         app = TeleopApp(cfg, source=source, tracker=tracker)
         app.start()

@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
-from conftest import free_port, new_page, wait_until  # noqa: E402
+from apphelpers import make_app
+from conftest import new_page, wait_until  # noqa: E402
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -20,17 +21,12 @@ _wait = partial(wait_until, timeout_s=180.0, poll_s=0.1)
 
 def test_the_scene_folder_shows_the_grasp_and_the_success_and_resets(browser, sawyer_meshes,
                                                                      monkeypatch):
-    from app.config import AppConfig, ServerConfig, SourceConfig
     from app.physics.scripted_operator import OperatorTiming
-    from app.ui import TeleopApp
 
     # the panel is under test, not Rethink's meshes (software WebGL draws them slowly): the
     # page draws the robot's shapes, while the physics loads its MJCF from the cache
     monkeypatch.setattr("app.robot.display.cached_description", lambda name: None)
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0,
-                                                  scene_quality="light"),
-                              source=SourceConfig(spec="demo"), bridge="mujoco"))
-    app.start()
+    app = make_app(bridge="mujoco", scene_quality="light")
     try:
         page = new_page(browser, viewport={"width": 1200, "height": 900})
         try:

@@ -16,7 +16,8 @@ from functools import partial
 
 import numpy as np
 import pytest
-from conftest import free_port, new_page, wait_until
+from apphelpers import make_app
+from conftest import new_page, wait_until
 from viewpixels import (
     canvas_box,
     centroid_near,
@@ -56,16 +57,11 @@ def _corners_clear(page, camera, corners_R) -> bool:
 @pytest.mark.timeout(900)  # a whole pick-and-place drawn in software WebGL, and a rebuild
 def test_objects_drawn_where_they_are_move_when_grasped_success_and_a_new_table(
         browser, sawyer_meshes, monkeypatch, tmp_path):
-    from app.config import AppConfig, ServerConfig, SourceConfig
     from app.physics.scripted_operator import OperatorTiming
-    from app.ui import TeleopApp
 
     # the scene is under test, not Rethink's meshes (software WebGL draws them slowly)
     monkeypatch.setattr("app.robot.display.cached_description", lambda name: None)
-    app = TeleopApp(AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(), estop_port=0,
-                                                  scene_quality="light"),
-                              source=SourceConfig(spec="demo"), bridge="mujoco"))
-    app.start()
+    app = make_app(bridge="mujoco", scene_quality="light")
     source = app.pipeline.source
     source.timing = OperatorTiming(done_s=float("inf"))      # no automatic next episode
     physics = app.session.physics

@@ -6,6 +6,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from conftest import missing
 
 from app.physics.bridge import MujocoBridge
 from app.physics.recording import SceneRecording
@@ -13,6 +14,15 @@ from app.physics.scene_camera import SceneCamera
 from app.physics.world import PhysicsWorld
 
 pytestmark = pytest.mark.slow  # builds the scene (about 2 s)
+
+
+def _first_render(camera: SceneCamera, world: PhysicsWorld) -> np.ndarray:
+    """The camera's first image of ``world``; without an offscreen OpenGL the test skips
+    (fails in CI, which installs it)."""
+    image = camera.render_now(world.state)
+    if image is None:
+        missing(f"no offscreen OpenGL here: {camera.note}")
+    return image
 
 
 def test_without_opengl_the_camera_is_off_with_a_note(scene, sawyer_model, monkeypatch, capsys):
@@ -35,9 +45,7 @@ def test_the_camera_sees_the_objects_move(scene, sawyer_model):
     world = PhysicsWorld(scene, sawyer_model.home_q)
     camera = SceneCamera(scene, lambda: world.state)
     try:
-        before = camera.render_now(world.state)
-        if before is None:
-            pytest.skip(f"no offscreen OpenGL here: {camera.note}")
+        before = _first_render(camera, world)
         adr = scene.object_qpos[0]
         world.data.qpos[adr:adr + 3] += scene.workspace.T_robot_workspace[:3, 0] * 0.15
         world.step(1)
@@ -57,9 +65,7 @@ def test_the_camera_follows_a_table_rebuilt_on_a_new_w(scene, sawyer_model, mjcf
     world = PhysicsWorld(scene, sawyer_model.home_q)
     camera = SceneCamera(scene, lambda: world.state)
     try:
-        before = camera.render_now(world.state)
-        if before is None:
-            pytest.skip(f"no offscreen OpenGL here: {camera.note}")
+        before = _first_render(camera, world)
         T = np.array(scene.workspace.T_robot_workspace)
         T[:3, 3] += (0.0, 0.08, 0.06)
         moved = Workspace(replace(scene.workspace.config, T_robot_workspace=tuple(
