@@ -88,13 +88,11 @@ class DemoSource(ThreadedSource):
 
     def add_overlay(self, overlay: Overlay) -> None:
         """Call ``overlay(image, rig)`` on every frame from now on, before the hand is drawn."""
-        with self._lock:
-            self._overlays.append(overlay)
+        self.replace_overlay(None, overlay)
 
     def remove_overlay(self, overlay: Overlay) -> None:
         """Stop drawing ``overlay``."""
-        with self._lock:
-            self._overlays.remove(overlay)
+        self.replace_overlay(overlay, None)
 
     def replace_overlay(self, old: Overlay | None, new: Overlay | None) -> None:
         """Draw ``new`` instead of ``old`` from the next frame on, in one step: no frame

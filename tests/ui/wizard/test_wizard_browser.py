@@ -47,12 +47,9 @@ class BoardHolder:
 
     def show(self, T_camera_board: np.ndarray | None) -> None:
         """Draw the board at this pose (None: take it away) and wait for a frame with it."""
-        if self._overlay is not None:
-            self.source.remove_overlay(self._overlay)
-            self._overlay = None
-        if T_camera_board is not None:
-            self._overlay = board_overlay(BOARD, T_camera_board)
-            self.source.add_overlay(self._overlay)
+        shown = None if T_camera_board is None else board_overlay(BOARD, T_camera_board)
+        self.source.replace_overlay(self._overlay, shown)
+        self._overlay = shown
         index = self.source.latest().index
         assert self.source.wait_newer(index + 1, 5.0) is not None, "the demo source stalled"
 
