@@ -4,7 +4,8 @@ A browser that draws WebGL in software (no GPU, a VM, a remote desktop) ran the 
 (shadows, environment lighting, 146k triangles of robot) at about one frame a second, and
 a click took seconds to show. So every viewer starts on the light scene (the shared one
 under ``auto``) and its page reports what it can do: a few lines of script in a hidden
-HTML element (:func:`probe_html`) read the WebGL renderer's name and count the page's
+HTML element (:func:`probe_html`) read the WebGL renderer's name (the boot script's,
+``app.ui.page.boot_script``, when it ran) and count the page's
 animation frames, and write them, every ``REPORT_PERIOD_S``, into a hidden text field of
 that viewer's own (viser's only way from a page to the server); a period in which the
 page was hidden (another tab: no animation frames) is not reported. :class:`ViewerQuality`
@@ -56,8 +57,9 @@ _PROBE_JS = """(function (uuid, periodMs) {
   if (old && old.uuid === uuid) return;
   if (old) clearInterval(old.timer);
   var probe = window.__hfRenderProbe = {uuid: uuid, seq: 0, frames: 0, since: performance.now()};
-  var renderer = 'unknown';
-  try {
+  var boot = window.__hfBoot;
+  var renderer = boot ? boot.renderer : 'unknown';
+  if (!boot) try {
     var gl = document.createElement('canvas').getContext('webgl');
     if (!gl) { renderer = 'none'; } else {
       var info = gl.getExtension('WEBGL_debug_renderer_info');
