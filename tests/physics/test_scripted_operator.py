@@ -21,10 +21,10 @@ def test_the_scripted_operator_puts_the_cube_in_the_bin_within_60_s(sawyer_meshe
     session.new_episode(seed=3)
     session.robot.set_enabled(True)                      # the deadman, as a viewer would
     session.start()
-    phases, grasped = set(), []
+    phases, grasped, seen = set(), [], []
 
     def over() -> bool:
-        state = session.physics.state()
+        seen.append(state := session.physics.state())
         phases.add(session.pick_place.state().phase)
         grasped.append(state.grasped == "red_cube")
         return state.success or state.time_s > 60 or state.fault is not None
@@ -32,8 +32,8 @@ def test_the_scripted_operator_puts_the_cube_in_the_bin_within_60_s(sawyer_meshe
         wait_until(over, 240.0, "the episode's end (success, fault or 60 s simulated)")
     finally:
         session.stop()
-    state = session.physics.state()
-    assert state.fault is None, state.fault
+    state = seen[-1]  # the state that ended it: the arm moves on while the session stops
+    assert state.fault is None and session.physics.state().fault is None, state.fault
     assert state.success, (state.object("red_cube").p_W, state.bin_W, phases)
     assert state.time_s <= 60.0 and source.attempts >= 1 and state.seed == 3
     assert any(grasped)                                   # held by the two fingers' contact

@@ -6,13 +6,17 @@ half the pixels), measured by ``app.bench.page.measure_page`` and printed with t
 
 The goal, at least :data:`GOAL_FPS` frames/s and under :data:`GOAL_CLICK_MS` from a click
 to its effect, is asserted when the machine is quiet (1-minute load under
-:data:`QUIET_LOAD` before and after); on a busy machine the test asserts the looser
-:data:`BUSY_FPS` and :data:`BUSY_CLICK_MS` and says the figures are not quiet.
+:data:`QUIET_LOAD` before and after). On a busy machine (in CI the other worker's
+Chromium and app often keep the load near 10 on 2 cores) absolute figures say more about
+the load than about the page, so there the test asserts what auto changes against full in
+the same run (frame rate, click → chip) and loose floors, :data:`BUSY_FPS` and
+:data:`BUSY_CLICK_MS`, and says the figures are not quiet.
 """
 
 from __future__ import annotations
 
 import os
+from statistics import median
 
 import pytest
 from apphelpers import make_app
@@ -28,9 +32,9 @@ GOAL_CLICK_MS = 500.0
 """Click → chip and click → 3-D under auto, quiet [ms]."""
 QUIET_LOAD = 1.5
 """1-minute load average under which the machine is quiet (2 cores)."""
-BUSY_FPS = 4.0
-"""Page frames a second under auto on a busy machine [frames/s]."""
-BUSY_CLICK_MS = 2000.0
+BUSY_FPS = 1.5
+"""Page frames a second under auto on a busy machine [frames/s] (3.8 measured at load 11)."""
+BUSY_CLICK_MS = 3000.0
 """Click → effect under auto on a busy machine [ms]."""
 
 
@@ -55,6 +59,7 @@ def test_auto_reaches_the_goal_in_software_webgl_where_full_does_not(browser) ->
     assert before.chosen == "full"
     assert after.chosen == "light", "auto keeps a software renderer on the light scene"
     assert after.fps > 2 * before.fps
+    assert median(after.click_chip_ms) < median(before.click_chip_ms) / 2
     fps, click_ms = (GOAL_FPS, GOAL_CLICK_MS) if quiet else (BUSY_FPS, BUSY_CLICK_MS)
     assert after.fps >= fps
     assert max(after.click_chip_ms) < click_ms and max(after.click_3d_ms) < click_ms
