@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from apphelpers import make_app, wait_until
+from apphelpers import RawViewer, make_app, wait_until
 
 from app.config import DEFAULT_PROFILE
 from app.geometry.mapper import HandMapper
@@ -34,8 +34,14 @@ def _expected(mapper, size_m, image_bgr, shape) -> np.ndarray:
 
 def test_the_w_texture_sent_to_the_page_is_the_warped_camera_image() -> None:
     app = make_app(robot_shapes=True)  # the W image is under test, not the meshes
+    viewer = None
     try:
         image = app.page.scene_image
+        source = app.pipeline.source
+        # with nobody watching, the frames are not warped nor encoded for W
+        assert source.wait_newer(source.latest().index + 10, 5.0) is not None
+        assert image.frames_shown == 0
+        viewer = RawViewer(app)
         wait_until(lambda: image.frames_shown >= 3, 20.0, "camera frames on the W image")
         # stop the operator so the frame and the texture are the same picture, and put a
         # red disc on the table where W's point (0.10, 0.55) m lies (top left of W)
@@ -43,7 +49,6 @@ def test_the_w_texture_sent_to_the_page_is_the_warped_camera_image() -> None:
         mark_px = app.mapper.workspace_to_pixel(mark_w)[0]
         app.pipeline.source.add_overlay(lambda img, _rig: cv2.circle(
             img, tuple(int(round(c)) for c in mark_px), 14, (0, 0, 255), -1))
-        source = app.pipeline.source
         source.show_hand = False
         # the frame after the next one is drawn without the hand, whenever the flag is read
         assert source.wait_newer(source.latest().index + 1, 5.0) is not None
@@ -67,6 +72,8 @@ def test_the_w_texture_sent_to_the_page_is_the_warped_camera_image() -> None:
         centre = app.mapper.workspace_to_robot(np.array([[size_m[0] / 2, size_m[1] / 2]]))[0]
         assert np.linalg.norm(np.asarray(image.handle.position) - centre) < 0.01
     finally:
+        if viewer is not None:
+            viewer.close()
         app.stop()
 
 

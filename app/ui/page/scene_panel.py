@@ -30,6 +30,7 @@ class ScenePanel:
 
     def __init__(self, server: viser.ViserServer, scene: SceneView, image: WorkspaceImage,
                  camera: CameraViewPanel) -> None:
+        self._server = server
         self.scene = scene
         self.image = image
         self._camera = camera
@@ -52,7 +53,8 @@ class ScenePanel:
 
     def refresh(self, page: PageSnapshot) -> None:
         """The robot, target, hand and gripper every tick; the gripper's colour and the
-        camera image with a new snapshot whose frame is live."""
+        camera image with a new snapshot whose frame is live (the image, warped and
+        encoded, only while a viewer is connected: the first one gets the next frame)."""
         snap = page.snap
         self.scene.update(snap)
         self.gripper.position = snap.robot.tool_R
@@ -64,7 +66,8 @@ class ScenePanel:
             self.gripper.color = (230, 120, 20) if closed else (200, 200, 200)
             self.gripper_label.text = "gripper closed" if closed else "gripper open"
         frame = snap.frame
-        if self._camera.live and frame is not None and frame.index != self._last_frame:
+        if (self._camera.live and frame is not None and frame.index != self._last_frame
+                and self._server.get_clients()):
             self._last_frame = frame.index
             self.image.show(frame.image_bgr)
             self.image.show_in_frustum(self.scene.handles.frustum, frame.image_bgr)
