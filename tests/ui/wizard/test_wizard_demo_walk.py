@@ -5,7 +5,7 @@ Step 1 holds the demo board up to the camera and captures 8 views (the demo's *n
 pose* between them), step 2 lays it on the table, step 3 snaps the sim tool to W's five
 markers and fits W → R, step 4 centres the hand in W (once the demo operator has gone
 round its whole script) and saves. With Enable ticked, the targets the commander then
-produces for two rounds of the script go through the controller's own safety stage:
+produces for a round of the script go through the controller's own safety stage:
 at most 5 % of them may be clipped against W (the issue saw 47 of 85).
 
 Every wait is on a state (the app's, the page's), none on a fixed time: the machine may be
@@ -30,8 +30,9 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow]
 N_VIEWS = 8
 MAX_CLIPPED = 0.05
 """Most targets that may be clipped against W after the walk [1]."""
-ROUNDS = 2
-"""Rounds of the demo operator's script teleoperation is watched for."""
+ROUNDS = 1
+"""Rounds of the demo operator's script teleoperation is watched for (one round visits
+every point of the script; the next repeats them)."""
 
 
 @pytest.fixture()
@@ -164,7 +165,7 @@ def test_the_demo_wizard_walk_leaves_teleoperation_inside_w(app, browser, tmp_pa
         assert saved.name == wizard.save.gui.name.value
         assert (tmp_path / f"{saved.name}.yaml").is_file()
 
-        # Teleoperation on the saved profile: Enable, then two rounds of the script.
+        # Teleoperation on the saved profile: Enable, then a round of the script.
         page.get_by_role("tab", name="Teleop").click()
         page.get_by_role("checkbox", name="Enable (deadman)").check()
         wait_until(lambda: app.robot.enabled, 30, "Enable ticked")
@@ -172,16 +173,21 @@ def test_the_demo_wizard_walk_leaves_teleoperation_inside_w(app, browser, tmp_pa
         targets: list[np.ndarray] = []
         moved: list[bool] = []
 
+        first_s: list[float] = []
+
         def rounds_done() -> bool:
             snap = app.pipeline.snapshot()
             if snap.seq not in seen and snap.target_R is not None:
                 seen.add(snap.seq)
                 targets.append(np.array(snap.target_R, float))
                 moved.append(not snap.robot.holding)
+                first_s[:] = first_s or [time.monotonic()]
             distinct = {tuple(np.round(t, 4)) for t in targets}
-            return len(distinct) >= 4 * ROUNDS  # the script picks four points a round
+            # the script picks four points a round; its whole round watched
+            return (len(distinct) >= 4 * ROUNDS
+                    and time.monotonic() - first_s[0] >= ROUNDS * script_s)
 
-        wait_until(rounds_done, ROUNDS * script_s + 120, "two rounds of targets", poll_s=0.02)
+        wait_until(rounds_done, ROUNDS * script_s + 120, "a round of targets", poll_s=0.02)
         clipped = sum(app.controller.safety.check(t).clipped for t in targets)
         print(f"after the walk: {clipped} of {len(targets)} targets clipped against W "
               f"({len({tuple(np.round(t, 4)) for t in targets})} distinct)")
