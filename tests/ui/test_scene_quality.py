@@ -181,6 +181,7 @@ def test_a_viewer_without_control_reports_and_only_its_own_scene_changes() -> No
         time.sleep(2.0)
         now, elapsed_s = camera[soft_part].sent_images, time.monotonic() - start_s
         assert now["docked"] - sent["docked"] <= elapsed_s / LIGHT_IMAGE_PERIOD_S + 1
+        assert app.page.scene.image_period_s() == 0.0, "a full viewer: every frame on W"
         names = {node.name for node in app.scene.full_robot}
         assert names == shared, "the full meshes take the shared light robot's node names"
         to_gpu = _until(gpu, lambda got: names <= _nodes(got, "GlbMessage"))
@@ -196,6 +197,12 @@ def test_a_viewer_without_control_reports_and_only_its_own_scene_changes() -> No
         wait_until(lambda: gpu_part.choice.quality == "light", what="slow viewer made light")
         wait_until(lambda: camera[gpu_part].image_period_s == LIGHT_IMAGE_PERIOD_S,
                    what="the slow viewer's camera images at the light scene's rate")
+        # no viewer on the full scene: the shared image on W at the light scene's rate too
+        assert app.page.scene.image_period_s() == LIGHT_IMAGE_PERIOD_S
+        shown, start_s = app.page.scene_image.frames_shown, time.monotonic()
+        time.sleep(1.5)
+        elapsed_s = time.monotonic() - start_s
+        assert app.page.scene_image.frames_shown - shown <= elapsed_s / LIGHT_IMAGE_PERIOD_S + 1
         back = _until(gpu, lambda got: names <= _nodes(got, "RemoveSceneNodeMessage"))
         assert _lighting(back)["EnableLightsMessage"]["cast_shadow"] is False
         # a report that is not one changes nothing

@@ -99,6 +99,7 @@ class OperatorPage:
                                     ctx.let)
         self.camera_views.image_period_s = self.quality.image_period_s
         self.scene = ScenePanel(server, ctx.scene, self.scene_image, self.camera_views)
+        self.scene.image_period_s = self.quality.shared_image_period_s
         self.physics_view = self._physics_view(server)
         self.panels: tuple[Panel, ...] = tuple(panel for panel in (
             BarPanel(session, ctx.let),

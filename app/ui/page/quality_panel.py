@@ -51,6 +51,14 @@ class QualityPanel:
         scene ``LIGHT_IMAGE_PERIOD_S``, else 0 (every frame)."""
         return LIGHT_IMAGE_PERIOD_S if self.quality(client_id) == "light" else 0.0
 
+    def shared_image_period_s(self) -> float:
+        """Least time between two camera images in the shared 3-D scene (the image on W
+        and in the frustum) [s]: every frame while a connected viewer draws the full
+        scene, else ``LIGHT_IMAGE_PERIOD_S``."""
+        connected = self._server.get_clients()
+        return min((self.image_period_s(client_id) for client_id in connected),
+                   default=LIGHT_IMAGE_PERIOD_S)
+
     def refresh(self, page: PageSnapshot) -> None:
         """Forget the viewers that went away."""
         connected = self._server.get_clients()

@@ -40,6 +40,10 @@ class ScenePanel:
                                                     position=(0.0, 0.0, 0.05))
         self._gripper_closed: bool | None = None
         self._last_frame = -1
+        self._last_image_s = float("-inf")
+        self.image_period_s: Callable[[], float] = lambda: 0.0
+        """Least time between two camera images in the scene [s]; the page sets it from
+        its viewers' scene quality (``app.ui.page.quality_panel``)."""
 
     def build(self, client: viser.ClientHandle) -> None:
         """Nothing per viewer."""
@@ -50,11 +54,13 @@ class ScenePanel:
         switch or a K_s change."""
         self.image.set_geometry(mapper, size_m)
         self._last_frame = -1
+        self._last_image_s = float("-inf")
 
     def refresh(self, page: PageSnapshot) -> None:
         """The robot, target, hand and gripper every tick; the gripper's colour and the
         camera image with a new snapshot whose frame is live (the image, warped and
-        encoded, only while a viewer is connected: the first one gets the next frame)."""
+        encoded, only while a viewer is connected, the first one getting the next frame,
+        and at most once per ``image_period_s()``)."""
         snap = page.snap
         self.scene.update(snap)
         self.gripper.position = snap.robot.tool_R
@@ -67,8 +73,10 @@ class ScenePanel:
             self.gripper_label.text = "gripper closed" if closed else "gripper open"
         frame = snap.frame
         if (self._camera.live and frame is not None and frame.index != self._last_frame
-                and self._server.get_clients()):
+                and self._server.get_clients()
+                and page.now_s - self._last_image_s >= self.image_period_s()):
             self._last_frame = frame.index
+            self._last_image_s = page.now_s
             self.image.show(frame.image_bgr)
             self.image.show_in_frustum(self.scene.handles.frustum, frame.image_bgr)
 
