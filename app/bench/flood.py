@@ -14,9 +14,9 @@ on a fresh connection until its answer: the HTTP e-stop as before the e-stop por
 (``POST /api/command {"estop": true}`` on the API port), the e-stop port's (``POST
 /api/estop``, its own process), and a viewer's E-STOP (its own websocket, opened before
 the attack, until the latch is engaged), the latch reset in between. Memory is this
-process's RSS [MB]: before, the peak during, and 3 s after the attackers left; *app
-CPU* the cores this process used meanwhile (CPU time / wall time, the probe's included).
-``--limits defaults`` runs with the settings before :mod:`app.security.limits` (50 MB
+process's RSS [MB]: before, the peak during, and ``--settle`` s (3) after the attackers
+left; *app CPU* the cores this process used meanwhile (CPU time / wall time, the probe's
+included). ``--limits defaults`` runs with the settings before :mod:`app.security.limits` (50 MB
 messages, 16 buffered, listen backlog 100 on the viewer port and 128 on the API's,
 asyncio's 100 accepts per turn). Loopback only; every loop ends by itself.
 """
@@ -281,7 +281,7 @@ def _run(name: str, args) -> list[list[object]]:
     assert app.server is not None and app.api is not None and app.estop_port is not None
     try:
         viewer = _Viewer(app)
-        time.sleep(2.0)
+        time.sleep(min(args.settle, 2.0))
         for mode in ("none", "flood", "half-open", "big"):
             gc.collect()
             before_mb = _rss_mb()
@@ -304,7 +304,7 @@ def _run(name: str, args) -> list[list[object]]:
                     out, _ = child.communicate(timeout=args.seconds + 60)
                     count = json.loads(out.strip().splitlines()[-1])["count"]
             cpu_share = (time.process_time() - cpu0) / (time.perf_counter() - wall0)
-            time.sleep(3.0)
+            time.sleep(args.settle)
             gc.collect()
             after_mb = _rss_mb()
             what = {"none": "no attack",
@@ -335,6 +335,9 @@ def cli(argv: list[str]) -> int:
                         help="half-open requests held on each port in the half-open attack")
     parser.add_argument("--viewers", type=int, default=8, help="viewers sending big messages")
     parser.add_argument("--mb", type=float, default=45.0, help="size of their messages [MB]")
+    parser.add_argument("--settle", type=float, default=3.0,
+                        help="seconds left alone after each attack before the RSS after "
+                             "(and, at most 2 s, after the viewer connects)")
     parser.add_argument("--limits", choices=("both", "app", "defaults"), default="both")
     parser.add_argument("--attack", choices=("flood", "half-open", "big"),
                         help=argparse.SUPPRESS)

@@ -1,5 +1,6 @@
 """``handsfree bench flood`` runs, stops by itself and prints its rows (a short run: the
-figures themselves are the README's, measured with the defaults)."""
+figures themselves are the README's, measured with the defaults; the RSS after an attack,
+which ``--settle`` waits for, is printed, not judged here)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ def test_the_flood_bench_prints_a_row_per_attack_and_stops(capsys) -> None:
     from app.bench.flood import cli
 
     assert cli(["--seconds", "1", "--limits", "app", "--idle", "5", "--half-open", "5",
-                "--viewers", "1", "--mb", "1"]) == 0
+                "--viewers", "1", "--mb", "1", "--settle", "0.5"]) == 0
     out = capsys.readouterr().out
     rows = [line for line in out.splitlines() if line.startswith("| app |")]
     assert len(rows) == 4, out
