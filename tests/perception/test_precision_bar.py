@@ -62,13 +62,22 @@ def photos(testdata):
     return {p.name: _fitted(cv2.imread(str(p))) for p in paths}
 
 
+@pytest.fixture(scope="module")
+def litert_hands(photos, hand_tracker):
+    """Per photo, the reference's hands (``detect`` keeps no state between photos, so each
+    photo is detected once for every runtime judged against it)."""
+    reference = hand_tracker(2, "litert")
+    return {name: reference.detect(frame) for name, frame in photos.items()}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("backend", CHECKED)
-def test_photos_at_640x480_agree_with_litert_within_the_bar(photos, hand_tracker, backend):
-    ours, reference = hand_tracker(2, backend), hand_tracker(2, "litert")
+def test_photos_at_640x480_agree_with_litert_within_the_bar(photos, litert_hands,
+                                                            hand_tracker, backend):
+    ours = hand_tracker(2, backend)
     errors, hands = [], 0
     for name, frame in photos.items():
-        theirs = reference.detect(frame)
+        theirs = litert_hands[name]
         errors += _assert_same_hands(ours.detect(frame), theirs, name)
         hands += len(theirs)
     assert hands >= 15
@@ -90,10 +99,12 @@ def test_tracking_a_video_agrees_with_litert_frame_by_frame(photos, hand_tracker
 
 
 @pytest.mark.slow
-def test_int8_is_offered_to_auto_only_if_it_passes_the_bar(photos, hand_tracker):
+def test_int8_is_offered_to_auto_only_if_it_passes_the_bar(photos, litert_hands,
+                                                           hand_tracker):
     """NNCF's int8 models (``app/perception/int8.py``), calibrated on these very photos
     (which favours them), judged by the same bar: ``auto`` may choose int8 exactly when
-    they pass it."""
+    they pass it. (Quantized once per model, runtime, recipe and calibration set; later
+    runs judge the very models NNCF made, read back from the IR cache.)"""
     from app.perception import HandTracker
     from app.perception.int8 import Int8Runner, calibration_batches
 
@@ -102,16 +113,38 @@ def test_int8_is_offered_to_auto_only_if_it_passes_the_bar(photos, hand_tracker)
     int8 = HandTracker("full", device="cpu", max_hands=2, backend="openvino")
     int8._landmark = Int8Runner(floats._landmark, landmark_inputs)
     int8._palm = Int8Runner(floats._palm, palm_inputs)
-    reference = hand_tracker(2, "litert")
     failures, errors = [], []
     for name, frame in photos.items():
-        broken, measured = _bar_failures(int8.detect(frame), reference.detect(frame), name)
+        broken, measured = _bar_failures(int8.detect(frame), litert_hands[name], name)
         failures += broken
         errors += measured
     passes = not failures
-    print(f"\nint8 vs litert on {len(photos)} photos at 640x480: {len(failures)} breaks of "
+    quantized = "quantized now" if int8._landmark.built or int8._palm.built else "cached"
+    print(f"\nint8 ({quantized}) vs litert on {len(photos)} photos at 640x480: "
+          f"{len(failures)} breaks of "
           f"the bar; worst per-hand median {max(e[0] for e in errors):.3f} px, p90 "
           f"{max(e[1] for e in errors):.3f} px; e.g. {failures[:3]}")
     offered = "openvino-int8" in CPU_BACKENDS
     assert offered == passes, ("int8 passes the bar: offer it to auto" if passes else
                                f"int8 is offered to auto but breaks the bar: {failures[:5]}")
+
+
+def test_the_int8_cache_key_names_the_model_and_every_calibration_batch(hand_tracker):
+    """A cached int8 model is read back only for the same float model and the very same
+    calibration batches: one value changed, one batch fewer, or the other model, and it is
+    quantized again."""
+    from app.perception.int8 import int8_key
+
+    tracker = hand_tracker(1, "openvino")
+    palm = tracker._palm
+    batches = [np.random.default_rng(k).random((1, *palm.input_hw, 3), dtype=np.float32)
+               for k in range(3)]
+    key = int8_key(palm, batches)
+    assert int8_key(palm, [b.copy() for b in batches]) == key
+    changed = [b.copy() for b in batches]
+    changed[2][0, 5, 5, 1] += 0.25
+    assert int8_key(palm, changed) != key
+    assert int8_key(palm, batches[:2]) != key
+    landmark = tracker._landmark
+    other = int8_key(landmark, [np.zeros((1, *landmark.input_hw, 3), np.float32)])
+    assert other.folder != key.folder and other.model_name != key.model_name
