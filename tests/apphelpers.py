@@ -7,6 +7,7 @@ shadow the suite-wide ``conftest`` module.)
 from __future__ import annotations
 
 import json
+import re
 import time
 import urllib.error
 import urllib.request
@@ -17,7 +18,7 @@ import msgspec
 import numpy as np
 import viser
 import zstandard
-from conftest import free_port, wait_until, without_robot_meshes  # noqa: F401 (tests/conftest.py)
+from conftest import free_port, new_page, wait_until, without_robot_meshes  # noqa: F401 (tests/conftest.py)
 from fake_clock import FakeClock  # noqa: F401 (tests/fake_clock.py)
 from websockets.sync.client import connect
 
@@ -225,3 +226,123 @@ def write_y4m(path: Path, frames: list[np.ndarray], repeats: int, fps: int = 30)
             yuv = cv2.cvtColor(image, cv2.COLOR_BGR2YUV_I420).tobytes()
             for _ in range(repeats):
                 f.write(b"FRAME\n" + yuv)
+
+
+_HELD_STILL = """(e, [stillMs, waitMs]) => new Promise((resolve) => {
+    const start = performance.now();
+    let last = null, since = start;
+    const sample = () => {
+        if (!e.isConnected) return resolve(null);
+        const r = e.getBoundingClientRect(), now = performance.now();
+        const box = r.width > 0 && r.height > 0
+            ? {x: r.x, y: r.y, width: r.width, height: r.height} : null;
+        if (box === null || last === null || box.x !== last.x || box.y !== last.y
+                || box.width !== last.width || box.height !== last.height) {
+            last = box;
+            since = now;
+        } else if (now - since >= stillMs) return resolve(box);
+        if (now - start >= waitMs) return resolve(null);
+        setTimeout(sample, 50);
+    };
+    sample();
+})"""
+
+
+def settled_in_page(locator, still_s: float = 0.5, timeout_s: float = 20.0) -> dict:
+    """The box [CSS px] of the element ``locator`` finds once it has held still for
+    ``still_s`` [s], sampled every 50 ms in the page: ``conftest.settled_box``'s answer in
+    one round trip, where that takes one each ``still_s`` (a second or more each on a busy
+    machine). An element replaced meanwhile (viser re-mounts the panel when the page
+    crosses the phone breakpoint) is found again; AssertionError after ``timeout_s`` [s]."""
+    deadline = time.monotonic() + timeout_s
+    while (left_s := deadline - time.monotonic()) > 0:
+        box = locator.evaluate(_HELD_STILL, [still_s * 1000.0, left_s * 1000.0],
+                               timeout=left_s * 1000.0)
+        if box is not None:
+            return box
+    raise AssertionError(f"a box that holds still for {still_s} s not met within "
+                         f"{timeout_s} s")
+
+
+_SCROLLED_TO_TOP = """() => { const areas = document.querySelectorAll(
+        '[data-scrollarea-viewport], .mantine-ScrollArea-viewport');
+    for (const a of areas) a.scrollTop = 0;
+    window.scrollTo(0, 0);
+    if (document.activeElement) document.activeElement.blur(); }"""
+
+
+def back_to_start(page, app) -> None:
+    """Put ``page``, reused across a module's tests, back as a fresh page of ``app`` shows
+    it: nobody in control, the e-stop released, the Teleop tab open with its *Show* folder
+    folded, every scrolling area at its top, no element focused, the mouse off the panel.
+    The app's own settings (mode, Enable) are the tests' to put back."""
+    holder = app.arbiter.holder
+    if holder is not None and holder.kind == "viser":
+        app.arbiter.release_viewer(int(holder.ident), "test over")
+    if app.controller.state.estop:
+        app.teleop.reset()
+    teleop = page.get_by_role("tab", name="Teleop")
+    if teleop.get_attribute("aria-selected") != "true":
+        teleop.click()
+    wait_until(lambda: teleop.get_attribute("aria-selected") == "true", 10.0, "the Teleop tab")
+    outline = page.get_by_role("checkbox", name="Workspace outline (W)")
+    if outline.is_visible():
+        page.get_by_text("Show", exact=True).click()
+        outline.wait_for(state="hidden", timeout=10000)
+    page.mouse.move(0, 0)
+    page.evaluate(_SCROLLED_TO_TOP)
+    wait_until(lambda: page.get_by_role("button", name="Take control").is_enabled(), 10.0,
+               "Take control offered again")
+
+
+ESTOP = re.compile(r"^E-STOP")
+"""The E-STOP button's accessible name (its label goes on with the key hint)."""
+
+PHONE = {"width": 390, "height": 844}
+"""A phone's viewport [CSS px]."""
+
+
+def open_page(browser, app, viewport: dict, touch: bool):
+    """A page of ``app`` at ``viewport`` (a phone with touch when ``touch``), built."""
+    options = {"viewport": viewport}
+    if touch:
+        options.update(is_mobile=True, has_touch=True)
+    page = new_page(browser, **options)
+    page.goto(app.url)
+    estop = page.get_by_role("button", name=ESTOP)
+    estop.wait_for(timeout=90000)  # the session's first page compiles the 3-D view's
+    page.get_by_test_id("hf-chip").wait_for(timeout=90000)  # shaders in software first
+    settled_in_page(estop)
+    return page
+
+
+class OnePage:
+    """A module's pages of ``app``, one open at a time: :meth:`get` reuses the open page,
+    resized, where it is of the kind asked for (touch or not: a touch phone needs a context
+    of its own), else closes it and opens one (:func:`open_page`); :meth:`done` puts it
+    back as opened after a test."""
+
+    def __init__(self, browser, app) -> None:
+        self._browser, self._app = browser, app
+        self._page, self._touch = None, False
+
+    def get(self, viewport: dict, touch: bool):
+        """The page at ``viewport``, a phone with touch when ``touch``, once built."""
+        if self._page is not None and self._touch != touch:
+            self.close()
+        if self._page is None:
+            self._page, self._touch = open_page(self._browser, self._app, viewport, touch), touch
+        elif self._page.viewport_size != viewport:
+            self._page.set_viewport_size(viewport)
+            settled_in_page(self._page.get_by_role("button", name=ESTOP))
+        return self._page
+
+    def done(self) -> None:
+        """The open page back as opened (see ``apphelpers.back_to_start``)."""
+        if self._page is not None:
+            back_to_start(self._page, self._app)
+
+    def close(self) -> None:
+        if self._page is not None:
+            self._page.close()
+            self._page = None

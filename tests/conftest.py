@@ -200,6 +200,23 @@ def demo_app(request):
     app.stop()
 
 
+@pytest.fixture(scope="module")
+def one_page(browser, demo_app):
+    """The module's ``apphelpers.OnePage`` of its ``demo_app``: one page open at a time."""
+    from apphelpers import OnePage  # tests/apphelpers.py
+
+    pages = OnePage(browser, demo_app)
+    yield pages
+    pages.close()
+
+
+@pytest.fixture
+def pages(one_page):
+    """The module's ``OnePage``, its page put back as opened after the test."""
+    yield one_page
+    one_page.done()
+
+
 def at_test_priority(chromium: str, folder: Path) -> str:
     """An executable that runs ``chromium`` without CAP_SYS_NICE, or ``chromium`` itself
     where that cannot be dropped (or the tests lack it anyway). Run as root, Chromium

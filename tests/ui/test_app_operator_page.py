@@ -1,22 +1,23 @@
 """The operator's page in real headless Chromium: the safety bar stays put and in view at
 desktop, laptop and phone sizes, its chip tells the robot's state, a second viewer sees
-the controls disabled, and Space stops the robot."""
+the controls disabled, and Space stops the robot.
+
+The tests share one page (``page_at``), resized to each test's viewport and put back as
+opened after each (``apphelpers.back_to_start``); the second viewer has its own."""
 
 from __future__ import annotations
 
-import re
 from functools import partial
 
 import pytest
-from apphelpers import PANEL_APP
-from conftest import new_page, settled_box, wait_until
+from apphelpers import ESTOP, PANEL_APP, back_to_start, settled_in_page
+from conftest import new_page, wait_until
 
 pytestmark = pytest.mark.browser
 
 DEMO_APP_KWARGS = PANEL_APP
 
 VIEWPORTS = [(1600, 1000), (1280, 720), (390, 844)]
-ESTOP = re.compile(r"^E-STOP")
 
 
 _wait = partial(wait_until, timeout_s=20.0)
@@ -45,8 +46,29 @@ def _open(browser, app, width: int, height: int):
     estop = page.get_by_role("button", name=ESTOP)
     estop.wait_for(timeout=30000)
     page.get_by_test_id("hf-chip").wait_for(timeout=30000)
-    settled_box(estop.bounding_box)
+    settled_in_page(estop)
     return page
+
+
+@pytest.fixture(scope="module")
+def shared_page(demo_app, browser):
+    """The module's one page of its app, opened at 1280 x 720."""
+    page = _open(browser, demo_app, 1280, 720)
+    yield page
+    page.close()
+
+
+@pytest.fixture
+def page_at(shared_page, demo_app):
+    """``page_at(width, height)``: the module's page resized to ``width`` x ``height``
+    [CSS px], once its E-STOP holds still there (below the phone breakpoint the panel
+    becomes the bottom sheet); put back as opened after the test."""
+    def sized(width: int, height: int):
+        shared_page.set_viewport_size({"width": width, "height": height})
+        settled_in_page(shared_page.get_by_role("button", name=ESTOP))
+        return shared_page
+    yield sized
+    back_to_start(shared_page, demo_app)
 
 
 def _chip(page) -> str:
@@ -54,27 +76,24 @@ def _chip(page) -> str:
 
 
 @pytest.mark.parametrize("width,height", VIEWPORTS)
-def test_estop_is_in_view_and_never_moves(demo_app, browser, width, height) -> None:
-    page = _open(browser, demo_app, width, height)
-    try:
-        button = page.get_by_role("button", name=ESTOP)
-        demo_app.teleop.set_enabled(True)  # the demo moves the robot and the HUD changes
-        _wait(lambda: "follows" in page.get_by_test_id("hf-chip-row").inner_text()
-              or _chip(page) == "LIVE", what="the demo live")
-        boxes = button.evaluate(_BOXES_OVER_3_S)  # while the demo moves the robot, the HUD changes
-        first = boxes[0]
-        assert 0 <= first["y"] and first["y"] + first["height"] <= height, "E-STOP below the fold"
-        assert 0 <= first["x"] and first["x"] + first["width"] <= width
-        assert first["height"] >= 28 and first["width"] >= 200, "E-STOP is not large"
-        for box in boxes[1:]:
-            assert box == first, f"E-STOP moved: {first} -> {box}"
-    finally:
-        page.close()
+def test_estop_is_in_view_and_never_moves(demo_app, page_at, width, height) -> None:
+    page = page_at(width, height)
+    button = page.get_by_role("button", name=ESTOP)
+    demo_app.teleop.set_enabled(True)  # the demo moves the robot and the HUD changes
+    _wait(lambda: "follows" in page.get_by_test_id("hf-chip-row").inner_text()
+          or _chip(page) == "LIVE", what="the demo live")
+    boxes = button.evaluate(_BOXES_OVER_3_S)  # while the demo moves the robot, the HUD changes
+    first = boxes[0]
+    assert 0 <= first["y"] and first["y"] + first["height"] <= height, "E-STOP below the fold"
+    assert 0 <= first["x"] and first["x"] + first["width"] <= width
+    assert first["height"] >= 28 and first["width"] >= 200, "E-STOP is not large"
+    for box in boxes[1:]:
+        assert box == first, f"E-STOP moved: {first} -> {box}"
 
 
-def test_chip_tells_each_state(demo_app, browser) -> None:
+def test_chip_tells_each_state(demo_app, page_at) -> None:
     app = demo_app
-    page = _open(browser, app, 1280, 720)
+    page = page_at(1280, 720)
     try:
         app.teleop.set_enabled(True)
         _wait(lambda: _chip(page) == "LIVE", what="LIVE")
@@ -101,12 +120,11 @@ def test_chip_tells_each_state(demo_app, browser) -> None:
         app.teleop.set_mode("discrete")
         app.teleop.reset()
         app.teleop.set_enabled(True)
-        page.close()
 
 
-def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser) -> None:
+def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser, page_at) -> None:
     app = demo_app
-    first = _open(browser, app, 1280, 720)
+    first = page_at(1280, 720)
     second = _open(browser, app, 1280, 720)
     try:
         first.get_by_role("button", name="Take control").click()
@@ -138,7 +156,6 @@ def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser) -> None:
               what="control free for the second viewer")
     finally:
         app.wizard.show_step(0)
-        first.close()
         second.close()
 
 
@@ -180,9 +197,9 @@ def _check_the_wizard_veiled(app, first, second, holder: str) -> None:
 
 
 @pytest.mark.parametrize("width,height", [(1280, 720), (390, 844)])
-def test_space_presses_the_estop(demo_app, browser, width, height) -> None:
+def test_space_presses_the_estop(demo_app, page_at, width, height) -> None:
     app = demo_app
-    page = _open(browser, app, width, height)
+    page = page_at(width, height)
     try:
         assert not app.controller.state.estop
         page.get_by_test_id("hf-control").click()  # the page has focus, no button does
@@ -193,4 +210,3 @@ def test_space_presses_the_estop(demo_app, browser, width, height) -> None:
         assert any(f"viewer #{c}" in app.controller.state.estop_reason for c in client_ids)
     finally:
         app.teleop.reset()
-        page.close()

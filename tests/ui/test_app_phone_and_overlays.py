@@ -6,21 +6,19 @@ breakpoint); each viewer's overlay switches change that viewer's image only, by 
 from __future__ import annotations
 
 import base64
-import re
 import time
 from functools import partial
 
 import cv2
 import numpy as np
 import pytest
-from apphelpers import PANEL_APP, wait_until
+from apphelpers import ESTOP, PANEL_APP, wait_until
 from conftest import new_page, settled_box
 
 from app.ui.page.viewer_layout import Layout
 
 pytestmark = pytest.mark.browser
 
-ESTOP = re.compile(r"^E-STOP")
 PHONE_IMAGE = "[data-testid=hf-phone-camera] img"
 
 _wait = partial(wait_until, timeout_s=20.0)

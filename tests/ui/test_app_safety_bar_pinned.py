@@ -1,24 +1,24 @@
 """E-STOP and the state chip never leave the screen: in real headless Chromium at desktop,
 laptop and phone (touch) sizes, with every tab scrolled to its bottom and after trying to
 minimize the panel, both are inside the viewport, on top (nothing the page draws covers
-their centre) and the E-STOP, clicked where it is then, latches the e-stop."""
+their centre) and the E-STOP, clicked where it is then, latches the e-stop.
+
+The tests take their page from ``OnePage``: the phone's touch page first (the reach test
+needs it as opened), then one desktop page resized from size to size, each put back as
+opened between tests (``apphelpers.back_to_start``)."""
 
 from __future__ import annotations
 
-import re
-
 import pytest
-from apphelpers import PANEL_APP
-from conftest import new_page, settled_box, wait_until
+from apphelpers import ESTOP, PANEL_APP, PHONE
+from conftest import settled_box, wait_until
 
 pytestmark = pytest.mark.browser
 
 DEMO_APP_KWARGS = PANEL_APP
 
-PHONE = {"width": 390, "height": 844}
-SIZES = [({"width": 1600, "height": 1000}, False), ({"width": 1280, "height": 720}, False),
-         (PHONE, True)]
-ESTOP = re.compile(r"^E-STOP")
+SIZES = [(PHONE, True), ({"width": 1600, "height": 1000}, False),
+         ({"width": 1280, "height": 720}, False)]
 
 _ON_TOP = """e => { const r = e.getBoundingClientRect();
     const hit = document.elementFromPoint(r.x + r.width / 2, r.y + r.height / 2);
@@ -33,20 +33,6 @@ _SCROLL_TO_BOTTOM = """() => { const areas = document.querySelectorAll(
     window.scrollTo(0, document.body.scrollHeight);
     return areas.length; }"""
 """Every scrolling area of the page (the panel's, the sheet's) to its bottom."""
-
-
-def open_page(browser, app, viewport: dict, touch: bool):
-    """A page of ``app`` at ``viewport`` (a phone with touch when ``touch``), built."""
-    options = {"viewport": viewport}
-    if touch:
-        options.update(is_mobile=True, has_touch=True)
-    page = new_page(browser, **options)
-    page.goto(app.url)
-    estop = page.get_by_role("button", name=ESTOP)
-    estop.wait_for(timeout=90000)  # the session's first page compiles the 3-D view's
-    page.get_by_test_id("hf-chip").wait_for(timeout=90000)  # shaders in software first
-    settled_box(estop.bounding_box)
-    return page
 
 
 def assert_in_view_and_on_top(page, viewport: dict, where: str) -> dict:
@@ -81,38 +67,14 @@ def _try_to_minimize(page, touch: bool) -> None:
     page.wait_for_timeout(1000)
 
 
-@pytest.mark.parametrize("viewport,touch", SIZES, ids=["1600x1000", "1280x720", "390x844-touch"])
-def test_estop_and_chip_stay_on_screen_and_clickable(demo_app, browser, viewport, touch) -> None:
-    app = demo_app
-    page = open_page(browser, app, viewport, touch)
-    try:
-        assert_in_view_and_on_top(page, viewport, "as opened")
-        page.get_by_text("Show", exact=True).click()  # open: the longest Teleop tab
-        for tab in ("Teleop", "Calibration"):
-            page.get_by_role("tab", name=tab).click()
-            page.wait_for_timeout(500)
-            assert page.evaluate(_SCROLL_TO_BOTTOM) > 0, "no scrolling area found"
-            page.wait_for_timeout(500)
-            assert_in_view_and_on_top(page, viewport, f"{tab} tab scrolled to the bottom")
-        _try_to_minimize(page, touch)
-        box = assert_in_view_and_on_top(page, viewport, "after trying to minimize the panel")
-        assert not app.controller.state.estop
-        page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
-        wait_until(lambda: app.controller.state.estop, timeout_s=5,
-                   what="the e-stop latched by a click on the pinned E-STOP")
-    finally:
-        app.teleop.reset()
-        app.wizard.show_step(0)
-        page.close()
-
-
 def test_on_a_phone_estop_take_control_and_enable_are_in_reach_together(demo_app,
-                                                                         browser) -> None:
+                                                                         pages) -> None:
     """At 390×844 (touch), as opened and without any scrolling: the panel spans the
     phone's width, and E-STOP, Take control and Enable (deadman) are all inside the screen
-    and on top; tapped where they are, Take control and Enable work and E-STOP stays."""
+    and on top; tapped where they are, Take control and Enable work and E-STOP stays (the
+    module's first page: nothing was done on it before)."""
     app = demo_app
-    page = open_page(browser, app, PHONE, touch=True)
+    page = pages.get(PHONE, touch=True)
     try:
         take = page.get_by_role("button", name="Take control")
         enable = page.get_by_role("checkbox", name="Enable (deadman)")
@@ -149,4 +111,27 @@ def test_on_a_phone_estop_take_control_and_enable_are_in_reach_together(demo_app
         app.teleop.set_enabled(False)
         if app.arbiter.holder is not None:
             app.arbiter.release_viewer(int(app.arbiter.holder.ident), "test over")
-        page.close()
+
+
+@pytest.mark.parametrize("viewport,touch", SIZES, ids=["390x844-touch", "1600x1000", "1280x720"])
+def test_estop_and_chip_stay_on_screen_and_clickable(demo_app, pages, viewport, touch) -> None:
+    app = demo_app
+    page = pages.get(viewport, touch)
+    try:
+        assert_in_view_and_on_top(page, viewport, "as opened")
+        page.get_by_text("Show", exact=True).click()  # open: the longest Teleop tab
+        for tab in ("Teleop", "Calibration"):
+            page.get_by_role("tab", name=tab).click()
+            page.wait_for_timeout(500)
+            assert page.evaluate(_SCROLL_TO_BOTTOM) > 0, "no scrolling area found"
+            page.wait_for_timeout(500)
+            assert_in_view_and_on_top(page, viewport, f"{tab} tab scrolled to the bottom")
+        _try_to_minimize(page, touch)
+        box = assert_in_view_and_on_top(page, viewport, "after trying to minimize the panel")
+        assert not app.controller.state.estop
+        page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+        wait_until(lambda: app.controller.state.estop, timeout_s=5,
+                   what="the e-stop latched by a click on the pinned E-STOP")
+    finally:
+        app.teleop.reset()
+        app.wizard.show_step(0)

@@ -2,7 +2,10 @@
 off (1280x720 and a 390x844 touch phone, in every state), the chip tells the one who
 pressed E-STOP "pressed by you" and the others who did, Enable unticks as soon as the
 server drops the deadman, the Space hint shows only where there is a keyboard, and
-without --dataset the Teleop tab says how to turn recording on."""
+without --dataset the Teleop tab says how to turn recording on.
+
+The tests take their page from ``OnePage`` (the phone's first, then one desktop page);
+the E-STOP's other viewer has its own."""
 
 from __future__ import annotations
 
@@ -10,9 +13,8 @@ import re
 from functools import partial
 
 import pytest
-from apphelpers import PANEL_APP
+from apphelpers import ESTOP, PANEL_APP, PHONE, open_page
 from conftest import wait_until
-from test_app_safety_bar_pinned import ESTOP, PHONE, open_page
 
 pytestmark = pytest.mark.browser
 
@@ -74,11 +76,11 @@ def _each_state_fits(app, page, where: str) -> None:
         assert cut == [], f"{where}, {state}: {cut}"
 
 
-@pytest.mark.parametrize("viewport,touch", [({"width": 1280, "height": 720}, False),
-                                            (PHONE, True)], ids=["1280x720", "390x844-touch"])
-def test_no_status_line_is_cut_off(demo_app, browser, viewport, touch) -> None:
+@pytest.mark.parametrize("viewport,touch", [(PHONE, True), ({"width": 1280, "height": 720}, False)],
+                         ids=["390x844-touch", "1280x720"])
+def test_no_status_line_is_cut_off(demo_app, pages, viewport, touch) -> None:
     app = demo_app
-    page = open_page(browser, app, viewport, touch)
+    page = pages.get(viewport, touch)
     try:
         _each_state_fits(app, page, f"{viewport['width']}x{viewport['height']}")
         hint = page.evaluate(_SPACE_HINT)
@@ -91,13 +93,13 @@ def test_no_status_line_is_cut_off(demo_app, browser, viewport, touch) -> None:
         app.teleop.set_mode("discrete")
         app.teleop.reset()
         _release(app)
-        page.close()
 
 
-def test_estop_names_you_unticks_enable_and_recording_says_how(demo_app, browser) -> None:
+def test_estop_names_you_unticks_enable_and_recording_says_how(demo_app, browser,
+                                                                pages) -> None:
     app = demo_app
     size = {"width": 1280, "height": 720}
-    presser, other = open_page(browser, app, size, False), open_page(browser, app, size, False)
+    presser, other = pages.get(size, False), open_page(browser, app, size, False)
     try:
         assert presser.get_by_text("Recording is off", exact=False).is_visible()
         assert presser.get_by_text("--dataset DIR", exact=False).is_visible()
@@ -120,5 +122,4 @@ def test_estop_names_you_unticks_enable_and_recording_says_how(demo_app, browser
     finally:
         app.teleop.reset()
         _release(app)
-        presser.close()
         other.close()
