@@ -153,6 +153,7 @@ def _quality_part(app, before: set[int]) -> ViewerQuality:
     return wait_until(part, timeout_s=60.0, what="the viewer's scene-quality part")
 
 
+@pytest.mark.slow  # two viewers' image rates, each watched over a second or two
 def test_a_viewer_without_control_reports_and_only_its_own_scene_changes() -> None:
     app = make_app()  # auto, Rethink's meshes: the shared robot is the light one
     try:
