@@ -66,3 +66,30 @@ def test_a_horizontal_w_is_seen_from_above():
                         np.array([(0, 0, 0), (0.4, 0, 0), (0.4, 0.3, 0), (0, 0.3, 0)], float)])
     d = view_direction_R(corners)
     assert d[2] > 0.5                                   # mostly from above
+
+
+@pytest.mark.parametrize("corners", [np.zeros((4, 3)), np.full((4, 3), np.nan),
+                                     np.array([[0, 0, 0], [0.3, 0, 0], [0.6, 0, 0], [0, 0, 0]])])
+def test_corners_that_span_no_plane_leave_the_camera_where_it_is(corners):
+    """No W to frame (all corners at one point, not numbers, on one line): the initial
+    camera keeps its pose (no NaN sent to the pages), and the framing functions say why."""
+    import viser
+    from conftest import free_port
+
+    from app.ui.page.view_camera import ViewFraming, spans_a_plane
+
+    assert not spans_a_plane(corners)
+    with pytest.raises(ValueError, match="span no plane"):
+        view_direction_R(corners)
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        framing = ViewFraming(server)
+        good = corners_of(Workspace(RobotConfig.named("sawyer").workspace))
+        placed = framing.frame(good)
+        assert placed is not None
+        with np.errstate(all="raise"):
+            assert framing.frame(corners) is None
+        assert np.allclose(server.initial_camera.position, placed.position_R)
+        assert np.allclose(server.initial_camera.look_at, placed.look_at_R)
+    finally:
+        server.stop()

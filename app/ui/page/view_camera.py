@@ -71,13 +71,29 @@ class CameraPose:
     look_at_R: np.ndarray
 
 
+def spans_a_plane(corners_R: np.ndarray) -> bool:
+    """Whether W's corners (4, 3) in R [m] are finite and span a plane (sides > 0.1 mm),
+    so that there is a W to frame."""
+    c = np.asarray(corners_R, dtype=float).reshape(4, 3)
+    return bool(np.isfinite(c).all()) and float(
+        np.linalg.norm(np.cross(c[1] - c[0], c[3] - c[0]))) > 1e-8
+
+
+def _normal_R(c: np.ndarray) -> np.ndarray:
+    """W's unit normal in R from its corners (4, 3) [m]; ValueError when they span no
+    plane (see :func:`spans_a_plane`)."""
+    if not spans_a_plane(c):
+        raise ValueError(f"W's corners span no plane to frame: {c.tolist()}")
+    n = np.cross(c[1] - c[0], c[3] - c[0])
+    return n / np.linalg.norm(n)
+
+
 def workspace_points_R(corners_R: np.ndarray) -> np.ndarray:
     """(12, 3) [m] the box to frame: W's corners (4, 3) in R, ordered (0, 0), (w, 0),
     (w, h), (0, h), and the same lifted ``OBJECT_HEIGHT_M`` along W's normal and sunk
     ``TABLE_DEPTH_M`` behind it."""
     c = np.asarray(corners_R, dtype=float).reshape(4, 3)
-    n = np.cross(c[1] - c[0], c[3] - c[0])
-    n /= np.linalg.norm(n)
+    n = _normal_R(c)
     return np.concatenate([c, c + OBJECT_HEIGHT_M * n, c - TABLE_DEPTH_M * n])
 
 
@@ -85,8 +101,7 @@ def view_direction_R(corners_R: np.ndarray) -> np.ndarray:
     """(3,) unit vector from W's centre towards the eye: in front of W (the side its normal
     points to, where the objects are), raised and turned aside so the arm does not hide W."""
     c = np.asarray(corners_R, dtype=float).reshape(4, 3)
-    n = np.cross(c[1] - c[0], c[3] - c[0])
-    n /= np.linalg.norm(n)
+    n = _normal_R(c)
     out = c.mean(axis=0) * np.array([1.0, 1.0, 0.0])           # robot base → W, horizontal
     out = out / np.linalg.norm(out) if np.linalg.norm(out) > 1e-6 else np.array([1.0, 0, 0])
     side = -np.cross(_UP_R, out)                                 # the robot's right
@@ -187,11 +202,14 @@ class ViewFraming:
         server.on_client_connect(self._connect)
         server.on_client_disconnect(self._disconnect)
 
-    def frame(self, corners_R: np.ndarray) -> CameraPose:
+    def frame(self, corners_R: np.ndarray) -> CameraPose | None:
         """W's corners (4, 3) in R [m] moved (start, or a new calibration): the initial
         camera (new pages, *Reset View*) frames them, and so does every open page whose
-        camera its user has not moved."""
+        camera its user has not moved. Corners that span no plane (no W to frame) leave
+        every camera where it is (None)."""
         corners = np.asarray(corners_R, dtype=float).reshape(4, 3).copy()
+        if not spans_a_plane(corners):
+            return None
         points, direction = workspace_points_R(corners), view_direction_R(corners)
         pose = frame_points(points, direction, INITIAL_ASPECT, DESKTOP_REGION)
         cam = self._server.initial_camera
