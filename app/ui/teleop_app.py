@@ -338,12 +338,18 @@ class TeleopApp:
         links = WizardLinks(latest_frame, tool, get_profile=lambda: self.mapper.profile,
                             on_save=self._save_profile,
                             profile_dir=Path(self.config.profile).parent,
-                            get_hand_px=self.session.hand_px, demo_board=self.demo_board)
+                            get_hand_px=self.session.hand_px, demo_board=self.demo_board,
+                            someone_calibrates=self._a_viewer_holds_control)
         return CalibrationWizard(server, links, WizardWorkspace(
             default_markers_w(ws.size_m),
             T_robot_workspace_shown=np.asarray(self.mapper.profile.robot.T_robot_workspace,
                                                float),
             size_m=ws.size_m))
+
+    def _a_viewer_holds_control(self) -> bool:
+        """Whether a viewer of the page holds control (only it may calibrate)."""
+        holder = self.arbiter.holder
+        return holder is not None and holder.kind == "viser"
 
     def _save_profile(self, profile: CalibrationProfile, path: Path,
                       client_id: int | None) -> None:

@@ -104,6 +104,7 @@ class CalibrationWizard:
         self._get_profile = links.get_profile
         self._get_hand_px = links.get_hand_px
         self._on_step = links.on_step
+        self._someone_calibrates = links.someone_calibrates
         self.draft = WizardDraft()
         # Every scene node of the wizard hangs below this frame (identity: R), so that
         # close() takes them all away.
@@ -171,7 +172,9 @@ class CalibrationWizard:
         self.refresh()
 
     def refresh(self) -> None:
-        """One live-view update: the newest frame with the open step's drawing."""
+        """One live-view update: the newest frame with the open step's drawing (steps 1
+        and 2 search it for the board only while someone calibrates: see
+        :class:`~app.ui.wizard.state.WizardLinks`)."""
         if not self._server.get_clients():
             return
         with self._lock:
@@ -179,16 +182,17 @@ class CalibrationWizard:
             image = frame_image(item)
             if image is None:
                 return
+            if self.step == 2:
+                return                              # the robot step has no live view
             image = image.copy()
-            if self.step == 0:
+            searched = self._someone_calibrates is None or self._someone_calibrates()
+            if self.step == 0 and searched:
                 image = self.camera.live_view(image)
-            elif self.step == 1:
+            elif self.step == 1 and searched:
                 image = self.plane.live_view(image)
             elif self.step == 3:
                 hand = self._get_hand_px() if self._get_hand_px else _hand_from_frame(item)
                 self.save.draw_hand(hand)
-            else:
-                return
             width = self.config.max_view_width_px
             if image.shape[1] > width:
                 scale = width / image.shape[1]

@@ -63,6 +63,9 @@ class WizardLinks:
     on_step: called with the step index (0 Camera … 3 Save) whenever a step opens.
     demo_board: on the demo source, what draws a board into its image: steps 1 and 2 then
         show switches that hold one up to the camera / lay one on the table.
+    someone_calibrates: returns whether a viewer holds control, the one who may calibrate;
+        while it returns False (the wizard veiled for everyone), the live view shows the
+        camera without searching it for the board. None: always searched.
     """
 
     get_frame: FrameGetter
@@ -74,6 +77,7 @@ class WizardLinks:
     on_preview: Callable[[CalibrationProfile], None] | None = None
     on_step: Callable[[int], None] | None = None
     demo_board: DemoBoard | None = None
+    someone_calibrates: Callable[[], bool] | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -6,7 +6,7 @@ import shutil
 
 import numpy as np
 import pytest
-from apphelpers import make_app
+from apphelpers import RawViewer, make_app
 from conftest import wait_until
 
 from app.config import DEFAULT_PROFILE, SourceConfig
@@ -153,4 +153,36 @@ def test_save_step_previews_the_hand_that_drives():
         app.wizard.save.draw_hand(hand)
         assert app.wizard.save.mapped_hand_R is not None
     finally:
+        app.stop()
+
+
+def test_the_live_view_searches_for_the_board_only_while_a_viewer_holds_control():
+    """Nobody in control (the wizard veiled for every viewer) or an HTTP client in control:
+    the live view goes on showing the camera but does not search it for the board; a
+    viewer takes control, and the board is searched again."""
+    app = make_app(robot_shapes=True, fps=10.0)  # the wizard is under test, not the meshes
+    viewer = RawViewer(app)  # the live view runs only while a viewer is connected
+    try:
+        wizard, searches = app.wizard, []
+        search = wizard.camera.live_view
+        wizard.camera.live_view = lambda image: (searches.append(1), search(image))[1]
+        wizard.show_step(0)
+
+        def two_refreshes() -> None:
+            for _ in range(2):
+                shown = wizard.gui.live.image
+                wait_until(lambda s=shown: wizard.gui.live.image is not s, 10.0,
+                           "a new live view image")
+        two_refreshes()
+        assert app.arbiter.holder is None and searches == [], "searched with nobody in control"
+        assert app.arbiter.take_viewer(viewer.client_id)
+        wait_until(lambda: len(searches) >= 2, 10.0, "the board searched for the viewer")
+        app.arbiter.release_viewer(viewer.client_id, "test")
+        assert app.arbiter.take_http() is not None
+        two_refreshes()  # the refresh running at the hand-over may still search once
+        before = len(searches)
+        two_refreshes()
+        assert len(searches) == before, "searched with an HTTP client in control"
+    finally:
+        viewer.ws.close()
         app.stop()
