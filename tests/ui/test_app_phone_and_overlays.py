@@ -228,10 +228,16 @@ def test_each_viewer_switches_its_own_overlays(demo_app, browser) -> None:
             assert box.is_enabled(), f"{label} is disabled for a viewer"
             box.uncheck()
         assert second.get_by_role("checkbox", name="Camera image on W (3-D)").is_disabled()
-        _wait(lambda: _blue_fraction(_received(images[1])) < 0.2 * before[1],
-              what="the second viewer's outline gone")
+        def both_gone() -> bool:
+            """The second viewer's image without its outline and without the legend box
+            (one switch after the other: a frame may come between them)."""
+            second_image, first_image = _received(images[1]), _received(images[0])
+            return (_blue_fraction(second_image) < 0.2 * before[1]
+                    and _legend_darkness(first_image) < _legend_darkness(second_image) - 15)
+        _wait(both_gone, what="the second viewer's outline and legend gone")
         shots = [_received(i) for i in images]
         assert _blue_fraction(shots[0]) > 0.5 * before[0], "the first viewer lost its outline"
+        assert _blue_fraction(shots[1]) < 0.2 * before[1], "the second viewer's outline is back"
         assert _legend_darkness(shots[0]) < _legend_darkness(shots[1]) - 15, \
             "the legend box is not only on the first viewer's image"
         # two overlay sets: each frame drawn at most twice, however many viewers look
