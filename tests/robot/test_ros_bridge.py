@@ -192,7 +192,8 @@ def test_bad_mode_lists_the_choices():
 @pytest.mark.slow
 def test_reconnect_attempts_back_off(sawyer):
     """A port that accepts and drops every connection: the attempts spread out, each
-    backoff twice the last up to reconnect_max_s (waited on the bridge's clock)."""
+    backoff twice the last up to reconnect_max_s (waited on the bridge's clock, read as
+    each attempt starts: the port's accept may lag behind on a busy machine)."""
     import socket
     import threading
 
@@ -203,7 +204,7 @@ def test_reconnect_attempts_back_off(sawyer):
     listener = socket.create_server(("127.0.0.1", port))
     listener.settimeout(0.1)
     clock = FakeClock(t0_s=0.0)
-    attempts: list[float] = []
+    accepted: list[float] = []
     stop = threading.Event()
 
     def accept_and_drop():
@@ -212,7 +213,7 @@ def test_reconnect_attempts_back_off(sawyer):
                 conn, _ = listener.accept()
             except TimeoutError:
                 continue
-            attempts.append(clock.now())
+            accepted.append(clock.now())
             conn.close()
 
     thread = threading.Thread(target=accept_and_drop, daemon=True)
@@ -220,9 +221,17 @@ def test_reconnect_attempts_back_off(sawyer):
     config = RosBridgeConfig(port=port, connect_timeout_s=0.2, reconnect_initial_s=0.2,
                              reconnect_max_s=0.8)
     bridge = RosBridge(sawyer.joint_names, config, clock=clock)
+    attempts: list[float] = []
+    connect_once = bridge._connect_once
+
+    def attempt() -> bool:
+        attempts.append(clock.now())
+        return connect_once()
+    bridge._connect_once = attempt
     bridge.open()
     try:
-        assert _wait(lambda: len(attempts) >= 6, 20.0), f"{len(attempts)} attempts"
+        assert _wait(lambda: len(attempts) >= 6 and len(accepted) >= 5, 20.0), \
+            f"{len(attempts)} attempts, {len(accepted)} reached the port"
         assert not bridge.status().connected
     finally:
         bridge.close()

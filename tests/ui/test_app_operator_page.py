@@ -132,7 +132,8 @@ def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser, page_at) 
         holder = app.arbiter.holder.label
         _wait(lambda: first.get_by_test_id("hf-control").inner_text() == "You are in control",
               what="the controller told")
-        assert first.get_by_role("button", name="Release control").is_visible()
+        _wait(lambda: first.get_by_role("button", name="Release control").is_visible(),
+              what="Take control turned into Release control")  # a GUI update of its own
         _wait(lambda: second.get_by_test_id("hf-control").inner_text()
               == f"Viewing — {holder} has control", what="the viewer told")
         for page, disabled in ((first, False), (second, True)):

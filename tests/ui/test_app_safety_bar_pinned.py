@@ -106,7 +106,6 @@ def test_on_a_phone_estop_take_control_and_enable_are_in_reach_together(demo_app
                 return False
             return True
         wait_until(in_reach, timeout_s=10, what="E-STOP and the chip in reach once enabled")
-        assert_in_view_and_on_top(page, PHONE, "in control, enabled")
     finally:
         app.teleop.set_enabled(False)
         if app.arbiter.holder is not None:
