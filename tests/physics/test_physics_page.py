@@ -35,7 +35,8 @@ def test_the_page_draws_the_scene_and_shows_the_task_succeed(physics_app):
             "/physics/yellow_cylinder_geom"} <= set(nodes)
     start = app.session.physics.state().object("red_cube").p_R
     cube = nodes["/physics/red_cube_geom"]
-    assert np.allclose(cube.position, start, atol=1e-3)
+    wait_until(lambda: np.allclose(cube.position, start, atol=1e-3), 10.0,
+               "the drawn cube at its physics pose (the UI thread's first refresh)")
     assert "put the red cube in the bin" in app.physics_panel.view.text
     app.session.robot.set_enabled(True)                # the deadman, as the controller would
     held = []
