@@ -88,13 +88,11 @@ def int8_key(float_runner: OpenVINORunner, batches: list[np.ndarray]) -> ir_cach
     """The cache key of ``float_runner``'s model quantized on ``batches``: its
     ``model_sha256`` is the sha256 of the float model's IR key, :data:`RECIPE`, NNCF's
     version and every batch (shape, dtype and bytes)."""
-    import openvino as ov
-
     try:
         nncf_version = version("nncf")
     except PackageNotFoundError as exc:
         raise ModelError("int8 quantization needs NNCF: pip install nncf") from exc
-    float_key = ir_cache.make_key(float_runner.path, ov.__version__, version("torch"))
+    float_key = float_runner.ir_key
     digest = hashlib.sha256(json.dumps({"float": float_key.as_dict(), "recipe": RECIPE,
                                         "nncf": nncf_version}, sort_keys=True).encode())
     for batch in batches:

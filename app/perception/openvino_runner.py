@@ -95,7 +95,8 @@ class OpenVINORunner:
     batch_sizes: batch sizes to compile at start (1..:data:`MAX_BATCH`); a batch of
         another size compiles its model on its first call (a fraction of a second).
 
-    Attributes: ``input_hw`` (H, W) in [px]; ``num_threads``; ``ir_path``; ``built``
+    Attributes: ``input_hw`` (H, W) in [px]; ``num_threads``; ``ir_key`` (its IR cache
+    key: the model file's sha256 and the runtimes' versions); ``ir_path``; ``built``
     (whether this start exported the IR rather than reading the cache); ``startup_s``
     (seconds from the constructor's start to compiled models); ``compiled_batch_sizes``.
     One instance is used by one thread at a time (one inference request per batch size).
@@ -113,7 +114,7 @@ class OpenVINORunner:
             raise ConfigError(f"num_threads must be >= 1, got {num_threads}")
         if not batch_sizes or any(not 1 <= int(b) <= MAX_BATCH for b in batch_sizes):
             raise ConfigError(f"batch_sizes must be sizes in 1..{MAX_BATCH}, got {batch_sizes}")
-        key = ir_cache.make_key(self.path, ov.__version__, version("torch"))
+        key = self.ir_key = ir_cache.make_key(self.path, ov.__version__, version("torch"))
         self._core = ov.Core() if core is None else core
         model, module = self._read_or_export(self._core, key, cache_root, log)
         self.built = module is not None

@@ -175,15 +175,13 @@ class CalibrationWizard:
         """One live-view update: the newest frame with the open step's drawing (steps 1
         and 2 search it for the board only while someone calibrates: see
         :class:`~app.ui.wizard.state.WizardLinks`)."""
-        if not self._server.get_clients():
-            return
+        if not self._server.get_clients() or self.step == 2:
+            return                                  # nobody looks; the robot step has none
         with self._lock:
             item = self._get_frame()
             image = frame_image(item)
             if image is None:
                 return
-            if self.step == 2:
-                return                              # the robot step has no live view
             image = image.copy()
             searched = self._someone_calibrates is None or self._someone_calibrates()
             if self.step == 0 and searched:
