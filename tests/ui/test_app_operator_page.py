@@ -2,7 +2,7 @@
 desktop, laptop and phone sizes, its chip tells the robot's state, a second viewer sees
 the controls disabled, and Space stops the robot.
 
-The tests share one page (``page_at``), resized to each test's viewport and put back as
+The tests share one page (``pages``), resized to each test's viewport and put back as
 opened after each (``apphelpers.back_to_start``); the second viewer has its own."""
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ from __future__ import annotations
 from functools import partial
 
 import pytest
-from apphelpers import ESTOP, PANEL_APP, back_to_start, settled_in_page
-from conftest import new_page, wait_until
+from apphelpers import ESTOP, PANEL_APP, open_page
+from conftest import wait_until
 
 pytestmark = pytest.mark.browser
 
@@ -37,38 +37,9 @@ the page: one round trip, so the window is 3 s however slowly the 3-D view draws
 hidden or detached button has a zero box, which the size checks reject)."""
 
 
-def _open(browser, app, width: int, height: int):
-    """A page of ``app`` once it is built: viser streams the widgets in during the first
-    half second or so, and the E-STOP only takes its place when those above it are in
-    (its box then holds still for 0.5 s)."""
-    page = new_page(browser, viewport={"width": width, "height": height})
-    page.goto(app.url)
-    estop = page.get_by_role("button", name=ESTOP)
-    estop.wait_for(timeout=30000)
-    page.get_by_test_id("hf-chip").wait_for(timeout=30000)
-    settled_in_page(estop)
-    return page
-
-
-@pytest.fixture(scope="module")
-def shared_page(demo_app, browser):
-    """The module's one page of its app, opened at 1280 x 720."""
-    page = _open(browser, demo_app, 1280, 720)
-    yield page
-    page.close()
-
-
-@pytest.fixture
-def page_at(shared_page, demo_app):
-    """``page_at(width, height)``: the module's page resized to ``width`` x ``height``
-    [CSS px], once its E-STOP holds still there (below the phone breakpoint the panel
-    becomes the bottom sheet); put back as opened after the test."""
-    def sized(width: int, height: int):
-        shared_page.set_viewport_size({"width": width, "height": height})
-        settled_in_page(shared_page.get_by_role("button", name=ESTOP))
-        return shared_page
-    yield sized
-    back_to_start(shared_page, demo_app)
+def _sized(pages, width: int, height: int):
+    """The module's one page (``pages``), at ``width`` x ``height`` [CSS px]."""
+    return pages.get({"width": width, "height": height}, touch=False)
 
 
 def _chip(page) -> str:
@@ -76,8 +47,8 @@ def _chip(page) -> str:
 
 
 @pytest.mark.parametrize("width,height", VIEWPORTS)
-def test_estop_is_in_view_and_never_moves(demo_app, page_at, width, height) -> None:
-    page = page_at(width, height)
+def test_estop_is_in_view_and_never_moves(demo_app, pages, width, height) -> None:
+    page = _sized(pages, width, height)
     button = page.get_by_role("button", name=ESTOP)
     demo_app.teleop.set_enabled(True)  # the demo moves the robot and the HUD changes
     _wait(lambda: "follows" in page.get_by_test_id("hf-chip-row").inner_text()
@@ -91,9 +62,9 @@ def test_estop_is_in_view_and_never_moves(demo_app, page_at, width, height) -> N
         assert box == first, f"E-STOP moved: {first} -> {box}"
 
 
-def test_chip_tells_each_state(demo_app, page_at) -> None:
+def test_chip_tells_each_state(demo_app, pages) -> None:
     app = demo_app
-    page = page_at(1280, 720)
+    page = _sized(pages, 1280, 720)
     try:
         app.teleop.set_enabled(True)
         _wait(lambda: _chip(page) == "LIVE", what="LIVE")
@@ -122,10 +93,10 @@ def test_chip_tells_each_state(demo_app, page_at) -> None:
         app.teleop.set_enabled(True)
 
 
-def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser, page_at) -> None:
+def test_a_second_viewer_sees_the_controls_disabled(demo_app, browser, pages) -> None:
     app = demo_app
-    first = page_at(1280, 720)
-    second = _open(browser, app, 1280, 720)
+    first = _sized(pages, 1280, 720)
+    second = open_page(browser, app, {"width": 1280, "height": 720}, touch=False)
     try:
         first.get_by_role("button", name="Take control").click()
         _wait(lambda: app.arbiter.holder is not None, what="control taken")
@@ -198,9 +169,9 @@ def _check_the_wizard_veiled(app, first, second, holder: str) -> None:
 
 
 @pytest.mark.parametrize("width,height", [(1280, 720), (390, 844)])
-def test_space_presses_the_estop(demo_app, page_at, width, height) -> None:
+def test_space_presses_the_estop(demo_app, pages, width, height) -> None:
     app = demo_app
-    page = page_at(width, height)
+    page = _sized(pages, width, height)
     try:
         assert not app.controller.state.estop
         page.get_by_test_id("hf-control").click()  # the page has focus, no button does
