@@ -295,6 +295,25 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def free_port_pair() -> int:
+    """A TCP port on 127.0.0.1 that is free right now and whose next port is free too:
+    the API's port for an app that serves its e-stop port on the next one (its default).
+    Another process may hold the port after any single free one."""
+    for _ in range(100):
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as first, \
+                socket.socket(socket.AF_INET, socket.SOCK_STREAM) as second:
+            first.bind(("127.0.0.1", 0))
+            port = first.getsockname()[1]
+            if port >= 65535:
+                continue
+            try:
+                second.bind(("127.0.0.1", port + 1))
+            except OSError:
+                continue
+            return port
+    raise RuntimeError("no two adjacent free TCP ports on 127.0.0.1 in 100 tries")
+
+
 def ctrl_c_reaches_it() -> None:
     """``preexec_fn`` of a child that a test stops with SIGINT (Ctrl-C): SIGINT back at its
     default, as a terminal's foreground command has it. A shell starts a background job

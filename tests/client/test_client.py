@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 import pytest
 from apphelpers import RawViewer, free_port, wait_until
+from conftest import free_port_pair
 
 from app.client import (
     BadRequestError,
@@ -38,7 +39,10 @@ def app(tmp_path_factory):
     from app.config import AppConfig, ServerConfig, SourceConfig
     from app.ui import TeleopApp
 
-    cfg = AppConfig(server=ServerConfig(port=free_port(), api_port=free_port(),
+    api_port = free_port_pair()  # its e-stop port is the next one (the default)
+    port = wait_until(lambda: (p := free_port()) not in (api_port, api_port + 1) and p,
+                      what="a page port apart from the API's two")
+    cfg = AppConfig(server=ServerConfig(port=port, api_port=api_port,
                                         control_lease_s=LEASE_S),
                     source=SourceConfig(spec="demo"),
                     dataset=tmp_path_factory.mktemp("client") / "ds")

@@ -298,7 +298,7 @@ def test_the_wizard_steps_that_need_the_demo_board_hold_it(demo_app, browser) ->
         on_table.check()
         _wait(lambda: source._overlays, what="board on the table")
         next_frames()
-        press_until("Detect board on table", "Done: plane fitted")
+        press_until("Detect board on table", "Done: plane fitted", tries=6)
         page.get_by_role("button", name="3 Robot W→R").click()
         _wait(lambda: not source._overlays, what="step 2's board away")
         expect(on_table).to_be_hidden()

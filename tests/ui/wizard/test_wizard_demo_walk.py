@@ -30,6 +30,11 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow]
 N_VIEWS = 8
 MAX_CLIPPED = 0.05
 """Most targets that may be clipped against W after the walk [1]."""
+DETECT_TRIES = 8
+DETECT_GAP_FRAMES = 6
+"""Presses of *Detect board on table* at most, and new demo frames between two: the
+demo's hand, going round its script over the table, may cover the board for a whole
+phase of it (three presses two frames apart all failed once, at load 10)."""
 ROUNDS = 1
 """Rounds of the demo operator's script teleoperation is watched for (one round visits
 every point of the script; the next repeats them)."""
@@ -123,8 +128,8 @@ def test_the_demo_wizard_walk_leaves_teleoperation_inside_w(app, browser, tmp_pa
         page.get_by_role("checkbox", name="Demo: lay the board on the table").check()
         wait_until(lambda: source.show_hand and source._overlays, 30, "board on the table")
         detects = calls_of(wizard.plane, "detect")
-        for _ in range(3):  # the demo's moving hand may cover the board in one frame
-            new_frames()
+        for _ in range(DETECT_TRIES):  # the demo's hand may cover the board a while
+            new_frames(DETECT_GAP_FRAMES)
             press("Detect board on table", detects)
             if wizard.plane.message.text.startswith("Done: plane fitted"):
                 break
