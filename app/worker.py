@@ -146,3 +146,17 @@ class Worker:
         if message != self._last_logged:
             self._last_logged = message
             _log.error("worker %s: step failed: %s", self.name, message, exc_info=exc)
+
+
+def join_the_rest(timeout_s: float) -> list[str]:
+    """Wait up to ``timeout_s`` [s] in all for the daemon threads still running besides
+    the caller (a worker whose :meth:`Worker.stop` timed out on a busy machine); returns
+    the names of those still alive then. The interpreter does not wait for daemon threads:
+    one still inside native code when it shuts down aborts the process ("FATAL: exception
+    not rethrown"), so a program that ends after stopping its workers asks this first."""
+    deadline = time.monotonic() + max(0.0, timeout_s)
+    me = threading.current_thread()
+    for thread in threading.enumerate():
+        if thread is not me and thread.daemon:
+            thread.join(max(0.0, deadline - time.monotonic()))
+    return [t.name for t in threading.enumerate() if t is not me and t.daemon and t.is_alive()]

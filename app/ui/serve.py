@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import threading
@@ -19,7 +20,11 @@ from app.config import (
 )
 from app.errors import ConfigError
 from app.sources import VALID_FORMS, parse_source_spec
+from app.worker import join_the_rest
 
+STOP_WAIT_S = 20.0
+"""Longest wait [s], after the app has stopped, for its threads whose stop timed out (a
+busy machine) before the process leaves without them."""
 EVERY_FRAME_KINDS = ("file", "folder", "replay")
 """The source kinds ``--every-frame`` applies to (recordings, not live sources)."""
 
@@ -155,4 +160,11 @@ def cli(argv: list[str]) -> int:
         signal.signal(signal.SIGTERM, previous)
         print("stopping…", flush=True)
         app.stop()
+    left = join_the_rest(STOP_WAIT_S)
+    if left:
+        # leaving now, not at the interpreter's shutdown, which would abort on them
+        print(f"stopped; leaving {', '.join(left)} still running after {STOP_WAIT_S:.0f} s",
+              file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(0)
     return 0
