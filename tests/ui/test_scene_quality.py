@@ -13,6 +13,7 @@ from apphelpers import RawViewer, make_app, wait_until
 
 from app.config import ServerConfig
 from app.errors import ConfigError
+from app.ui.page.quality_panel import FRAME_MARGIN
 from app.ui.page.scene_quality import (
     LIGHT_IMAGE_PERIOD_S,
     SLOW_FPS,
@@ -178,10 +179,17 @@ def test_a_viewer_without_control_reports_and_only_its_own_scene_changes() -> No
         wait_until(lambda: camera[soft_part].image_period_s == LIGHT_IMAGE_PERIOD_S
                    and camera[gpu_part].image_period_s == 0.0,
                    what="each camera view following its viewer's choice (the next UI tick)")
+        # ... and no more than its page draws frames (with a margin), once it says so
+        soft.set(soft_part.field, json.dumps({"renderer": SWIFTSHADER, "fps": 4.0, "seq": 2}))
+        drawn_period_s = 1.0 / (FRAME_MARGIN * 4.0)
+        wait_until(lambda: camera[soft_part].image_period_s == pytest.approx(drawn_period_s),
+                   what="the light viewer's images at its page's frame rate")
         sent, start_s = dict(camera[soft_part].sent_images), time.monotonic()
         time.sleep(2.0)
         now, elapsed_s = camera[soft_part].sent_images, time.monotonic() - start_s
-        assert now["docked"] - sent["docked"] <= elapsed_s / LIGHT_IMAGE_PERIOD_S + 1
+        assert now["docked"] - sent["docked"] <= elapsed_s / drawn_period_s + 1
+        assert now["docked"] - sent["docked"] >= 0.5 * elapsed_s / drawn_period_s, \
+            "the light viewer's camera stalled"
         assert app.page.scene.image_period_s() == 0.0, "a full viewer: every frame on W"
         names = {node.name for node in app.scene.full_robot}
         assert names == shared, "the full meshes take the shared light robot's node names"
@@ -196,14 +204,16 @@ def test_a_viewer_without_control_reports_and_only_its_own_scene_changes() -> No
         for seq in (2, 3):
             gpu.set(gpu_part.field, json.dumps({"renderer": GPU, "fps": 4.0, "seq": seq}))
         wait_until(lambda: gpu_part.choice.quality == "light", what="slow viewer made light")
-        wait_until(lambda: camera[gpu_part].image_period_s == LIGHT_IMAGE_PERIOD_S,
-                   what="the slow viewer's camera images at the light scene's rate")
-        # no viewer on the full scene: the shared image on W at the light scene's rate too
-        assert app.page.scene.image_period_s() == LIGHT_IMAGE_PERIOD_S
+        wait_until(lambda: camera[gpu_part].image_period_s == pytest.approx(drawn_period_s),
+                   what="the slow viewer's camera images at its page's rate, now light")
+        # no viewer on the full scene: the shared image on W at the fastest page's rate
+        # (both draw 4 frames/s), never above the light scene's
+        assert app.page.scene.image_period_s() == pytest.approx(drawn_period_s)
+        assert drawn_period_s > LIGHT_IMAGE_PERIOD_S
         shown, start_s = app.page.scene_image.frames_shown, time.monotonic()
         time.sleep(1.5)
         elapsed_s = time.monotonic() - start_s
-        assert app.page.scene_image.frames_shown - shown <= elapsed_s / LIGHT_IMAGE_PERIOD_S + 1
+        assert app.page.scene_image.frames_shown - shown <= elapsed_s / drawn_period_s + 1
         back = _until(gpu, lambda got: names <= _nodes(got, "RemoveSceneNodeMessage"))
         assert _lighting(back)["EnableLightsMessage"]["cast_shadow"] is False
         # a report that is not one changes nothing
