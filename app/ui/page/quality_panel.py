@@ -11,13 +11,14 @@ import viser
 from app.ui.page.light_robot import MeshNode
 from app.ui.page.panel import PageSnapshot
 from app.ui.page.scene_quality import LIGHT_IMAGE_PERIOD_S, ViewerQuality
+from app.ui.page.viewer_layout import HIDDEN_IMAGE_PERIOD_S
 
 FRAME_MARGIN = 1.25
 """Camera images per frame the page draws, at most [1]: a little over one, so every frame
 has a new one despite the page's frame rate changing between its reports."""
-MIN_IMAGE_HZ = 1.0
-"""Fewest camera images a second to a page however few frames it reports [Hz] (the rate of
-a hidden view, ``app.ui.page.viewer_layout.HIDDEN_IMAGE_PERIOD_S``)."""
+MIN_IMAGE_HZ = 1.0 / HIDDEN_IMAGE_PERIOD_S
+"""Fewest camera images a second to a page however few frames it reports [Hz]: the rate
+of a view the page hides (``app.ui.page.viewer_layout``)."""
 
 
 class QualityPanel:
@@ -59,12 +60,14 @@ class QualityPanel:
         page last said it draws frames (viser shows a message on the page's next animation
         frame: the images between two frames are never seen), with a margin of
         ``FRAME_MARGIN`` and at least ``MIN_IMAGE_HZ``."""
-        period_s = LIGHT_IMAGE_PERIOD_S if self.quality(client_id) == "light" else 0.0
         part = self._parts.get(client_id)
-        fps = None if part is None else part.choice.fps
-        if fps is None:
+        if part is None:
+            return LIGHT_IMAGE_PERIOD_S                    # light until it is built
+        choice = part.choice
+        period_s = LIGHT_IMAGE_PERIOD_S if choice.quality == "light" else 0.0
+        if choice.fps is None:
             return period_s
-        return max(period_s, 1.0 / (FRAME_MARGIN * max(fps, MIN_IMAGE_HZ)))
+        return max(period_s, 1.0 / (FRAME_MARGIN * max(choice.fps, MIN_IMAGE_HZ)))
 
     def shared_image_period_s(self) -> float:
         """Least time between two camera images in the shared 3-D scene (the image on W

@@ -71,21 +71,27 @@ class CameraPose:
     look_at_R: np.ndarray
 
 
+def _unit_normal_R(c: np.ndarray) -> np.ndarray | None:
+    """W's unit normal in R from its corners (4, 3) [m], or None when they are not finite
+    or span no plane (sides under 0.1 mm)."""
+    n = np.cross(c[1] - c[0], c[3] - c[0])
+    length = float(np.linalg.norm(n))
+    return n / length if np.isfinite(c).all() and length > 1e-8 else None
+
+
 def spans_a_plane(corners_R: np.ndarray) -> bool:
-    """Whether W's corners (4, 3) in R [m] are finite and span a plane (sides > 0.1 mm),
-    so that there is a W to frame."""
-    c = np.asarray(corners_R, dtype=float).reshape(4, 3)
-    return bool(np.isfinite(c).all()) and float(
-        np.linalg.norm(np.cross(c[1] - c[0], c[3] - c[0]))) > 1e-8
+    """Whether W's corners (4, 3) in R [m] are finite and span a plane, so that there is
+    a W to frame."""
+    return _unit_normal_R(np.asarray(corners_R, dtype=float).reshape(4, 3)) is not None
 
 
 def _normal_R(c: np.ndarray) -> np.ndarray:
     """W's unit normal in R from its corners (4, 3) [m]; ValueError when they span no
     plane (see :func:`spans_a_plane`)."""
-    if not spans_a_plane(c):
+    n = _unit_normal_R(c)
+    if n is None:
         raise ValueError(f"W's corners span no plane to frame: {c.tolist()}")
-    n = np.cross(c[1] - c[0], c[3] - c[0])
-    return n / np.linalg.norm(n)
+    return n
 
 
 def workspace_points_R(corners_R: np.ndarray) -> np.ndarray:
